@@ -1,0 +1,1 @@
+//! The geometrically nonlinear MITC3+ shell (paper §2.1).

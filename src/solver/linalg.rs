@@ -1,0 +1,1 @@
+//! Thin facade over faer's sparse LU.

@@ -1,0 +1,3 @@
+//! Runnable problems, reference solutions and the validation suite.
+
+pub mod cantilever;
