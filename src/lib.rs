@@ -18,3 +18,6 @@ pub mod mesh;
 pub mod shell;
 pub mod solver;
 pub mod study;
+pub mod preset;
+pub mod output;
+pub mod cli;

@@ -5,4 +5,4 @@
 pub mod linalg;
 pub mod static_;
 
-pub use static_::{NewtonOptions, RunStats, SolveError, StepReport};
+pub use static_::{solve_static, NewtonOptions, RunStats, SolveError, StaticRun, StepReport};

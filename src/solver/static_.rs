@@ -1,4 +1,13 @@
 //! Quasi-static load stepping with Newton–Raphson and automatic step cutting.
+//!
+//! The load factor λ goes from 0 to 1 in `steps` equal steps. Each increment is solved by
+//! Newton–Raphson on the sparse condensed tangent; an increment that fails (too many
+//! iterations, a non-finite or singular system, a rotation beyond the guard) is rolled back
+//! and halved, and the step size grows back after two successes in a row.
+
+use crate::shell::loads::LoadCase;
+use crate::shell::{DirectorUpdate, ShellModel};
+use std::time::Instant;
 
 /// Newton–Raphson and load-stepping options. Defaults are the ones every preset starts from.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -6,15 +15,21 @@
 pub struct NewtonOptions {
     /// Maximum Newton iterations per increment before the increment is cut. Default 20.
     pub max_iterations: usize,
-    /// Converged when ‖r‖ ≤ tol_residual · max(‖f_ext‖, ‖f_int‖ scale) (relative). Default 1e-9.
+    /// Converged when the force and the moment residual (moments divided by the model size L)
+    /// are both ≤ tol_residual · max(‖λ f_ext‖, ‖reactions‖). Default 1e-8.
     pub tol_residual: f64,
-    /// Converged when the translation correction ‖du‖∞ ≤ tol_displacement · L_ref. Default 1e-9.
+    /// Converged when the translation correction ‖du‖∞ ≤ tol_displacement · L, L the diagonal
+    /// of the model's bounding box. Default 1e-9.
     pub tol_displacement: f64,
     /// Converged when the rotation correction ‖dθ‖∞ ≤ tol_rotation (rad). Default 1e-9.
     pub tol_rotation: f64,
-    /// Largest incremental rotation (rad) accepted at any node within one increment; a larger
-    /// one cuts the increment, because Eq. 7 is only second-order accurate. Default 0.15 rad.
+    /// Largest nodal rotation (rad) accumulated since the last director update (one iteration
+    /// with `director_update = "iteration"`, one increment with `"increment"`); a larger one is
+    /// treated as divergence and cuts the increment. Default 1.0 rad.
     pub max_rotation_increment: f64,
+    /// When directors are updated by the exact rotation: after every Newton `iteration`
+    /// (default) or only after each converged `increment` (the paper's scheme).
+    pub director_update: DirectorUpdate,
     /// Smallest increment, as a fraction of one requested load step, before giving up. Default 1e-4.
     pub min_step_fraction: f64,
 }
@@ -23,10 +38,11 @@ impl Default for NewtonOptions {
     fn default() -> Self {
         Self {
             max_iterations: 20,
-            tol_residual: 1e-9,
+            tol_residual: 1e-8,
             tol_displacement: 1e-9,
             tol_rotation: 1e-9,
-            max_rotation_increment: 0.15,
+            max_rotation_increment: 1.0,
+            director_update: DirectorUpdate::Iteration,
             min_step_fraction: 1e-4,
         }
     }
@@ -66,4 +82,197 @@ pub struct RunStats {
     pub newton_iterations: usize,
     pub increments: usize,
     pub step_cuts: usize,
+}
+
+/// The outcome of a static solve.
+#[derive(Clone, Debug, Default)]
+pub struct StaticRun {
+    /// One report per requested load step.
+    pub reports: Vec<StepReport>,
+    /// Relative residual after each Newton iteration, per requested load step.
+    pub residual_history: Vec<Vec<f64>>,
+    pub stats: RunStats,
+}
+
+/// Why one increment failed (the driver then cuts it).
+#[derive(Debug)]
+enum IncrementFailure {
+    NoConvergence(f64),
+    Singular(String),
+    RotationGuard(f64),
+}
+
+/// Quasi-static solve of `model` under `loads` from λ = 0 to 1 in `steps` equal steps.
+/// `on_step` sees the model after every converged requested step.
+pub fn solve_static(
+    model: &mut ShellModel,
+    loads: &LoadCase,
+    steps: usize,
+    opts: &NewtonOptions,
+    on_step: &mut dyn FnMut(&StepReport, &ShellModel),
+) -> Result<StaticRun, SolveError> {
+    if steps == 0 {
+        return Err(SolveError::Setup("steps must be ≥ 1".into()));
+    }
+    let start = Instant::now();
+    let mut run = StaticRun::default();
+    let dl0 = 1.0 / steps as f64;
+    let (mut lambda, mut dl, mut successes) = (0.0, dl0, 0usize);
+    let (mut step_iters, mut step_history) = (0usize, Vec::new());
+    let mut k = 1;
+    while k <= steps {
+        let target = k as f64 / steps as f64;
+        let mut next = (lambda + dl).min(target);
+        if target - next < 1e-12 {
+            next = target;
+        }
+        let snap = model.snapshot();
+        match increment(model, loads, lambda, next, opts, &mut run.stats, &mut step_history) {
+            Ok(iters) => {
+                lambda = next;
+                step_iters += iters;
+                run.stats.increments += 1;
+                successes += 1;
+                if successes >= 2 {
+                    dl = (2.0 * dl).min(dl0);
+                }
+                if next == target {
+                    let report = StepReport { step: k, steps, load_factor: lambda, iterations: step_iters, residual: step_history.last().copied().unwrap_or(0.0) };
+                    on_step(&report, model);
+                    run.reports.push(report);
+                    run.residual_history.push(std::mem::take(&mut step_history));
+                    step_iters = 0;
+                    k += 1;
+                }
+            }
+            Err(fail) => {
+                model.restore(&snap);
+                run.stats.step_cuts += 1;
+                successes = 0;
+                dl *= 0.5;
+                if dl < opts.min_step_fraction * dl0 {
+                    return Err(match fail {
+                        IncrementFailure::Singular(detail) => SolveError::Singular { load_factor: next, detail },
+                        IncrementFailure::NoConvergence(residual) | IncrementFailure::RotationGuard(residual) => {
+                            SolveError::StepTooSmall { load_factor: next, min_step_fraction: opts.min_step_fraction, residual }
+                        }
+                    });
+                }
+            }
+        }
+    }
+    run.stats.wall_time_s = start.elapsed().as_secs_f64();
+    Ok(run)
+}
+
+/// Residual norms of one iterate: relative force and moment residuals.
+struct ResidualNorms {
+    force: f64,
+    moment: f64,
+    /// The round-off floor, relative like the two norms.
+    floor: f64,
+}
+
+impl ResidualNorms {
+    fn converged(&self, tol: f64) -> bool {
+        let tol = tol.max(self.floor);
+        self.force <= tol && self.moment <= tol
+    }
+}
+
+fn residual_norms(model: &ShellModel, internal: &[f64], external: &[f64], bubble: f64) -> (ResidualNorms, Vec<f64>) {
+    let length = model.length_scale();
+    let (mut rf, mut rm, mut reference) = (0.0f64, 0.0f64, 0.0f64);
+    let mut r_free = vec![0.0; model.free_dofs()];
+    for d in 0..internal.len() {
+        let scale = if model.is_rotation(d) { 1.0 / length } else { 1.0 };
+        let r = internal[d] - external[d];
+        reference += (external[d] * scale).powi(2);
+        match model.free_index(d) {
+            Some(f) => {
+                r_free[f] = r;
+                if model.is_rotation(d) {
+                    rm += (r * scale).powi(2);
+                } else {
+                    rf += r * r;
+                }
+            }
+            None => reference = reference.max((r * scale).powi(2)),
+        }
+    }
+    // Positions carry round-off of ε·|x|, which the membrane stiffness turns into residual
+    // forces of order ε·E·t·L however small the load: below this floor a residual means nothing.
+    let floor = 1e3 * f64::EPSILON * model.material.youngs_modulus * model.thickness * length;
+    let reference = reference.sqrt().max(1e-300);
+    let moment = rm.sqrt().max(bubble / length);
+    (ResidualNorms { force: rf.sqrt() / reference, moment: moment / reference, floor: floor / reference }, r_free)
+}
+
+/// One Newton increment from λ_old to λ_new; returns the number of linear solves.
+fn increment(
+    model: &mut ShellModel,
+    loads: &LoadCase,
+    lambda_old: f64,
+    lambda_new: f64,
+    opts: &NewtonOptions,
+    stats: &mut RunStats,
+    history: &mut Vec<f64>,
+) -> Result<usize, IncrementFailure> {
+    for &(dof, value) in &loads.prescribed {
+        model.q[dof] += (lambda_new - lambda_old) * value;
+    }
+    let length = model.length_scale();
+    let mut increment_small = false;
+    for it in 0..=opts.max_iterations {
+        let t0 = Instant::now();
+        let asm = model.assemble();
+        stats.element_evaluations += model.element_count();
+        let external = loads.external(model, lambda_new);
+        let (norms, r) = residual_norms(model, &asm.internal, &external, asm.bubble_residual);
+        stats.assembly_time_s += t0.elapsed().as_secs_f64();
+        let rel = norms.force.max(norms.moment);
+        if !rel.is_finite() {
+            return Err(IncrementFailure::NoConvergence(rel));
+        }
+        if it > 0 {
+            history.push(rel);
+        }
+        if it > 0 && increment_small && norms.converged(opts.tol_residual) {
+            if opts.director_update == DirectorUpdate::Increment {
+                model.update_directors();
+            }
+            return Ok(it);
+        }
+        if it == opts.max_iterations {
+            return Err(IncrementFailure::NoConvergence(rel));
+        }
+        let t1 = Instant::now();
+        let factor = model.factor(&asm).map_err(|e| IncrementFailure::Singular(e.to_string()))?;
+        let mut dq: Vec<f64> = r.iter().map(|v| -v).collect();
+        factor.solve_in_place(&mut dq);
+        stats.solve_time_s += t1.elapsed().as_secs_f64();
+        stats.newton_iterations += 1;
+        if dq.iter().any(|v| !v.is_finite()) {
+            return Err(IncrementFailure::Singular("non-finite Newton correction".into()));
+        }
+        let dq_full = model.expand(&dq);
+        let (mut du, mut dth) = (0.0f64, 0.0f64);
+        for (d, v) in dq_full.iter().enumerate() {
+            if model.is_rotation(d) {
+                dth = dth.max(v.abs());
+            } else {
+                du = du.max(v.abs());
+            }
+        }
+        increment_small = du <= opts.tol_displacement * length && dth <= opts.tol_rotation;
+        model.apply_correction(&dq_full, &asm);
+        let rot = model.max_rotation_increment();
+        if rot > opts.max_rotation_increment {
+            return Err(IncrementFailure::RotationGuard(rot));
+        }
+        if opts.director_update == DirectorUpdate::Iteration {
+            model.update_directors();
+        }
+    }
+    unreachable!("the loop returns at it == max_iterations")
 }

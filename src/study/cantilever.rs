@@ -3,8 +3,11 @@
 //! A strip `length × width × thickness`, clamped at x = 0, loaded on its free edge x = length
 //! by a total transverse shear force (+z) or a total moment about +y (rolls the strip up).
 
-use crate::mesh::Diagonal;
-use crate::solver::{NewtonOptions, SolveError, StepReport};
+use crate::mesh::{Diagonal, Mesh};
+use crate::shell::loads::{clamp_dofs, LoadCase};
+use crate::shell::{Material, ShellModel};
+use crate::solver::{solve_static, NewtonOptions, SolveError, StepReport};
+use nalgebra::Vector3;
 
 /// Which end load the cantilever carries.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -12,8 +15,8 @@ use crate::solver::{NewtonOptions, SolveError, StepReport};
 pub enum EndLoad {
     /// Total force `magnitude` (N) in +z, distributed uniformly along the free edge.
     Shear,
-    /// Total moment `magnitude` (N·mm) about −y... see `run` for the sign: it rolls the strip
-    /// towards +z, distributed uniformly along the free edge as a consistent edge couple.
+    /// Total moment `magnitude` (N·mm) about −y, which rolls the strip up towards +z,
+    /// distributed uniformly along the free edge as a consistent edge couple.
     Moment,
 }
 
@@ -53,10 +56,45 @@ pub struct CantileverRun {
     pub stats: crate::solver::static_::RunStats,
 }
 
-pub fn run(
-    spec: &CantileverSpec,
-    progress: &mut dyn FnMut(&StepReport),
-) -> Result<CantileverRun, SolveError> {
-    let _ = (spec, progress);
-    Err(SolveError::Setup("cantilever solver not wired yet".into()))
+/// Builds the clamped strip and its end load (load factor 1).
+pub fn build(spec: &CantileverSpec) -> Result<(ShellModel, LoadCase, Vec<usize>), SolveError> {
+    let setup = |e: &dyn std::fmt::Display| SolveError::Setup(e.to_string());
+    let mesh = Mesh::rectangle(0.0, 0.0, spec.length, spec.width, spec.nx, spec.ny, spec.diagonal);
+    let mut model = ShellModel::new(mesh, Material::new(spec.youngs_modulus, spec.poisson_ratio), spec.thickness, &[]).map_err(|e| setup(&e))?;
+    let clamped = clamp_dofs(&model, model.mesh.node_set("left").map_err(|e| setup(&e))?);
+    model.set_fixed(&clamped).map_err(|e| setup(&e))?;
+    let edges = model.mesh.edge_set("right").map_err(|e| setup(&e))?.to_vec();
+    let tip = model.mesh.node_set("right").map_err(|e| setup(&e))?.to_vec();
+    let mut loads = LoadCase::default();
+    let per_length = spec.magnitude / spec.width;
+    match spec.load {
+        EndLoad::Shear => loads.add_edge_force(&model, &edges, Vector3::new(0.0, 0.0, per_length)),
+        // a couple about −y rolls the strip up towards +z (Eqs. 46–47 with u_z ≥ 0)
+        EndLoad::Moment => loads.add_edge_moment(&model, &edges, Vector3::new(0.0, -per_length, 0.0)),
+    }
+    .map_err(|e| setup(&e))?;
+    Ok((model, loads, tip))
+}
+
+/// Runs the cantilever from load factor 0 to 1, reporting each converged step.
+pub fn run(spec: &CantileverSpec, progress: &mut dyn FnMut(&StepReport)) -> Result<CantileverRun, SolveError> {
+    let (mut model, loads, tip_nodes) = build(spec)?;
+    let mut load_factors = Vec::new();
+    let mut tip = Vec::new();
+    let solved = solve_static(&mut model, &loads, spec.steps, &spec.newton, &mut |report, m| {
+        load_factors.push(report.load_factor);
+        let u = m.mean_displacement(&tip_nodes);
+        tip.push([u.x, u.y, u.z]);
+        progress(report);
+    })?;
+    Ok(CantileverRun {
+        load_factors,
+        tip,
+        newton_iterations: solved.reports.iter().map(|r| r.iterations).collect(),
+        residual_history: solved.residual_history,
+        elements: model.element_count(),
+        nodes: model.node_count(),
+        dofs: model.free_dofs(),
+        stats: solved.stats,
+    })
 }

@@ -1,0 +1,412 @@
+//! The command-line front end: `magswim run`, `magswim validate`, and the default headless run.
+//!
+//! Exit codes: 0 success; 1 a run, a write or a validation case failed; 2 a bad preset,
+//! a bad `--set` override or bad command-line usage.
+
+use crate::output::cantilever::{summary, write_run, CantileverSummary};
+use crate::preset::{apply_overrides, parse_table, read_table, Preset, PresetError};
+use crate::solver::StepReport;
+use crate::study::cantilever;
+use crate::study::validate::{self, CaseResult, END_MOMENT_PRESET};
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+/// Magnetically driven foldable shell swimmers at Stokes flow (units mm, N, s).
+///
+/// Without a command, runs the default preset (cantilever-end-moment) headless.
+#[derive(Debug, Parser)]
+#[command(name = "magswim", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a preset headless and write preset.toml, summary.json, trace.csv and tip.png.
+    Run(RunArgs),
+    /// Run the validation suite against published references; exit code 1 if a case fails.
+    Validate(ValidateArgs),
+}
+
+/// Arguments of `magswim run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The preset file (TOML), e.g. presets/cantilever-end-moment.toml.
+    pub preset: PathBuf,
+    /// Override a preset field by its dotted path, e.g. --set steps=10 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Output directory [default: output/<preset name>/<UTC timestamp>/].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `magswim validate`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Only the cases that run in a few seconds.
+    #[arg(long)]
+    pub quick: bool,
+    /// Print the results as a JSON list.
+    #[arg(long, conflicts_with = "markdown")]
+    pub json: bool,
+    /// Print the results as a Markdown table.
+    #[arg(long)]
+    pub markdown: bool,
+}
+
+/// Parses the command line, runs it and reports errors; the process exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match execute(cli) {
+        Ok(code) => code,
+        Err(err) => {
+            report_error(&err);
+            exit_code(&err)
+        }
+    }
+}
+
+/// Runs one parsed command line.
+pub fn execute(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Some(Command::Run(args)) => command_run(&args).map(|()| ExitCode::SUCCESS),
+        Some(Command::Validate(args)) => command_validate(&args),
+        None => command_default().map(|()| ExitCode::SUCCESS),
+    }
+}
+
+/// Prints `error: ...` and the cause chain on stderr.
+pub fn report_error(err: &anyhow::Error) {
+    eprintln!("error: {err}");
+    for cause in err.chain().skip(1) {
+        eprintln!("  caused by: {cause}");
+    }
+}
+
+/// 2 for preset and override errors (the input is wrong), 1 otherwise.
+pub fn exit_code(err: &anyhow::Error) -> ExitCode {
+    if err.chain().any(|c| c.is::<PresetError>()) {
+        ExitCode::from(2)
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+fn command_run(args: &RunArgs) -> Result<()> {
+    let mut table = read_table(&args.preset)?;
+    apply_overrides(&mut table, &args.set)?;
+    let preset = Preset::from_table(table).map_err(|e| PresetError::InFile {
+        path: args.preset.clone(),
+        source: Box::new(e),
+    })?;
+    run_preset(&preset, args.out.as_deref())
+}
+
+fn command_default() -> Result<()> {
+    eprintln!("no command given: running the default preset headless (see `magswim --help`)");
+    let preset = parse_table(END_MOMENT_PRESET).and_then(Preset::from_table);
+    let preset = preset.context("the embedded default preset is invalid")?;
+    run_preset(&preset, None)
+}
+
+/// Solves `preset` with a progress line, writes the output files and prints a summary.
+fn run_preset(preset: &Preset, out: Option<&Path>) -> Result<()> {
+    let dir = match out {
+        Some(dir) => dir.to_path_buf(),
+        None => default_output_dir(&preset.name, SystemTime::now()),
+    };
+    let spec = preset.to_cantilever_spec();
+    eprintln!(
+        "{}: {} ({} steps)",
+        preset.name, preset.description, spec.steps
+    );
+    let mut progress = Progress::new(std::io::stderr().is_terminal());
+    let start = Instant::now();
+    let result = cantilever::run(&spec, &mut |r| progress.report(r));
+    progress.finish();
+    let run = result.with_context(|| format!("solving preset '{}'", preset.name))?;
+    let summary = summary(preset, &run, start.elapsed().as_secs_f64());
+    let files = write_run(&dir, preset, &run, &summary).context("writing the results")?;
+    print_summary(&summary);
+    println!("output: {}", files.dir.display());
+    Ok(())
+}
+
+fn print_summary(s: &CantileverSummary) {
+    println!(
+        "{}: {} steps, {} elements, {} nodes, {} dofs",
+        s.preset, s.steps, s.elements, s.nodes, s.dofs
+    );
+    println!(
+        "  Newton iterations: {} ({:.2} per step), wall time {:.3} s",
+        s.newton_iterations, s.mean_newton_iterations_per_step, s.wall_time_s
+    );
+    let [ux, uy, uz] = s.final_tip;
+    println!(
+        "  tip at load factor {:.4}: ux = {ux:.6} mm, uy = {uy:.6} mm, uz = {uz:.6} mm",
+        s.final_load_factor
+    );
+    match s.max_error {
+        Some(e) => println!("  reference error {e:.3e}: {}", s.max_error_definition),
+        None => println!("  reference error: {}", s.max_error_definition),
+    }
+}
+
+/// The progress line on stderr: rewritten in place on a terminal, otherwise one line per
+/// tenth of the steps.
+struct Progress {
+    tty: bool,
+    last_decile: usize,
+    drawn: bool,
+}
+
+impl Progress {
+    fn new(tty: bool) -> Progress {
+        Progress {
+            tty,
+            last_decile: 0,
+            drawn: false,
+        }
+    }
+
+    fn report(&mut self, r: &StepReport) {
+        let line = format!(
+            "step {}/{}  load factor {:.4}  {} Newton iterations  residual {:.2e}",
+            r.step, r.steps, r.load_factor, r.iterations, r.residual
+        );
+        let mut err = std::io::stderr().lock();
+        if self.tty {
+            let _ = write!(err, "\r{line}\x1b[K");
+            let _ = err.flush();
+            self.drawn = true;
+            return;
+        }
+        let decile = r.step * 10 / r.steps.max(1);
+        if decile > self.last_decile || r.step == r.steps {
+            self.last_decile = decile;
+            let _ = writeln!(err, "{line}");
+        }
+    }
+
+    fn finish(&mut self) {
+        if self.tty && self.drawn {
+            eprintln!();
+        }
+    }
+}
+
+/// `output/<name>/<UTC timestamp>/`, with `-2`, `-3`, ... appended if it already exists.
+pub fn default_output_dir(name: &str, now: SystemTime) -> PathBuf {
+    let base = Path::new("output").join(name);
+    let stamp = utc_timestamp(now);
+    let mut dir = base.join(&stamp);
+    let mut n = 2;
+    while dir.exists() {
+        dir = base.join(format!("{stamp}-{n}"));
+        n += 1;
+    }
+    dir
+}
+
+/// `YYYYMMDDTHHMMSSZ` (UTC) of `time`; times before 1970 count back from the epoch.
+pub fn utc_timestamp(time: SystemTime) -> String {
+    let secs = match time.duration_since(UNIX_EPOCH) {
+        Ok(d) => d.as_secs() as i64,
+        Err(e) => -(e.duration().as_secs_f64().ceil() as i64),
+    };
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let (y, m, d) = civil_from_days(days);
+    let (hh, mm, ss) = (rem / 3600, rem % 3600 / 60, rem % 60);
+    format!("{y:04}{m:02}{d:02}T{hh:02}{mm:02}{ss:02}Z")
+}
+
+/// Proleptic Gregorian (year, month, day) of `days` since 1970-01-01, by counting 400-year
+/// eras of 146097 days with years starting on 1 March (so the leap day ends the year).
+fn civil_from_days(days: i64) -> (i64, u32, u32) {
+    let z = days + 719_468; // days since 0000-03-01
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097); // day of era, 0..=146096
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365; // year of era, 0..=399
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100); // day of the March-based year
+    let mp = (5 * doy + 2) / 153; // month from March, 0..=11
+    let day = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    (year, month, day)
+}
+
+fn command_validate(args: &ValidateArgs) -> Result<ExitCode> {
+    let results = validate::run(args.quick);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&results)?);
+    } else if args.markdown {
+        print!("{}", markdown_table(&results));
+    } else {
+        print!("{}", text_table(&results));
+    }
+    let failed = results.iter().filter(|r| !r.pass).count();
+    if failed > 0 {
+        eprintln!("validation: {failed} of {} cases failed", results.len());
+        return Ok(ExitCode::FAILURE);
+    }
+    eprintln!("validation: all {} cases passed", results.len());
+    Ok(ExitCode::SUCCESS)
+}
+
+const COLUMNS: [&str; 8] = [
+    "case",
+    "quantity",
+    "value",
+    "reference",
+    "rel. error",
+    "tolerance",
+    "pass",
+    "time (s)",
+];
+
+fn cells(r: &CaseResult) -> [String; 8] {
+    let pass = match (&r.error, r.pass) {
+        (Some(e), _) => format!("FAIL ({e})"),
+        (None, true) => "ok".into(),
+        (None, false) => "FAIL".into(),
+    };
+    [
+        r.case.clone(),
+        r.quantity.clone(),
+        fmt_value(r.value),
+        fmt_value(r.reference),
+        format!("{:.2e}", r.rel_error),
+        format!("{:.1e}", r.tolerance),
+        pass,
+        format!("{:.2}", r.wall_time_s),
+    ]
+}
+
+/// Six significant digits, in scientific notation when small or large.
+fn fmt_value(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() < 1e-3 || v.abs() >= 1e6 {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.6}")
+    }
+}
+
+/// A Markdown table of the results (for the README's Validation section).
+pub fn markdown_table(results: &[CaseResult]) -> String {
+    let mut out = format!("| {} |\n", COLUMNS.join(" | "));
+    out.push_str(&format!("|{}\n", "---|".repeat(COLUMNS.len())));
+    for r in results {
+        let escaped = cells(r).map(|c| c.replace('|', "\\|"));
+        out.push_str(&format!("| {} |\n", escaped.join(" | ")));
+    }
+    out
+}
+
+/// A plain-text table with aligned columns.
+pub fn text_table(results: &[CaseResult]) -> String {
+    let rows: Vec<[String; 8]> = results.iter().map(cells).collect();
+    let header = COLUMNS.map(String::from);
+    let widths: Vec<usize> = (0..COLUMNS.len())
+        .map(|c| {
+            rows.iter()
+                .chain([&header])
+                .map(|r| r[c].chars().count())
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let line = |r: &[String; 8]| {
+        let padded: Vec<String> = r
+            .iter()
+            .zip(&widths)
+            .map(|(s, w)| format!("{s:<w$}"))
+            .collect();
+        format!("{}\n", padded.join("  ").trim_end())
+    };
+    std::iter::once(&header).chain(&rows).map(line).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    fn at(secs: i64) -> SystemTime {
+        if secs >= 0 {
+            UNIX_EPOCH + Duration::from_secs(secs as u64)
+        } else {
+            UNIX_EPOCH - Duration::from_secs((-secs) as u64)
+        }
+    }
+
+    #[test]
+    fn timestamps_are_utc_calendar_dates() {
+        assert_eq!(utc_timestamp(at(0)), "19700101T000000Z");
+        assert_eq!(utc_timestamp(at(1_797_089_400)), "20261212T153000Z");
+        assert_eq!(utc_timestamp(at(951_868_799)), "20000229T235959Z");
+        assert_eq!(utc_timestamp(at(4_107_542_400)), "21000301T000000Z");
+        assert_eq!(utc_timestamp(at(-1)), "19691231T235959Z");
+    }
+
+    #[test]
+    fn default_output_dir_is_under_output_and_named_after_the_preset() {
+        let dir = default_output_dir("cantilever-end-moment", at(1_797_089_400));
+        assert!(
+            dir.starts_with("output/cantilever-end-moment/20261212T153000Z"),
+            "{dir:?}"
+        );
+    }
+
+    #[test]
+    fn tables_have_one_line_per_case() {
+        let r = CaseResult {
+            case: "end moment".into(),
+            quantity: "max |u|".into(),
+            value: 1e-4,
+            reference: 0.0,
+            rel_error: 1e-4,
+            tolerance: 5e-4,
+            pass: true,
+            wall_time_s: 1.5,
+            error: None,
+        };
+        let md = markdown_table(&[r.clone(), r.clone()]);
+        assert!(md.contains("| max \\|u\\| |"), "pipes escaped: {md}");
+        assert_eq!(md.lines().count(), 4);
+        assert!(md.starts_with("| case | quantity |"), "{md}");
+        assert!(md.contains("| ok | 1.50 |"), "{md}");
+        let text = text_table(&[r]);
+        assert_eq!(text.lines().count(), 2);
+    }
+
+    #[test]
+    fn preset_errors_exit_with_2_others_with_1() {
+        let preset = anyhow::Error::new(PresetError::Schema("x".into())).context("reading");
+        assert_eq!(exit_code(&preset), ExitCode::from(2));
+        assert_eq!(exit_code(&anyhow::anyhow!("solver")), ExitCode::FAILURE);
+    }
+
+    #[test]
+    fn the_command_line_parses() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+        let cli = Cli::try_parse_from([
+            "magswim", "run", "p.toml", "--set", "steps=4", "--set", "a=b",
+        ])
+        .unwrap();
+        match cli.command {
+            Some(Command::Run(args)) => assert_eq!(args.set, ["steps=4", "a=b"]),
+            other => panic!("parsed {other:?}"),
+        }
+        assert!(Cli::try_parse_from(["magswim", "validate", "--json", "--markdown"]).is_err());
+    }
+}

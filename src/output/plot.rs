@@ -1,0 +1,269 @@
+//! PNG plots: several series (lines or markers) over one pair of axes, with a legend.
+//!
+//! Text is drawn with the DejaVu Sans font embedded in the binary (registered once as
+//! "sans-serif"), so plots render on a machine without any font packages.
+
+use super::atomic::write_atomic_with;
+use super::OutputError;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::ops::Range;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Style {
+    /// A polyline through the points (reference curves).
+    Line,
+    /// One circle per point (computed values).
+    Markers,
+}
+
+/// One labelled data series.
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub label: String,
+    /// `(x, y)` in the axes' units; non-finite points are skipped.
+    pub points: Vec<(f64, f64)>,
+    pub style: Style,
+    /// Index into the plot palette, so a computed series can share its reference's colour.
+    pub color: usize,
+}
+
+impl Series {
+    /// A line series in palette colour `color`.
+    pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Series {
+        Series {
+            label: label.into(),
+            points,
+            style: Style::Line,
+            color,
+        }
+    }
+
+    /// A marker series in palette colour `color`.
+    pub fn markers(label: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Series {
+        Series {
+            label: label.into(),
+            points,
+            style: Style::Markers,
+            color,
+        }
+    }
+}
+
+/// Where the legend box sits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LegendCorner {
+    UpperLeft,
+    UpperRight,
+    LowerLeft,
+    LowerRight,
+}
+
+/// A 2-D plot: title, axis labels (with units), series and legend placement.
+#[derive(Clone, Debug)]
+pub struct Plot {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    pub legend: LegendCorner,
+    /// Image size in pixels. Default 900 × 600.
+    pub size: (u32, u32),
+}
+
+impl Plot {
+    /// An empty plot with the legend in the upper left and a 900 × 600 image.
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Plot {
+        Plot {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            legend: LegendCorner::UpperLeft,
+            size: (900, 600),
+        }
+    }
+}
+
+/// Colour-blind-safe categorical colours (Okabe–Ito); indices wrap around.
+const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+];
+
+fn palette(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Registers the embedded font once; later calls return the first result.
+fn ensure_font() -> Result<(), String> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+            .map_err(|_| "the embedded DejaVu Sans font was rejected".to_string())
+    })
+    .clone()
+}
+
+/// Renders `plot` as a PNG at `path` (temporary file, then rename; directories created).
+pub fn write_png(plot: &Plot, path: &Path) -> Result<(), OutputError> {
+    ensure_font().map_err(|message| OutputError::Plot {
+        path: path.to_path_buf(),
+        message,
+    })?;
+    write_atomic_with(path, |tmp| render(plot, tmp).map_err(std::io::Error::other))
+}
+
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+fn render(plot: &Plot, file: &Path) -> Result<(), String> {
+    let root = BitMapBackend::new(file, plot.size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (xs, ys) = data_bounds(plot);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&plot.title, ("sans-serif", 24))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xs, ys)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(&plot.x_label)
+        .y_desc(&plot.y_label)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for series in &plot.series {
+        draw_series(&mut chart, series)?;
+    }
+    draw_legend(&mut chart, plot.legend)?;
+    root.present().map_err(|e| e.to_string())
+}
+
+fn draw_series<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, series: &Series) -> Result<(), String> {
+    let color = palette(series.color);
+    let points = series
+        .points
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite());
+    let annotation = match series.style {
+        Style::Line => chart.draw_series(LineSeries::new(points, color.stroke_width(2))),
+        Style::Markers => {
+            chart.draw_series(points.map(|p| Circle::new(p, 4, color.stroke_width(2))))
+        }
+    }
+    .map_err(|e| e.to_string())?;
+    let style = series.style;
+    annotation
+        .label(series.label.as_str())
+        .legend(move |(x, y)| match style {
+            Style::Line => {
+                PathElement::new([(x, y), (x + 24, y)], color.stroke_width(2)).into_dyn()
+            }
+            Style::Markers => Circle::new((x + 12, y), 4, color.stroke_width(2)).into_dyn(),
+        });
+    Ok(())
+}
+
+fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, corner: LegendCorner) -> Result<(), String> {
+    let position = match corner {
+        LegendCorner::UpperLeft => SeriesLabelPosition::UpperLeft,
+        LegendCorner::UpperRight => SeriesLabelPosition::UpperRight,
+        LegendCorner::LowerLeft => SeriesLabelPosition::LowerLeft,
+        LegendCorner::LowerRight => SeriesLabelPosition::LowerRight,
+    };
+    chart
+        .configure_series_labels()
+        .position(position)
+        .margin(12)
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
+/// Axis ranges covering every finite point, padded by 5% (a flat range gets ±1 or ±10%).
+fn data_bounds(plot: &Plot) -> (Range<f64>, Range<f64>) {
+    let points = plot.series.iter().flat_map(|s| s.points.iter());
+    let finite: Vec<(f64, f64)> = points
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    let xs = padded(finite.iter().map(|p| p.0));
+    let ys = padded(finite.iter().map(|p| p.1));
+    (xs, ys)
+}
+
+fn padded(values: impl Iterator<Item = f64>) -> Range<f64> {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if lo > hi {
+        return 0.0..1.0;
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else {
+        (0.1 * lo.abs()).max(1.0)
+    };
+    (lo - pad)..(hi + pad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounds_pad_and_handle_flat_and_empty_data() {
+        assert_eq!(padded([0.0, 10.0].into_iter()), -0.5..10.5);
+        assert_eq!(padded([2.0].into_iter()), 1.0..3.0);
+        assert_eq!(padded(std::iter::empty()), 0.0..1.0);
+    }
+
+    #[test]
+    fn writes_a_png_with_lines_markers_and_legend() {
+        let dir = std::env::temp_dir().join(format!("magswim-plot-{}", std::process::id()));
+        let path = dir.join("sine.png");
+        let mut plot = Plot::new("sin and samples", "x (rad)", "y (-)");
+        let line: Vec<_> = (0..=100)
+            .map(|i| i as f64 * 0.0628)
+            .map(|x| (x, x.sin()))
+            .collect();
+        let dots: Vec<_> = (0..=10)
+            .map(|i| i as f64 * 0.628)
+            .map(|x| (x, x.sin()))
+            .collect();
+        plot.series.push(Series::line("sin x", line, 0));
+        plot.series.push(Series::markers("samples", dots, 1));
+        plot.legend = LegendCorner::LowerLeft;
+        write_png(&plot, &path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "no temp file left"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}

@@ -1,0 +1,734 @@
+//! TOML presets: runnable problem descriptions, validated field by field.
+//!
+//! A preset is read into a [`toml::Table`], command-line overrides (`--set KEY=VALUE`) are
+//! applied to that table by dotted path ([`apply_overrides`]), and only then is it
+//! deserialized (unknown keys rejected) and validated ([`Preset::from_table`]). Every error
+//! names the dotted field, the allowed range and quotes the bad value, for example
+//! `'geometry.thickness' must be > 0 mm, got -0.1`.
+//!
+//! Units: mm, N, s (moduli in N/mm², moments in N·mm). [`FIELDS`] lists every key with its
+//! unit and allowed values; the README's preset reference is written from it.
+
+use crate::mesh::Diagonal;
+use crate::solver::NewtonOptions;
+use crate::study::cantilever::{CantileverSpec, EndLoad};
+use serde::{Deserialize, Serialize};
+use std::fmt::Display;
+use std::path::{Path, PathBuf};
+
+/// Largest number of requested load steps.
+pub const MAX_STEPS: usize = 100_000;
+/// Largest number of mesh divisions in either direction.
+pub const MAX_DIVISIONS: usize = 2000;
+/// Largest number of Newton iterations per increment.
+pub const MAX_NEWTON_ITERATIONS: usize = 1000;
+/// Largest accepted `newton.max_rotation_increment` (rad).
+pub const MAX_ROTATION_INCREMENT: f64 = 1.5;
+
+/// One preset key: its dotted path, unit and allowed values (used in messages and docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FieldDoc {
+    /// Dotted TOML path, e.g. `geometry.thickness`.
+    pub key: &'static str,
+    /// Unit, empty when dimensionless or not a number.
+    pub unit: &'static str,
+    /// Allowed values, in words.
+    pub allowed: &'static str,
+}
+
+const fn field(key: &'static str, unit: &'static str, allowed: &'static str) -> FieldDoc {
+    FieldDoc { key, unit, allowed }
+}
+
+/// Every key a preset may hold (and `--set` may override), in file order. The `newton.*`
+/// keys are optional; their defaults are those of [`NewtonOptions::default`].
+pub const FIELDS: &[FieldDoc] = &[
+    field("name", "", "a non-empty string of [A-Za-z0-9_-]"),
+    field("description", "", "any string; default empty"),
+    field("scene", "", "\"cantilever\""),
+    field("steps", "", "an integer in 1..=100000"),
+    field("geometry.length", "mm", "> 0"),
+    field("geometry.width", "mm", "> 0"),
+    field("geometry.thickness", "mm", "> 0 and < min(length, width)"),
+    field("mesh.nx", "", "an integer in 1..=2000"),
+    field("mesh.ny", "", "an integer in 1..=2000"),
+    field(
+        "mesh.diagonal",
+        "",
+        "\"right\", \"left\" or \"alternate\"; default \"alternate\"",
+    ),
+    field("material.youngs_modulus", "N/mm²", "> 0"),
+    field("material.poisson_ratio", "", "in [0, 0.5)"),
+    field("load.kind", "", "\"shear\" or \"moment\""),
+    field(
+        "load.magnitude",
+        "N (shear) or N·mm (moment)",
+        "a finite number",
+    ),
+    field("newton.max_iterations", "", "an integer in 1..=1000"),
+    field("newton.tol_residual", "", "> 0 and finite"),
+    field("newton.tol_displacement", "", "> 0 and finite"),
+    field("newton.tol_rotation", "rad", "> 0 and finite"),
+    field("newton.max_rotation_increment", "rad", "in (0, 1.5]"),
+    field(
+        "newton.director_update",
+        "",
+        "\"iteration\" or \"increment\"",
+    ),
+    field("newton.min_step_fraction", "", "in (0, 1]"),
+];
+
+/// The documentation entry of a dotted key, if the key exists.
+pub fn field_doc(key: &str) -> Option<&'static FieldDoc> {
+    FIELDS.iter().find(|f| f.key == key)
+}
+
+/// What can go wrong reading, overriding or validating a preset.
+#[derive(Debug, thiserror::Error)]
+pub enum PresetError {
+    /// The preset file could not be read.
+    #[error("cannot read preset '{path}'")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// An error in the preset file `path`.
+    #[error("in preset '{path}'")]
+    InFile {
+        path: PathBuf,
+        #[source]
+        source: Box<PresetError>,
+    },
+    /// The text is not valid TOML (the message carries line and column).
+    #[error("not valid TOML: {0}")]
+    Syntax(String),
+    /// The TOML does not match the schema (unknown key, missing key, wrong type).
+    #[error("{0}")]
+    Schema(String),
+    /// A value is outside its allowed range.
+    #[error("'{key}' must be {allowed}, got {got}")]
+    Invalid {
+        key: String,
+        allowed: String,
+        got: String,
+    },
+    /// A `--set` argument is not `KEY=VALUE`.
+    #[error("override '{arg}' is not of the form KEY=VALUE")]
+    OverrideSyntax { arg: String },
+    /// A `--set` key is not a preset field.
+    #[error("unknown key '{key}' in override '{arg}' (known keys: {known})")]
+    UnknownKey {
+        key: String,
+        arg: String,
+        known: String,
+    },
+    /// A `--set` key runs through a value that is not a table.
+    #[error("cannot set '{key}': '{parent}' is not a table in the preset")]
+    NotATable { key: String, parent: String },
+    /// The preset could not be written as TOML.
+    #[error("cannot write the preset as TOML: {0}")]
+    Serialize(String),
+}
+
+/// Which problem a preset describes. Later issues add more scenes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scene {
+    /// A clamped strip with an end load ([`crate::study::cantilever`]).
+    Cantilever,
+}
+
+/// Strip dimensions (mm). The strip spans x ∈ [0, length], y ∈ [0, width] and is clamped at x = 0.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Geometry {
+    /// Length along x (mm), > 0.
+    pub length: f64,
+    /// Width along y (mm), > 0.
+    pub width: f64,
+    /// Shell thickness (mm), > 0 and < min(length, width).
+    pub thickness: f64,
+}
+
+/// Structured triangle mesh of the strip: 2·nx·ny triangles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    /// Divisions along the length, 1..=2000.
+    pub nx: usize,
+    /// Divisions across the width, 1..=2000.
+    pub ny: usize,
+    /// How each quad cell is split. Default `alternate`.
+    #[serde(default = "default_diagonal")]
+    pub diagonal: Diagonal,
+}
+
+fn default_diagonal() -> Diagonal {
+    Diagonal::Alternate
+}
+
+/// St Venant–Kirchhoff material.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Young's modulus E (N/mm²), > 0.
+    pub youngs_modulus: f64,
+    /// Poisson's ratio ν, in [0, 0.5).
+    pub poisson_ratio: f64,
+}
+
+/// The end load at load factor 1.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Load {
+    /// `shear` (total tip force in +z) or `moment` (total end moment).
+    pub kind: EndLoad,
+    /// Total force (N) for `shear`, total moment (N·mm) for `moment`; finite.
+    pub magnitude: f64,
+}
+
+/// A validated preset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preset {
+    /// Identifier and output directory name: non-empty, characters [A-Za-z0-9_-].
+    pub name: String,
+    /// Free text. Default empty.
+    #[serde(default)]
+    pub description: String,
+    /// The problem type; only `cantilever` for now.
+    pub scene: Scene,
+    /// Number of equal load steps to load factor 1, 1..=100000.
+    pub steps: usize,
+    pub geometry: Geometry,
+    pub mesh: MeshSpec,
+    pub material: Material,
+    pub load: Load,
+    /// Newton–Raphson and step-control options; every field optional (defaults of
+    /// [`NewtonOptions`]).
+    #[serde(default)]
+    pub newton: NewtonOptions,
+}
+
+impl Preset {
+    /// Parses, deserializes and validates preset text.
+    pub fn from_toml_str(text: &str) -> Result<Preset, PresetError> {
+        Preset::from_table(parse_table(text)?)
+    }
+
+    /// Reads, parses and validates the preset file `path`; errors name the file.
+    pub fn load(path: &Path) -> Result<Preset, PresetError> {
+        Preset::load_with_overrides(path, &[] as &[&str])
+    }
+
+    /// Reads `path`, applies `--set` style `overrides` (see [`apply_overrides`]) and validates.
+    pub fn load_with_overrides<S: AsRef<str>>(
+        path: &Path,
+        overrides: &[S],
+    ) -> Result<Preset, PresetError> {
+        let mut table = read_table(path)?;
+        apply_overrides(&mut table, overrides)?;
+        Preset::from_table(table).map_err(|e| in_file(path, e))
+    }
+
+    /// Deserializes (unknown keys rejected) and validates a preset table.
+    pub fn from_table(table: toml::Table) -> Result<Preset, PresetError> {
+        let preset: Preset = table.try_into().map_err(schema_error)?;
+        preset.validate()?;
+        Ok(preset)
+    }
+
+    /// The fully resolved preset (defaults included) as TOML text.
+    pub fn to_toml_string(&self) -> Result<String, PresetError> {
+        toml::to_string(self).map_err(|e| PresetError::Serialize(e.to_string()))
+    }
+
+    /// The cantilever problem this preset describes.
+    pub fn to_cantilever_spec(&self) -> CantileverSpec {
+        CantileverSpec {
+            length: self.geometry.length,
+            width: self.geometry.width,
+            thickness: self.geometry.thickness,
+            nx: self.mesh.nx,
+            ny: self.mesh.ny,
+            diagonal: self.mesh.diagonal,
+            youngs_modulus: self.material.youngs_modulus,
+            poisson_ratio: self.material.poisson_ratio,
+            load: self.load.kind,
+            magnitude: self.load.magnitude,
+            steps: self.steps,
+            newton: self.newton.clone(),
+        }
+    }
+
+    /// Checks every value against its allowed range; the first violation is returned.
+    pub fn validate(&self) -> Result<(), PresetError> {
+        validate_name(&self.name)?;
+        in_range_usize("steps", self.steps, 1, MAX_STEPS)?;
+        validate_geometry(&self.geometry)?;
+        in_range_usize("mesh.nx", self.mesh.nx, 1, MAX_DIVISIONS)?;
+        in_range_usize("mesh.ny", self.mesh.ny, 1, MAX_DIVISIONS)?;
+        positive(
+            "material.youngs_modulus",
+            "N/mm²",
+            self.material.youngs_modulus,
+        )?;
+        let nu = self.material.poisson_ratio;
+        check(
+            (0.0..0.5).contains(&nu),
+            "material.poisson_ratio",
+            "in [0, 0.5)",
+            fmt_f64(nu),
+        )?;
+        finite("load.magnitude", self.load.magnitude)?;
+        validate_newton(&self.newton)
+    }
+}
+
+/// Reads the preset file `path` into a TOML table (no schema check yet).
+pub fn read_table(path: &Path) -> Result<toml::Table, PresetError> {
+    let text = std::fs::read_to_string(path).map_err(|source| PresetError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_table(&text).map_err(|e| in_file(path, e))
+}
+
+/// Parses TOML text into a table (no schema check yet).
+pub fn parse_table(text: &str) -> Result<toml::Table, PresetError> {
+    toml::from_str(text).map_err(|e| PresetError::Syntax(e.to_string().trim_end().to_string()))
+}
+
+/// Applies `KEY=VALUE` overrides to a preset table, in order (a later one wins).
+///
+/// `KEY` is a dotted path that must be one of [`FIELDS`]; missing tables are created.
+/// `VALUE` is parsed as a TOML value (`10`, `1e-8`, `"text"`, `true`); when it does not parse
+/// it is taken as a string, so `--set mesh.diagonal=left` works unquoted. Type and range
+/// errors surface in [`Preset::from_table`], naming the key.
+pub fn apply_overrides<S: AsRef<str>>(
+    table: &mut toml::Table,
+    overrides: &[S],
+) -> Result<(), PresetError> {
+    for arg in overrides {
+        let (key, value) = parse_override(arg.as_ref())?;
+        set_dotted(table, &key, value)?;
+    }
+    Ok(())
+}
+
+/// Splits `KEY=VALUE` and parses the value; the key must be a known field.
+fn parse_override(arg: &str) -> Result<(String, toml::Value), PresetError> {
+    let Some((key, raw)) = arg.split_once('=') else {
+        return Err(PresetError::OverrideSyntax { arg: arg.into() });
+    };
+    let key = key.trim();
+    if field_doc(key).is_none() {
+        let known = FIELDS.iter().map(|f| f.key).collect::<Vec<_>>().join(", ");
+        return Err(PresetError::UnknownKey {
+            key: key.into(),
+            arg: arg.into(),
+            known,
+        });
+    }
+    Ok((key.to_string(), parse_value(raw.trim())))
+}
+
+/// A command-line value as TOML, falling back to a plain string.
+fn parse_value(raw: &str) -> toml::Value {
+    let parsed: Result<toml::Table, _> = toml::from_str(&format!("v = {raw}"));
+    match parsed {
+        Ok(mut t) if t.len() == 1 => t.remove("v").unwrap_or_else(|| raw.into()),
+        _ => toml::Value::String(raw.to_string()),
+    }
+}
+
+/// Sets `table[a][b]... = value` for the dotted `key`, creating missing tables.
+fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), PresetError> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let leaf = parts.pop().unwrap_or(key);
+    let mut node = table;
+    for (depth, part) in parts.iter().enumerate() {
+        let entry = node
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = entry.as_table_mut().ok_or_else(|| PresetError::NotATable {
+            key: key.into(),
+            parent: parts[..=depth].join("."),
+        })?;
+    }
+    node.insert(leaf.to_string(), value);
+    Ok(())
+}
+
+fn in_file(path: &Path, e: PresetError) -> PresetError {
+    PresetError::InFile {
+        path: path.to_path_buf(),
+        source: Box::new(e),
+    }
+}
+
+/// Rewrites a deserialization error as `'key': message (allowed: ...)` when it names a field.
+fn schema_error(e: toml::de::Error) -> PresetError {
+    let text = e.to_string();
+    let text = text.trim_end();
+    let Some((message, path)) = text.rsplit_once("\nin `") else {
+        return PresetError::Schema(text.to_string());
+    };
+    let path = path.trim_end_matches('`');
+    let message = message.trim();
+    match field_doc(path) {
+        Some(doc) => {
+            PresetError::Schema(format!("'{path}': {message} (allowed: {})", describe(doc)))
+        }
+        None => PresetError::Schema(format!("in '{path}': {message}")),
+    }
+}
+
+/// "allowed values [unit]" for messages.
+fn describe(doc: &FieldDoc) -> String {
+    if doc.unit.is_empty() {
+        doc.allowed.to_string()
+    } else {
+        format!("{}, in {}", doc.allowed, doc.unit)
+    }
+}
+
+/// Formats a float for messages: shortest round-trip form, `1e-9`, `-0.1`, `2.0`, `NaN`.
+pub fn fmt_f64(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn check(ok: bool, key: &str, allowed: impl Display, got: impl Display) -> Result<(), PresetError> {
+    if ok {
+        return Ok(());
+    }
+    Err(PresetError::Invalid {
+        key: key.into(),
+        allowed: allowed.to_string(),
+        got: got.to_string(),
+    })
+}
+
+fn finite(key: &str, x: f64) -> Result<(), PresetError> {
+    check(x.is_finite(), key, "finite", fmt_f64(x))
+}
+
+/// `x` finite and > 0 (`unit` for the message, may be empty).
+fn positive(key: &str, unit: &str, x: f64) -> Result<(), PresetError> {
+    finite(key, x)?;
+    let allowed = format!("> 0 {unit}");
+    check(x > 0.0, key, allowed.trim_end(), fmt_f64(x))
+}
+
+fn in_range_usize(key: &str, x: usize, lo: usize, hi: usize) -> Result<(), PresetError> {
+    check((lo..=hi).contains(&x), key, format!("in {lo}..={hi}"), x)
+}
+
+fn validate_name(name: &str) -> Result<(), PresetError> {
+    let ok = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    check(
+        ok,
+        "name",
+        "a non-empty string of [A-Za-z0-9_-]",
+        format!("'{name}'"),
+    )
+}
+
+fn validate_geometry(g: &Geometry) -> Result<(), PresetError> {
+    positive("geometry.length", "mm", g.length)?;
+    positive("geometry.width", "mm", g.width)?;
+    positive("geometry.thickness", "mm", g.thickness)?;
+    let limit = g.length.min(g.width);
+    check(
+        g.thickness < limit,
+        "geometry.thickness",
+        format!("< min(length, width) = {} mm", fmt_f64(limit)),
+        fmt_f64(g.thickness),
+    )
+}
+
+fn validate_newton(n: &NewtonOptions) -> Result<(), PresetError> {
+    in_range_usize(
+        "newton.max_iterations",
+        n.max_iterations,
+        1,
+        MAX_NEWTON_ITERATIONS,
+    )?;
+    positive("newton.tol_residual", "", n.tol_residual)?;
+    positive("newton.tol_displacement", "", n.tol_displacement)?;
+    positive("newton.tol_rotation", "rad", n.tol_rotation)?;
+    let r = n.max_rotation_increment;
+    check(
+        r > 0.0 && r <= MAX_ROTATION_INCREMENT,
+        "newton.max_rotation_increment",
+        "in (0, 1.5] rad",
+        fmt_f64(r),
+    )?;
+    let f = n.min_step_fraction;
+    check(
+        f > 0.0 && f <= 1.0,
+        "newton.min_step_fraction",
+        "in (0, 1]",
+        fmt_f64(f),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const END_MOMENT: &str = include_str!("../presets/cantilever-end-moment.toml");
+    const END_SHEAR: &str = include_str!("../presets/cantilever-end-shear.toml");
+
+    fn table() -> toml::Table {
+        parse_table(END_MOMENT).expect("shipped preset parses")
+    }
+
+    fn with(overrides: &[&str]) -> Result<Preset, PresetError> {
+        let mut t = table();
+        apply_overrides(&mut t, overrides)?;
+        Preset::from_table(t)
+    }
+
+    fn err(overrides: &[&str]) -> String {
+        match with(overrides) {
+            Ok(p) => panic!("expected an error for {overrides:?}, got {p:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// All dotted leaf keys of a table.
+    fn leaf_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v.as_table() {
+                Some(sub) => leaf_keys(sub, &key, out),
+                None => out.push(key),
+            }
+        }
+    }
+
+    #[test]
+    fn shipped_presets_parse_and_match_sze() {
+        let m = Preset::from_toml_str(END_MOMENT).unwrap();
+        assert_eq!(m.load.kind, EndLoad::Moment);
+        assert_eq!((m.mesh.nx, m.mesh.ny, m.steps), (32, 4, 100));
+        let g = &m.geometry;
+        let ei = m.material.youngs_modulus * g.width * g.thickness.powi(3) / 12.0;
+        assert!((ei - 100.0).abs() < 1e-9);
+        let mmax = 2.0 * std::f64::consts::PI * ei / g.length;
+        assert!((m.load.magnitude - mmax).abs() < 1e-12);
+
+        let s = Preset::from_toml_str(END_SHEAR).unwrap();
+        assert_eq!(s.load.kind, EndLoad::Shear);
+        assert_eq!((s.mesh.nx, s.mesh.ny, s.steps), (32, 4, 50));
+        assert_eq!((s.geometry.length, s.load.magnitude), (10.0, 4.0));
+    }
+
+    #[test]
+    fn fields_list_matches_the_resolved_schema() {
+        let text = Preset::from_toml_str(END_MOMENT)
+            .unwrap()
+            .to_toml_string()
+            .unwrap();
+        let mut keys = Vec::new();
+        leaf_keys(&parse_table(&text).unwrap(), "", &mut keys);
+        keys.sort();
+        let mut documented: Vec<String> = FIELDS.iter().map(|f| f.key.to_string()).collect();
+        documented.sort();
+        assert_eq!(keys, documented);
+    }
+
+    #[test]
+    fn resolved_toml_round_trips() {
+        let p = with(&["newton.tol_residual=1e-7", "mesh.diagonal=left"]).unwrap();
+        let text = p.to_toml_string().unwrap();
+        assert!(
+            text.contains("max_rotation_increment"),
+            "defaults written: {text}"
+        );
+        assert_eq!(Preset::from_toml_str(&text).unwrap(), p);
+    }
+
+    #[test]
+    fn overrides_set_values_by_dotted_path() {
+        let p = with(&[
+            "steps=10",
+            "newton.tol_residual=1e-8",
+            "mesh.diagonal=right",
+            "geometry.thickness = 0.2",
+            "description=two words",
+            "name=\"quoted\"",
+        ])
+        .unwrap();
+        assert_eq!(p.steps, 10);
+        assert_eq!(p.newton.tol_residual, 1e-8);
+        assert_eq!(p.mesh.diagonal, Diagonal::Right);
+        assert_eq!(p.geometry.thickness, 0.2);
+        assert_eq!(p.description, "two words");
+        assert_eq!(p.name, "quoted");
+    }
+
+    #[test]
+    fn overrides_create_missing_tables_and_later_ones_win() {
+        let mut t = table();
+        t.remove("newton");
+        apply_overrides(&mut t, &["newton.max_iterations=7", "steps=3", "steps=5"]).unwrap();
+        let p = Preset::from_table(t).unwrap();
+        assert_eq!((p.newton.max_iterations, p.steps), (7, 5));
+        assert_eq!(p.newton.tol_rotation, NewtonOptions::default().tol_rotation);
+    }
+
+    #[test]
+    fn override_unknown_key_is_named() {
+        let e = err(&["newton.tolerance=1e-8"]);
+        assert!(e.contains("unknown key 'newton.tolerance'"), "{e}");
+        let e = err(&["geometry=3"]);
+        assert!(e.contains("unknown key 'geometry'"), "{e}");
+    }
+
+    #[test]
+    fn override_without_equals_is_rejected() {
+        let e = err(&["steps"]);
+        assert!(
+            e.contains("override 'steps' is not of the form KEY=VALUE"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn override_bad_value_names_the_key() {
+        let e = err(&["steps=abc"]);
+        assert!(
+            e.starts_with("'steps': invalid type: string \"abc\""),
+            "{e}"
+        );
+        assert!(e.ends_with("(allowed: an integer in 1..=100000)"), "{e}");
+        let e = err(&["mesh.nx=-3"]);
+        assert!(e.starts_with("'mesh.nx'"), "{e}");
+        let e = err(&["mesh.diagonal=cross"]);
+        assert!(
+            e.starts_with("'mesh.diagonal'") && e.contains("cross"),
+            "{e}"
+        );
+        let e = err(&["load.kind=twist"]);
+        assert!(e.starts_with("'load.kind'") && e.contains("twist"), "{e}");
+    }
+
+    #[test]
+    fn override_through_a_non_table_is_rejected() {
+        let mut t = table();
+        t.insert("newton".into(), toml::Value::Integer(3));
+        let e = apply_overrides(&mut t, &["newton.max_iterations=5"]).unwrap_err();
+        assert!(e.to_string().contains("'newton' is not a table"), "{e}");
+    }
+
+    #[test]
+    fn validation_messages_name_field_range_and_value() {
+        let cases: &[(&str, &str)] = &[
+            (
+                "geometry.thickness=-0.1",
+                "'geometry.thickness' must be > 0 mm, got -0.1",
+            ),
+            (
+                "geometry.thickness=1.5",
+                "'geometry.thickness' must be < min(length, width) = 1.0 mm, got 1.5",
+            ),
+            (
+                "geometry.length=0",
+                "'geometry.length' must be > 0 mm, got 0.0",
+            ),
+            (
+                "geometry.width=inf",
+                "'geometry.width' must be finite, got inf",
+            ),
+            ("steps=0", "'steps' must be in 1..=100000, got 0"),
+            ("steps=100001", "'steps' must be in 1..=100000, got 100001"),
+            ("mesh.nx=0", "'mesh.nx' must be in 1..=2000, got 0"),
+            ("mesh.ny=2001", "'mesh.ny' must be in 1..=2000, got 2001"),
+            (
+                "material.youngs_modulus=-1",
+                "'material.youngs_modulus' must be > 0 N/mm², got -1.0",
+            ),
+            (
+                "material.poisson_ratio=0.5",
+                "'material.poisson_ratio' must be in [0, 0.5), got 0.5",
+            ),
+            (
+                "material.poisson_ratio=-0.1",
+                "'material.poisson_ratio' must be in [0, 0.5), got -0.1",
+            ),
+            (
+                "load.magnitude=nan",
+                "'load.magnitude' must be finite, got NaN",
+            ),
+            (
+                "name=a b",
+                "'name' must be a non-empty string of [A-Za-z0-9_-], got 'a b'",
+            ),
+            (
+                "name=\"\"",
+                "'name' must be a non-empty string of [A-Za-z0-9_-], got ''",
+            ),
+            (
+                "newton.max_iterations=0",
+                "'newton.max_iterations' must be in 1..=1000, got 0",
+            ),
+            (
+                "newton.tol_residual=0",
+                "'newton.tol_residual' must be > 0, got 0.0",
+            ),
+            (
+                "newton.tol_rotation=-1e-9",
+                "'newton.tol_rotation' must be > 0 rad, got -1e-9",
+            ),
+            (
+                "newton.max_rotation_increment=1.6",
+                "'newton.max_rotation_increment' must be in (0, 1.5] rad, got 1.6",
+            ),
+            (
+                "newton.min_step_fraction=0",
+                "'newton.min_step_fraction' must be in (0, 1], got 0.0",
+            ),
+        ];
+        for (arg, expected) in cases {
+            assert_eq!(err(&[arg]), *expected, "override {arg}");
+        }
+    }
+
+    #[test]
+    fn unknown_fields_in_text_are_rejected() {
+        let text = END_MOMENT.replace("[geometry]", "[geometry]\nlenght = 3");
+        let e = Preset::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.contains("in 'geometry': unknown field `lenght`"), "{e}");
+    }
+
+    #[test]
+    fn syntax_errors_carry_the_line() {
+        let e = Preset::from_toml_str("name = \n").unwrap_err().to_string();
+        assert!(
+            e.starts_with("not valid TOML") && e.contains("line 1"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn spec_carries_every_value() {
+        let p = with(&["mesh.diagonal=left", "newton.max_iterations=9"]).unwrap();
+        let s = p.to_cantilever_spec();
+        assert_eq!((s.length, s.width, s.thickness), (12.0, 1.0, 0.1));
+        assert_eq!((s.nx, s.ny, s.steps), (32, 4, 100));
+        assert_eq!(s.diagonal, Diagonal::Left);
+        assert_eq!((s.youngs_modulus, s.poisson_ratio), (1.2e6, 0.0));
+        assert_eq!((s.load, s.magnitude), (EndLoad::Moment, p.load.magnitude));
+        assert_eq!(s.newton.max_iterations, 9);
+    }
+}

@@ -1,0 +1,539 @@
+//! The geometrically nonlinear MITC3+ element (paper §2.1; Lee, Lee & Bathe 2014; Jeon et al. 2015).
+//!
+//! Element-local and pure: given the element's reference data ([`ElementRef`]), its state at the
+//! start of the current linearisation ([`ElementKin`]: corner positions and nodal triads, bubble
+//! included) and the incremental DOFs `q` since then, it returns the internal force vector and
+//! the consistent tangent (material + geometric) over the 17 element DOFs
+//! `[u0 α0 β0 | u1 α1 β1 | u2 α2 β2 | α4 β4]` (translations in mm, rotations in rad).
+//!
+//! Kinematics (Eqs. 1, 5, 7): `x = Σ hᵢ (xᵢ + uᵢ) + ξ/2 Σ aᵢ fᵢ dᵢ` with the second-order director
+//! `dᵢ = Vnᵢ − αᵢ V2ᵢ + βᵢ V1ᵢ − ½(αᵢ² + βᵢ²) Vnᵢ`, total-Lagrangian Green–Lagrange strains
+//! `E_ij = ½ (g_i·g_j − G_i·G_j)` (Eq. 10), St Venant–Kirchhoff with plane stress in the local
+//! frame (Eq. 11), and MITC3+ assumed transverse shear strains from six tying points (Eqs. 12–13).
+//! Integration: 7 points in-plane (degree 5), 3 Gauss points through the thickness.
+
+use super::material::Material;
+use super::triad::Triad;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// Number of element DOFs: 3 corners × (3 translations + α, β) + bubble (α, β).
+pub const NDOF: usize = 17;
+pub type EVec = SVector<f64, NDOF>;
+pub type EMat = SMatrix<f64, NDOF, NDOF>;
+type Dg = SMatrix<f64, 3, NDOF>;
+
+/// Column of α of rotation node `k` (0..3 corners, 3 = bubble); β is the next column.
+#[inline]
+pub const fn rot_col(k: usize) -> usize {
+    if k < 3 {
+        5 * k + 3
+    } else {
+        15
+    }
+}
+
+/// Degree-5, 7-point triangle rule `(r, s, w)`, weights summing to the reference area ½.
+fn rule7() -> [(f64, f64, f64); 7] {
+    let s15 = 15f64.sqrt();
+    let (a1, b1) = ((6.0 - s15) / 21.0, (9.0 + 2.0 * s15) / 21.0);
+    let (a2, b2) = ((6.0 + s15) / 21.0, (9.0 - 2.0 * s15) / 21.0);
+    let (w0, w1, w2) = (9.0 / 80.0, (155.0 - s15) / 2400.0, (155.0 + s15) / 2400.0);
+    [
+        (1.0 / 3.0, 1.0 / 3.0, w0),
+        (a1, a1, w1),
+        (a1, b1, w1),
+        (b1, a1, w1),
+        (a2, a2, w2),
+        (a2, b2, w2),
+        (b2, a2, w2),
+    ]
+}
+
+/// 3-point Gauss rule through the thickness, ξ ∈ [−1, 1].
+fn rule_thickness() -> [(f64, f64); 3] {
+    let g = (0.6f64).sqrt();
+    [(-g, 5.0 / 9.0), (0.0, 8.0 / 9.0), (g, 5.0 / 9.0)]
+}
+
+/// MITC3+ tying points A..F (Lee, Lee & Bathe 2014), d = 1/10000.
+fn tying_points() -> [(f64, f64); 6] {
+    let d = 1e-4;
+    [
+        (1.0 / 6.0, 2.0 / 3.0),
+        (2.0 / 3.0, 1.0 / 6.0),
+        (1.0 / 6.0, 1.0 / 6.0),
+        (1.0 / 3.0 + d, 1.0 / 3.0 - 2.0 * d),
+        (1.0 / 3.0 - 2.0 * d, 1.0 / 3.0 + d),
+        (1.0 / 3.0 + d, 1.0 / 3.0 + d),
+    ]
+}
+
+/// Coefficients of the assumed strains (Eqs. 12–13, with Eq. 13 corrected as in the design
+/// notes) in terms of the tying values: `γ_rξ^AS = Σ_t a_r[t] γ_rξ^t + b_r[t] γ_sξ^t` and
+/// `γ_sξ^AS = Σ_t a_s[t] γ_rξ^t + b_s[t] γ_sξ^t`, at the point (r, s).
+fn assumed_shear_coefficients(r: f64, s: f64) -> [[f64; 6]; 4] {
+    const A: usize = 0;
+    const B: usize = 1;
+    const C: usize = 2;
+    const D: usize = 3;
+    const E: usize = 4;
+    const F: usize = 5;
+    let (mut ar, mut br, mut as_, mut bs) = ([0.0; 6], [0.0; 6], [0.0; 6], [0.0; 6]);
+    // γ_rξ = 2/3 (γ_rξ^B − ½ γ_sξ^B) + 1/3 (γ_rξ^C + γ_sξ^C) + 1/3 ĉ (3s − 1)
+    ar[B] += 2.0 / 3.0;
+    br[B] -= 1.0 / 3.0;
+    ar[C] += 1.0 / 3.0;
+    br[C] += 1.0 / 3.0;
+    // γ_sξ = 2/3 (γ_sξ^A − ½ γ_rξ^A) + 1/3 (γ_rξ^C + γ_sξ^C) + 1/3 ĉ (1 − 3r)
+    bs[A] += 2.0 / 3.0;
+    as_[A] -= 1.0 / 3.0;
+    as_[C] += 1.0 / 3.0;
+    bs[C] += 1.0 / 3.0;
+    // ĉ = γ_rξ^F − γ_rξ^D − γ_sξ^F + γ_sξ^E
+    for (w, a, b) in [((3.0 * s - 1.0) / 3.0, &mut ar, &mut br), ((1.0 - 3.0 * r) / 3.0, &mut as_, &mut bs)] {
+        a[F] += w;
+        a[D] -= w;
+        b[F] -= w;
+        b[E] += w;
+    }
+    [ar, br, as_, bs]
+}
+
+/// Interpolation functions at (r, s): `h` (Eq. 4) derivatives and the rotation functions
+/// `f1..f3 = h − f4/3`, `f4 = 27 r s (1 − r − s)` (Eq. 5) with their derivatives.
+#[derive(Clone, Copy, Debug)]
+struct Shape {
+    h_r: [f64; 3],
+    h_s: [f64; 3],
+    f: [f64; 4],
+    f_r: [f64; 4],
+    f_s: [f64; 4],
+}
+
+fn shape(r: f64, s: f64) -> Shape {
+    let h = [1.0 - r - s, r, s];
+    let (h_r, h_s) = ([-1.0, 1.0, 0.0], [-1.0, 0.0, 1.0]);
+    let f4 = 27.0 * r * s * (1.0 - r - s);
+    let f4_r = 27.0 * s * (1.0 - 2.0 * r - s);
+    let f4_s = 27.0 * r * (1.0 - r - 2.0 * s);
+    let mut f = [0.0; 4];
+    let mut f_r = [0.0; 4];
+    let mut f_s = [0.0; 4];
+    for k in 0..3 {
+        f[k] = h[k] - f4 / 3.0;
+        f_r[k] = h_r[k] - f4_r / 3.0;
+        f_s[k] = h_s[k] - f4_s / 3.0;
+    }
+    f[3] = f4;
+    f_r[3] = f4_r;
+    f_s[3] = f4_s;
+    Shape { h_r, h_s, f, f_r, f_s }
+}
+
+/// State of an element at the start of the current linearisation: corner positions (mm),
+/// the triads of its three corner director slots and of its bubble node, and its thickness.
+#[derive(Clone, Copy, Debug)]
+pub struct ElementKin {
+    pub x: [Vector3<f64>; 3],
+    pub triads: [Triad; 4],
+    pub thickness: f64,
+}
+
+/// Second-order directors and their first derivatives at the four rotation nodes.
+struct Directors {
+    d: [Vector3<f64>; 4],
+    da: [Vector3<f64>; 4],
+    db: [Vector3<f64>; 4],
+    vn: [Vector3<f64>; 4],
+}
+
+fn directors(kin: &ElementKin, q: &EVec) -> Directors {
+    let mut out = Directors { d: [Vector3::zeros(); 4], da: [Vector3::zeros(); 4], db: [Vector3::zeros(); 4], vn: [Vector3::zeros(); 4] };
+    for k in 0..4 {
+        let t = &kin.triads[k];
+        let (a, b) = (q[rot_col(k)], q[rot_col(k) + 1]);
+        // Eq. 7: director increment −α V2 + β V1 − ½(α² + β²) Vn
+        out.d[k] = t.vn * (1.0 - 0.5 * (a * a + b * b)) - t.v2 * a + t.v1 * b;
+        out.da[k] = -t.v2 - t.vn * a;
+        out.db[k] = t.v1 - t.vn * b;
+        out.vn[k] = t.vn;
+    }
+    out
+}
+
+/// Covariant base vectors `g_r, g_s, g_ξ` at one point, their derivatives with respect to the
+/// element DOFs, and the coefficients `c2[c][k]` with `∂²g_c/∂α_k² = ∂²g_c/∂β_k² = −c2 Vn_k`.
+struct PointKin {
+    g: [Vector3<f64>; 3],
+    dg: [Dg; 3],
+    c2: [[f64; 4]; 3],
+}
+
+fn point_kin(kin: &ElementKin, dir: &Directors, xbar: &[Vector3<f64>; 3], sh: &Shape, xi: f64) -> PointKin {
+    let half_a = 0.5 * kin.thickness;
+    let mut g = [Vector3::zeros(); 3];
+    let mut dg = [Dg::zeros(); 3];
+    for k in 0..3 {
+        g[0] += xbar[k] * sh.h_r[k];
+        g[1] += xbar[k] * sh.h_s[k];
+        for i in 0..3 {
+            dg[0][(i, 5 * k + i)] = sh.h_r[k];
+            dg[1][(i, 5 * k + i)] = sh.h_s[k];
+        }
+    }
+    let mut c2 = [[0.0; 4]; 3];
+    for k in 0..4 {
+        let coef = [xi * half_a * sh.f_r[k], xi * half_a * sh.f_s[k], half_a * sh.f[k]];
+        let col = rot_col(k);
+        for c in 0..3 {
+            g[c] += dir.d[k] * coef[c];
+            dg[c].set_column(col, &(dir.da[k] * coef[c]));
+            dg[c].set_column(col + 1, &(dir.db[k] * coef[c]));
+            c2[c][k] = coef[c];
+        }
+    }
+    PointKin { g, dg, c2 }
+}
+
+/// `∂(g_c·g_d)/∂q` as a row vector.
+fn metric_gradient(p: &PointKin, c: usize, d: usize) -> SMatrix<f64, 1, NDOF> {
+    p.g[c].transpose() * p.dg[d] + p.g[d].transpose() * p.dg[c]
+}
+
+/// Reference data of one integration point: the metric `G_rr, G_ss, G_rs` of the undeformed
+/// configuration and `w J C_cov`, the constitutive matrix in covariant components
+/// `[E_rr, E_ss, 2E_rs, 2E_rξ, 2E_sξ]` times the integration weight and volume Jacobian.
+#[derive(Clone, Copy, Debug)]
+struct IpRef {
+    metric: [f64; 3],
+    c: SMatrix<f64, 5, 5>,
+}
+
+/// Precomputed reference data of one element (depends only on the undeformed geometry).
+#[derive(Clone, Debug)]
+pub struct ElementRef {
+    ip: [[IpRef; 3]; 7],
+    /// Reference `G_r·G_ξ`, `G_s·G_ξ` at the tying points, per thickness level.
+    tying_metric: [[[f64; 2]; 6]; 3],
+    /// Undeformed mid-surface area (mm²).
+    pub area: f64,
+}
+
+/// Shape data shared by all elements.
+struct Tables {
+    ip: [(Shape, f64, [[f64; 6]; 4]); 7],
+    tying: [Shape; 6],
+    levels: [(f64, f64); 3],
+}
+
+fn tables() -> &'static Tables {
+    static T: std::sync::OnceLock<Tables> = std::sync::OnceLock::new();
+    T.get_or_init(|| {
+        let r7 = rule7();
+        let ty = tying_points();
+        Tables {
+            ip: std::array::from_fn(|p| {
+                let (r, s, w) = r7[p];
+                (shape(r, s), w, assumed_shear_coefficients(r, s))
+            }),
+            tying: std::array::from_fn(|t| shape(ty[t].0, ty[t].1)),
+            levels: rule_thickness(),
+        }
+    })
+}
+
+/// Transformation from covariant strain components `[E_rr, E_ss, 2E_rs, 2E_rξ, 2E_sξ]` to the
+/// local Cartesian `[ε11, ε22, γ12, γ13, γ23]` (e₃ along `G_ξ`); `E_ξξ` is not part of the
+/// plane-stress model. Returns the matrix and the volume Jacobian `G_r · (G_s × G_ξ)`.
+fn local_transformation(gr: &Vector3<f64>, gs: &Vector3<f64>, gx: &Vector3<f64>) -> (SMatrix<f64, 5, 5>, f64) {
+    let jac = Matrix3::from_columns(&[*gr, *gs, *gx]);
+    let det = jac.determinant();
+    let inv = jac.try_inverse().unwrap_or_else(Matrix3::zeros);
+    let e3 = gx.normalize();
+    let e1 = (gr - e3 * gr.dot(&e3)).normalize();
+    let e2 = e3.cross(&e1);
+    let e = [e1, e2, e3];
+    // c[i][a] = G^i · e_a, with G^i the rows of the inverse Jacobian
+    let c: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|a| inv.row(i).transpose().dot(&e[a])));
+    let pairs = [(0, 0), (1, 1), (0, 1), (0, 2), (1, 2)];
+    let mut t = SMatrix::<f64, 5, 5>::zeros();
+    for (row, &(a, b)) in pairs.iter().enumerate() {
+        let eng = if a == b { 1.0 } else { 2.0 };
+        let sym = |i: usize, j: usize| 0.5 * (c[i][a] * c[j][b] + c[j][a] * c[i][b]);
+        t[(row, 0)] = eng * c[0][a] * c[0][b];
+        t[(row, 1)] = eng * c[1][a] * c[1][b];
+        t[(row, 2)] = eng * sym(0, 1);
+        t[(row, 3)] = eng * sym(0, 2);
+        t[(row, 4)] = eng * sym(1, 2);
+    }
+    (t, det)
+}
+
+impl ElementRef {
+    /// Reference data from the undeformed element state (`kin` at the reference configuration).
+    pub fn new(kin: &ElementKin, material: &Material) -> ElementRef {
+        let tb = tables();
+        let q = EVec::zeros();
+        let dir = directors(kin, &q);
+        let d = material.local_matrix();
+        let ip = std::array::from_fn(|p| {
+            let (sh, w, _) = &tb.ip[p];
+            std::array::from_fn(|l| {
+                let (xi, wl) = tb.levels[l];
+                let pk = point_kin(kin, &dir, &kin.x, sh, xi);
+                let (t, det) = local_transformation(&pk.g[0], &pk.g[1], &pk.g[2]);
+                IpRef {
+                    metric: [pk.g[0].norm_squared(), pk.g[1].norm_squared(), pk.g[0].dot(&pk.g[1])],
+                    c: t.transpose() * d * t * (w * wl * det),
+                }
+            })
+        });
+        let tying_metric = std::array::from_fn(|l| {
+            std::array::from_fn(|t| {
+                let pk = point_kin(kin, &dir, &kin.x, &tb.tying[t], tb.levels[l].0);
+                [pk.g[0].dot(&pk.g[2]), pk.g[1].dot(&pk.g[2])]
+            })
+        });
+        let area = 0.5 * (kin.x[1] - kin.x[0]).cross(&(kin.x[2] - kin.x[0])).norm();
+        ElementRef { ip, tying_metric, area }
+    }
+}
+
+/// Strains of one tying point at one level: the values `[γ_rξ, γ_sξ]`, their gradients, and
+/// the point kinematics (kept for the geometric stiffness).
+struct TyingEval {
+    gamma: [f64; 2],
+    grad: [SMatrix<f64, 1, NDOF>; 2],
+    pk: PointKin,
+}
+
+/// Internal force `f = ∂W/∂q` and, when `want_tangent`, the consistent tangent `K = ∂f/∂q`
+/// (material + geometric) of the element at incremental DOFs `q` (Eqs. 15 and 17).
+pub fn internal_force(eref: &ElementRef, kin: &ElementKin, q: &EVec, want_tangent: bool) -> (EVec, EMat) {
+    let tb = tables();
+    let dir = directors(kin, q);
+    let xbar: [Vector3<f64>; 3] = std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let mut f = EVec::zeros();
+    let mut k = EMat::zeros();
+    // tying weights W[l][t] = [∂W/∂γ_rξ^t, ∂W/∂γ_sξ^t] accumulated over the integration points
+    let mut tw = [[[0.0f64; 2]; 6]; 3];
+    let mut tyings: Vec<[TyingEval; 6]> = Vec::with_capacity(3);
+    for l in 0..3 {
+        let xi = tb.levels[l].0;
+        tyings.push(std::array::from_fn(|t| {
+            let pk = point_kin(kin, &dir, &xbar, &tb.tying[t], xi);
+            let gm = eref.tying_metric[l][t];
+            TyingEval {
+                gamma: [pk.g[0].dot(&pk.g[2]) - gm[0], pk.g[1].dot(&pk.g[2]) - gm[1]],
+                grad: [metric_gradient(&pk, 0, 2), metric_gradient(&pk, 1, 2)],
+                pk,
+            }
+        }));
+    }
+    for p in 0..7 {
+        let (sh, _, coef) = &tb.ip[p];
+        let [ar, br, as_, bs] = coef;
+        for l in 0..3 {
+            let ipr = &eref.ip[p][l];
+            let pk = point_kin(kin, &dir, &xbar, sh, tb.levels[l].0);
+            let ty = &tyings[l];
+            let mut e = SVector::<f64, 5>::zeros();
+            let mut b = SMatrix::<f64, 5, NDOF>::zeros();
+            e[0] = 0.5 * (pk.g[0].norm_squared() - ipr.metric[0]);
+            e[1] = 0.5 * (pk.g[1].norm_squared() - ipr.metric[1]);
+            e[2] = pk.g[0].dot(&pk.g[1]) - ipr.metric[2];
+            b.set_row(0, &(pk.g[0].transpose() * pk.dg[0]));
+            b.set_row(1, &(pk.g[1].transpose() * pk.dg[1]));
+            b.set_row(2, &metric_gradient(&pk, 0, 1));
+            let mut row_r = SMatrix::<f64, 1, NDOF>::zeros();
+            let mut row_s = SMatrix::<f64, 1, NDOF>::zeros();
+            for t in 0..6 {
+                e[3] += ar[t] * ty[t].gamma[0] + br[t] * ty[t].gamma[1];
+                e[4] += as_[t] * ty[t].gamma[0] + bs[t] * ty[t].gamma[1];
+                row_r += ty[t].grad[0] * ar[t] + ty[t].grad[1] * br[t];
+                row_s += ty[t].grad[0] * as_[t] + ty[t].grad[1] * bs[t];
+            }
+            b.set_row(3, &row_r);
+            b.set_row(4, &row_s);
+            let s = ipr.c * e; // weighted stress conjugate to e
+            f += b.transpose() * s;
+            if !want_tangent {
+                continue;
+            }
+            let cb = ipr.c * b;
+            k.gemm_tr(1.0, &b, &cb, 1.0);
+            add_inplane_geometric(&mut k, &pk, &dir, [s[0], s[1], s[2]]);
+            for t in 0..6 {
+                tw[l][t][0] += s[3] * ar[t] + s[4] * as_[t];
+                tw[l][t][1] += s[3] * br[t] + s[4] * bs[t];
+            }
+        }
+    }
+    if want_tangent {
+        add_shear_geometric(&mut k, &tyings, &tw, &dir);
+    }
+    (f, k)
+}
+
+/// Geometric stiffness of the in-plane strains: `Σ τ_cd Dg_cᵀ Dg_d` plus the second-order
+/// director terms on the rotation diagonal, τ = [[S_rr, S_rs], [S_rs, S_ss]].
+fn add_inplane_geometric(k: &mut EMat, pk: &PointKin, dir: &Directors, s: [f64; 3]) {
+    let tau = [[s[0], s[2]], [s[2], s[1]]];
+    let m_r = pk.dg[0] * tau[0][0] + pk.dg[1] * tau[0][1];
+    let m_s = pk.dg[0] * tau[1][0] + pk.dg[1] * tau[1][1];
+    k.gemm_tr(1.0, &pk.dg[0], &m_r, 1.0);
+    k.gemm_tr(1.0, &pk.dg[1], &m_s, 1.0);
+    for n in 0..4 {
+        let mut diag = 0.0;
+        for c in 0..2 {
+            for d in 0..2 {
+                diag -= tau[c][d] * pk.c2[d][n] * pk.g[c].dot(&dir.vn[n]);
+            }
+        }
+        let col = rot_col(n);
+        k[(col, col)] += diag;
+        k[(col + 1, col + 1)] += diag;
+    }
+}
+
+/// Geometric stiffness of the assumed transverse shear strains, through the tying points:
+/// `Σ_t W_t ∂²(g_c·g_ξ)^t`, with `Dg_ξ` independent of ξ so the levels are summed first.
+fn add_shear_geometric(k: &mut EMat, tyings: &[[TyingEval; 6]], tw: &[[[f64; 2]; 6]; 3], dir: &Directors) {
+    for t in 0..6 {
+        let mut m = Dg::zeros();
+        let mut diag = [0.0f64; 4];
+        for l in 0..3 {
+            let pk = &tyings[l][t].pk;
+            let [wr, ws] = tw[l][t];
+            m += pk.dg[0] * wr + pk.dg[1] * ws;
+            for n in 0..4 {
+                diag[n] -= pk.c2[2][n] * (pk.g[0] * wr + pk.g[1] * ws).dot(&dir.vn[n]);
+                diag[n] -= (wr * pk.c2[0][n] + ws * pk.c2[1][n]) * pk.g[2].dot(&dir.vn[n]);
+            }
+        }
+        let dgx = &tyings[0][t].pk.dg[2];
+        k.gemm_tr(1.0, dgx, &m, 1.0);
+        k.gemm_tr(1.0, &m, dgx, 1.0);
+        for n in 0..4 {
+            let col = rot_col(n);
+            k[(col, col)] += diag[n];
+            k[(col + 1, col + 1)] += diag[n];
+        }
+    }
+}
+
+/// Strain energy of the element (N·mm) at `q`, for tests: `½ Σ w eᵀ C e`.
+pub fn strain_energy(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
+    let tb = tables();
+    let dir = directors(kin, q);
+    let xbar: [Vector3<f64>; 3] = std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let mut w = 0.0;
+    for l in 0..3 {
+        let xi = tb.levels[l].0;
+        let gam: [[f64; 2]; 6] = std::array::from_fn(|t| {
+            let pk = point_kin(kin, &dir, &xbar, &tb.tying[t], xi);
+            let gm = eref.tying_metric[l][t];
+            [pk.g[0].dot(&pk.g[2]) - gm[0], pk.g[1].dot(&pk.g[2]) - gm[1]]
+        });
+        for p in 0..7 {
+            let (sh, _, [ar, br, as_, bs]) = &tb.ip[p];
+            let ipr = &eref.ip[p][l];
+            let pk = point_kin(kin, &dir, &xbar, sh, xi);
+            let mut e = SVector::<f64, 5>::zeros();
+            e[0] = 0.5 * (pk.g[0].norm_squared() - ipr.metric[0]);
+            e[1] = 0.5 * (pk.g[1].norm_squared() - ipr.metric[1]);
+            e[2] = pk.g[0].dot(&pk.g[1]) - ipr.metric[2];
+            for t in 0..6 {
+                e[3] += ar[t] * gam[t][0] + br[t] * gam[t][1];
+                e[4] += as_[t] * gam[t][0] + bs[t] * gam[t][1];
+            }
+            w += 0.5 * e.dot(&(ipr.c * e));
+        }
+    }
+    w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shell::triad::rotation_matrix;
+
+    fn reference_kin() -> ElementKin {
+        let t = Triad::from_director(Vector3::z());
+        ElementKin {
+            x: [Vector3::new(0.0, 0.0, 0.0), Vector3::new(1.2, 0.1, 0.0), Vector3::new(0.3, 0.9, 0.0)],
+            triads: [t; 4],
+            thickness: 0.1,
+        }
+    }
+
+    fn material() -> Material {
+        Material::new(1.0e3, 0.3)
+    }
+
+    /// A strongly deformed, rotated state: curved corner directors, stretched positions.
+    fn deformed_kin() -> ElementKin {
+        let r = rotation_matrix(&Vector3::new(0.7, -1.1, 0.4));
+        let mut kin = reference_kin();
+        let bumps = [Vector3::new(0.05, -0.02, 0.1), Vector3::new(-0.03, 0.04, -0.2), Vector3::new(0.02, 0.01, 0.15)];
+        let tilts = [Vector3::new(0.3, -0.2, 0.0), Vector3::new(-0.25, 0.1, 0.0), Vector3::new(0.1, 0.35, 0.0)];
+        for k in 0..3 {
+            kin.x[k] = r * (kin.x[k] + bumps[k]) + Vector3::new(3.0, -1.0, 2.0);
+            kin.triads[k] = Triad::from_director(r * (Vector3::z() + tilts[k]));
+        }
+        kin.triads[3] = Triad::from_director(r * Vector3::new(0.05, 0.1, 1.0));
+        kin
+    }
+
+    fn some_q(scale: f64) -> EVec {
+        EVec::from_fn(|i, _| scale * ((i as f64 * 1.7).sin() * 0.05 + if i % 5 >= 3 || i >= 15 { 0.3 * (i as f64).cos() } else { 0.0 }))
+    }
+
+    #[test]
+    fn rigid_motion_gives_zero_strain_energy_and_force() {
+        let kin0 = reference_kin();
+        let eref = ElementRef::new(&kin0, &material());
+        // large rigid rotation (≈ 2.3 rad) and translation applied to the state
+        let r = rotation_matrix(&Vector3::new(1.3, -0.9, 1.6));
+        let mut kin = kin0;
+        for k in 0..3 {
+            kin.x[k] = r * kin0.x[k] + Vector3::new(10.0, -4.0, 7.0);
+        }
+        for k in 0..4 {
+            kin.triads[k] = Triad::from_director(r * kin0.triads[k].vn);
+        }
+        let (f, _) = internal_force(&eref, &kin, &EVec::zeros(), false);
+        let w = strain_energy(&eref, &kin, &EVec::zeros());
+        // scale: the force that a 1% strain would produce on this element
+        let f_scale = 1.0e3 * 0.1 * 1.0 * 0.01;
+        assert!(f.norm() < 1e-12 * f_scale, "internal force under rigid motion: {:e}", f.norm());
+        assert!(w.abs() < 1e-20, "strain energy under rigid motion: {w:e}");
+    }
+
+    #[test]
+    fn force_is_energy_gradient_and_tangent_is_force_derivative() {
+        let kin = deformed_kin();
+        let eref = ElementRef::new(&reference_kin(), &material());
+        let q = some_q(1.0);
+        let (f, k) = internal_force(&eref, &kin, &q, true);
+        let h = 1e-6;
+        let mut k_fd = EMat::zeros();
+        let mut f_fd = EVec::zeros();
+        for j in 0..NDOF {
+            let mut qp = q;
+            let mut qm = q;
+            qp[j] += h;
+            qm[j] -= h;
+            let (fp, _) = internal_force(&eref, &kin, &qp, false);
+            let (fm, _) = internal_force(&eref, &kin, &qm, false);
+            k_fd.set_column(j, &((fp - fm) / (2.0 * h)));
+            f_fd[j] = (strain_energy(&eref, &kin, &qp) - strain_energy(&eref, &kin, &qm)) / (2.0 * h);
+        }
+        let ek = (k - k_fd).norm() / k.norm();
+        let ef = (f - f_fd).norm() / f.norm();
+        eprintln!("tangent fd err {ek:e} force err {ef:e} k {:e}", k.norm());
+        assert!(ek < 1e-6, "tangent vs finite differences: {ek:e}");
+        assert!(ef < 1e-6, "force vs energy gradient: {ef:e}");
+        assert!((k - k.transpose()).norm() < 1e-10 * k.norm(), "tangent not symmetric");
+    }
+}

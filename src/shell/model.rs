@@ -1,0 +1,490 @@
+//! The assembled shell: DOF numbering (hinges included), state, parallel assembly with the
+//! bubble rotations condensed per element, corrections and director updates.
+//!
+//! DOFs in the *full* numbering: node `n` owns `4n..4n+3` (u_x, u_y, u_z, α) and director slot
+//! `s` owns `4·nodes + s` (β). A free node has one slot; a hinge node has one per side of the
+//! hinge, so β (and Vn, V1) are duplicated while the translations and α are shared (Fig. 3).
+
+use super::element::{self, ElementKin, ElementRef, EMat, EVec};
+use super::hinge::{Hinge, HingeError, HingeLine};
+use super::material::Material;
+use super::triad::{rotation_matrix, Triad};
+use crate::mesh::Mesh;
+use crate::solver::linalg::{LinalgError, SparseFactor, SparsePattern};
+use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
+use rayon::prelude::*;
+
+/// Sentinel for a fixed DOF in the free numbering.
+const FIXED: usize = usize::MAX;
+
+type CVec = SVector<f64, 15>;
+type CMat = SMatrix<f64, 15, 15>;
+
+/// A director slot: the triad of one node on one side of a hinge (or of a free node).
+#[derive(Clone, Copy, Debug)]
+pub struct Slot {
+    pub node: usize,
+    pub triad: Triad,
+    /// `(hinge index, position of the node along the hinge)` for hinge slots.
+    pub hinge: Option<(usize, usize)>,
+}
+
+/// When the directors are updated by the exact rotation (Eq. 6) and the triads rebuilt
+/// (Eqs. 8, 9, 18).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DirectorUpdate {
+    /// After every Newton iteration: each linearisation starts from unit directors, so the
+    /// second-order director of Eq. 7 costs no accuracy at any step size (default).
+    #[default]
+    Iteration,
+    /// Only at the end of a converged increment, as in the paper: the converged state carries
+    /// the O(θ⁴) director-length error of Eq. 7, θ the increment's rotation.
+    Increment,
+}
+
+/// Bubble condensation data of one element, kept to recover the bubble correction.
+#[derive(Clone, Copy, Debug)]
+struct Condensation {
+    kbb_inv: Matrix2<f64>,
+    kbc: SMatrix<f64, 2, 15>,
+    rb: Vector2<f64>,
+}
+
+/// The result of one assembly.
+pub struct Assembled {
+    /// Internal force in the full numbering (condensed; includes the reactions on fixed DOFs).
+    pub internal: Vec<f64>,
+    /// Tangent values in the order of the model's sparse pattern (free × free).
+    pub tangent: Vec<f64>,
+    /// Largest bubble residual |∂W/∂(α4, β4)| (N·mm) before condensation.
+    pub bubble_residual: f64,
+    cond: Vec<Condensation>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error(transparent)]
+    Hinge(#[from] HingeError),
+    #[error("thickness must be > 0 mm, got {0}")]
+    Thickness(f64),
+    #[error("element {0} is degenerate (zero area)")]
+    Degenerate(usize),
+    #[error("no free degree of freedom left")]
+    NoFreeDofs,
+    #[error(transparent)]
+    Linalg(#[from] LinalgError),
+}
+
+/// An assembled MITC3+ shell with its current state.
+pub struct ShellModel {
+    pub mesh: Mesh,
+    pub material: Material,
+    pub thickness: f64,
+    /// Undeformed node positions X (mm).
+    pub reference: Vec<Vector3<f64>>,
+    /// Positions at the last director update (mm).
+    pub x: Vec<Vector3<f64>>,
+    pub slots: Vec<Slot>,
+    pub node_slots: Vec<Vec<usize>>,
+    pub elem_slots: Vec<[usize; 3]>,
+    /// Bubble-node triads, one per element.
+    pub bubbles: Vec<Triad>,
+    pub hinges: Vec<Hinge>,
+    erefs: Vec<ElementRef>,
+    elem_dofs: Vec<[usize; 15]>,
+    /// Full → free numbering (`FIXED` for fixed DOFs).
+    free: Vec<usize>,
+    nfree: usize,
+    pattern: Option<SparsePattern>,
+    /// Per element: the local indices of its free DOFs (the pattern stores their pairs).
+    elem_free_local: Vec<Vec<u8>>,
+    /// Incremental DOFs since the last director update (full numbering) and bubble increments.
+    pub q: Vec<f64>,
+    pub qb: Vec<[f64; 2]>,
+}
+
+/// A copy of the state, to roll back a failed increment.
+#[derive(Clone)]
+pub struct Snapshot {
+    x: Vec<Vector3<f64>>,
+    slots: Vec<Slot>,
+    bubbles: Vec<Triad>,
+    q: Vec<f64>,
+    qb: Vec<[f64; 2]>,
+}
+
+impl ShellModel {
+    /// Builds the model of a flat or curved triangle mesh with uniform thickness (mm) and
+    /// internal hinges; all DOFs start free. Directors start normal to the elements (averaged
+    /// at shared nodes, per side at hinge nodes).
+    pub fn new(mesh: Mesh, material: Material, thickness: f64, hinge_lines: &[HingeLine]) -> Result<Self, ModelError> {
+        if !(thickness > 0.0 && thickness.is_finite()) {
+            return Err(ModelError::Thickness(thickness));
+        }
+        let nn = mesh.nodes.len();
+        let scale = mesh_scale(&mesh);
+        let hinges = hinge_lines.iter().map(|l| Hinge::resolve(&mesh, l, 1e-9 * scale.max(1e-300))).collect::<Result<Vec<_>, _>>()?;
+        // hinge membership per node
+        let mut on_hinge: Vec<Option<(usize, usize)>> = vec![None; nn];
+        for (h, hinge) in hinges.iter().enumerate() {
+            for (i, &n) in hinge.nodes.iter().enumerate() {
+                if let Some((other, _)) = on_hinge[n] {
+                    return Err(HingeError::Crossing { name: hinge.name.clone(), node: n, other: hinges[other].name.clone() }.into());
+                }
+                on_hinge[n] = Some((h, i));
+            }
+        }
+        let normals: Vec<Vector3<f64>> = mesh
+            .triangles
+            .iter()
+            .map(|t| (mesh.nodes[t[1]] - mesh.nodes[t[0]]).cross(&(mesh.nodes[t[2]] - mesh.nodes[t[0]])))
+            .collect();
+        if let Some(e) = normals.iter().position(|n| n.norm() <= 1e-14 * scale * scale) {
+            return Err(ModelError::Degenerate(e));
+        }
+        // slots: one per node, two per hinge node (side 0, side 1), created on demand
+        let mut slots: Vec<Slot> = Vec::new();
+        let mut node_slots: Vec<Vec<usize>> = vec![Vec::new(); nn];
+        let mut side_slot: Vec<[usize; 2]> = vec![[FIXED; 2]; nn];
+        let mut elem_slots = Vec::with_capacity(mesh.triangles.len());
+        let mut normal_sum: Vec<Vector3<f64>> = Vec::new();
+        for (e, t) in mesh.triangles.iter().enumerate() {
+            let centroid = (mesh.nodes[t[0]] + mesh.nodes[t[1]] + mesh.nodes[t[2]]) / 3.0;
+            let mut es = [0; 3];
+            for k in 0..3 {
+                let n = t[k];
+                let side = on_hinge[n].map_or(0, |(h, _)| hinges[h].side_of(&centroid));
+                if side_slot[n][side] == FIXED {
+                    side_slot[n][side] = slots.len();
+                    node_slots[n].push(slots.len());
+                    slots.push(Slot { node: n, triad: Triad::from_director(Vector3::z()), hinge: on_hinge[n] });
+                    normal_sum.push(Vector3::zeros());
+                }
+                es[k] = side_slot[n][side];
+                normal_sum[es[k]] += normals[e].normalize();
+            }
+            elem_slots.push(es);
+        }
+        let x = mesh.nodes.clone();
+        for (s, slot) in slots.iter_mut().enumerate() {
+            slot.triad = match slot.hinge {
+                Some((h, i)) => Triad::from_hinge_axis(normal_sum[s], hinges[h].axis_at(i, &x)),
+                None => Triad::from_director(normal_sum[s]),
+            };
+        }
+        let bubbles: Vec<Triad> =
+            elem_slots.iter().map(|es| Triad::from_director(es.iter().map(|&s| slots[s].triad.vn).sum::<Vector3<f64>>())).collect();
+        let ns = slots.len();
+        let elem_dofs: Vec<[usize; 15]> = mesh
+            .triangles
+            .iter()
+            .zip(&elem_slots)
+            .map(|(t, es)| {
+                let mut d = [0; 15];
+                for k in 0..3 {
+                    for i in 0..4 {
+                        d[5 * k + i] = 4 * t[k] + i;
+                    }
+                    d[5 * k + 4] = 4 * nn + es[k];
+                }
+                d
+            })
+            .collect();
+        let nfull = 4 * nn + ns;
+        let mut model = ShellModel {
+            material,
+            thickness,
+            reference: mesh.nodes.clone(),
+            x,
+            slots,
+            node_slots,
+            elem_slots,
+            bubbles,
+            hinges,
+            erefs: Vec::new(),
+            elem_dofs,
+            free: Vec::new(),
+            nfree: 0,
+            pattern: None,
+            elem_free_local: Vec::new(),
+            q: vec![0.0; nfull],
+            qb: vec![[0.0; 2]; mesh.triangles.len()],
+            mesh,
+        };
+        model.erefs = (0..model.mesh.triangles.len()).map(|e| ElementRef::new(&model.element_kin(e), &model.material)).collect();
+        Ok(model)
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.mesh.nodes.len()
+    }
+
+    pub fn element_count(&self) -> usize {
+        self.mesh.triangles.len()
+    }
+
+    /// Number of DOFs in the full numbering.
+    pub fn full_dofs(&self) -> usize {
+        4 * self.node_count() + self.slots.len()
+    }
+
+    /// Number of free (unknown) DOFs.
+    pub fn free_dofs(&self) -> usize {
+        self.nfree
+    }
+
+    /// Full index of translation `i` (0..3) of node `n`.
+    pub fn dof_u(&self, n: usize, i: usize) -> usize {
+        4 * n + i
+    }
+
+    /// Full index of α of node `n`.
+    pub fn dof_alpha(&self, n: usize) -> usize {
+        4 * n + 3
+    }
+
+    /// Full index of β of slot `s`.
+    pub fn dof_beta(&self, s: usize) -> usize {
+        4 * self.node_count() + s
+    }
+
+    /// True for rotation DOFs (α, β), false for translations.
+    pub fn is_rotation(&self, full: usize) -> bool {
+        full >= 4 * self.node_count() || full % 4 == 3
+    }
+
+    /// All full DOFs of node `n`: translations, α and the β of each of its slots.
+    pub fn node_dofs(&self, n: usize) -> Vec<usize> {
+        let mut d: Vec<usize> = (0..4).map(|i| 4 * n + i).collect();
+        d.extend(self.node_slots[n].iter().map(|&s| self.dof_beta(s)));
+        d
+    }
+
+    /// Fixes the given full DOFs (all others free), renumbers and analyses the sparse pattern.
+    pub fn set_fixed(&mut self, fixed: &[usize]) -> Result<(), ModelError> {
+        let nfull = self.full_dofs();
+        let mut is_fixed = vec![false; nfull];
+        for &d in fixed {
+            is_fixed[d] = true;
+        }
+        self.free = vec![FIXED; nfull];
+        self.nfree = 0;
+        for d in 0..nfull {
+            if !is_fixed[d] {
+                self.free[d] = self.nfree;
+                self.nfree += 1;
+            }
+        }
+        if self.nfree == 0 {
+            return Err(ModelError::NoFreeDofs);
+        }
+        let mut entries = Vec::new();
+        self.elem_free_local = self
+            .elem_dofs
+            .iter()
+            .map(|dofs| {
+                let local: Vec<u8> = (0..15u8).filter(|&a| self.free[dofs[a as usize]] != FIXED).collect();
+                for &a in &local {
+                    for &b in &local {
+                        entries.push((self.free[dofs[a as usize]], self.free[dofs[b as usize]]));
+                    }
+                }
+                local
+            })
+            .collect();
+        self.pattern = Some(SparsePattern::new(self.nfree, &entries)?);
+        Ok(())
+    }
+
+    /// Free index of a full DOF, `None` when fixed.
+    pub fn free_index(&self, full: usize) -> Option<usize> {
+        self.free.get(full).copied().filter(|&f| f != FIXED)
+    }
+
+    /// The element's state at the last director update.
+    pub fn element_kin(&self, e: usize) -> ElementKin {
+        let t = self.mesh.triangles[e];
+        let es = self.elem_slots[e];
+        ElementKin {
+            x: [self.x[t[0]], self.x[t[1]], self.x[t[2]]],
+            triads: [self.slots[es[0]].triad, self.slots[es[1]].triad, self.slots[es[2]].triad, self.bubbles[e]],
+            thickness: self.thickness,
+        }
+    }
+
+    /// The element's incremental DOF vector (17 entries, bubble last).
+    pub fn element_q(&self, e: usize) -> EVec {
+        let d = &self.elem_dofs[e];
+        let mut q = EVec::zeros();
+        for a in 0..15 {
+            q[a] = self.q[d[a]];
+        }
+        q[15] = self.qb[e][0];
+        q[16] = self.qb[e][1];
+        q
+    }
+
+    /// Full internal force and, optionally, the element tangent of element `e` (17 DOFs).
+    pub fn element_force(&self, e: usize, want_tangent: bool) -> (EVec, EMat) {
+        element::internal_force(&self.erefs[e], &self.element_kin(e), &self.element_q(e), want_tangent)
+    }
+
+    /// Assembles the condensed internal force (full numbering) and the condensed tangent
+    /// (pattern order), in parallel over elements; the scatter is serial, so the result does
+    /// not depend on the number of threads.
+    pub fn assemble(&self) -> Assembled {
+        let per_elem: Vec<(CVec, CMat, Condensation)> =
+            (0..self.element_count()).into_par_iter().map(|e| condense(&self.element_force(e, true))).collect();
+        let mut internal = vec![0.0; self.full_dofs()];
+        let mut tangent = Vec::with_capacity(self.pattern.as_ref().map_or(0, |p| p.entries()));
+        let mut bubble_residual = 0.0f64;
+        let mut cond = Vec::with_capacity(per_elem.len());
+        for (e, (fc, kc, c)) in per_elem.into_iter().enumerate() {
+            let d = &self.elem_dofs[e];
+            for a in 0..15 {
+                internal[d[a]] += fc[a];
+            }
+            let local = &self.elem_free_local[e];
+            for &a in local {
+                for &b in local {
+                    tangent.push(kc[(a as usize, b as usize)]);
+                }
+            }
+            bubble_residual = bubble_residual.max(c.rb.amax());
+            cond.push(c);
+        }
+        Assembled { internal, tangent, bubble_residual, cond }
+    }
+
+    /// Factorises an assembled tangent.
+    pub fn factor(&self, asm: &Assembled) -> Result<SparseFactor, ModelError> {
+        let pattern = self.pattern.as_ref().ok_or(ModelError::NoFreeDofs)?;
+        Ok(pattern.factor(&asm.tangent)?)
+    }
+
+    /// Scatters a free-DOF vector into the full numbering (fixed DOFs get 0).
+    pub fn expand(&self, free: &[f64]) -> Vec<f64> {
+        self.free.iter().map(|&f| if f == FIXED { 0.0 } else { free[f] }).collect()
+    }
+
+    /// Gathers the free entries of a full vector.
+    pub fn restrict(&self, full: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.nfree];
+        for (d, &f) in self.free.iter().enumerate() {
+            if f != FIXED {
+                out[f] = full[d];
+            }
+        }
+        out
+    }
+
+    /// Adds a Newton correction (full numbering) to the incremental DOFs and recovers each
+    /// element's bubble correction from its condensation: `Δb = −K_bb⁻¹ (r_b + K_bc Δc)`.
+    pub fn apply_correction(&mut self, dq_full: &[f64], asm: &Assembled) {
+        for (q, d) in self.q.iter_mut().zip(dq_full) {
+            *q += d;
+        }
+        for e in 0..self.element_count() {
+            let dofs = &self.elem_dofs[e];
+            let dc = CVec::from_fn(|a, _| dq_full[dofs[a]]);
+            let c = &asm.cond[e];
+            let db = -(c.kbb_inv * (c.rb + c.kbc * dc));
+            self.qb[e][0] += db[0];
+            self.qb[e][1] += db[1];
+        }
+    }
+
+    /// Largest nodal rotation |(α, β)| accumulated since the last director update (rad).
+    pub fn max_rotation_increment(&self) -> f64 {
+        let nn = self.node_count();
+        let slots = self.slots.iter().enumerate().map(|(s, sl)| self.q[4 * sl.node + 3].hypot(self.q[4 * nn + s]));
+        let bubbles = self.qb.iter().map(|b| b[0].hypot(b[1]));
+        slots.chain(bubbles).fold(0.0, f64::max)
+    }
+
+    /// Director update (Eq. 6, exact rotation) and triad rebuild (Eqs. 8–9; Eq. 18 on hinges),
+    /// positions advanced by the translations; the increments are reset to zero.
+    pub fn update_directors(&mut self) {
+        let nn = self.node_count();
+        for n in 0..nn {
+            self.x[n] += Vector3::new(self.q[4 * n], self.q[4 * n + 1], self.q[4 * n + 2]);
+        }
+        let rotated: Vec<Vector3<f64>> = self
+            .slots
+            .iter()
+            .enumerate()
+            .map(|(s, sl)| sl.triad.rotated_director(self.q[4 * sl.node + 3], self.q[4 * nn + s]))
+            .collect();
+        for (s, vn) in rotated.into_iter().enumerate() {
+            let slot = &mut self.slots[s];
+            slot.triad = match slot.hinge {
+                Some((h, i)) => Triad::from_hinge_axis(vn, self.hinges[h].axis_at(i, &self.x)),
+                None => Triad::from_director(vn),
+            };
+        }
+        for (b, qb) in self.bubbles.iter_mut().zip(&self.qb) {
+            let vn = rotation_matrix(&(b.v1 * qb[0] + b.v2 * qb[1])) * b.vn;
+            *b = Triad::from_director(vn);
+        }
+        self.q.iter_mut().for_each(|v| *v = 0.0);
+        self.qb.iter_mut().for_each(|v| *v = [0.0; 2]);
+    }
+
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot { x: self.x.clone(), slots: self.slots.clone(), bubbles: self.bubbles.clone(), q: self.q.clone(), qb: self.qb.clone() }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot) {
+        self.x.clone_from(&s.x);
+        self.slots.clone_from(&s.slots);
+        self.bubbles.clone_from(&s.bubbles);
+        self.q.clone_from(&s.q);
+        self.qb.clone_from(&s.qb);
+    }
+
+    /// Current displacement of node `n` (mm) including the pending increment.
+    pub fn displacement(&self, n: usize) -> Vector3<f64> {
+        self.x[n] + Vector3::new(self.q[4 * n], self.q[4 * n + 1], self.q[4 * n + 2]) - self.reference[n]
+    }
+
+    /// Mean displacement over a set of nodes (mm).
+    pub fn mean_displacement(&self, nodes: &[usize]) -> Vector3<f64> {
+        nodes.iter().map(|&n| self.displacement(n)).sum::<Vector3<f64>>() / nodes.len().max(1) as f64
+    }
+
+    /// The slot that node `n` uses in element `e`.
+    pub fn slot_in_element(&self, e: usize, n: usize) -> Option<usize> {
+        let t = self.mesh.triangles[e];
+        (0..3).find(|&k| t[k] == n).map(|k| self.elem_slots[e][k])
+    }
+
+    /// Size of the model: the diagonal of its reference bounding box (mm).
+    pub fn length_scale(&self) -> f64 {
+        mesh_scale(&self.mesh)
+    }
+}
+
+fn mesh_scale(mesh: &Mesh) -> f64 {
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for p in &mesh.nodes {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    (hi - lo).norm()
+}
+
+/// Static condensation of the bubble rotations (DOFs 15, 16) of an element:
+/// `K* = K_cc − K_cb K_bb⁻¹ K_bc`, `f* = f_c − K_cb K_bb⁻¹ f_b`.
+fn condense((f, k): &(EVec, EMat)) -> (CVec, CMat, Condensation) {
+    let kcc: CMat = k.fixed_view::<15, 15>(0, 0).into_owned();
+    let kcb: SMatrix<f64, 15, 2> = k.fixed_view::<15, 2>(0, 15).into_owned();
+    let kbc: SMatrix<f64, 2, 15> = k.fixed_view::<2, 15>(15, 0).into_owned();
+    let kbb: Matrix2<f64> = k.fixed_view::<2, 2>(15, 15).into_owned();
+    let kbb_inv = kbb.try_inverse().unwrap_or_else(Matrix2::zeros);
+    let fc: CVec = f.fixed_rows::<15>(0).into_owned();
+    let rb = Vector2::new(f[15], f[16]);
+    let t = kcb * kbb_inv;
+    (fc - t * rb, kcc - t * kbc, Condensation { kbb_inv, kbc, rb })
+}

@@ -1,0 +1,679 @@
+//! Reference solutions for the cantilever benchmarks (units mm, N, N·mm).
+//!
+//! - [`sze_end_shear_table`]: Sze, Liu & Lo (2004), "Popular benchmark problems for geometric
+//!   nonlinear analysis of shells", *Finite Elem. Anal. Des.* 40:1551–1569, §3.1 — the tip
+//!   displacements of the end-shear cantilever strip from their 16×1 S4R mesh.
+//! - [`end_moment_exact`]: the exact tip displacement of an inextensible Euler–Bernoulli
+//!   cantilever under an end moment (Sze et al. 2004 §3.2, Eqs. 46–47; the beam bends into a
+//!   circular arc of curvature M/EI).
+//! - [`elastica_tip_load`]: the inextensible elastica of a cantilever with a tip force of fixed
+//!   direction perpendicular to the undeformed beam, in the elliptic-integral form of Bisshopp &
+//!   Drucker (1945), *Q. Appl. Math.* 3:272–275 (tabulated by Mattiasson 1981, *Int. J. Numer.
+//!   Meth. Engng* 17:145–153), evaluated with Carlson's symmetric elliptic integrals (Carlson
+//!   1995, *Numer. Algorithms* 10:13–26; DLMF §19.16, §19.25, §19.36).
+//!
+//! Everything here is a pure function; nothing depends on the rest of the crate.
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use std::sync::OnceLock;
+
+// ---------------------------------------------------------------------------------------------
+// 1. Sze, Liu & Lo (2004) §3.1: cantilever strip under end shear
+// ---------------------------------------------------------------------------------------------
+
+/// Maximum total tip shear force P_max (N) of Sze et al. (2004) §3.1.
+///
+/// The strip is L = 10 mm long, b = 1 mm wide, h = 0.1 mm thick, E = 1.2e6 N/mm², ν = 0, so
+/// EI = E b h³ / 12 = 100 N·mm² and P_max L² / EI = 4.
+pub const SZE_END_SHEAR_PMAX: f64 = 4.0;
+
+/// One row of the Sze et al. (2004) §3.1 end-shear reference (16×1 S4R mesh).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SzePoint {
+    /// P / P_max (dimensionless).
+    pub load_fraction: f64,
+    /// Tip shortening −u_tip (mm), along the undeformed axis.
+    pub minus_u_tip: f64,
+    /// Tip deflection w_tip (mm), in the direction of the force.
+    pub w_tip: f64,
+}
+
+const fn sze(load_fraction: f64, minus_u_tip: f64, w_tip: f64) -> SzePoint {
+    SzePoint { load_fraction, minus_u_tip, w_tip }
+}
+
+/// Sze, Liu & Lo (2004) §3.1 Table (reference-data.md §1), transcribed row by row.
+static SZE_END_SHEAR: [SzePoint; 20] = [
+    sze(0.05, 0.026, 0.663),
+    sze(0.10, 0.103, 1.309),
+    sze(0.15, 0.224, 1.922),
+    sze(0.20, 0.381, 2.493),
+    sze(0.25, 0.563, 3.015),
+    sze(0.30, 0.763, 3.488),
+    sze(0.35, 0.971, 3.912),
+    sze(0.40, 1.184, 4.292),
+    sze(0.45, 1.396, 4.631),
+    sze(0.50, 1.604, 4.933),
+    sze(0.55, 1.807, 5.202),
+    sze(0.60, 2.002, 5.444),
+    sze(0.65, 2.190, 5.660),
+    sze(0.70, 2.370, 5.855),
+    sze(0.75, 2.541, 6.031),
+    sze(0.80, 2.705, 6.190),
+    sze(0.85, 2.861, 6.335),
+    sze(0.90, 3.010, 6.467),
+    sze(0.95, 3.151, 6.588),
+    sze(1.00, 3.286, 6.698),
+];
+
+/// The 20 rows of the Sze et al. (2004) §3.1 end-shear reference, by increasing load fraction.
+///
+/// Displacements in mm for the strip of [`SZE_END_SHEAR_PMAX`]. Being a coarse-mesh FE result,
+/// it is itself good to only ~0.1 % (compare [`elastica_tip_load`] at k = 4 P/P_max).
+pub fn sze_end_shear_table() -> &'static [SzePoint] {
+    &SZE_END_SHEAR
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. End moment: circular arc
+// ---------------------------------------------------------------------------------------------
+
+/// Exact tip displacement `[u_x, u_z]` (mm) of a cantilever of `length` (mm) under an end
+/// moment M, given `m_over_m0` = M / M0 with M0 = EI / L.
+///
+/// The inextensible Euler–Bernoulli beam bends into a circular arc of curvature M/EI, so the
+/// tip angle is φ = M/M0 and (Sze et al. 2004, Eqs. 46–47)
+/// `u_x/L = sin φ / φ − 1`, `u_z/L = (1 − cos φ) / φ`.
+/// Both are evaluated without cancellation and are continuous through φ = 0 (value [0, 0]);
+/// a negative moment rolls the beam towards −z.
+pub fn end_moment_exact(length: f64, m_over_m0: f64) -> [f64; 2] {
+    [length * sinc_minus_one(m_over_m0), length * versine_over(m_over_m0)]
+}
+
+/// Below this |φ| the end-moment functions use their Maclaurin series.
+const SERIES_SWITCH: f64 = 1.0;
+
+/// sin φ / φ − 1 = Σ_{n≥1} (−1)ⁿ φ²ⁿ / (2n+1)!  (series for |φ| < 1, where the direct form
+/// cancels; |value| ≥ 1 − sin 1 > 0.15 otherwise).
+fn sinc_minus_one(phi: f64) -> f64 {
+    if phi.abs() >= SERIES_SWITCH {
+        return phi.sin() / phi - 1.0;
+    }
+    let p2 = phi * phi;
+    let mut term = -p2 / 6.0;
+    let mut sum = term;
+    for n in 1..12 {
+        let n = n as f64;
+        term *= -p2 / ((2.0 * n + 2.0) * (2.0 * n + 3.0));
+        sum += term;
+    }
+    sum
+}
+
+/// (1 − cos φ) / φ = Σ_{n≥1} (−1)ⁿ⁺¹ φ²ⁿ⁻¹ / (2n)!  (series for |φ| < 1; otherwise the
+/// cancellation-free 2 sin²(φ/2) / φ).
+fn versine_over(phi: f64) -> f64 {
+    if phi.abs() >= SERIES_SWITCH {
+        let s = (0.5 * phi).sin();
+        return 2.0 * s * s / phi;
+    }
+    let p2 = phi * phi;
+    let mut term = 0.5 * phi;
+    let mut sum = term;
+    for n in 1..12 {
+        let n = n as f64;
+        term *= -p2 / ((2.0 * n + 1.0) * (2.0 * n + 2.0));
+        sum += term;
+    }
+    sum
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. Elastica: cantilever with a tip force of fixed direction
+// ---------------------------------------------------------------------------------------------
+
+/// Tip of the inextensible cantilever elastica under a perpendicular tip force (dimensionless).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Elastica {
+    /// Tip deflection w / L in the direction of the force.
+    pub w_over_l: f64,
+    /// Tip shortening −u / L along the undeformed axis.
+    pub minus_u_over_l: f64,
+    /// Tip rotation θ_tip (rad).
+    pub tip_angle: f64,
+}
+
+/// Below this |k| the linear-beam result is returned: w/L = k/3, θ_tip = k/2, −u/L = k²/15.
+/// w and θ_tip are odd in k and −u even, so the neglected terms are relatively O(k²) ≤ 1e-16.
+const ELASTICA_LINEAR_K: f64 = 1e-8;
+
+/// Bracket of the root-finding parameter τ (see [`TipState`]). τ = −40 gives k ≈ 1e-17 (below
+/// [`ELASTICA_LINEAR_K`]); τ = 200 gives k ≈ 4.0e4, beyond which the tip angle is π/2 to double
+/// precision (π/2 − θ_tip ≈ 8 e^{−√k − 0.88}) and the solution is evaluated at τ = 200.
+const TAU_MIN: f64 = -40.0;
+const TAU_MAX: f64 = 200.0;
+
+/// Elastica of a cantilever (clamped at s = 0, length L, EI constant) carrying at its tip a
+/// force P of fixed direction, perpendicular to the undeformed beam; k = P L² / EI.
+///
+/// With s ∈ [0, 1] the arc length over L and θ the rotation, θ'' = −k cos θ, θ(0) = 0,
+/// θ'(1) = 0 (no tip moment), x' = cos θ, z' = sin θ. The first integral is
+/// θ'² = 2k (sin α − sin θ), α = θ_tip. The substitution 1 + sin θ = 2p² sin²φ, p² =
+/// (1 + sin α)/2 (Bisshopp & Drucker 1945) turns ds = dθ/θ' into dφ / (√k Δ(φ)),
+/// Δ = √(1 − p² sin²φ), φ ∈ [φ₀, π/2], sin φ₀ = 1/(p√2); with ψ = π/2 − φ and
+/// ψ₀ = π/2 − φ₀ (sin²ψ₀ = sin α / (1 + sin α)) every integral runs over ψ ∈ [0, ψ₀] with the
+/// smooth weight 1/√(p'² + p² sin²ψ), p'² = 1 − p² = (1 − sin α)/2:
+///
+/// - length: √k = ∫₀^{ψ₀} dψ / √(p'² + p² sin²ψ) = sin ψ₀ R_F(p'² cos²ψ₀, ½, p'²);
+/// - deflection: √k w/L = sin α √k − 2p² ∫₀^{ψ₀} sin²ψ dψ / √(…), the last integral being
+///   (p'² sin³ψ₀ / 3) R_D(p'² cos²ψ₀, ½, p'²) (DLMF 19.25.13 scaled by homogeneity);
+/// - abscissa: x/L = ∫₀^α cos θ dθ / θ' = √(2 sin α / k) (also the root moment θ'(0) = k x).
+///
+/// α is found by a safeguarded Illinois regula falsi in τ, α = (π/2) / (1 + e^{−τ}), which keeps
+/// both α and π/2 − α to full relative precision (the latter ≈ e^{−√k} at large k). For
+/// sin α ≤ ½ the shortening is integrated (32-point Gauss–Legendre, integrand analytic in a
+/// wide neighbourhood of [0, ψ₀]) as −u/L = k^{−1/2} ∫ sin²θ / (1 + cos θ) dψ / √(…) with
+/// sin θ = sin α cos²ψ − sin²ψ and cos θ = 2p cos ψ √(…), which avoids the cancellation in
+/// 1 − x/L when k is small. Accuracy ≈ 1e-14 relative for all outputs.
+///
+/// Valid for any finite k: negative k mirrors the solution (w and θ_tip change sign);
+/// |k| < 1e-8 returns linear beam theory, exact to double precision there.
+pub fn elastica_tip_load(k: f64) -> Elastica {
+    assert!(k.is_finite(), "elastica_tip_load: load parameter k = {k} is not finite");
+    if k < 0.0 {
+        let e = elastica_tip_load(-k);
+        return Elastica { w_over_l: -e.w_over_l, tip_angle: -e.tip_angle, ..e };
+    }
+    if k < ELASTICA_LINEAR_K {
+        return Elastica { w_over_l: k / 3.0, minus_u_over_l: k * k / 15.0, tip_angle: k / 2.0 };
+    }
+    let tip = TipState::from_tau(solve_tip_parameter(k));
+    let sqrt_k = k.sqrt();
+    Elastica {
+        w_over_l: tip.deflection(sqrt_k),
+        minus_u_over_l: tip.shortening(sqrt_k),
+        tip_angle: tip.alpha,
+    }
+}
+
+/// [`elastica_tip_load`] at each load parameter of `ks`.
+pub fn elastica_tip_load_curve(ks: &[f64]) -> Vec<Elastica> {
+    ks.iter().map(|&k| elastica_tip_load(k)).collect()
+}
+
+/// The tip angle α and the two quantities the elliptic forms need, each to full relative
+/// precision: sin α and 1 − sin α = 2p'².
+#[derive(Clone, Copy, Debug)]
+struct TipState {
+    alpha: f64,
+    sin_alpha: f64,
+    one_minus_sin: f64,
+}
+
+impl TipState {
+    /// α = (π/2) / (1 + e^{−τ}) and β = π/2 − α = (π/2) / (1 + e^{τ}), both computed directly.
+    fn from_tau(tau: f64) -> Self {
+        let alpha = FRAC_PI_2 / (1.0 + (-tau).exp());
+        let beta = FRAC_PI_2 / (1.0 + tau.exp());
+        let sin_alpha = if alpha <= FRAC_PI_4 { alpha.sin() } else { beta.cos() };
+        let one_minus_sin = if beta <= FRAC_PI_4 {
+            let h = (0.5 * beta).sin();
+            2.0 * h * h
+        } else {
+            1.0 - sin_alpha
+        };
+        Self { alpha, sin_alpha, one_minus_sin }
+    }
+
+    /// sin²ψ₀ = sin α / (1 + sin α).
+    fn sin2_psi0(&self) -> f64 {
+        self.sin_alpha / (1.0 + self.sin_alpha)
+    }
+
+    /// The arguments (p'² cos²ψ₀, ½, p'²) of R_F and R_D; cos²ψ₀ = 1 / (1 + sin α).
+    fn carlson_args(&self) -> (f64, f64, f64) {
+        let pc2 = 0.5 * self.one_minus_sin;
+        (pc2 / (1.0 + self.sin_alpha), 0.5, pc2)
+    }
+
+    /// √k implied by this tip angle (the length condition).
+    fn length_integral(&self) -> f64 {
+        let (x, y, z) = self.carlson_args();
+        self.sin2_psi0().sqrt() * carlson_rf(x, y, z)
+    }
+
+    /// w/L = sin α − (1 + sin α) D / √k, D = ∫₀^{ψ₀} sin²ψ dψ / √(p'² + p² sin²ψ).
+    fn deflection(&self, sqrt_k: f64) -> f64 {
+        let (x, y, z) = self.carlson_args();
+        let s2 = self.sin2_psi0();
+        let d = z * s2 * s2.sqrt() / 3.0 * carlson_rd(x, y, z);
+        self.sin_alpha - (1.0 + self.sin_alpha) * d / sqrt_k
+    }
+
+    /// −u/L = 1 − x/L: quadrature for sin α ≤ ½, else 1 − √(2 sin α) / √k.
+    fn shortening(&self, sqrt_k: f64) -> f64 {
+        if self.sin_alpha <= 0.5 {
+            self.shortening_quadrature(sqrt_k)
+        } else {
+            1.0 - (2.0 * self.sin_alpha).sqrt() / sqrt_k
+        }
+    }
+
+    /// −u/L = k^{−1/2} ∫₀^{ψ₀} (1 − cos θ) dψ / Δ with 1 − cos θ = sin²θ / (1 + cos θ),
+    /// sin θ = sin α cos²ψ − sin²ψ, cos θ = 2p cos ψ Δ, Δ = √(p'² + p² sin²ψ).
+    fn shortening_quadrature(&self, sqrt_k: f64) -> f64 {
+        let p2 = 0.5 * (1.0 + self.sin_alpha);
+        let pc2 = 0.5 * self.one_minus_sin;
+        let p = p2.sqrt();
+        let psi0 = self.sin2_psi0().sqrt().asin();
+        let integrand = |psi: f64| {
+            let (s, c) = psi.sin_cos();
+            let delta = (pc2 + p2 * s * s).sqrt();
+            let sin_theta = self.sin_alpha * c * c - s * s;
+            let cos_theta = 2.0 * p * c * delta;
+            sin_theta * sin_theta / ((1.0 + cos_theta) * delta)
+        };
+        gauss_legendre(0.0, psi0, integrand) / sqrt_k
+    }
+}
+
+/// The root τ of ln(√k implied by α(τ)) = ½ ln k, by a safeguarded Illinois regula falsi on
+/// [TAU_MIN, TAU_MAX] (the left side is monotone increasing in τ). Clamps to TAU_MAX when k is so
+/// large that α = π/2 to double precision.
+fn solve_tip_parameter(k: f64) -> f64 {
+    let half_ln_k = 0.5 * k.ln();
+    let f = |tau: f64| TipState::from_tau(tau).length_integral().ln() - half_ln_k;
+    let fb = f(TAU_MAX);
+    if fb <= 0.0 {
+        return TAU_MAX;
+    }
+    bracketed_root(f, TAU_MIN, f(TAU_MIN), TAU_MAX, fb)
+}
+
+/// Root of an increasing function on [a, b] with f(a) < 0 < f(b): Illinois regula falsi, with
+/// a bisection step whenever three consecutive steps failed to halve the bracket or the secant
+/// point is not strictly inside it.
+fn bracketed_root(f: impl Fn(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> f64 {
+    debug_assert!(a < b && fa < 0.0 && fb > 0.0, "bracketed_root: no sign change");
+    let mut kept = 0_i8; // which end was kept last time: −1 = a, +1 = b
+    let mut width_before = b - a;
+    for iter in 1..=300 {
+        let width = b - a;
+        if width <= 4.0 * f64::EPSILON * (1.0 + a.abs().max(b.abs())) {
+            break;
+        }
+        let secant = a - fa * width / (fb - fa);
+        let stalled = iter % 3 == 0 && width > 0.5 * width_before;
+        if iter % 3 == 0 {
+            width_before = width;
+        }
+        let c = if stalled || !(secant > a && secant < b) { 0.5 * (a + b) } else { secant };
+        let fc = f(c);
+        if fc == 0.0 {
+            return c;
+        }
+        if fc < 0.0 {
+            a = c;
+            fa = fc;
+            if kept == 1 {
+                fb *= 0.5;
+            }
+            kept = 1;
+        } else {
+            b = c;
+            fb = fc;
+            if kept == -1 {
+                fa *= 0.5;
+            }
+            kept = -1;
+        }
+    }
+    if -fa < fb {
+        a
+    } else {
+        b
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Numerical building blocks
+// ---------------------------------------------------------------------------------------------
+
+/// Stop the duplication once every argument is within this relative distance of the mean: the
+/// truncated Taylor series is then accurate to ≈ ε⁶ (Carlson 1995, §2).
+const CARLSON_TOL: f64 = 1e-3;
+
+/// Carlson's R_F(x, y, z) = ½ ∫₀^∞ dt / √((t+x)(t+y)(t+z)), x, y, z ≥ 0, at most one zero.
+///
+/// Duplication theorem R_F(x, y, z) = R_F((x+λ)/4, (y+λ)/4, (z+λ)/4), λ = √x√y + √y√z + √z√x,
+/// until the arguments nearly coincide, then the fifth-order expansion about their mean A:
+/// R_F ≈ A^{−1/2} (1 − E₂/10 + E₃/14 + E₂²/24 − 3E₂E₃/44) (Carlson 1995; DLMF 19.36.1).
+fn carlson_rf(mut x: f64, mut y: f64, mut z: f64) -> f64 {
+    debug_assert!(x >= 0.0 && y >= 0.0 && z >= 0.0, "carlson_rf: negative argument");
+    for _ in 0..200 {
+        let a = (x + y + z) / 3.0;
+        let dx = 1.0 - x / a;
+        let dy = 1.0 - y / a;
+        let dz = 1.0 - z / a;
+        if dx.abs().max(dy.abs()).max(dz.abs()) < CARLSON_TOL {
+            let dz = -(dx + dy);
+            let e2 = dx * dy - dz * dz;
+            let e3 = dx * dy * dz;
+            return (1.0 - e2 / 10.0 + e3 / 14.0 + e2 * e2 / 24.0 - 3.0 * e2 * e3 / 44.0)
+                / a.sqrt();
+        }
+        let (sx, sy, sz) = (x.sqrt(), y.sqrt(), z.sqrt());
+        let lambda = sx * sy + sy * sz + sz * sx;
+        x = 0.25 * (x + lambda);
+        y = 0.25 * (y + lambda);
+        z = 0.25 * (z + lambda);
+    }
+    unreachable!("carlson_rf: duplication did not converge")
+}
+
+/// Carlson's R_D(x, y, z) = (3/2) ∫₀^∞ dt / ((t+z) √((t+x)(t+y)(t+z))), x, y ≥ 0 (not both
+/// zero), z > 0.
+///
+/// Duplication R_D(x, y, z) = 3 / (√z (z+λ)) + ¼ R_D((x+λ)/4, (y+λ)/4, (z+λ)/4) (scaled by
+/// 4^{−m} at step m), then the expansion about A = (x + y + 3z)/5:
+/// A^{−3/2} (1 − 3E₂/14 + E₃/6 + 9E₂²/88 − 3E₄/22 − 9E₂E₃/52 + 3E₅/26) (DLMF 19.36.2).
+fn carlson_rd(mut x: f64, mut y: f64, mut z: f64) -> f64 {
+    debug_assert!(x >= 0.0 && y >= 0.0 && z > 0.0, "carlson_rd: bad argument");
+    let mut sum = 0.0;
+    let mut scale = 1.0;
+    for _ in 0..200 {
+        let a = (x + y + 3.0 * z) / 5.0;
+        let dx = 1.0 - x / a;
+        let dy = 1.0 - y / a;
+        let dz = 1.0 - z / a;
+        if dx.abs().max(dy.abs()).max(dz.abs()) < CARLSON_TOL {
+            let dz = -(dx + dy) / 3.0;
+            let xy = dx * dy;
+            let zz = dz * dz;
+            let e2 = xy - 6.0 * zz;
+            let e3 = (3.0 * xy - 8.0 * zz) * dz;
+            let e4 = 3.0 * (xy - zz) * zz;
+            let e5 = xy * zz * dz;
+            let series = 1.0 - 3.0 * e2 / 14.0 + e3 / 6.0 + 9.0 * e2 * e2 / 88.0
+                - 3.0 * e4 / 22.0
+                - 9.0 * e2 * e3 / 52.0
+                + 3.0 * e5 / 26.0;
+            return 3.0 * sum + scale * series / (a * a.sqrt());
+        }
+        let (sx, sy, sz) = (x.sqrt(), y.sqrt(), z.sqrt());
+        let lambda = sx * sy + sy * sz + sz * sx;
+        sum += scale / (sz * (z + lambda));
+        scale *= 0.25;
+        x = 0.25 * (x + lambda);
+        y = 0.25 * (y + lambda);
+        z = 0.25 * (z + lambda);
+    }
+    unreachable!("carlson_rd: duplication did not converge")
+}
+
+/// Number of Gauss–Legendre points used by [`gauss_legendre`].
+const GL_POINTS: usize = 32;
+
+/// Nodes and weights of the 32-point Gauss–Legendre rule on [−1, 1]: the roots of P₃₂ by
+/// Newton's method from the asymptotic guess cos(π(i − ¼)/(n + ½)), P_n from the three-term
+/// recurrence (j+1) P_{j+1} = (2j+1) x P_j − j P_{j−1}, P_n' = n (x P_n − P_{n−1}) / (x² − 1),
+/// weights 2 / ((1 − x²) P_n'²) (Abramowitz & Stegun 1964, 25.4.29 and 22.7.10).
+fn gauss_legendre_rule() -> &'static ([f64; GL_POINTS], [f64; GL_POINTS]) {
+    static RULE: OnceLock<([f64; GL_POINTS], [f64; GL_POINTS])> = OnceLock::new();
+    RULE.get_or_init(|| {
+        let n = GL_POINTS;
+        let nf = n as f64;
+        let legendre = |x: f64| {
+            let (mut p_prev, mut p) = (1.0, x);
+            for j in 1..n {
+                let jf = j as f64;
+                let next = ((2.0 * jf + 1.0) * x * p - jf * p_prev) / (jf + 1.0);
+                p_prev = p;
+                p = next;
+            }
+            (p, nf * (x * p - p_prev) / (x * x - 1.0))
+        };
+        let mut nodes = [0.0; GL_POINTS];
+        let mut weights = [0.0; GL_POINTS];
+        for i in 0..n.div_ceil(2) {
+            let mut x = (PI * (i as f64 + 0.75) / (nf + 0.5)).cos();
+            for _ in 0..100 {
+                let (p, dp) = legendre(x);
+                let step = p / dp;
+                x -= step;
+                if step.abs() <= 1e-16 {
+                    break;
+                }
+            }
+            let (_, dp) = legendre(x);
+            let w = 2.0 / ((1.0 - x * x) * dp * dp);
+            nodes[i] = x;
+            nodes[n - 1 - i] = -x;
+            weights[i] = w;
+            weights[n - 1 - i] = w;
+        }
+        (nodes, weights)
+    })
+}
+
+/// ∫ₐᵇ f by the 32-point Gauss–Legendre rule (for integrands analytic near [a, b]).
+fn gauss_legendre(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let (nodes, weights) = gauss_legendre_rule();
+    let half = 0.5 * (b - a);
+    let mid = 0.5 * (a + b);
+    half * nodes.iter().zip(weights).map(|(&t, &w)| w * f(mid + half * t)).sum::<f64>()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(actual: f64, expected: f64, tol: f64, what: &str) {
+        assert!(
+            (actual - expected).abs() <= tol,
+            "{what}: got {actual:.15e}, expected {expected:.15e} (tol {tol:e})"
+        );
+    }
+
+    // ----- Sze table -----
+
+    #[test]
+    fn sze_table_shape() {
+        let t = sze_end_shear_table();
+        assert_eq!(t.len(), 20);
+        assert!(t.windows(2).all(|w| w[1].load_fraction > w[0].load_fraction));
+        assert!(t.windows(2).all(|w| w[1].minus_u_tip > w[0].minus_u_tip));
+        assert!(t.windows(2).all(|w| w[1].w_tip > w[0].w_tip));
+        assert_eq!(t[0], SzePoint { load_fraction: 0.05, minus_u_tip: 0.026, w_tip: 0.663 });
+        assert_eq!(t[19], SzePoint { load_fraction: 1.0, minus_u_tip: 3.286, w_tip: 6.698 });
+        assert_eq!(SZE_END_SHEAR_PMAX, 4.0);
+    }
+
+    /// Sze's S4R 16×1 result against the elastica at k = P L²/EI = 4 P/P_max (L = 10, EI =
+    /// 100): the coarse FE reference should agree to its ~0.1 % quality (observed ≤ 0.0035 mm).
+    #[test]
+    fn sze_table_matches_elastica() {
+        let length = 10.0;
+        for row in sze_end_shear_table() {
+            let e = elastica_tip_load(4.0 * row.load_fraction);
+            close(row.w_tip, length * e.w_over_l, 0.005, "Sze w_tip vs elastica");
+            close(row.minus_u_tip, length * e.minus_u_over_l, 0.005, "Sze -u_tip vs elastica");
+        }
+    }
+
+    // ----- end moment -----
+
+    /// reference-data.md §2 (Sze et al. 2004 §3.2): L = 12, M_max = 2π M0.
+    #[test]
+    fn end_moment_reference_values() {
+        let cases = [
+            (0.25, -4.361, 7.639),
+            (0.5, -12.000, 7.639),
+            (0.75, -14.546, 2.546),
+            (1.0, -12.000, 0.000),
+        ];
+        for (fraction, ux, uz) in cases {
+            let [x, z] = end_moment_exact(12.0, 2.0 * PI * fraction);
+            close(x, ux, 1e-3, "end moment u_x");
+            close(z, uz, 1e-3, "end moment u_z");
+        }
+    }
+
+    #[test]
+    fn end_moment_small_moment_limit() {
+        assert_eq!(end_moment_exact(12.0, 0.0), [0.0, 0.0]);
+        // Continuity across the series switch at φ = 1 and against the direct formula.
+        for phi in [1.0 - 1e-12, 1.0, 1.0 + 1e-12, 0.3, -0.7, 1e-3, -2.5] {
+            let [x, z] = end_moment_exact(1.0, phi);
+            close(x, phi.sin() / phi - 1.0, 1e-15, "u_x/L vs direct");
+            let half = (0.5 * phi).sin();
+            close(z, 2.0 * half * half / phi, 1e-15, "u_z/L vs direct");
+        }
+        // Leading terms u_x/L → −φ²/6, u_z/L → φ/2, next terms relatively −φ²/20 and −φ²/12.
+        for phi in [1e-4, 1e-8, -1e-12, 1e-300] {
+            let [x, z] = end_moment_exact(1.0, phi);
+            let rel = 1e-15 + phi * phi / 10.0;
+            close(x, -phi * phi / 6.0, rel * phi * phi, "u_x/L small φ");
+            close(z, 0.5 * phi, rel * phi.abs(), "u_z/L small φ");
+        }
+    }
+
+    // ----- Carlson integrals and quadrature -----
+
+    /// Test values from Carlson (1995) §3 and the complete integrals K, E at m = ½
+    /// (K = Γ(¼)²/(4√π)).
+    #[test]
+    fn carlson_integrals() {
+        close(carlson_rf(1.0, 2.0, 0.0), 1.311_028_777_146_1, 1e-13, "R_F(1,2,0)");
+        close(carlson_rf(2.0, 3.0, 4.0), 0.584_082_841_677_15, 1e-13, "R_F(2,3,4)");
+        close(carlson_rd(0.0, 2.0, 1.0), 1.797_210_352_103_4, 1e-13, "R_D(0,2,1)");
+        close(carlson_rd(2.0, 3.0, 4.0), 0.165_105_272_942_61, 1e-13, "R_D(2,3,4)");
+        let k = carlson_rf(0.0, 0.5, 1.0);
+        let e = k - carlson_rd(0.0, 0.5, 1.0) / 6.0;
+        close(k, 1.854_074_677_301_372, 1e-14, "K(1/2)");
+        close(e, 1.350_643_881_047_675, 1e-14, "E(1/2)");
+    }
+
+    #[test]
+    fn gauss_legendre_exactness() {
+        // Exact for polynomials up to degree 63; check x^62 on [0, 2] and a smooth function.
+        close(gauss_legendre(0.0, 2.0, |x| x.powi(62)) / 2f64.powi(63), 1.0 / 63.0, 1e-14, "x^62");
+        close(gauss_legendre(0.0, PI, f64::sin), 2.0, 1e-14, "∫ sin");
+        let (_, w) = gauss_legendre_rule();
+        close(w.iter().sum::<f64>(), 2.0, 1e-14, "Σ weights");
+    }
+
+    // ----- elastica -----
+
+    /// Sze et al. (2004) / Mattiasson (1981): k = 4 gives w/L = 0.669964, −u/L = 0.328941.
+    #[test]
+    fn elastica_k4_tabulated() {
+        let e = elastica_tip_load(4.0);
+        close(e.w_over_l, 0.669_964, 1e-6, "w/L at k=4");
+        close(e.minus_u_over_l, 0.328_941, 1e-6, "-u/L at k=4");
+    }
+
+    /// Linear beam theory: w/L = k/3, θ_tip = k/2, −u/L = k²/15, relative errors O(k²).
+    #[test]
+    fn elastica_small_k_is_linear() {
+        let k = 1e-3;
+        let e = elastica_tip_load(k);
+        close(e.w_over_l / (k / 3.0), 1.0, 1e-5, "w/L relative");
+        close(e.tip_angle / (k / 2.0), 1.0, 1e-5, "tip angle relative");
+        close(e.minus_u_over_l / (k * k / 15.0), 1.0, 1e-5, "-u/L relative");
+        // Continuity across the switch to the linear formulas at k = 1e-8.
+        for k in [0.999e-8, 1.001e-8, 1e-6] {
+            let e = elastica_tip_load(k);
+            close(e.w_over_l / (k / 3.0), 1.0, 1e-12, "w/L near switch");
+            close(e.tip_angle / (k / 2.0), 1.0, 1e-12, "angle near switch");
+            close(e.minus_u_over_l / (k * k / 15.0), 1.0, 1e-9, "-u/L near switch");
+        }
+        assert_eq!(
+            elastica_tip_load(0.0),
+            Elastica { w_over_l: 0.0, minus_u_over_l: 0.0, tip_angle: 0.0 }
+        );
+    }
+
+    /// Large k: the beam turns within a boundary layer of length O(k^{-1/2}) at the clamp, so
+    /// x/L = √(2/k) and 1 − w/L = (2 − √2)/√k up to terms O(e^{−2√k}).
+    #[test]
+    fn elastica_large_k_asymptote() {
+        for k in [1000.0, 1e5] {
+            let e = elastica_tip_load(k);
+            close(e.w_over_l, 1.0 - (2.0 - 2f64.sqrt()) / k.sqrt(), 1e-13, "w/L asymptote");
+            close(e.minus_u_over_l, 1.0 - (2.0 / k).sqrt(), 1e-13, "-u/L asymptote");
+            close(e.tip_angle, FRAC_PI_2, 1e-12, "tip angle asymptote");
+        }
+    }
+
+    #[test]
+    fn elastica_is_odd_in_k() {
+        let (p, m) = (elastica_tip_load(2.5), elastica_tip_load(-2.5));
+        assert_eq!(
+            (p.w_over_l, p.minus_u_over_l, p.tip_angle),
+            (-m.w_over_l, m.minus_u_over_l, -m.tip_angle)
+        );
+    }
+
+    /// The two ways of computing −u/L agree where both are accurate (sin α ≈ ½, k ≈ 1.1).
+    #[test]
+    fn elastica_shortening_branches_agree() {
+        for tau in [-0.9, -0.7, -0.5, -0.3] {
+            let tip = TipState::from_tau(tau);
+            let sqrt_k = tip.length_integral();
+            let direct = 1.0 - (2.0 * tip.sin_alpha).sqrt() / sqrt_k;
+            close(tip.shortening_quadrature(sqrt_k), direct, 2e-15, "quadrature vs closed form");
+        }
+    }
+
+    /// Independent check: integrate θ'' = −k cos θ, x' = cos θ, z' = sin θ from the clamp with
+    /// θ(0) = 0, θ'(0) = k x_tip = √(2k sin α) by classical RK4 and compare the tip.
+    #[test]
+    fn elastica_matches_shooting() {
+        for k in [0.3, 1.0, 4.0, 16.0, 60.0] {
+            let e = elastica_tip_load(k);
+            let steps = 40_000;
+            let h = 1.0 / steps as f64;
+            let rhs = |y: [f64; 4]| [y[1], -k * y[0].cos(), y[0].cos(), y[0].sin()];
+            let mut y = [0.0, (2.0 * k * e.tip_angle.sin()).sqrt(), 0.0, 0.0];
+            let axpy = |y: [f64; 4], a: f64, d: [f64; 4]| std::array::from_fn(|i| y[i] + a * d[i]);
+            for _ in 0..steps {
+                let k1 = rhs(y);
+                let k2 = rhs(axpy(y, 0.5 * h, k1));
+                let k3 = rhs(axpy(y, 0.5 * h, k2));
+                let k4 = rhs(axpy(y, h, k3));
+                y = std::array::from_fn(|i| {
+                    y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                });
+            }
+            close(y[0], e.tip_angle, 1e-9, "θ(1)");
+            close(y[1], 0.0, 1e-7 * k, "θ'(1)");
+            close(1.0 - y[2], e.minus_u_over_l, 1e-9, "-u/L");
+            close(y[3], e.w_over_l, 1e-9, "w/L");
+        }
+    }
+
+    #[test]
+    fn elastica_curve_is_monotone() {
+        let ks: Vec<f64> = (0..=200).map(|i| 5.0 * i as f64).collect();
+        let curve = elastica_tip_load_curve(&ks);
+        assert_eq!(curve.len(), ks.len());
+        for w in curve.windows(2) {
+            assert!(w[1].w_over_l > w[0].w_over_l);
+            assert!(w[1].minus_u_over_l > w[0].minus_u_over_l);
+            assert!(w[1].tip_angle > w[0].tip_angle && w[1].tip_angle < FRAC_PI_2);
+        }
+    }
+
+    /// Prints the elastica at a few load parameters (`cargo test --release reference -- --nocapture`).
+    #[test]
+    fn elastica_print_table() {
+        for k in [1.0, 2.0, 4.0, 8.0, 16.0, 100.0, 1000.0] {
+            let e = elastica_tip_load(k);
+            println!(
+                "k = {k:7.1}: w/L = {:.12}, -u/L = {:.12}, tip angle = {:.12} rad",
+                e.w_over_l, e.minus_u_over_l, e.tip_angle
+            );
+        }
+    }
+}

@@ -1,0 +1,499 @@
+//! The validation suite: the shipped cantilever presets against published references.
+//!
+//! References (see `reference`): Sze, Liu & Lo (2004) §3.1 table for the end shear, the
+//! inextensible elastica at P·L²/EI = 4, and the exact circular roll-up for the end moment
+//! (paper Eqs. 46–47). The same comparisons feed `magswim run`'s `summary.json` and plots.
+
+use super::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
+use super::reference;
+use crate::preset::{apply_overrides, parse_table, Preset, PresetError};
+use std::time::Instant;
+
+/// The end-moment preset text, embedded so the suite runs from any directory.
+pub const END_MOMENT_PRESET: &str = include_str!("../../presets/cantilever-end-moment.toml");
+/// The end-shear preset text.
+pub const END_SHEAR_PRESET: &str = include_str!("../../presets/cantilever-end-shear.toml");
+
+/// Tolerance on max |u_tip − exact| / L for the end-moment roll-up.
+pub const END_MOMENT_TOLERANCE: f64 = 5e-4;
+/// Tolerance on the relative error against Sze's tabulated tip displacements.
+pub const SZE_TOLERANCE: f64 = 1e-2;
+/// Tolerance on the relative error against the inextensible elastica at P = Pmax.
+pub const ELASTICA_TOLERANCE: f64 = 2e-3;
+/// Sze's −u_tip values at or below this (mm) are too small for a relative comparison.
+pub const SZE_MIN_U: f64 = 0.1;
+/// Sze's table holds for P·L²/EI = this value at load factor 1.
+pub const SZE_LOAD_PARAMETER: f64 = 4.0;
+/// Sze's strip length (mm); the table scales with L for the same load parameter.
+pub const SZE_LENGTH: f64 = 10.0;
+
+/// One checked quantity of one validation case.
+///
+/// For an error norm (the end-moment cases) `value` is the norm itself, `reference` is 0 and
+/// `rel_error` equals `value`. Otherwise `value` and `reference` are taken at the worst point
+/// and `rel_error = |value − reference| / |reference|`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CaseResult {
+    pub case: String,
+    pub quantity: String,
+    pub value: f64,
+    pub reference: f64,
+    pub rel_error: f64,
+    pub tolerance: f64,
+    pub pass: bool,
+    /// Wall time of the solve behind this case (s); cases from one solve share it.
+    pub wall_time_s: f64,
+    /// Why the case could not be evaluated (the solve failed), if it could not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl CaseResult {
+    fn new(
+        case: &str,
+        quantity: &str,
+        value: f64,
+        reference: f64,
+        rel_error: f64,
+        tolerance: f64,
+    ) -> Self {
+        CaseResult {
+            case: case.into(),
+            quantity: quantity.into(),
+            value,
+            reference,
+            rel_error,
+            tolerance,
+            pass: rel_error <= tolerance,
+            wall_time_s: 0.0,
+            error: None,
+        }
+    }
+
+    fn failed(case: &str, quantity: &str, tolerance: f64, error: String) -> Self {
+        let mut r = CaseResult::new(case, quantity, f64::NAN, f64::NAN, f64::NAN, tolerance);
+        r.pass = false;
+        r.error = Some(error);
+        r
+    }
+}
+
+/// A computed value against its reference at one load fraction.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PointError {
+    /// Load factor λ = P/Pmax (or M/Mmax) of the point.
+    pub load_fraction: f64,
+    pub value: f64,
+    pub reference: f64,
+    /// |value − reference| / |reference|, or the absolute error when `reference` is 0.
+    pub rel_error: f64,
+}
+
+/// The end-moment error: max over steps of the 2-norm of the (u_x, u_z) tip error over L.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct MomentError {
+    /// max_k |u_tip(λ_k) − u_exact(λ_k)| / L (dimensionless).
+    pub max_error_over_length: f64,
+    /// The load factor where the maximum occurs.
+    pub load_fraction: f64,
+}
+
+/// The end-shear comparison with Sze's table (worst points).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ShearComparison {
+    /// Worst relative error of w_tip over all tabulated points.
+    pub w_tip: PointError,
+    /// Worst relative error of −u_tip over the points where Sze's −u_tip > 0.1 mm (scaled).
+    pub minus_u_tip: PointError,
+}
+
+/// Bending stiffness EI = E·width·thickness³/12 (N·mm²).
+pub fn bending_stiffness(spec: &CantileverSpec) -> f64 {
+    spec.youngs_modulus * spec.width * spec.thickness.powi(3) / 12.0
+}
+
+/// Exact tip displacement `[u_x, u_z]` (mm) of the end-moment roll-up at load factor `λ`
+/// (paper Eqs. 46–47: u_x/L = sin θ/θ − 1, u_z/L = (1 − cos θ)/θ, θ = λ·M·L/EI).
+pub fn end_moment_tip(spec: &CantileverSpec, load_fraction: f64) -> [f64; 2] {
+    let m_over_m0 = load_fraction * spec.magnitude * spec.length / bending_stiffness(spec);
+    reference::end_moment_exact(spec.length, m_over_m0)
+}
+
+/// Max over the converged steps of |(u_x, u_z) − exact| / L.
+pub fn end_moment_error(spec: &CantileverSpec, run: &CantileverRun) -> MomentError {
+    let mut worst = MomentError {
+        max_error_over_length: 0.0,
+        load_fraction: 0.0,
+    };
+    for (&lambda, tip) in run.load_factors.iter().zip(&run.tip) {
+        let [ux, uz] = end_moment_tip(spec, lambda);
+        let err = (tip[0] - ux).hypot(tip[2] - uz) / spec.length;
+        if err.is_nan() || err > worst.max_error_over_length {
+            worst = MomentError {
+                max_error_over_length: err,
+                load_fraction: lambda,
+            };
+        }
+    }
+    worst
+}
+
+/// The end-shear load parameter k = P·L²/EI at load factor 1 (dimensionless).
+pub fn shear_load_parameter(spec: &CantileverSpec) -> f64 {
+    spec.magnitude * spec.length.powi(2) / bending_stiffness(spec)
+}
+
+/// Whether Sze's end-shear table describes `spec`: a shear load with P·L²/EI = 4 and ν = 0.
+pub fn sze_applies(spec: &CantileverSpec) -> bool {
+    let parameter = shear_load_parameter(spec);
+    spec.load == EndLoad::Shear
+        && spec.poisson_ratio == 0.0
+        && (parameter - SZE_LOAD_PARAMETER).abs() <= 1e-6 * SZE_LOAD_PARAMETER
+}
+
+/// Sze's table scaled to `spec`'s length: `(P/Pmax, −u_tip, w_tip)` in mm.
+pub fn sze_table(spec: &CantileverSpec) -> Vec<(f64, f64, f64)> {
+    let scale = spec.length / SZE_LENGTH;
+    reference::sze_end_shear_table()
+        .iter()
+        .map(|p| (p.load_fraction, p.minus_u_tip * scale, p.w_tip * scale))
+        .collect()
+}
+
+/// The computed tip displacement at load factor `λ`: exact where `λ` is a converged step,
+/// otherwise quadratic (3-point Lagrange) interpolation through the nearest steps, the
+/// unloaded state counting as the step λ = 0. `None` outside [0, last load factor].
+///
+/// Quadratic, not linear: with 50 steps (Δλ = 0.02) Sze's points at λ = 0.05, 0.15, ... fall
+/// between steps, and −u_tip ∝ λ² there; linear interpolation would be ~0.5% off.
+pub fn tip_at(run: &CantileverRun, load_fraction: f64) -> Option<[f64; 3]> {
+    let mut xs = vec![0.0];
+    xs.extend(&run.load_factors);
+    let mut ys = vec![[0.0; 3]];
+    ys.extend(&run.tip);
+    let tol = 1e-12;
+    let last = xs[xs.len() - 1];
+    if load_fraction.is_nan() || load_fraction < -tol || load_fraction > last + tol {
+        return None;
+    }
+    let j = xs.iter().position(|&x| x >= load_fraction - tol)?;
+    if (xs[j] - load_fraction).abs() <= tol || xs.len() < 3 {
+        return Some(ys[j]);
+    }
+    // λ lies in (xs[j−1], xs[j]); the third point is the nearer of xs[j−2] and xs[j+1].
+    let before = j.checked_sub(2).map(|i| load_fraction - xs[i]);
+    let after = xs.get(j + 1).map(|x| x - load_fraction);
+    let first = match (before, after) {
+        (Some(b), Some(a)) if a < b => j - 1,
+        (_, None) => j - 2,
+        (None, _) => j - 1,
+        _ => j - 2,
+    };
+    let (x, y) = (&xs[first..first + 3], &ys[first..first + 3]);
+    let w = lagrange_weights([x[0], x[1], x[2]], load_fraction);
+    Some(std::array::from_fn(|c| {
+        w[0] * y[0][c] + w[1] * y[1][c] + w[2] * y[2][c]
+    }))
+}
+
+/// Weights of the quadratic Lagrange interpolant through `x` evaluated at `t`.
+fn lagrange_weights(x: [f64; 3], t: f64) -> [f64; 3] {
+    std::array::from_fn(|i| {
+        let (a, b) = ((i + 1) % 3, (i + 2) % 3);
+        (t - x[a]) * (t - x[b]) / ((x[i] - x[a]) * (x[i] - x[b]))
+    })
+}
+
+fn point_error(load_fraction: f64, value: f64, reference: f64) -> PointError {
+    let diff = (value - reference).abs();
+    let rel_error = if reference != 0.0 {
+        diff / reference.abs()
+    } else {
+        diff
+    };
+    PointError {
+        load_fraction,
+        value,
+        reference,
+        rel_error,
+    }
+}
+
+fn worse(a: Option<PointError>, b: PointError) -> Option<PointError> {
+    match a {
+        Some(a) if a.rel_error >= b.rel_error => Some(a),
+        _ => Some(b),
+    }
+}
+
+/// The worst relative errors against Sze's table, or `None` when the table does not apply
+/// (see [`sze_applies`]) or the trace does not reach its points.
+pub fn end_shear_comparison(spec: &CantileverSpec, run: &CantileverRun) -> Option<ShearComparison> {
+    if !sze_applies(spec) {
+        return None;
+    }
+    let (mut w_worst, mut u_worst) = (None, None);
+    for (f, minus_u, w) in sze_table(spec) {
+        let tip = tip_at(run, f)?;
+        w_worst = worse(w_worst, point_error(f, tip[2], w));
+        if minus_u > SZE_MIN_U * spec.length / SZE_LENGTH {
+            u_worst = worse(u_worst, point_error(f, -tip[0], minus_u));
+        }
+    }
+    Some(ShearComparison {
+        w_tip: w_worst?,
+        minus_u_tip: u_worst?,
+    })
+}
+
+/// The single reference error `magswim run` reports, with what it measures; `None` when no
+/// reference applies to `spec`.
+pub fn max_error(spec: &CantileverSpec, run: &CantileverRun) -> Option<(f64, &'static str)> {
+    match spec.load {
+        EndLoad::Moment => Some((
+            end_moment_error(spec, run).max_error_over_length,
+            "max over steps of |(u_x, u_z) - exact| / L (Sze 2004 §3.2, paper Eqs. 46-47)",
+        )),
+        EndLoad::Shear => end_shear_comparison(spec, run).map(|c| {
+            (
+                c.w_tip.rel_error,
+                "max relative error of w_tip over Sze's 20 tabulated points (Sze 2004 §3.1; trace interpolated quadratically between steps)",
+            )
+        }),
+    }
+}
+
+/// Runs the suite: the full set, or with `quick` a subset that takes a few seconds
+/// (the 10-step roll-up and the end shear).
+pub fn run(quick: bool) -> Vec<CaseResult> {
+    let mut results = Vec::new();
+    if !quick {
+        results.extend(end_moment_case(100));
+    }
+    results.extend(end_moment_case(10));
+    results.extend(end_shear_cases());
+    results
+}
+
+/// The spec of a shipped preset text with `overrides` applied.
+pub fn preset_spec(text: &str, overrides: &[&str]) -> Result<CantileverSpec, PresetError> {
+    let mut table = parse_table(text)?;
+    apply_overrides(&mut table, overrides)?;
+    Ok(Preset::from_table(table)?.to_cantilever_spec())
+}
+
+/// Solves `spec`, returning the run and its wall time (s), or the error text.
+fn timed_run(
+    spec: Result<CantileverSpec, PresetError>,
+) -> Result<(CantileverSpec, CantileverRun, f64), String> {
+    let spec = spec.map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    let run = cantilever::run(&spec, &mut |_| {}).map_err(|e| e.to_string())?;
+    Ok((spec, run, start.elapsed().as_secs_f64()))
+}
+
+fn case_name(kind: &str, spec_steps: usize, triangles: usize) -> String {
+    format!("{kind}, {triangles} tri, {spec_steps} steps")
+}
+
+fn end_moment_case(steps: usize) -> Vec<CaseResult> {
+    let set = format!("steps={steps}");
+    let quantity = "max |u_tip - exact| / L";
+    let solved = timed_run(preset_spec(END_MOMENT_PRESET, &[&set]));
+    let (spec, run, time) = match solved {
+        Ok(ok) => ok,
+        Err(e) => {
+            return vec![CaseResult::failed(
+                &format!("end moment, {steps} steps"),
+                quantity,
+                END_MOMENT_TOLERANCE,
+                e,
+            )]
+        }
+    };
+    let case = case_name("end moment", steps, 2 * spec.nx * spec.ny);
+    let err = end_moment_error(&spec, &run).max_error_over_length;
+    let mut r = CaseResult::new(&case, quantity, err, 0.0, err, END_MOMENT_TOLERANCE);
+    r.wall_time_s = time;
+    vec![r]
+}
+
+const SHEAR_QUANTITIES: [(&str, f64); 4] = [
+    ("w_tip vs Sze table (worst point)", SZE_TOLERANCE),
+    ("-u_tip vs Sze table (worst point, -u > 0.1)", SZE_TOLERANCE),
+    ("w/L at P = Pmax vs elastica", ELASTICA_TOLERANCE),
+    ("-u/L at P = Pmax vs elastica", ELASTICA_TOLERANCE),
+];
+
+fn end_shear_cases() -> Vec<CaseResult> {
+    let (spec, run, time) = match timed_run(preset_spec(END_SHEAR_PRESET, &[])) {
+        Ok(ok) => ok,
+        Err(e) => {
+            let failed =
+                |(q, tol): &(&str, f64)| CaseResult::failed("end shear", q, *tol, e.clone());
+            return SHEAR_QUANTITIES.iter().map(failed).collect();
+        }
+    };
+    let case = case_name("end shear", spec.steps, 2 * spec.nx * spec.ny);
+    let mut results = shear_results(&case, &spec, &run);
+    for r in &mut results {
+        r.wall_time_s = time;
+    }
+    results
+}
+
+fn shear_results(case: &str, spec: &CantileverSpec, run: &CantileverRun) -> Vec<CaseResult> {
+    let from_point = |i: usize, p: Option<PointError>| {
+        let (q, tol) = SHEAR_QUANTITIES[i];
+        match p {
+            Some(p) => CaseResult::new(case, q, p.value, p.reference, p.rel_error, tol),
+            None => CaseResult::failed(
+                case,
+                q,
+                tol,
+                "the trace does not reach the reference points".into(),
+            ),
+        }
+    };
+    let sze = end_shear_comparison(spec, run);
+    let elastica = reference::elastica_tip_load(shear_load_parameter(spec));
+    let (w_ref, u_ref) = (elastica.w_over_l, elastica.minus_u_over_l);
+    let last = tip_at(run, 1.0);
+    let l = spec.length;
+    vec![
+        from_point(0, sze.map(|c| c.w_tip)),
+        from_point(1, sze.map(|c| c.minus_u_tip)),
+        from_point(2, last.map(|t| point_error(1.0, t[2] / l, w_ref))),
+        from_point(3, last.map(|t| point_error(1.0, -t[0] / l, u_ref))),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::RunStats;
+
+    fn fake_run(load_factors: Vec<f64>, tip: Vec<[f64; 3]>) -> CantileverRun {
+        CantileverRun {
+            newton_iterations: vec![1; tip.len()],
+            residual_history: vec![Vec::new(); tip.len()],
+            load_factors,
+            tip,
+            elements: 256,
+            nodes: 165,
+            dofs: 825,
+            stats: RunStats::default(),
+        }
+    }
+
+    #[test]
+    fn the_exact_roll_up_closes_the_circle() {
+        let spec = preset_spec(END_MOMENT_PRESET, &[]).unwrap();
+        let [ux, uz] = end_moment_tip(&spec, 1.0);
+        assert!((ux + 12.0).abs() < 1e-9 && uz.abs() < 1e-9, "{ux} {uz}");
+        let [ux, uz] = end_moment_tip(&spec, 0.25);
+        assert!(
+            (ux + 4.361).abs() < 1e-3 && (uz - 7.639).abs() < 1e-3,
+            "{ux} {uz}"
+        );
+    }
+
+    #[test]
+    fn a_trace_on_the_exact_curve_has_no_moment_error() {
+        let spec = preset_spec(END_MOMENT_PRESET, &["steps=4"]).unwrap();
+        let lambdas = vec![0.25, 0.5, 0.75, 1.0];
+        let tips = lambdas
+            .iter()
+            .map(|&l| end_moment_tip(&spec, l))
+            .map(|[x, z]| [x, 0.0, z])
+            .collect();
+        let mut run = fake_run(lambdas, tips);
+        assert!(end_moment_error(&spec, &run).max_error_over_length < 1e-12);
+        run.tip[2][2] += 0.012;
+        let err = end_moment_error(&spec, &run);
+        assert!((err.max_error_over_length - 1e-3).abs() < 1e-12 && err.load_fraction == 0.75);
+    }
+
+    /// A 50-step trace sampled from the elastica: `scale` multiplies the displacements.
+    fn elastica_run(spec: &CantileverSpec, scale: f64) -> CantileverRun {
+        let k = shear_load_parameter(spec);
+        let lambdas: Vec<f64> = (1..=50).map(|i| i as f64 / 50.0).collect();
+        let tip = |l: f64| {
+            let e = reference::elastica_tip_load(k * l);
+            let s = scale * spec.length;
+            [-s * e.minus_u_over_l, 0.0, s * e.w_over_l]
+        };
+        let tips = lambdas.iter().map(|&l| tip(l)).collect();
+        fake_run(lambdas, tips)
+    }
+
+    /// Sze's table agrees with the elastica to < 0.1% in w and < 0.6% in −u (−u > 0.1), so a
+    /// trace on the elastica passes, also at the table points between the 50 steps (where the
+    /// quadratic interpolation adds ≈ 1e-4).
+    #[test]
+    fn an_elastica_trace_matches_sze_within_its_accuracy() {
+        let spec = preset_spec(END_SHEAR_PRESET, &[]).unwrap();
+        assert!(sze_applies(&spec));
+        let c = end_shear_comparison(&spec, &elastica_run(&spec, 1.0)).unwrap();
+        assert!(c.w_tip.rel_error < 1.5e-3, "{c:?}");
+        assert!(c.minus_u_tip.rel_error < 6e-3, "{c:?}");
+        assert!(c.minus_u_tip.reference > 0.1);
+        let c = end_shear_comparison(&spec, &elastica_run(&spec, 1.02)).unwrap();
+        assert!(
+            c.w_tip.rel_error > 0.019 && c.w_tip.rel_error < 0.022,
+            "{c:?}"
+        );
+        let results = shear_results("c", &spec, &elastica_run(&spec, 1.0));
+        assert_eq!(results.len(), 4);
+        assert!(results.iter().all(|r| r.pass), "{results:?}");
+        assert!(results[2].rel_error < 1e-12 && results[3].rel_error < 1e-12);
+    }
+
+    #[test]
+    fn sze_does_not_apply_to_other_load_parameters() {
+        assert!(!sze_applies(
+            &preset_spec(END_SHEAR_PRESET, &["load.magnitude=2"]).unwrap()
+        ));
+        assert!(!sze_applies(&preset_spec(END_MOMENT_PRESET, &[]).unwrap()));
+    }
+
+    #[test]
+    fn tip_interpolation_is_exact_at_steps_and_for_quadratics() {
+        let f = |l: f64| [3.0 * l * l - l, 0.5 * l, 2.0 - (1.0 - l) * (1.0 - l) * 2.0];
+        let lambdas: Vec<f64> = (1..=50).map(|i| i as f64 / 50.0).collect();
+        let run = fake_run(lambdas.clone(), lambdas.iter().map(|&l| f(l)).collect());
+        for t in [0.0, 0.01, 0.05, 0.15, 0.5, 0.95, 0.99, 1.0] {
+            let got = tip_at(&run, t).unwrap();
+            let want = f(t);
+            assert!(
+                (0..3).all(|c| (got[c] - want[c]).abs() < 1e-12),
+                "{t}: {got:?} vs {want:?}"
+            );
+        }
+        assert_eq!(tip_at(&run, 0.04), Some(f(0.04)));
+        assert_eq!(tip_at(&run, 1.5), None);
+        assert_eq!(tip_at(&run, -0.1), None);
+        let short = fake_run(vec![1.0], vec![[1.0, 2.0, 3.0]]);
+        assert_eq!(tip_at(&short, 1.0), Some([1.0, 2.0, 3.0]));
+    }
+
+    #[test]
+    fn case_results_serialize_with_the_documented_fields() {
+        let r = CaseResult::new("c", "q", 1.0, 2.0, 0.5, 0.1);
+        let json = serde_json::to_value(&r).unwrap();
+        for key in [
+            "case",
+            "quantity",
+            "value",
+            "reference",
+            "rel_error",
+            "tolerance",
+            "pass",
+            "wall_time_s",
+        ] {
+            assert!(json.get(key).is_some(), "{key} missing in {json}");
+        }
+        assert_eq!(json["pass"], false);
+        assert!(json.get("error").is_none());
+    }
+}
