@@ -42,8 +42,12 @@ pub struct RunArgs {
     /// Override a preset field by its dotted path, e.g. --set steps=10 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Output directory [default: output/<preset name>/<UTC timestamp>/].
-    #[arg(long, value_name = "DIR")]
+    /// Output directory; default `output/<preset name>/<UTC timestamp>/`.
+    #[arg(
+        long,
+        value_name = "DIR",
+        help = "Output directory [default: output/<preset name>/<UTC timestamp>/]"
+    )]
     pub out: Option<PathBuf>,
 }
 

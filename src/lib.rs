@@ -14,10 +14,10 @@
 //! - [`output`]: CSV, JSON and PNG writers (atomic);
 //! - [`cli`]: the command-line front end (`magswim run`, `magswim validate`).
 
+pub mod cli;
 pub mod mesh;
+pub mod output;
+pub mod preset;
 pub mod shell;
 pub mod solver;
 pub mod study;
-pub mod preset;
-pub mod output;
-pub mod cli;

@@ -721,6 +721,27 @@ mod tests {
     }
 
     #[test]
+    fn load_reads_files_and_names_them_in_errors() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let path = dir.join("presets/cantilever-end-shear.toml");
+        assert_eq!(Preset::load(&path).unwrap().name, "cantilever-end-shear");
+        let p = Preset::load_with_overrides(&path, &["steps=7"]).unwrap();
+        assert_eq!(p.steps, 7);
+        let e = Preset::load_with_overrides(&path, &["steps=0"]).unwrap_err();
+        assert!(matches!(e, PresetError::InFile { .. }), "{e:?}");
+        let chain = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+        assert!(
+            chain.contains("cantilever-end-shear.toml") && chain.contains("'steps'"),
+            "{chain}"
+        );
+        let missing = Preset::load(&dir.join("presets/none.toml")).unwrap_err();
+        assert!(
+            missing.to_string().starts_with("cannot read preset"),
+            "{missing}"
+        );
+    }
+
+    #[test]
     fn spec_carries_every_value() {
         let p = with(&["mesh.diagonal=left", "newton.max_iterations=9"]).unwrap();
         let s = p.to_cantilever_spec();
