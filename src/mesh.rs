@@ -34,13 +34,28 @@ impl Mesh {
     /// Node (i, j) has index `j * (nx + 1) + i`. Named sets: nodes and edges `left` (x = x0),
     /// `right` (x = x0 + lx), `bottom` (y = y0), `top` (y = y0 + ly), each ordered by increasing
     /// coordinate along the edge.
-    pub fn rectangle(x0: f64, y0: f64, lx: f64, ly: f64, nx: usize, ny: usize, diagonal: Diagonal) -> Mesh {
-        assert!(nx > 0 && ny > 0, "rectangle needs at least one cell per direction");
+    pub fn rectangle(
+        x0: f64,
+        y0: f64,
+        lx: f64,
+        ly: f64,
+        nx: usize,
+        ny: usize,
+        diagonal: Diagonal,
+    ) -> Mesh {
+        assert!(
+            nx > 0 && ny > 0,
+            "rectangle needs at least one cell per direction"
+        );
         let id = |i: usize, j: usize| j * (nx + 1) + i;
         let mut nodes = Vec::with_capacity((nx + 1) * (ny + 1));
         for j in 0..=ny {
             for i in 0..=nx {
-                nodes.push(Vector3::new(x0 + lx * i as f64 / nx as f64, y0 + ly * j as f64 / ny as f64, 0.0));
+                nodes.push(Vector3::new(
+                    x0 + lx * i as f64 / nx as f64,
+                    y0 + ly * j as f64 / ny as f64,
+                    0.0,
+                ));
             }
         }
         let mut triangles = Vec::with_capacity(2 * nx * ny);
@@ -61,7 +76,11 @@ impl Mesh {
                 }
             }
         }
-        let mut mesh = Mesh { nodes, triangles, ..Default::default() };
+        let mut mesh = Mesh {
+            nodes,
+            triangles,
+            ..Default::default()
+        };
         let line = |f: &dyn Fn(usize) -> usize, n: usize| (0..=n).map(f).collect::<Vec<_>>();
         mesh.add_polyline_set("left", line(&|j| id(0, j), ny));
         mesh.add_polyline_set("right", line(&|j| id(nx, j), ny));
@@ -79,18 +98,24 @@ impl Mesh {
 
     /// Node set by name, or an error naming the missing set and the ones that exist.
     pub fn node_set(&self, name: &str) -> Result<&[usize], MeshError> {
-        self.node_sets.get(name).map(|v| v.as_slice()).ok_or_else(|| MeshError::NoSuchSet {
-            name: name.to_string(),
-            known: self.node_sets.keys().cloned().collect(),
-        })
+        self.node_sets
+            .get(name)
+            .map(|v| v.as_slice())
+            .ok_or_else(|| MeshError::NoSuchSet {
+                name: name.to_string(),
+                known: self.node_sets.keys().cloned().collect(),
+            })
     }
 
     /// Edge set by name.
     pub fn edge_set(&self, name: &str) -> Result<&[[usize; 2]], MeshError> {
-        self.edge_sets.get(name).map(|v| v.as_slice()).ok_or_else(|| MeshError::NoSuchSet {
-            name: name.to_string(),
-            known: self.edge_sets.keys().cloned().collect(),
-        })
+        self.edge_sets
+            .get(name)
+            .map(|v| v.as_slice())
+            .ok_or_else(|| MeshError::NoSuchSet {
+                name: name.to_string(),
+                known: self.edge_sets.keys().cloned().collect(),
+            })
     }
 
     /// Nodes within `tol` of the straight segment from `a` to `b`, ordered along it.
@@ -102,10 +127,16 @@ impl Mesh {
             .iter()
             .enumerate()
             .filter_map(|(k, p)| {
-                let s = if len2 > 0.0 { (p - a).dot(&d) / len2 } else { 0.0 };
+                let s = if len2 > 0.0 {
+                    (p - a).dot(&d) / len2
+                } else {
+                    0.0
+                };
                 let off = (p - (a + d * s)).norm();
-                (off <= tol && s >= -tol / len2.sqrt().max(1e-300) && s <= 1.0 + tol / len2.sqrt().max(1e-300))
-                    .then_some((s, k))
+                (off <= tol
+                    && s >= -tol / len2.sqrt().max(1e-300)
+                    && s <= 1.0 + tol / len2.sqrt().max(1e-300))
+                .then_some((s, k))
             })
             .collect();
         hits.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -131,7 +162,9 @@ impl Mesh {
     /// Area of triangle `e` in the mesh's coordinates (mm²).
     pub fn triangle_area(&self, e: usize) -> f64 {
         let [a, b, c] = self.triangles[e];
-        0.5 * (self.nodes[b] - self.nodes[a]).cross(&(self.nodes[c] - self.nodes[a])).norm()
+        0.5 * (self.nodes[b] - self.nodes[a])
+            .cross(&(self.nodes[c] - self.nodes[a]))
+            .norm()
     }
 }
 
@@ -168,7 +201,11 @@ mod tests {
     #[test]
     fn segment_selection_orders_nodes() {
         let m = Mesh::rectangle(0.0, 0.0, 2.0, 1.0, 4, 2, Diagonal::Alternate);
-        let line = m.nodes_on_segment(Vector3::new(1.0, 1.0, 0.0), Vector3::new(1.0, 0.0, 0.0), 1e-9);
+        let line = m.nodes_on_segment(
+            Vector3::new(1.0, 1.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            1e-9,
+        );
         assert_eq!(line.len(), 3);
         assert!(m.nodes[line[0]].y > m.nodes[line[2]].y);
         assert_eq!(m.edges_within(&line).len(), 2);

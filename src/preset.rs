@@ -520,7 +520,7 @@ mod tests {
     fn shipped_presets_parse_and_match_sze() {
         let m = Preset::from_toml_str(END_MOMENT).unwrap();
         assert_eq!(m.load.kind, EndLoad::Moment);
-        assert_eq!((m.mesh.nx, m.mesh.ny, m.steps), (32, 4, 100));
+        assert_eq!((m.mesh.nx, m.mesh.ny, m.steps), (128, 1, 100));
         let g = &m.geometry;
         let ei = m.material.youngs_modulus * g.width * g.thickness.powi(3) / 12.0;
         assert!((ei - 100.0).abs() < 1e-9);
@@ -529,7 +529,7 @@ mod tests {
 
         let s = Preset::from_toml_str(END_SHEAR).unwrap();
         assert_eq!(s.load.kind, EndLoad::Shear);
-        assert_eq!((s.mesh.nx, s.mesh.ny, s.steps), (32, 4, 50));
+        assert_eq!((s.mesh.nx, s.mesh.ny, s.steps), (64, 2, 50));
         assert_eq!((s.geometry.length, s.load.magnitude), (10.0, 4.0));
     }
 
@@ -746,7 +746,7 @@ mod tests {
         let p = with(&["mesh.diagonal=left", "newton.max_iterations=9"]).unwrap();
         let s = p.to_cantilever_spec();
         assert_eq!((s.length, s.width, s.thickness), (12.0, 1.0, 0.1));
-        assert_eq!((s.nx, s.ny, s.steps), (32, 4, 100));
+        assert_eq!((s.nx, s.ny, s.steps), (128, 1, 100));
         assert_eq!(s.diagonal, Diagonal::Left);
         assert_eq!((s.youngs_modulus, s.poisson_ratio), (1.2e6, 0.0));
         assert_eq!((s.load, s.magnitude), (EndLoad::Moment, p.load.magnitude));

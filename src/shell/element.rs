@@ -12,6 +12,10 @@
 //! frame (Eq. 11), and MITC3+ assumed transverse shear strains from six tying points (Eqs. 12–13).
 //! Integration: 7 points in-plane (degree 5), 3 Gauss points through the thickness.
 
+// Index loops mirror the equations (nodes k, components i, tying points t) across several
+// arrays at once; iterator chains would hide that correspondence.
+#![allow(clippy::needless_range_loop)]
+
 use super::material::Material;
 use super::triad::Triad;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -90,7 +94,10 @@ fn assumed_shear_coefficients(r: f64, s: f64) -> [[f64; 6]; 4] {
     as_[C] += 1.0 / 3.0;
     bs[C] += 1.0 / 3.0;
     // ĉ = γ_rξ^F − γ_rξ^D − γ_sξ^F + γ_sξ^E
-    for (w, a, b) in [((3.0 * s - 1.0) / 3.0, &mut ar, &mut br), ((1.0 - 3.0 * r) / 3.0, &mut as_, &mut bs)] {
+    for (w, a, b) in [
+        ((3.0 * s - 1.0) / 3.0, &mut ar, &mut br),
+        ((1.0 - 3.0 * r) / 3.0, &mut as_, &mut bs),
+    ] {
         a[F] += w;
         a[D] -= w;
         b[F] -= w;
@@ -127,7 +134,13 @@ fn shape(r: f64, s: f64) -> Shape {
     f[3] = f4;
     f_r[3] = f4_r;
     f_s[3] = f4_s;
-    Shape { h_r, h_s, f, f_r, f_s }
+    Shape {
+        h_r,
+        h_s,
+        f,
+        f_r,
+        f_s,
+    }
 }
 
 /// State of an element at the start of the current linearisation: corner positions (mm),
@@ -148,7 +161,12 @@ struct Directors {
 }
 
 fn directors(kin: &ElementKin, q: &EVec) -> Directors {
-    let mut out = Directors { d: [Vector3::zeros(); 4], da: [Vector3::zeros(); 4], db: [Vector3::zeros(); 4], vn: [Vector3::zeros(); 4] };
+    let mut out = Directors {
+        d: [Vector3::zeros(); 4],
+        da: [Vector3::zeros(); 4],
+        db: [Vector3::zeros(); 4],
+        vn: [Vector3::zeros(); 4],
+    };
     for k in 0..4 {
         let t = &kin.triads[k];
         let (a, b) = (q[rot_col(k)], q[rot_col(k) + 1]);
@@ -169,7 +187,13 @@ struct PointKin {
     c2: [[f64; 4]; 3],
 }
 
-fn point_kin(kin: &ElementKin, dir: &Directors, xbar: &[Vector3<f64>; 3], sh: &Shape, xi: f64) -> PointKin {
+fn point_kin(
+    kin: &ElementKin,
+    dir: &Directors,
+    xbar: &[Vector3<f64>; 3],
+    sh: &Shape,
+    xi: f64,
+) -> PointKin {
     let half_a = 0.5 * kin.thickness;
     let mut g = [Vector3::zeros(); 3];
     let mut dg = [Dg::zeros(); 3];
@@ -183,7 +207,11 @@ fn point_kin(kin: &ElementKin, dir: &Directors, xbar: &[Vector3<f64>; 3], sh: &S
     }
     let mut c2 = [[0.0; 4]; 3];
     for k in 0..4 {
-        let coef = [xi * half_a * sh.f_r[k], xi * half_a * sh.f_s[k], half_a * sh.f[k]];
+        let coef = [
+            xi * half_a * sh.f_r[k],
+            xi * half_a * sh.f_s[k],
+            half_a * sh.f[k],
+        ];
         let col = rot_col(k);
         for c in 0..3 {
             g[c] += dir.d[k] * coef[c];
@@ -209,9 +237,38 @@ struct IpRef {
     c: SMatrix<f64, 5, 5>,
 }
 
+/// How the in-plane Green–Lagrange strains vary through the thickness.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ThicknessStrain {
+    /// First order in ξ: `E(ξ) = E⁰ + ξ E¹`, the ξ² term of Eq. 10 dropped as in shell theory.
+    /// The moment–curvature law is then exactly linear (M = EI κ), as in the Euler–Bernoulli
+    /// and elastica references; the transverse shear strains are linear in ξ either way (default).
+    #[default]
+    Linear,
+    /// The complete Green–Lagrange strain of the 3-D kinematics (Eq. 10), quadratic in ξ. With
+    /// St Venant–Kirchhoff it softens bending by ≈ 0.3 (κh)² (≈ 8e-4 in the full roll-up).
+    Full,
+}
+
+/// Reference data of one in-plane point for the first-order path: reference metric values at
+/// ξ = 0 and their ξ-slopes, and the thickness moments `C^m = Σ_l w_l ξ_l^m J_l C_l`, m = 0, 1, 2.
+#[derive(Clone, Copy, Debug)]
+struct LinearRef {
+    p0: [f64; 3],
+    p1: [f64; 3],
+    c: [SMatrix<f64, 5, 5>; 3],
+}
+
 /// Precomputed reference data of one element (depends only on the undeformed geometry).
 #[derive(Clone, Debug)]
 pub struct ElementRef {
+    pub strain: ThicknessStrain,
+    lin: [LinearRef; 7],
+    /// Whether `C¹` vanishes (flat element with uniform director), so cross terms are skipped.
+    c1_zero: bool,
+    /// Reference `[x_c·dir]` and `[dir_c·dir]` at the tying points (first-order path).
+    tying_lin: [[[f64; 2]; 2]; 6],
     ip: [[IpRef; 3]; 7],
     /// Reference `G_r·G_ξ`, `G_s·G_ξ` at the tying points, per thickness level.
     tying_metric: [[[f64; 2]; 6]; 3],
@@ -245,7 +302,11 @@ fn tables() -> &'static Tables {
 /// Transformation from covariant strain components `[E_rr, E_ss, 2E_rs, 2E_rξ, 2E_sξ]` to the
 /// local Cartesian `[ε11, ε22, γ12, γ13, γ23]` (e₃ along `G_ξ`); `E_ξξ` is not part of the
 /// plane-stress model. Returns the matrix and the volume Jacobian `G_r · (G_s × G_ξ)`.
-fn local_transformation(gr: &Vector3<f64>, gs: &Vector3<f64>, gx: &Vector3<f64>) -> (SMatrix<f64, 5, 5>, f64) {
+fn local_transformation(
+    gr: &Vector3<f64>,
+    gs: &Vector3<f64>,
+    gx: &Vector3<f64>,
+) -> (SMatrix<f64, 5, 5>, f64) {
     let jac = Matrix3::from_columns(&[*gr, *gs, *gx]);
     let det = jac.determinant();
     let inv = jac.try_inverse().unwrap_or_else(Matrix3::zeros);
@@ -254,7 +315,8 @@ fn local_transformation(gr: &Vector3<f64>, gs: &Vector3<f64>, gx: &Vector3<f64>)
     let e2 = e3.cross(&e1);
     let e = [e1, e2, e3];
     // c[i][a] = G^i · e_a, with G^i the rows of the inverse Jacobian
-    let c: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|a| inv.row(i).transpose().dot(&e[a])));
+    let c: [[f64; 3]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|a| inv.row(i).transpose().dot(&e[a])));
     let pairs = [(0, 0), (1, 1), (0, 1), (0, 2), (1, 2)];
     let mut t = SMatrix::<f64, 5, 5>::zeros();
     for (row, &(a, b)) in pairs.iter().enumerate() {
@@ -271,7 +333,7 @@ fn local_transformation(gr: &Vector3<f64>, gs: &Vector3<f64>, gx: &Vector3<f64>)
 
 impl ElementRef {
     /// Reference data from the undeformed element state (`kin` at the reference configuration).
-    pub fn new(kin: &ElementKin, material: &Material) -> ElementRef {
+    pub fn new(kin: &ElementKin, material: &Material, strain: ThicknessStrain) -> ElementRef {
         let tb = tables();
         let q = EVec::zeros();
         let dir = directors(kin, &q);
@@ -283,7 +345,11 @@ impl ElementRef {
                 let pk = point_kin(kin, &dir, &kin.x, sh, xi);
                 let (t, det) = local_transformation(&pk.g[0], &pk.g[1], &pk.g[2]);
                 IpRef {
-                    metric: [pk.g[0].norm_squared(), pk.g[1].norm_squared(), pk.g[0].dot(&pk.g[1])],
+                    metric: [
+                        pk.g[0].norm_squared(),
+                        pk.g[1].norm_squared(),
+                        pk.g[0].dot(&pk.g[1]),
+                    ],
                     c: t.transpose() * d * t * (w * wl * det),
                 }
             })
@@ -295,7 +361,35 @@ impl ElementRef {
             })
         });
         let area = 0.5 * (kin.x[1] - kin.x[0]).cross(&(kin.x[2] - kin.x[0])).norm();
-        ElementRef { ip, tying_metric, area }
+        let lin: [LinearRef; 7] = std::array::from_fn(|p| {
+            let m = mid_kin(kin, &dir, &kin.x, &tb.ip[p].0);
+            let (p0, p1) = inplane_metric(&m);
+            let ipp: &[IpRef; 3] = &ip[p];
+            let c = std::array::from_fn(|pow| {
+                (0..3)
+                    .map(|l| ipp[l].c * tb.levels[l].0.powi(pow as i32))
+                    .sum::<SMatrix<f64, 5, 5>>()
+            });
+            LinearRef { p0, p1, c }
+        });
+        let scale = lin.iter().map(|l| l.c[0].amax()).fold(0.0, f64::max);
+        let c1_zero = lin.iter().all(|l| l.c[1].amax() <= 1e-13 * scale);
+        let tying_lin = std::array::from_fn(|t| {
+            let m = mid_kin(kin, &dir, &kin.x, &tb.tying[t]);
+            [
+                [m.x[0].dot(&m.dir), m.x[1].dot(&m.dir)],
+                [m.dc[0].dot(&m.dir), m.dc[1].dot(&m.dir)],
+            ]
+        });
+        ElementRef {
+            strain,
+            lin,
+            c1_zero,
+            tying_lin,
+            ip,
+            tying_metric,
+            area,
+        }
     }
 }
 
@@ -309,10 +403,29 @@ struct TyingEval {
 
 /// Internal force `f = ∂W/∂q` and, when `want_tangent`, the consistent tangent `K = ∂f/∂q`
 /// (material + geometric) of the element at incremental DOFs `q` (Eqs. 15 and 17).
-pub fn internal_force(eref: &ElementRef, kin: &ElementKin, q: &EVec, want_tangent: bool) -> (EVec, EMat) {
+pub fn internal_force(
+    eref: &ElementRef,
+    kin: &ElementKin,
+    q: &EVec,
+    want_tangent: bool,
+) -> (EVec, EMat) {
+    match eref.strain {
+        ThicknessStrain::Linear => internal_force_linear(eref, kin, q, want_tangent),
+        ThicknessStrain::Full => internal_force_full(eref, kin, q, want_tangent),
+    }
+}
+
+/// The complete-strain path: every one of the 7 × 3 points evaluated on its own.
+fn internal_force_full(
+    eref: &ElementRef,
+    kin: &ElementKin,
+    q: &EVec,
+    want_tangent: bool,
+) -> (EVec, EMat) {
     let tb = tables();
     let dir = directors(kin, q);
-    let xbar: [Vector3<f64>; 3] = std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let xbar: [Vector3<f64>; 3] =
+        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
     let mut f = EVec::zeros();
     let mut k = EMat::zeros();
     // tying weights W[l][t] = [∂W/∂γ_rξ^t, ∂W/∂γ_sξ^t] accumulated over the integration points
@@ -398,7 +511,12 @@ fn add_inplane_geometric(k: &mut EMat, pk: &PointKin, dir: &Directors, s: [f64; 
 
 /// Geometric stiffness of the assumed transverse shear strains, through the tying points:
 /// `Σ_t W_t ∂²(g_c·g_ξ)^t`, with `Dg_ξ` independent of ξ so the levels are summed first.
-fn add_shear_geometric(k: &mut EMat, tyings: &[[TyingEval; 6]], tw: &[[[f64; 2]; 6]; 3], dir: &Directors) {
+fn add_shear_geometric(
+    k: &mut EMat,
+    tyings: &[[TyingEval; 6]],
+    tw: &[[[f64; 2]; 6]; 3],
+    dir: &Directors,
+) {
     for t in 0..6 {
         let mut m = Dg::zeros();
         let mut diag = [0.0f64; 4];
@@ -422,11 +540,386 @@ fn add_shear_geometric(k: &mut EMat, tyings: &[[TyingEval; 6]], tw: &[[[f64; 2];
     }
 }
 
-/// Strain energy of the element (N·mm) at `q`, for tests: `½ Σ w eᵀ C e`.
-pub fn strain_energy(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
+/// Rotation-DOF part of a derivative: column `j = 2k + {0: α, 1: β}` of rotation node k.
+type Rot = SMatrix<f64, 3, 8>;
+type Row = SMatrix<f64, 1, NDOF>;
+
+/// Element column of rotation index `j`.
+#[inline]
+fn rot_dof(j: usize) -> usize {
+    rot_col(j / 2) + j % 2
+}
+
+/// Mid-surface kinematics at one point, split by powers of ξ: `g_c(ξ) = x_c + ξ dc_c`
+/// (c = r, s) and `g_ξ = dir`, with their DOF derivatives (`x_c` depends on translations only
+/// through `h_kc`; `dc_c` and `dir` on rotations only, through `rd_c` and `r0`), and the
+/// second-derivative coefficients: `∂²dc_c/∂α_k² = −c2d[c][k] Vn_k`, `∂²dir/∂α_k² = −c2x[k] Vn_k`.
+struct MidKin {
+    x: [Vector3<f64>; 2],
+    dc: [Vector3<f64>; 2],
+    dir: Vector3<f64>,
+    rd: [Rot; 2],
+    r0: Rot,
+    h: [[f64; 3]; 2],
+    c2d: [[f64; 4]; 2],
+    c2x: [f64; 4],
+}
+
+fn mid_kin(kin: &ElementKin, dir: &Directors, xbar: &[Vector3<f64>; 3], sh: &Shape) -> MidKin {
+    let half_a = 0.5 * kin.thickness;
+    let mut m = MidKin {
+        x: [Vector3::zeros(); 2],
+        dc: [Vector3::zeros(); 2],
+        dir: Vector3::zeros(),
+        rd: [Rot::zeros(); 2],
+        r0: Rot::zeros(),
+        h: [sh.h_r, sh.h_s],
+        c2d: [[0.0; 4]; 2],
+        c2x: [0.0; 4],
+    };
+    for k in 0..3 {
+        m.x[0] += xbar[k] * sh.h_r[k];
+        m.x[1] += xbar[k] * sh.h_s[k];
+    }
+    for k in 0..4 {
+        let coef = [half_a * sh.f_r[k], half_a * sh.f_s[k], half_a * sh.f[k]];
+        for c in 0..2 {
+            m.dc[c] += dir.d[k] * coef[c];
+            m.rd[c].set_column(2 * k, &(dir.da[k] * coef[c]));
+            m.rd[c].set_column(2 * k + 1, &(dir.db[k] * coef[c]));
+            m.c2d[c][k] = coef[c];
+        }
+        m.dir += dir.d[k] * coef[2];
+        m.r0.set_column(2 * k, &(dir.da[k] * coef[2]));
+        m.r0.set_column(2 * k + 1, &(dir.db[k] * coef[2]));
+        m.c2x[k] = coef[2];
+    }
+    m
+}
+
+/// `vᵀ T_c`: the row of `v · ∂x_c/∂q` (translation columns only).
+fn t_row(h: &[f64; 3], v: &Vector3<f64>) -> Row {
+    let mut r = Row::zeros();
+    for k in 0..3 {
+        for i in 0..3 {
+            r[5 * k + i] = h[k] * v[i];
+        }
+    }
+    r
+}
+
+/// `vᵀ R`: the row of `v · ∂w/∂q` for a rotation-only derivative `R` (rotation columns only).
+fn r_row(rot: &Rot, v: &Vector3<f64>) -> Row {
+    let vr = v.transpose() * rot;
+    let mut r = Row::zeros();
+    for j in 0..8 {
+        r[rot_dof(j)] = vr[j];
+    }
+    r
+}
+
+/// In-plane metric values `[P_rr, P_ss, P_rs]` at ξ = 0 and their ξ-slopes, as strain
+/// components `[E_rr, E_ss, 2E_rs]` use them (`½ g_r·g_r`, `½ g_s·g_s`, `g_r·g_s`).
+fn inplane_metric(m: &MidKin) -> ([f64; 3], [f64; 3]) {
+    (
+        [
+            0.5 * m.x[0].norm_squared(),
+            0.5 * m.x[1].norm_squared(),
+            m.x[0].dot(&m.x[1]),
+        ],
+        [
+            m.x[0].dot(&m.dc[0]),
+            m.x[1].dot(&m.dc[1]),
+            m.x[0].dot(&m.dc[1]) + m.dc[0].dot(&m.x[1]),
+        ],
+    )
+}
+
+/// Tying-point strains of the first-order path: `γ_c = γ⁰_c + ξ γ¹_c` (c = r, s) and gradients.
+struct TyingLin {
+    g0: [f64; 2],
+    g1: [f64; 2],
+    b0: [Row; 2],
+    b1: [Row; 2],
+    m: MidKin,
+}
+
+/// Strains and gradients `e = e⁰ + ξ e¹`, `B = B⁰ + ξ B¹` of one in-plane point, with the
+/// MITC3+ assumed transverse shear (rows 3, 4) interpolated from the tying points.
+fn point_strains_linear(
+    lr: &LinearRef,
+    m: &MidKin,
+    coef: &[[f64; 6]; 4],
+    ty: &[TyingLin; 6],
+    want_b: bool,
+) -> (
+    SVector<f64, 5>,
+    SVector<f64, 5>,
+    SMatrix<f64, 5, NDOF>,
+    SMatrix<f64, 5, NDOF>,
+) {
+    let (p0, p1) = inplane_metric(m);
+    let mut e0 = SVector::<f64, 5>::zeros();
+    let mut e1 = SVector::<f64, 5>::zeros();
+    for c in 0..3 {
+        e0[c] = p0[c] - lr.p0[c];
+        e1[c] = p1[c] - lr.p1[c];
+    }
+    let [ar, br, as_, bs] = coef;
+    for t in 0..6 {
+        e0[3] += ar[t] * ty[t].g0[0] + br[t] * ty[t].g0[1];
+        e0[4] += as_[t] * ty[t].g0[0] + bs[t] * ty[t].g0[1];
+        e1[3] += ar[t] * ty[t].g1[0] + br[t] * ty[t].g1[1];
+        e1[4] += as_[t] * ty[t].g1[0] + bs[t] * ty[t].g1[1];
+    }
+    let mut b0 = SMatrix::<f64, 5, NDOF>::zeros();
+    let mut b1 = SMatrix::<f64, 5, NDOF>::zeros();
+    if want_b {
+        let [hr, hs] = &m.h;
+        b0.set_row(0, &t_row(hr, &m.x[0]));
+        b0.set_row(1, &t_row(hs, &m.x[1]));
+        b0.set_row(2, &(t_row(hs, &m.x[0]) + t_row(hr, &m.x[1])));
+        b1.set_row(0, &(r_row(&m.rd[0], &m.x[0]) + t_row(hr, &m.dc[0])));
+        b1.set_row(1, &(r_row(&m.rd[1], &m.x[1]) + t_row(hs, &m.dc[1])));
+        b1.set_row(
+            2,
+            &(r_row(&m.rd[1], &m.x[0])
+                + t_row(hr, &m.dc[1])
+                + r_row(&m.rd[0], &m.x[1])
+                + t_row(hs, &m.dc[0])),
+        );
+        let (mut s0r, mut s0s, mut s1r, mut s1s) =
+            (Row::zeros(), Row::zeros(), Row::zeros(), Row::zeros());
+        for t in 0..6 {
+            s0r += ty[t].b0[0] * ar[t] + ty[t].b0[1] * br[t];
+            s0s += ty[t].b0[0] * as_[t] + ty[t].b0[1] * bs[t];
+            s1r += ty[t].b1[0] * ar[t] + ty[t].b1[1] * br[t];
+            s1s += ty[t].b1[0] * as_[t] + ty[t].b1[1] * bs[t];
+        }
+        b0.set_row(3, &s0r);
+        b0.set_row(4, &s0s);
+        b1.set_row(3, &s1r);
+        b1.set_row(4, &s1s);
+    }
+    (e0, e1, b0, b1)
+}
+
+fn tyings_linear(
+    eref: &ElementRef,
+    kin: &ElementKin,
+    dir: &Directors,
+    xbar: &[Vector3<f64>; 3],
+) -> [TyingLin; 6] {
+    let tb = tables();
+    std::array::from_fn(|t| {
+        let m = mid_kin(kin, dir, xbar, &tb.tying[t]);
+        let r = &eref.tying_lin[t];
+        let g0 = [m.x[0].dot(&m.dir) - r[0][0], m.x[1].dot(&m.dir) - r[0][1]];
+        let g1 = [m.dc[0].dot(&m.dir) - r[1][0], m.dc[1].dot(&m.dir) - r[1][1]];
+        let b0 = std::array::from_fn(|c| t_row(&m.h[c], &m.dir) + r_row(&m.r0, &m.x[c]));
+        let b1 = std::array::from_fn(|c| r_row(&m.r0, &m.dc[c]) + r_row(&m.rd[c], &m.dir));
+        TyingLin { g0, g1, b0, b1, m }
+    })
+}
+
+/// Geometric-stiffness accumulator in blocks: translation–translation (9×9), translation–
+/// rotation (9×8) and rotation–rotation (8×8); scattered into the element matrix at the end.
+struct GeoBlocks {
+    tt: SMatrix<f64, 9, 9>,
+    tr: SMatrix<f64, 9, 8>,
+    rr: SMatrix<f64, 8, 8>,
+}
+
+impl GeoBlocks {
+    fn new() -> Self {
+        Self {
+            tt: SMatrix::zeros(),
+            tr: SMatrix::zeros(),
+            rr: SMatrix::zeros(),
+        }
+    }
+
+    /// `Σ_c T_cᵀ M_c` into the translation–rotation block (`M_c` rotation-only, 3×8).
+    fn add_tr(&mut self, h: &[f64; 3], mc: &Rot) {
+        for k in 0..3 {
+            for i in 0..3 {
+                for j in 0..8 {
+                    self.tr[(3 * k + i, j)] += h[k] * mc[(i, j)];
+                }
+            }
+        }
+    }
+
+    fn add_rot_diag(&mut self, n: usize, v: f64) {
+        self.rr[(2 * n, 2 * n)] += v;
+        self.rr[(2 * n + 1, 2 * n + 1)] += v;
+    }
+
+    fn scatter(&self, k: &mut EMat) {
+        let tcol = |a: usize| 5 * (a / 3) + a % 3;
+        for a in 0..9 {
+            for b in 0..9 {
+                k[(tcol(a), tcol(b))] += self.tt[(a, b)];
+            }
+            for j in 0..8 {
+                k[(tcol(a), rot_dof(j))] += self.tr[(a, j)];
+                k[(rot_dof(j), tcol(a))] += self.tr[(a, j)];
+            }
+        }
+        for i in 0..8 {
+            for j in 0..8 {
+                k[(rot_dof(i), rot_dof(j))] += self.rr[(i, j)];
+            }
+        }
+    }
+}
+
+/// In-plane geometric stiffness of one point: `σ⁰_cd T_cᵀT_d + σ¹_cd (T_cᵀ rd_d + rd_dᵀ T_c)`
+/// plus the second-order director diagonal `−σ¹_cd c2d_d[k] (x_c·Vn_k)`.
+fn geo_inplane(
+    g: &mut GeoBlocks,
+    m: &MidKin,
+    dir: &Directors,
+    t0: &SVector<f64, 5>,
+    t1: &SVector<f64, 5>,
+) {
+    let s0 = [[t0[0], t0[2]], [t0[2], t0[1]]];
+    let s1 = [[t1[0], t1[2]], [t1[2], t1[1]]];
+    for k in 0..3 {
+        for j in 0..3 {
+            let mut v = 0.0;
+            for c in 0..2 {
+                for d in 0..2 {
+                    v += s0[c][d] * m.h[c][k] * m.h[d][j];
+                }
+            }
+            for i in 0..3 {
+                g.tt[(3 * k + i, 3 * j + i)] += v;
+            }
+        }
+    }
+    for c in 0..2 {
+        let mc = m.rd[0] * s1[c][0] + m.rd[1] * s1[c][1];
+        g.add_tr(&m.h[c], &mc);
+    }
+    for n in 0..4 {
+        let mut v = 0.0;
+        for c in 0..2 {
+            for d in 0..2 {
+                v -= s1[c][d] * m.c2d[d][n] * m.x[c].dot(&dir.vn[n]);
+            }
+        }
+        g.add_rot_diag(n, v);
+    }
+}
+
+/// Shear geometric stiffness through the tying points, with tying weights `w0[t][c]`, `w1[t][c]`
+/// conjugate to `γ⁰_c`, `γ¹_c`: `Σ_c w0_c ∂²(x_c·dir) + w1_c ∂²(dc_c·dir)`.
+fn geo_shear(
+    g: &mut GeoBlocks,
+    ty: &[TyingLin; 6],
+    dir: &Directors,
+    w0: &[[f64; 2]; 6],
+    w1: &[[f64; 2]; 6],
+) {
+    for t in 0..6 {
+        let m = &ty[t].m;
+        for c in 0..2 {
+            g.add_tr(&m.h[c], &(m.r0 * w0[t][c]));
+        }
+        let mw = m.rd[0] * w1[t][0] + m.rd[1] * w1[t][1];
+        let rr = mw.transpose() * m.r0;
+        g.rr += rr + rr.transpose();
+        for n in 0..4 {
+            let vn = &dir.vn[n];
+            let mut v = 0.0;
+            for c in 0..2 {
+                v -= w0[t][c] * m.c2x[n] * m.x[c].dot(vn);
+                v -= w1[t][c] * (m.c2x[n] * m.dc[c].dot(vn) + m.c2d[c][n] * m.dir.dot(vn));
+            }
+            g.add_rot_diag(n, v);
+        }
+    }
+}
+
+/// The first-order-in-ξ path (default): the three thickness points enter only through the
+/// moments `C⁰, C¹, C²`, which is exact 3-point integration of the quadratic-in-ξ integrands.
+fn internal_force_linear(
+    eref: &ElementRef,
+    kin: &ElementKin,
+    q: &EVec,
+    want_tangent: bool,
+) -> (EVec, EMat) {
     let tb = tables();
     let dir = directors(kin, q);
-    let xbar: [Vector3<f64>; 3] = std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let xbar: [Vector3<f64>; 3] =
+        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let ty = tyings_linear(eref, kin, &dir, &xbar);
+    let mut f = EVec::zeros();
+    let mut k = EMat::zeros();
+    let mut geo = GeoBlocks::new();
+    let (mut w0, mut w1) = ([[0.0f64; 2]; 6], [[0.0f64; 2]; 6]);
+    for p in 0..7 {
+        let lr = &eref.lin[p];
+        let (sh, _, coef) = &tb.ip[p];
+        let m = mid_kin(kin, &dir, &xbar, sh);
+        let (e0, e1, b0, b1) = point_strains_linear(lr, &m, coef, &ty, true);
+        let [c0, c1, c2] = &lr.c;
+        // thickness moments of the stress: τᵐ = Σ_l w_l ξ_lᵐ S(ξ_l)
+        let t0 = c0 * e0 + c1 * e1;
+        let t1 = c1 * e0 + c2 * e1;
+        f += b0.transpose() * t0 + b1.transpose() * t1;
+        if !want_tangent {
+            continue;
+        }
+        k.gemm_tr(1.0, &b0, &(c0 * b0), 1.0);
+        k.gemm_tr(1.0, &b1, &(c2 * b1), 1.0);
+        if !eref.c1_zero {
+            let cross = b0.transpose() * (c1 * b1);
+            k += cross + cross.transpose();
+        }
+        geo_inplane(&mut geo, &m, &dir, &t0, &t1);
+        let [ar, br, as_, bs] = coef;
+        for t in 0..6 {
+            w0[t][0] += t0[3] * ar[t] + t0[4] * as_[t];
+            w0[t][1] += t0[3] * br[t] + t0[4] * bs[t];
+            w1[t][0] += t1[3] * ar[t] + t1[4] * as_[t];
+            w1[t][1] += t1[3] * br[t] + t1[4] * bs[t];
+        }
+    }
+    if want_tangent {
+        geo_shear(&mut geo, &ty, &dir, &w0, &w1);
+        geo.scatter(&mut k);
+    }
+    (f, k)
+}
+
+fn strain_energy_linear(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
+    let tb = tables();
+    let dir = directors(kin, q);
+    let xbar: [Vector3<f64>; 3] =
+        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let ty = tyings_linear(eref, kin, &dir, &xbar);
+    let mut w = 0.0;
+    for p in 0..7 {
+        let lr = &eref.lin[p];
+        let m = mid_kin(kin, &dir, &xbar, &tb.ip[p].0);
+        let (e0, e1, _, _) = point_strains_linear(lr, &m, &tb.ip[p].2, &ty, false);
+        w += 0.5
+            * (e0.dot(&(lr.c[0] * e0)) + 2.0 * e0.dot(&(lr.c[1] * e1)) + e1.dot(&(lr.c[2] * e1)));
+    }
+    w
+}
+
+/// Strain energy of the element (N·mm) at `q`, for tests: `½ Σ w eᵀ C e`.
+pub fn strain_energy(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
+    if eref.strain == ThicknessStrain::Linear {
+        return strain_energy_linear(eref, kin, q);
+    }
+    let tb = tables();
+    let dir = directors(kin, q);
+    let xbar: [Vector3<f64>; 3] =
+        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
     let mut w = 0.0;
     for l in 0..3 {
         let xi = tb.levels[l].0;
@@ -461,7 +954,11 @@ mod tests {
     fn reference_kin() -> ElementKin {
         let t = Triad::from_director(Vector3::z());
         ElementKin {
-            x: [Vector3::new(0.0, 0.0, 0.0), Vector3::new(1.2, 0.1, 0.0), Vector3::new(0.3, 0.9, 0.0)],
+            x: [
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(1.2, 0.1, 0.0),
+                Vector3::new(0.3, 0.9, 0.0),
+            ],
             triads: [t; 4],
             thickness: 0.1,
         }
@@ -475,8 +972,16 @@ mod tests {
     fn deformed_kin() -> ElementKin {
         let r = rotation_matrix(&Vector3::new(0.7, -1.1, 0.4));
         let mut kin = reference_kin();
-        let bumps = [Vector3::new(0.05, -0.02, 0.1), Vector3::new(-0.03, 0.04, -0.2), Vector3::new(0.02, 0.01, 0.15)];
-        let tilts = [Vector3::new(0.3, -0.2, 0.0), Vector3::new(-0.25, 0.1, 0.0), Vector3::new(0.1, 0.35, 0.0)];
+        let bumps = [
+            Vector3::new(0.05, -0.02, 0.1),
+            Vector3::new(-0.03, 0.04, -0.2),
+            Vector3::new(0.02, 0.01, 0.15),
+        ];
+        let tilts = [
+            Vector3::new(0.3, -0.2, 0.0),
+            Vector3::new(-0.25, 0.1, 0.0),
+            Vector3::new(0.1, 0.35, 0.0),
+        ];
         for k in 0..3 {
             kin.x[k] = r * (kin.x[k] + bumps[k]) + Vector3::new(3.0, -1.0, 2.0);
             kin.triads[k] = Triad::from_director(r * (Vector3::z() + tilts[k]));
@@ -486,13 +991,29 @@ mod tests {
     }
 
     fn some_q(scale: f64) -> EVec {
-        EVec::from_fn(|i, _| scale * ((i as f64 * 1.7).sin() * 0.05 + if i % 5 >= 3 || i >= 15 { 0.3 * (i as f64).cos() } else { 0.0 }))
+        EVec::from_fn(|i, _| {
+            scale
+                * ((i as f64 * 1.7).sin() * 0.05
+                    + if i % 5 >= 3 || i >= 15 {
+                        0.3 * (i as f64).cos()
+                    } else {
+                        0.0
+                    })
+        })
     }
+
+    const MODES: [ThicknessStrain; 2] = [ThicknessStrain::Linear, ThicknessStrain::Full];
 
     #[test]
     fn rigid_motion_gives_zero_strain_energy_and_force() {
+        for mode in MODES {
+            rigid_motion_case(mode);
+        }
+    }
+
+    fn rigid_motion_case(mode: ThicknessStrain) {
         let kin0 = reference_kin();
-        let eref = ElementRef::new(&kin0, &material());
+        let eref = ElementRef::new(&kin0, &material(), mode);
         // large rigid rotation (≈ 2.3 rad) and translation applied to the state
         let r = rotation_matrix(&Vector3::new(1.3, -0.9, 1.6));
         let mut kin = kin0;
@@ -506,14 +1027,24 @@ mod tests {
         let w = strain_energy(&eref, &kin, &EVec::zeros());
         // scale: the force that a 1% strain would produce on this element
         let f_scale = 1.0e3 * 0.1 * 1.0 * 0.01;
-        assert!(f.norm() < 1e-12 * f_scale, "internal force under rigid motion: {:e}", f.norm());
+        assert!(
+            f.norm() < 1e-12 * f_scale,
+            "internal force under rigid motion: {:e}",
+            f.norm()
+        );
         assert!(w.abs() < 1e-20, "strain energy under rigid motion: {w:e}");
     }
 
     #[test]
     fn force_is_energy_gradient_and_tangent_is_force_derivative() {
+        for mode in MODES {
+            tangent_case(mode);
+        }
+    }
+
+    fn tangent_case(mode: ThicknessStrain) {
         let kin = deformed_kin();
-        let eref = ElementRef::new(&reference_kin(), &material());
+        let eref = ElementRef::new(&reference_kin(), &material(), mode);
         let q = some_q(1.0);
         let (f, k) = internal_force(&eref, &kin, &q, true);
         let h = 1e-6;
@@ -527,13 +1058,16 @@ mod tests {
             let (fp, _) = internal_force(&eref, &kin, &qp, false);
             let (fm, _) = internal_force(&eref, &kin, &qm, false);
             k_fd.set_column(j, &((fp - fm) / (2.0 * h)));
-            f_fd[j] = (strain_energy(&eref, &kin, &qp) - strain_energy(&eref, &kin, &qm)) / (2.0 * h);
+            f_fd[j] =
+                (strain_energy(&eref, &kin, &qp) - strain_energy(&eref, &kin, &qm)) / (2.0 * h);
         }
         let ek = (k - k_fd).norm() / k.norm();
         let ef = (f - f_fd).norm() / f.norm();
-        eprintln!("tangent fd err {ek:e} force err {ef:e} k {:e}", k.norm());
         assert!(ek < 1e-6, "tangent vs finite differences: {ek:e}");
         assert!(ef < 1e-6, "force vs energy gradient: {ef:e}");
-        assert!((k - k.transpose()).norm() < 1e-10 * k.norm(), "tangent not symmetric");
+        assert!(
+            (k - k.transpose()).norm() < 1e-10 * k.norm(),
+            "tangent not symmetric"
+        );
     }
 }

@@ -33,7 +33,11 @@ pub enum HingeError {
     #[error("hinge '{name}': fewer than two mesh nodes lie on the line (found {found}); put mesh nodes along the hinge line")]
     TooFewNodes { name: String, found: usize },
     #[error("hinge '{name}': node {node} already belongs to hinge '{other}' (crossing hinges are not supported)")]
-    Crossing { name: String, node: usize, other: String },
+    Crossing {
+        name: String,
+        node: usize,
+        other: String,
+    },
     #[error("hinge '{name}': element {element} has an edge crossing the hinge line; mesh edges must run along it")]
     Crossed { name: String, element: usize },
 }
@@ -43,7 +47,10 @@ impl Hinge {
     pub fn resolve(mesh: &Mesh, line: &HingeLine, tol: f64) -> Result<Hinge, HingeError> {
         let nodes = mesh.nodes_on_segment(line.a, line.b, tol);
         if nodes.len() < 2 {
-            return Err(HingeError::TooFewNodes { name: line.name.clone(), found: nodes.len() });
+            return Err(HingeError::TooFewNodes {
+                name: line.name.clone(),
+                found: nodes.len(),
+            });
         }
         let axis = (line.b - line.a).normalize();
         // the plane of the shell at the hinge: normal of an element touching the first node
@@ -51,10 +58,19 @@ impl Hinge {
             .triangles
             .iter()
             .find(|t| t.contains(&nodes[0]))
-            .map(|t| (mesh.nodes[t[1]] - mesh.nodes[t[0]]).cross(&(mesh.nodes[t[2]] - mesh.nodes[t[0]])).normalize())
+            .map(|t| {
+                (mesh.nodes[t[1]] - mesh.nodes[t[0]])
+                    .cross(&(mesh.nodes[t[2]] - mesh.nodes[t[0]]))
+                    .normalize()
+            })
             .unwrap_or_else(Vector3::z);
         let side_normal = normal.cross(&axis).normalize();
-        let hinge = Hinge { name: line.name.clone(), nodes, side_normal, a: line.a };
+        let hinge = Hinge {
+            name: line.name.clone(),
+            nodes,
+            side_normal,
+            a: line.a,
+        };
         hinge.check_no_crossing_edges(mesh, tol)?;
         Ok(hinge)
     }
@@ -76,7 +92,10 @@ impl Hinge {
                 .map(|&n| (mesh.nodes[n] - self.a).dot(&self.side_normal))
                 .collect();
             if sides.iter().any(|s| *s > tol) && sides.iter().any(|s| *s < -tol) {
-                return Err(HingeError::Crossed { name: self.name.clone(), element: e });
+                return Err(HingeError::Crossed {
+                    name: self.name.clone(),
+                    element: e,
+                });
             }
         }
         Ok(())
@@ -86,7 +105,13 @@ impl Hinge {
     /// (central difference along the line, one-sided at its ends).
     pub fn axis_at(&self, i: usize, x: &[Vector3<f64>]) -> Vector3<f64> {
         let m = self.nodes.len();
-        let (p, q) = if i == 0 { (0, 1) } else if i + 1 == m { (m - 2, m - 1) } else { (i - 1, i + 1) };
+        let (p, q) = if i == 0 {
+            (0, 1)
+        } else if i + 1 == m {
+            (m - 2, m - 1)
+        } else {
+            (i - 1, i + 1)
+        };
         (x[self.nodes[q]] - x[self.nodes[p]]).normalize()
     }
 }

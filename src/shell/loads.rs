@@ -40,16 +40,32 @@ pub enum LoadError {
 
 impl LoadCase {
     /// A uniform force per unit reference length (N/mm) along the edges.
-    pub fn add_edge_force(&mut self, model: &ShellModel, edges: &[[usize; 2]], per_length: Vector3<f64>) -> Result<(), LoadError> {
+    pub fn add_edge_force(
+        &mut self,
+        model: &ShellModel,
+        edges: &[[usize; 2]],
+        per_length: Vector3<f64>,
+    ) -> Result<(), LoadError> {
         self.add_edge_load(model, edges, per_length, Vector3::zeros())
     }
 
     /// A uniform couple per unit reference length (N·mm/mm) along the edges.
-    pub fn add_edge_moment(&mut self, model: &ShellModel, edges: &[[usize; 2]], per_length: Vector3<f64>) -> Result<(), LoadError> {
+    pub fn add_edge_moment(
+        &mut self,
+        model: &ShellModel,
+        edges: &[[usize; 2]],
+        per_length: Vector3<f64>,
+    ) -> Result<(), LoadError> {
         self.add_edge_load(model, edges, Vector3::zeros(), per_length)
     }
 
-    fn add_edge_load(&mut self, model: &ShellModel, edges: &[[usize; 2]], f: Vector3<f64>, m: Vector3<f64>) -> Result<(), LoadError> {
+    fn add_edge_load(
+        &mut self,
+        model: &ShellModel,
+        edges: &[[usize; 2]],
+        f: Vector3<f64>,
+        m: Vector3<f64>,
+    ) -> Result<(), LoadError> {
         for &[p, q] in edges {
             let e = model
                 .mesh
@@ -59,8 +75,15 @@ impl LoadCase {
                 .ok_or(LoadError::NotAnEdge([p, q]))?;
             let half = 0.5 * (model.reference[q] - model.reference[p]).norm();
             for n in [p, q] {
-                let slot = model.slot_in_element(e, n).expect("edge node belongs to its element");
-                self.nodal.push(NodalLoad { node: n, slot, force: f * half, moment: m * half });
+                let slot = model
+                    .slot_in_element(e, n)
+                    .expect("edge node belongs to its element");
+                self.nodal.push(NodalLoad {
+                    node: n,
+                    slot,
+                    force: f * half,
+                    moment: m * half,
+                });
             }
         }
         Ok(())

@@ -16,7 +16,11 @@ pub struct Material {
 
 impl Material {
     pub fn new(youngs_modulus: f64, poisson_ratio: f64) -> Self {
-        Self { youngs_modulus, poisson_ratio, shear_factor: 5.0 / 6.0 }
+        Self {
+            youngs_modulus,
+            poisson_ratio,
+            shear_factor: 5.0 / 6.0,
+        }
     }
 
     /// The 5×5 local constitutive matrix for `[ε11, ε22, γ12, γ13, γ23]` (engineering shears).

@@ -5,10 +5,14 @@
 //! `s` owns `4·nodes + s` (β). A free node has one slot; a hinge node has one per side of the
 //! hinge, so β (and Vn, V1) are duplicated while the translations and α are shared (Fig. 3).
 
-use super::element::{self, ElementKin, ElementRef, EMat, EVec};
+// Index loops mirror the equations (nodes k, components i, tying points t) across several
+// arrays at once; iterator chains would hide that correspondence.
+#![allow(clippy::needless_range_loop)]
+
+use super::element::{self, EMat, EVec, ElementKin, ElementRef, ThicknessStrain};
 use super::hinge::{Hinge, HingeError, HingeLine};
 use super::material::Material;
-use super::triad::{rotation_matrix, Triad};
+use super::triad::Triad;
 use crate::mesh::Mesh;
 use crate::solver::linalg::{LinalgError, SparseFactor, SparsePattern};
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
@@ -90,6 +94,9 @@ pub struct ShellModel {
     pub elem_slots: Vec<[usize; 3]>,
     /// Bubble-node triads, one per element.
     pub bubbles: Vec<Triad>,
+    /// Slot and bubble triads of the undeformed configuration.
+    reference_triads: Vec<Triad>,
+    reference_bubbles: Vec<Triad>,
     pub hinges: Vec<Hinge>,
     erefs: Vec<ElementRef>,
     elem_dofs: Vec<[usize; 15]>,
@@ -118,19 +125,32 @@ impl ShellModel {
     /// Builds the model of a flat or curved triangle mesh with uniform thickness (mm) and
     /// internal hinges; all DOFs start free. Directors start normal to the elements (averaged
     /// at shared nodes, per side at hinge nodes).
-    pub fn new(mesh: Mesh, material: Material, thickness: f64, hinge_lines: &[HingeLine]) -> Result<Self, ModelError> {
+    pub fn new(
+        mesh: Mesh,
+        material: Material,
+        thickness: f64,
+        hinge_lines: &[HingeLine],
+    ) -> Result<Self, ModelError> {
         if !(thickness > 0.0 && thickness.is_finite()) {
             return Err(ModelError::Thickness(thickness));
         }
         let nn = mesh.nodes.len();
         let scale = mesh_scale(&mesh);
-        let hinges = hinge_lines.iter().map(|l| Hinge::resolve(&mesh, l, 1e-9 * scale.max(1e-300))).collect::<Result<Vec<_>, _>>()?;
+        let hinges = hinge_lines
+            .iter()
+            .map(|l| Hinge::resolve(&mesh, l, 1e-9 * scale.max(1e-300)))
+            .collect::<Result<Vec<_>, _>>()?;
         // hinge membership per node
         let mut on_hinge: Vec<Option<(usize, usize)>> = vec![None; nn];
         for (h, hinge) in hinges.iter().enumerate() {
             for (i, &n) in hinge.nodes.iter().enumerate() {
                 if let Some((other, _)) = on_hinge[n] {
-                    return Err(HingeError::Crossing { name: hinge.name.clone(), node: n, other: hinges[other].name.clone() }.into());
+                    return Err(HingeError::Crossing {
+                        name: hinge.name.clone(),
+                        node: n,
+                        other: hinges[other].name.clone(),
+                    }
+                    .into());
                 }
                 on_hinge[n] = Some((h, i));
             }
@@ -138,9 +158,14 @@ impl ShellModel {
         let normals: Vec<Vector3<f64>> = mesh
             .triangles
             .iter()
-            .map(|t| (mesh.nodes[t[1]] - mesh.nodes[t[0]]).cross(&(mesh.nodes[t[2]] - mesh.nodes[t[0]])))
+            .map(|t| {
+                (mesh.nodes[t[1]] - mesh.nodes[t[0]]).cross(&(mesh.nodes[t[2]] - mesh.nodes[t[0]]))
+            })
             .collect();
-        if let Some(e) = normals.iter().position(|n| n.norm() <= 1e-14 * scale * scale) {
+        if let Some(e) = normals
+            .iter()
+            .position(|n| n.norm() <= 1e-14 * scale * scale)
+        {
             return Err(ModelError::Degenerate(e));
         }
         // slots: one per node, two per hinge node (side 0, side 1), created on demand
@@ -158,7 +183,11 @@ impl ShellModel {
                 if side_slot[n][side] == FIXED {
                     side_slot[n][side] = slots.len();
                     node_slots[n].push(slots.len());
-                    slots.push(Slot { node: n, triad: Triad::from_director(Vector3::z()), hinge: on_hinge[n] });
+                    slots.push(Slot {
+                        node: n,
+                        triad: Triad::from_director(Vector3::z()),
+                        hinge: on_hinge[n],
+                    });
                     normal_sum.push(Vector3::zeros());
                 }
                 es[k] = side_slot[n][side];
@@ -173,8 +202,12 @@ impl ShellModel {
                 None => Triad::from_director(normal_sum[s]),
             };
         }
-        let bubbles: Vec<Triad> =
-            elem_slots.iter().map(|es| Triad::from_director(es.iter().map(|&s| slots[s].triad.vn).sum::<Vector3<f64>>())).collect();
+        let bubbles: Vec<Triad> = elem_slots
+            .iter()
+            .map(|es| {
+                Triad::from_director(es.iter().map(|&s| slots[s].triad.vn).sum::<Vector3<f64>>())
+            })
+            .collect();
         let ns = slots.len();
         let elem_dofs: Vec<[usize; 15]> = mesh
             .triangles
@@ -197,6 +230,8 @@ impl ShellModel {
             thickness,
             reference: mesh.nodes.clone(),
             x,
+            reference_triads: slots.iter().map(|s| s.triad).collect(),
+            reference_bubbles: bubbles.clone(),
             slots,
             node_slots,
             elem_slots,
@@ -212,8 +247,31 @@ impl ShellModel {
             qb: vec![[0.0; 2]; mesh.triangles.len()],
             mesh,
         };
-        model.erefs = (0..model.mesh.triangles.len()).map(|e| ElementRef::new(&model.element_kin(e), &model.material)).collect();
+        model.set_thickness_strain(ThicknessStrain::default());
         Ok(model)
+    }
+
+    /// Switches the through-thickness strain model (rebuilds the element reference data).
+    pub fn set_thickness_strain(&mut self, strain: ThicknessStrain) {
+        self.erefs = (0..self.element_count())
+            .map(|e| ElementRef::new(&self.reference_kin(e), &self.material, strain))
+            .collect();
+    }
+
+    /// The element in the undeformed configuration.
+    fn reference_kin(&self, e: usize) -> ElementKin {
+        let t = self.mesh.triangles[e];
+        let es = self.elem_slots[e];
+        let tr = &self.reference_triads;
+        ElementKin {
+            x: [
+                self.reference[t[0]],
+                self.reference[t[1]],
+                self.reference[t[2]],
+            ],
+            triads: [tr[es[0]], tr[es[1]], tr[es[2]], self.reference_bubbles[e]],
+            thickness: self.thickness,
+        }
     }
 
     pub fn node_count(&self) -> usize {
@@ -284,7 +342,9 @@ impl ShellModel {
             .elem_dofs
             .iter()
             .map(|dofs| {
-                let local: Vec<u8> = (0..15u8).filter(|&a| self.free[dofs[a as usize]] != FIXED).collect();
+                let local: Vec<u8> = (0..15u8)
+                    .filter(|&a| self.free[dofs[a as usize]] != FIXED)
+                    .collect();
                 for &a in &local {
                     for &b in &local {
                         entries.push((self.free[dofs[a as usize]], self.free[dofs[b as usize]]));
@@ -308,7 +368,12 @@ impl ShellModel {
         let es = self.elem_slots[e];
         ElementKin {
             x: [self.x[t[0]], self.x[t[1]], self.x[t[2]]],
-            triads: [self.slots[es[0]].triad, self.slots[es[1]].triad, self.slots[es[2]].triad, self.bubbles[e]],
+            triads: [
+                self.slots[es[0]].triad,
+                self.slots[es[1]].triad,
+                self.slots[es[2]].triad,
+                self.bubbles[e],
+            ],
             thickness: self.thickness,
         }
     }
@@ -327,15 +392,53 @@ impl ShellModel {
 
     /// Full internal force and, optionally, the element tangent of element `e` (17 DOFs).
     pub fn element_force(&self, e: usize, want_tangent: bool) -> (EVec, EMat) {
-        element::internal_force(&self.erefs[e], &self.element_kin(e), &self.element_q(e), want_tangent)
+        element::internal_force(
+            &self.erefs[e],
+            &self.element_kin(e),
+            &self.element_q(e),
+            want_tangent,
+        )
     }
 
     /// Assembles the condensed internal force (full numbering) and the condensed tangent
     /// (pattern order), in parallel over elements; the scatter is serial, so the result does
     /// not depend on the number of threads.
     pub fn assemble(&self) -> Assembled {
-        let per_elem: Vec<(CVec, CMat, Condensation)> =
-            (0..self.element_count()).into_par_iter().map(|e| condense(&self.element_force(e, true))).collect();
+        let per_elem: Vec<(CVec, CMat, Condensation)> = (0..self.element_count())
+            .into_par_iter()
+            .map(|e| condense(&self.element_force(e, true)))
+            .collect();
+        self.scatter(per_elem)
+    }
+
+    /// The internal force alone (about a third of the cost of [`Self::assemble`]), not
+    /// condensed: it equals the condensed one when the bubble residual vanishes, which the
+    /// returned `bubble_residual` measures. For convergence checks; has no tangent.
+    pub fn assemble_force(&self) -> Assembled {
+        let per_elem: Vec<(EVec, f64)> = (0..self.element_count())
+            .into_par_iter()
+            .map(|e| {
+                let (f, _) = self.element_force(e, false);
+                (f, f[15].abs().max(f[16].abs()))
+            })
+            .collect();
+        let mut internal = vec![0.0; self.full_dofs()];
+        let mut bubble_residual = 0.0f64;
+        for (e, (f, rb)) in per_elem.into_iter().enumerate() {
+            for (a, &d) in self.elem_dofs[e].iter().enumerate() {
+                internal[d] += f[a];
+            }
+            bubble_residual = bubble_residual.max(rb);
+        }
+        Assembled {
+            internal,
+            tangent: Vec::new(),
+            bubble_residual,
+            cond: Vec::new(),
+        }
+    }
+
+    fn scatter(&self, per_elem: Vec<(CVec, CMat, Condensation)>) -> Assembled {
         let mut internal = vec![0.0; self.full_dofs()];
         let mut tangent = Vec::with_capacity(self.pattern.as_ref().map_or(0, |p| p.entries()));
         let mut bubble_residual = 0.0f64;
@@ -354,18 +457,46 @@ impl ShellModel {
             bubble_residual = bubble_residual.max(c.rb.amax());
             cond.push(c);
         }
-        Assembled { internal, tangent, bubble_residual, cond }
+        Assembled {
+            internal,
+            tangent,
+            bubble_residual,
+            cond,
+        }
+    }
+
+    /// Uncondensed internal force and dense tangent over the full numbering, with the bubble
+    /// rotations held at their current values (for tests and diagnostics; O(n²) memory).
+    pub fn assemble_dense_uncondensed(&self) -> (Vec<f64>, nalgebra::DMatrix<f64>) {
+        let n = self.full_dofs();
+        let mut f = vec![0.0; n];
+        let mut k = nalgebra::DMatrix::zeros(n, n);
+        for e in 0..self.element_count() {
+            let (fe, ke) = self.element_force(e, true);
+            let d = &self.elem_dofs[e];
+            for a in 0..15 {
+                f[d[a]] += fe[a];
+                for b in 0..15 {
+                    k[(d[a], d[b])] += ke[(a, b)];
+                }
+            }
+        }
+        (f, k)
     }
 
     /// Factorises an assembled tangent.
     pub fn factor(&self, asm: &Assembled) -> Result<SparseFactor, ModelError> {
         let pattern = self.pattern.as_ref().ok_or(ModelError::NoFreeDofs)?;
-        Ok(pattern.factor(&asm.tangent)?)
+        // the shell tangent is the Hessian of the strain energy: symmetric (Cholesky first)
+        Ok(pattern.factor(&asm.tangent, true)?)
     }
 
     /// Scatters a free-DOF vector into the full numbering (fixed DOFs get 0).
     pub fn expand(&self, free: &[f64]) -> Vec<f64> {
-        self.free.iter().map(|&f| if f == FIXED { 0.0 } else { free[f] }).collect()
+        self.free
+            .iter()
+            .map(|&f| if f == FIXED { 0.0 } else { free[f] })
+            .collect()
     }
 
     /// Gathers the free entries of a full vector.
@@ -398,14 +529,27 @@ impl ShellModel {
     /// Largest nodal rotation |(α, β)| accumulated since the last director update (rad).
     pub fn max_rotation_increment(&self) -> f64 {
         let nn = self.node_count();
-        let slots = self.slots.iter().enumerate().map(|(s, sl)| self.q[4 * sl.node + 3].hypot(self.q[4 * nn + s]));
+        let slots = self
+            .slots
+            .iter()
+            .enumerate()
+            .map(|(s, sl)| self.q[4 * sl.node + 3].hypot(self.q[4 * nn + s]));
         let bubbles = self.qb.iter().map(|b| b[0].hypot(b[1]));
         slots.chain(bubbles).fold(0.0, f64::max)
     }
 
-    /// Director update (Eq. 6, exact rotation) and triad rebuild (Eqs. 8–9; Eq. 18 on hinges),
-    /// positions advanced by the translations; the increments are reset to zero.
-    pub fn update_directors(&mut self) {
+    /// Director update and triad rebuild (Eqs. 8–9; Eq. 18 on hinges), positions advanced by
+    /// the translations; the increments are reset to zero. `exact` rotates the directors by
+    /// the exact rotation (Eq. 6); otherwise by the normalised second-order director of Eq. 7,
+    /// the same chart the tangent linearises (used between Newton iterations).
+    pub fn update_directors(&mut self, exact: bool) {
+        let new_director = |t: &Triad, a: f64, b: f64| {
+            if exact {
+                t.rotated_director(a, b)
+            } else {
+                t.chart_director(a, b)
+            }
+        };
         let nn = self.node_count();
         for n in 0..nn {
             self.x[n] += Vector3::new(self.q[4 * n], self.q[4 * n + 1], self.q[4 * n + 2]);
@@ -414,7 +558,7 @@ impl ShellModel {
             .slots
             .iter()
             .enumerate()
-            .map(|(s, sl)| sl.triad.rotated_director(self.q[4 * sl.node + 3], self.q[4 * nn + s]))
+            .map(|(s, sl)| new_director(&sl.triad, self.q[4 * sl.node + 3], self.q[4 * nn + s]))
             .collect();
         for (s, vn) in rotated.into_iter().enumerate() {
             let slot = &mut self.slots[s];
@@ -424,15 +568,20 @@ impl ShellModel {
             };
         }
         for (b, qb) in self.bubbles.iter_mut().zip(&self.qb) {
-            let vn = rotation_matrix(&(b.v1 * qb[0] + b.v2 * qb[1])) * b.vn;
-            *b = Triad::from_director(vn);
+            *b = Triad::from_director(new_director(b, qb[0], qb[1]));
         }
         self.q.iter_mut().for_each(|v| *v = 0.0);
         self.qb.iter_mut().for_each(|v| *v = [0.0; 2]);
     }
 
     pub fn snapshot(&self) -> Snapshot {
-        Snapshot { x: self.x.clone(), slots: self.slots.clone(), bubbles: self.bubbles.clone(), q: self.q.clone(), qb: self.qb.clone() }
+        Snapshot {
+            x: self.x.clone(),
+            slots: self.slots.clone(),
+            bubbles: self.bubbles.clone(),
+            q: self.q.clone(),
+            qb: self.qb.clone(),
+        }
     }
 
     pub fn restore(&mut self, s: &Snapshot) {
@@ -445,12 +594,17 @@ impl ShellModel {
 
     /// Current displacement of node `n` (mm) including the pending increment.
     pub fn displacement(&self, n: usize) -> Vector3<f64> {
-        self.x[n] + Vector3::new(self.q[4 * n], self.q[4 * n + 1], self.q[4 * n + 2]) - self.reference[n]
+        self.x[n] + Vector3::new(self.q[4 * n], self.q[4 * n + 1], self.q[4 * n + 2])
+            - self.reference[n]
     }
 
     /// Mean displacement over a set of nodes (mm).
     pub fn mean_displacement(&self, nodes: &[usize]) -> Vector3<f64> {
-        nodes.iter().map(|&n| self.displacement(n)).sum::<Vector3<f64>>() / nodes.len().max(1) as f64
+        nodes
+            .iter()
+            .map(|&n| self.displacement(n))
+            .sum::<Vector3<f64>>()
+            / nodes.len().max(1) as f64
     }
 
     /// The slot that node `n` uses in element `e`.
@@ -486,5 +640,9 @@ fn condense((f, k): &(EVec, EMat)) -> (CVec, CMat, Condensation) {
     let fc: CVec = f.fixed_rows::<15>(0).into_owned();
     let rb = Vector2::new(f[15], f[16]);
     let t = kcb * kbb_inv;
-    (fc - t * rb, kcc - t * kbc, Condensation { kbb_inv, kbc, rb })
+    (
+        fc - t * rb,
+        kcc - t * kbc,
+        Condensation { kbb_inv, kbc, rb },
+    )
 }

@@ -23,15 +23,32 @@ impl Triad {
             let e3 = Vector3::z();
             (e3 - vn * vn.dot(&e3)).normalize()
         };
-        Triad { v1, v2: vn.cross(&v1), vn }
+        Triad {
+            v1,
+            v2: vn.cross(&v1),
+            vn,
+        }
     }
 
-    /// Triad of a hinge node (Eq. 18): `V2` is the hinge axis, the director is kept orthogonal
-    /// to it (its axial component, a round-off/second-order drift, is removed), `V1 = V2 × Vn`.
+    /// Triad of a hinge node (Eq. 18): `V2` follows the hinge axis, `V1 = V2 × Vn`. The director
+    /// is kept as it is (the shared α may tilt it along the axis: the hinge line bends), so V2
+    /// is the axis made orthogonal to the director, the closest unit vector to it in that plane.
     pub fn from_hinge_axis(vn: Vector3<f64>, axis: Vector3<f64>) -> Triad {
-        let v2 = axis.normalize();
-        let vn = (vn - v2 * vn.dot(&v2)).normalize();
-        Triad { v1: v2.cross(&vn), v2, vn }
+        let vn = vn.normalize();
+        let v2 = (axis - vn * axis.dot(&vn)).normalize();
+        Triad {
+            v1: v2.cross(&vn),
+            v2,
+            vn,
+        }
+    }
+
+    /// Director of the second-order parameterisation (Eq. 7), normalised:
+    /// `(Vn − α V2 + β V1 − ½(α² + β²) Vn) / ‖·‖`. Agrees with the exact rotation to O(θ³)
+    /// in direction and is the retraction that matches the chart Newton linearises.
+    pub fn chart_director(&self, alpha: f64, beta: f64) -> Vector3<f64> {
+        (self.vn * (1.0 - 0.5 * (alpha * alpha + beta * beta)) - self.v2 * alpha + self.v1 * beta)
+            .normalize()
     }
 
     /// Director after the rotation `α V1 + β V2` (exact, Eq. 6 with Rodrigues' formula).
@@ -59,7 +76,12 @@ mod tests {
 
     #[test]
     fn triads_are_orthonormal_right_handed() {
-        for vn in [Vector3::z(), Vector3::y(), Vector3::new(0.3, -0.8, 0.2), -Vector3::x()] {
+        for vn in [
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::new(0.3, -0.8, 0.2),
+            -Vector3::x(),
+        ] {
             let t = Triad::from_director(vn);
             assert!((t.v1.cross(&t.v2) - t.vn).norm() < 1e-14);
             assert!((t.v1.norm() - 1.0).abs() < 1e-14 && (t.v2.norm() - 1.0).abs() < 1e-14);
@@ -68,6 +90,11 @@ mod tests {
         assert!((h.v2 - Vector3::x()).norm() < 1e-14);
         assert!((h.v1.cross(&h.v2) - h.vn).norm() < 1e-14);
         assert!(h.vn.dot(&h.v2).abs() < 1e-14);
+        // a director tilted along the axis is kept; V2 leaves the axis only by that tilt
+        let vn = Vector3::new(0.1, 0.0, 1.0).normalize();
+        let h = Triad::from_hinge_axis(vn, Vector3::x());
+        assert!((h.vn - vn).norm() < 1e-14 && h.vn.dot(&h.v2).abs() < 1e-14);
+        assert!((h.v2.dot(&Vector3::x()) - vn.z).abs() < 1e-14);
     }
 
     #[test]

@@ -19,9 +19,9 @@ pub struct NewtonOptions {
     /// are both ≤ tol_residual · max(‖λ f_ext‖, ‖reactions‖). Default 1e-8.
     pub tol_residual: f64,
     /// Converged when the translation correction ‖du‖∞ ≤ tol_displacement · L, L the diagonal
-    /// of the model's bounding box. Default 1e-9.
+    /// of the model's bounding box. Default 1e-8.
     pub tol_displacement: f64,
-    /// Converged when the rotation correction ‖dθ‖∞ ≤ tol_rotation (rad). Default 1e-9.
+    /// Converged when the rotation correction ‖dθ‖∞ ≤ tol_rotation (rad). Default 1e-8.
     pub tol_rotation: f64,
     /// Largest nodal rotation (rad) accumulated since the last director update (one iteration
     /// with `director_update = "iteration"`, one increment with `"increment"`); a larger one is
@@ -39,8 +39,8 @@ impl Default for NewtonOptions {
         Self {
             max_iterations: 20,
             tol_residual: 1e-8,
-            tol_displacement: 1e-9,
-            tol_rotation: 1e-9,
+            tol_displacement: 1e-8,
+            tol_rotation: 1e-8,
             max_rotation_increment: 1.0,
             director_update: DirectorUpdate::Iteration,
             min_step_fraction: 1e-4,
@@ -54,7 +54,11 @@ pub enum SolveError {
     #[error("invalid model: {0}")]
     Setup(String),
     #[error("Newton did not converge at load factor {load_factor:.6}: increment cut below the floor ({min_step_fraction} of a step); last residual {residual:.3e}")]
-    StepTooSmall { load_factor: f64, min_step_fraction: f64, residual: f64 },
+    StepTooSmall {
+        load_factor: f64,
+        min_step_fraction: f64,
+        residual: f64,
+    },
     #[error("singular tangent at load factor {load_factor:.6}: {detail}")]
     Singular { load_factor: f64, detail: String },
     #[error("cancelled at load factor {load_factor:.6}")]
@@ -120,6 +124,7 @@ pub fn solve_static(
     let (mut lambda, mut dl, mut successes) = (0.0, dl0, 0usize);
     let (mut step_iters, mut step_history) = (0usize, Vec::new());
     let mut k = 1;
+    let mut predictor: Option<Increment> = None;
     while k <= steps {
         let target = k as f64 / steps as f64;
         let mut next = (lambda + dl).min(target);
@@ -127,8 +132,24 @@ pub fn solve_static(
             next = target;
         }
         let snap = model.snapshot();
-        match increment(model, loads, lambda, next, opts, &mut run.stats, &mut step_history) {
-            Ok(iters) => {
+        let scaled = predictor
+            .as_ref()
+            .map(|p| p.scaled((next - lambda) / p.dlambda));
+        match increment(
+            model,
+            loads,
+            lambda,
+            next,
+            scaled.as_ref(),
+            opts,
+            &mut run.stats,
+            &mut step_history,
+        ) {
+            Ok((iters, taken)) => {
+                predictor = Some(Increment {
+                    dlambda: next - lambda,
+                    ..taken
+                });
                 lambda = next;
                 step_iters += iters;
                 run.stats.increments += 1;
@@ -137,7 +158,13 @@ pub fn solve_static(
                     dl = (2.0 * dl).min(dl0);
                 }
                 if next == target {
-                    let report = StepReport { step: k, steps, load_factor: lambda, iterations: step_iters, residual: step_history.last().copied().unwrap_or(0.0) };
+                    let report = StepReport {
+                        step: k,
+                        steps,
+                        load_factor: lambda,
+                        iterations: step_iters,
+                        residual: step_history.last().copied().unwrap_or(0.0),
+                    };
                     on_step(&report, model);
                     run.reports.push(report);
                     run.residual_history.push(std::mem::take(&mut step_history));
@@ -146,16 +173,23 @@ pub fn solve_static(
                 }
             }
             Err(fail) => {
+                predictor = None;
                 model.restore(&snap);
                 run.stats.step_cuts += 1;
                 successes = 0;
                 dl *= 0.5;
                 if dl < opts.min_step_fraction * dl0 {
                     return Err(match fail {
-                        IncrementFailure::Singular(detail) => SolveError::Singular { load_factor: next, detail },
-                        IncrementFailure::NoConvergence(residual) | IncrementFailure::RotationGuard(residual) => {
-                            SolveError::StepTooSmall { load_factor: next, min_step_fraction: opts.min_step_fraction, residual }
-                        }
+                        IncrementFailure::Singular(detail) => SolveError::Singular {
+                            load_factor: next,
+                            detail,
+                        },
+                        IncrementFailure::NoConvergence(residual)
+                        | IncrementFailure::RotationGuard(residual) => SolveError::StepTooSmall {
+                            load_factor: next,
+                            min_step_fraction: opts.min_step_fraction,
+                            residual,
+                        },
                     });
                 }
             }
@@ -180,12 +214,21 @@ impl ResidualNorms {
     }
 }
 
-fn residual_norms(model: &ShellModel, internal: &[f64], external: &[f64], bubble: f64) -> (ResidualNorms, Vec<f64>) {
+fn residual_norms(
+    model: &ShellModel,
+    internal: &[f64],
+    external: &[f64],
+    bubble: f64,
+) -> (ResidualNorms, Vec<f64>) {
     let length = model.length_scale();
     let (mut rf, mut rm, mut reference) = (0.0f64, 0.0f64, 0.0f64);
     let mut r_free = vec![0.0; model.free_dofs()];
     for d in 0..internal.len() {
-        let scale = if model.is_rotation(d) { 1.0 / length } else { 1.0 };
+        let scale = if model.is_rotation(d) {
+            1.0 / length
+        } else {
+            1.0
+        };
         let r = internal[d] - external[d];
         reference += (external[d] * scale).powi(2);
         match model.free_index(d) {
@@ -205,29 +248,104 @@ fn residual_norms(model: &ShellModel, internal: &[f64], external: &[f64], bubble
     let floor = 1e3 * f64::EPSILON * model.material.youngs_modulus * model.thickness * length;
     let reference = reference.sqrt().max(1e-300);
     let moment = rm.sqrt().max(bubble / length);
-    (ResidualNorms { force: rf.sqrt() / reference, moment: moment / reference, floor: floor / reference }, r_free)
+    (
+        ResidualNorms {
+            force: rf.sqrt() / reference,
+            moment: moment / reference,
+            floor: floor / reference,
+        },
+        r_free,
+    )
 }
 
-/// One Newton increment from λ_old to λ_new; returns the number of linear solves.
+/// The DOF change of one converged increment (full numbering, bubbles apart), summed over
+/// its iterations; scaled, it predicts the next increment (a secant predictor).
+#[derive(Clone, Debug)]
+struct Increment {
+    dq: Vec<f64>,
+    dqb: Vec<[f64; 2]>,
+    dlambda: f64,
+}
+
+impl Increment {
+    fn scaled(&self, factor: f64) -> Increment {
+        Increment {
+            dq: self.dq.iter().map(|v| v * factor).collect(),
+            dqb: self
+                .dqb
+                .iter()
+                .map(|b| [b[0] * factor, b[1] * factor])
+                .collect(),
+            dlambda: self.dlambda * factor,
+        }
+    }
+
+    fn add_pending(&mut self, model: &ShellModel) {
+        for (a, b) in self.dq.iter_mut().zip(&model.q) {
+            *a += b;
+        }
+        for (a, b) in self.dqb.iter_mut().zip(&model.qb) {
+            a[0] += b[0];
+            a[1] += b[1];
+        }
+    }
+}
+
+/// One Newton increment from λ_old to λ_new, started from the predictor when there is one
+/// (on free DOFs only); returns the number of linear solves and the increment taken.
+#[allow(clippy::too_many_arguments)]
 fn increment(
     model: &mut ShellModel,
     loads: &LoadCase,
     lambda_old: f64,
     lambda_new: f64,
+    predictor: Option<&Increment>,
     opts: &NewtonOptions,
     stats: &mut RunStats,
     history: &mut Vec<f64>,
-) -> Result<usize, IncrementFailure> {
+) -> Result<(usize, Increment), IncrementFailure> {
     for &(dof, value) in &loads.prescribed {
         model.q[dof] += (lambda_new - lambda_old) * value;
     }
+    if let Some(p) = predictor {
+        for (d, v) in p.dq.iter().enumerate() {
+            if model.free_index(d).is_some() {
+                model.q[d] += v;
+            }
+        }
+        for (b, v) in model.qb.iter_mut().zip(&p.dqb) {
+            b[0] += v[0];
+            b[1] += v[1];
+        }
+    }
+    let mut taken = Increment {
+        dq: vec![0.0; model.full_dofs()],
+        dqb: vec![[0.0; 2]; model.element_count()],
+        dlambda: lambda_new - lambda_old,
+    };
     let length = model.length_scale();
     let mut increment_small = false;
     for it in 0..=opts.max_iterations {
         let t0 = Instant::now();
+        let external = loads.external(model, lambda_new);
+        // after a small correction convergence is likely: check it on the force alone first
+        if it > 0 && increment_small {
+            let forces = model.assemble_force();
+            stats.element_evaluations += model.element_count();
+            let (norms, _) =
+                residual_norms(model, &forces.internal, &external, forces.bubble_residual);
+            if norms.converged(opts.tol_residual) {
+                stats.assembly_time_s += t0.elapsed().as_secs_f64();
+                history.push(norms.force.max(norms.moment));
+                if opts.director_update == DirectorUpdate::Increment {
+                    taken.add_pending(model);
+                    model.update_directors(true);
+                }
+                return Ok((it, taken));
+            }
+        }
         let asm = model.assemble();
         stats.element_evaluations += model.element_count();
-        let external = loads.external(model, lambda_new);
         let (norms, r) = residual_norms(model, &asm.internal, &external, asm.bubble_residual);
         stats.assembly_time_s += t0.elapsed().as_secs_f64();
         let rel = norms.force.max(norms.moment);
@@ -239,21 +357,26 @@ fn increment(
         }
         if it > 0 && increment_small && norms.converged(opts.tol_residual) {
             if opts.director_update == DirectorUpdate::Increment {
-                model.update_directors();
+                taken.add_pending(model);
+                model.update_directors(true);
             }
-            return Ok(it);
+            return Ok((it, taken));
         }
         if it == opts.max_iterations {
             return Err(IncrementFailure::NoConvergence(rel));
         }
         let t1 = Instant::now();
-        let factor = model.factor(&asm).map_err(|e| IncrementFailure::Singular(e.to_string()))?;
+        let factor = model
+            .factor(&asm)
+            .map_err(|e| IncrementFailure::Singular(e.to_string()))?;
         let mut dq: Vec<f64> = r.iter().map(|v| -v).collect();
         factor.solve_in_place(&mut dq);
         stats.solve_time_s += t1.elapsed().as_secs_f64();
         stats.newton_iterations += 1;
         if dq.iter().any(|v| !v.is_finite()) {
-            return Err(IncrementFailure::Singular("non-finite Newton correction".into()));
+            return Err(IncrementFailure::Singular(
+                "non-finite Newton correction".into(),
+            ));
         }
         let dq_full = model.expand(&dq);
         let (mut du, mut dth) = (0.0f64, 0.0f64);
@@ -265,13 +388,27 @@ fn increment(
             }
         }
         increment_small = du <= opts.tol_displacement * length && dth <= opts.tol_rotation;
-        model.apply_correction(&dq_full, &asm);
+        // A correction that would rotate a node by more than the guard is shortened to it:
+        // far from equilibrium the tangent can be nearly singular in twist, and the full step
+        // would leave the basin of convergence; near it the correction is never shortened.
+        let shortened;
+        let dq_full = if dth > 0.5 * opts.max_rotation_increment {
+            let s = 0.5 * opts.max_rotation_increment / dth;
+            shortened = dq_full.iter().map(|v| v * s).collect::<Vec<_>>();
+            &shortened
+        } else {
+            &dq_full
+        };
+        model.apply_correction(dq_full, &asm);
         let rot = model.max_rotation_increment();
         if rot > opts.max_rotation_increment {
             return Err(IncrementFailure::RotationGuard(rot));
         }
         if opts.director_update == DirectorUpdate::Iteration {
-            model.update_directors();
+            taken.add_pending(model);
+            // the last correction of a converged increment is below tolerance, so the chart and
+            // the exact rotation (Eq. 6) agree there to far below round-off
+            model.update_directors(false);
         }
     }
     unreachable!("the loop returns at it == max_iterations")

@@ -59,34 +59,67 @@ pub struct CantileverRun {
 /// Builds the clamped strip and its end load (load factor 1).
 pub fn build(spec: &CantileverSpec) -> Result<(ShellModel, LoadCase, Vec<usize>), SolveError> {
     let setup = |e: &dyn std::fmt::Display| SolveError::Setup(e.to_string());
-    let mesh = Mesh::rectangle(0.0, 0.0, spec.length, spec.width, spec.nx, spec.ny, spec.diagonal);
-    let mut model = ShellModel::new(mesh, Material::new(spec.youngs_modulus, spec.poisson_ratio), spec.thickness, &[]).map_err(|e| setup(&e))?;
+    let mesh = Mesh::rectangle(
+        0.0,
+        0.0,
+        spec.length,
+        spec.width,
+        spec.nx,
+        spec.ny,
+        spec.diagonal,
+    );
+    let mut model = ShellModel::new(
+        mesh,
+        Material::new(spec.youngs_modulus, spec.poisson_ratio),
+        spec.thickness,
+        &[],
+    )
+    .map_err(|e| setup(&e))?;
     let clamped = clamp_dofs(&model, model.mesh.node_set("left").map_err(|e| setup(&e))?);
     model.set_fixed(&clamped).map_err(|e| setup(&e))?;
-    let edges = model.mesh.edge_set("right").map_err(|e| setup(&e))?.to_vec();
-    let tip = model.mesh.node_set("right").map_err(|e| setup(&e))?.to_vec();
+    let edges = model
+        .mesh
+        .edge_set("right")
+        .map_err(|e| setup(&e))?
+        .to_vec();
+    let tip = model
+        .mesh
+        .node_set("right")
+        .map_err(|e| setup(&e))?
+        .to_vec();
     let mut loads = LoadCase::default();
     let per_length = spec.magnitude / spec.width;
     match spec.load {
         EndLoad::Shear => loads.add_edge_force(&model, &edges, Vector3::new(0.0, 0.0, per_length)),
         // a couple about −y rolls the strip up towards +z (Eqs. 46–47 with u_z ≥ 0)
-        EndLoad::Moment => loads.add_edge_moment(&model, &edges, Vector3::new(0.0, -per_length, 0.0)),
+        EndLoad::Moment => {
+            loads.add_edge_moment(&model, &edges, Vector3::new(0.0, -per_length, 0.0))
+        }
     }
     .map_err(|e| setup(&e))?;
     Ok((model, loads, tip))
 }
 
 /// Runs the cantilever from load factor 0 to 1, reporting each converged step.
-pub fn run(spec: &CantileverSpec, progress: &mut dyn FnMut(&StepReport)) -> Result<CantileverRun, SolveError> {
+pub fn run(
+    spec: &CantileverSpec,
+    progress: &mut dyn FnMut(&StepReport),
+) -> Result<CantileverRun, SolveError> {
     let (mut model, loads, tip_nodes) = build(spec)?;
     let mut load_factors = Vec::new();
     let mut tip = Vec::new();
-    let solved = solve_static(&mut model, &loads, spec.steps, &spec.newton, &mut |report, m| {
-        load_factors.push(report.load_factor);
-        let u = m.mean_displacement(&tip_nodes);
-        tip.push([u.x, u.y, u.z]);
-        progress(report);
-    })?;
+    let solved = solve_static(
+        &mut model,
+        &loads,
+        spec.steps,
+        &spec.newton,
+        &mut |report, m| {
+            load_factors.push(report.load_factor);
+            let u = m.mean_displacement(&tip_nodes);
+            tip.push([u.x, u.y, u.z]);
+            progress(report);
+        },
+    )?;
     Ok(CantileverRun {
         load_factors,
         tip,

@@ -39,7 +39,11 @@ pub struct SzePoint {
 }
 
 const fn sze(load_fraction: f64, minus_u_tip: f64, w_tip: f64) -> SzePoint {
-    SzePoint { load_fraction, minus_u_tip, w_tip }
+    SzePoint {
+        load_fraction,
+        minus_u_tip,
+        w_tip,
+    }
 }
 
 /// Sze, Liu & Lo (2004) §3.1 Table (reference-data.md §1), transcribed row by row.
@@ -87,7 +91,10 @@ pub fn sze_end_shear_table() -> &'static [SzePoint] {
 /// Both are evaluated without cancellation and are continuous through φ = 0 (value [0, 0]);
 /// a negative moment rolls the beam towards −z.
 pub fn end_moment_exact(length: f64, m_over_m0: f64) -> [f64; 2] {
-    [length * sinc_minus_one(m_over_m0), length * versine_over(m_over_m0)]
+    [
+        length * sinc_minus_one(m_over_m0),
+        length * versine_over(m_over_m0),
+    ]
 }
 
 /// Below this |φ| the end-moment functions use their Maclaurin series.
@@ -126,6 +133,35 @@ fn versine_over(phi: f64) -> f64 {
         sum += term;
     }
     sum
+}
+
+/// Exact tip displacement `[u_x, u_z]` (mm) of the end-moment roll-up for the shell model that
+/// magswim solves (Green–Lagrange strain first order through the thickness, St Venant–Kirchhoff,
+/// ν = 0), given `m_over_m0` = M/M0 with M0 = EI/L and the thickness h.
+///
+/// Derivation (ours): in the uniform state a fibre at height z has the strain
+/// `E = ½(λ² − 1) + z λ φ'`, λ the mid-surface stretch and φ' = dφ/dS the rotation rate. The
+/// energy per length `½E b (h ε² + h³/12 λ² φ'²)` is stationary in λ when
+/// `λ² = 1 − h² φ'² / 6` (the mid-surface shortens) and gives `M = EI φ' (1 − h² φ'²/6)`. With
+/// Φ = φ'L the strip is an arc of current length λL, so `u_x/L = λ sin Φ / Φ − 1`,
+/// `u_z/L = λ (1 − cos Φ) / Φ`. As h/L → 0 this is Eqs. 46–47; at the full roll-up with
+/// L/h = 120 the two differ by κ²h²/6 ≈ 4.6e-4 relative.
+pub fn end_moment_shell(length: f64, thickness: f64, m_over_m0: f64) -> [f64; 2] {
+    let c = (thickness / length).powi(2) / 6.0;
+    // Newton on Φ (1 − c Φ²) = m from Φ = m; c Φ² ≪ 1 for any physical strip
+    let mut phi = m_over_m0;
+    for _ in 0..50 {
+        let g = phi * (1.0 - c * phi * phi) - m_over_m0;
+        let step = g / (1.0 - 3.0 * c * phi * phi);
+        phi -= step;
+        if step.abs() <= 1e-15 * phi.abs().max(1e-300) {
+            break;
+        }
+    }
+    let stretch = (1.0 - c * phi * phi).sqrt();
+    let [ux, uz] = end_moment_exact(1.0, phi);
+    // end_moment_exact gives sinΦ/Φ − 1 and (1 − cos Φ)/Φ for a unit length
+    [length * (stretch * (ux + 1.0) - 1.0), length * stretch * uz]
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -179,13 +215,24 @@ const TAU_MAX: f64 = 200.0;
 /// Valid for any finite k: negative k mirrors the solution (w and θ_tip change sign);
 /// |k| < 1e-8 returns linear beam theory, exact to double precision there.
 pub fn elastica_tip_load(k: f64) -> Elastica {
-    assert!(k.is_finite(), "elastica_tip_load: load parameter k = {k} is not finite");
+    assert!(
+        k.is_finite(),
+        "elastica_tip_load: load parameter k = {k} is not finite"
+    );
     if k < 0.0 {
         let e = elastica_tip_load(-k);
-        return Elastica { w_over_l: -e.w_over_l, tip_angle: -e.tip_angle, ..e };
+        return Elastica {
+            w_over_l: -e.w_over_l,
+            tip_angle: -e.tip_angle,
+            ..e
+        };
     }
     if k < ELASTICA_LINEAR_K {
-        return Elastica { w_over_l: k / 3.0, minus_u_over_l: k * k / 15.0, tip_angle: k / 2.0 };
+        return Elastica {
+            w_over_l: k / 3.0,
+            minus_u_over_l: k * k / 15.0,
+            tip_angle: k / 2.0,
+        };
     }
     let tip = TipState::from_tau(solve_tip_parameter(k));
     let sqrt_k = k.sqrt();
@@ -215,14 +262,22 @@ impl TipState {
     fn from_tau(tau: f64) -> Self {
         let alpha = FRAC_PI_2 / (1.0 + (-tau).exp());
         let beta = FRAC_PI_2 / (1.0 + tau.exp());
-        let sin_alpha = if alpha <= FRAC_PI_4 { alpha.sin() } else { beta.cos() };
+        let sin_alpha = if alpha <= FRAC_PI_4 {
+            alpha.sin()
+        } else {
+            beta.cos()
+        };
         let one_minus_sin = if beta <= FRAC_PI_4 {
             let h = (0.5 * beta).sin();
             2.0 * h * h
         } else {
             1.0 - sin_alpha
         };
-        Self { alpha, sin_alpha, one_minus_sin }
+        Self {
+            alpha,
+            sin_alpha,
+            one_minus_sin,
+        }
     }
 
     /// sin²ψ₀ = sin α / (1 + sin α).
@@ -294,7 +349,10 @@ fn solve_tip_parameter(k: f64) -> f64 {
 /// a bisection step whenever three consecutive steps failed to halve the bracket or the secant
 /// point is not strictly inside it.
 fn bracketed_root(f: impl Fn(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> f64 {
-    debug_assert!(a < b && fa < 0.0 && fb > 0.0, "bracketed_root: no sign change");
+    debug_assert!(
+        a < b && fa < 0.0 && fb > 0.0,
+        "bracketed_root: no sign change"
+    );
     let mut kept = 0_i8; // which end was kept last time: −1 = a, +1 = b
     let mut width_before = b - a;
     for iter in 1..=300 {
@@ -307,7 +365,11 @@ fn bracketed_root(f: impl Fn(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64, m
         if iter % 3 == 0 {
             width_before = width;
         }
-        let c = if stalled || !(secant > a && secant < b) { 0.5 * (a + b) } else { secant };
+        let c = if stalled || !(secant > a && secant < b) {
+            0.5 * (a + b)
+        } else {
+            secant
+        };
         let fc = f(c);
         if fc == 0.0 {
             return c;
@@ -349,7 +411,10 @@ const CARLSON_TOL: f64 = 1e-3;
 /// until the arguments nearly coincide, then the fifth-order expansion about their mean A:
 /// R_F ≈ A^{−1/2} (1 − E₂/10 + E₃/14 + E₂²/24 − 3E₂E₃/44) (Carlson 1995; DLMF 19.36.1).
 fn carlson_rf(mut x: f64, mut y: f64, mut z: f64) -> f64 {
-    debug_assert!(x >= 0.0 && y >= 0.0 && z >= 0.0, "carlson_rf: negative argument");
+    debug_assert!(
+        x >= 0.0 && y >= 0.0 && z >= 0.0,
+        "carlson_rf: negative argument"
+    );
     for _ in 0..200 {
         let a = (x + y + z) / 3.0;
         let dx = 1.0 - x / a;
@@ -461,7 +526,11 @@ fn gauss_legendre(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
     let (nodes, weights) = gauss_legendre_rule();
     let half = 0.5 * (b - a);
     let mid = 0.5 * (a + b);
-    half * nodes.iter().zip(weights).map(|(&t, &w)| w * f(mid + half * t)).sum::<f64>()
+    half * nodes
+        .iter()
+        .zip(weights)
+        .map(|(&t, &w)| w * f(mid + half * t))
+        .sum::<f64>()
 }
 
 #[cfg(test)]
@@ -481,11 +550,27 @@ mod tests {
     fn sze_table_shape() {
         let t = sze_end_shear_table();
         assert_eq!(t.len(), 20);
-        assert!(t.windows(2).all(|w| w[1].load_fraction > w[0].load_fraction));
+        assert!(t
+            .windows(2)
+            .all(|w| w[1].load_fraction > w[0].load_fraction));
         assert!(t.windows(2).all(|w| w[1].minus_u_tip > w[0].minus_u_tip));
         assert!(t.windows(2).all(|w| w[1].w_tip > w[0].w_tip));
-        assert_eq!(t[0], SzePoint { load_fraction: 0.05, minus_u_tip: 0.026, w_tip: 0.663 });
-        assert_eq!(t[19], SzePoint { load_fraction: 1.0, minus_u_tip: 3.286, w_tip: 6.698 });
+        assert_eq!(
+            t[0],
+            SzePoint {
+                load_fraction: 0.05,
+                minus_u_tip: 0.026,
+                w_tip: 0.663
+            }
+        );
+        assert_eq!(
+            t[19],
+            SzePoint {
+                load_fraction: 1.0,
+                minus_u_tip: 3.286,
+                w_tip: 6.698
+            }
+        );
         assert_eq!(SZE_END_SHEAR_PMAX, 4.0);
     }
 
@@ -496,8 +581,18 @@ mod tests {
         let length = 10.0;
         for row in sze_end_shear_table() {
             let e = elastica_tip_load(4.0 * row.load_fraction);
-            close(row.w_tip, length * e.w_over_l, 0.005, "Sze w_tip vs elastica");
-            close(row.minus_u_tip, length * e.minus_u_over_l, 0.005, "Sze -u_tip vs elastica");
+            close(
+                row.w_tip,
+                length * e.w_over_l,
+                0.005,
+                "Sze w_tip vs elastica",
+            );
+            close(
+                row.minus_u_tip,
+                length * e.minus_u_over_l,
+                0.005,
+                "Sze -u_tip vs elastica",
+            );
         }
     }
 
@@ -544,10 +639,30 @@ mod tests {
     /// (K = Γ(¼)²/(4√π)).
     #[test]
     fn carlson_integrals() {
-        close(carlson_rf(1.0, 2.0, 0.0), 1.311_028_777_146_1, 1e-13, "R_F(1,2,0)");
-        close(carlson_rf(2.0, 3.0, 4.0), 0.584_082_841_677_15, 1e-13, "R_F(2,3,4)");
-        close(carlson_rd(0.0, 2.0, 1.0), 1.797_210_352_103_4, 1e-13, "R_D(0,2,1)");
-        close(carlson_rd(2.0, 3.0, 4.0), 0.165_105_272_942_61, 1e-13, "R_D(2,3,4)");
+        close(
+            carlson_rf(1.0, 2.0, 0.0),
+            1.311_028_777_146_1,
+            1e-13,
+            "R_F(1,2,0)",
+        );
+        close(
+            carlson_rf(2.0, 3.0, 4.0),
+            0.584_082_841_677_15,
+            1e-13,
+            "R_F(2,3,4)",
+        );
+        close(
+            carlson_rd(0.0, 2.0, 1.0),
+            1.797_210_352_103_4,
+            1e-13,
+            "R_D(0,2,1)",
+        );
+        close(
+            carlson_rd(2.0, 3.0, 4.0),
+            0.165_105_272_942_61,
+            1e-13,
+            "R_D(2,3,4)",
+        );
         let k = carlson_rf(0.0, 0.5, 1.0);
         let e = k - carlson_rd(0.0, 0.5, 1.0) / 6.0;
         close(k, 1.854_074_677_301_372, 1e-14, "K(1/2)");
@@ -557,7 +672,12 @@ mod tests {
     #[test]
     fn gauss_legendre_exactness() {
         // Exact for polynomials up to degree 63; check x^62 on [0, 2] and a smooth function.
-        close(gauss_legendre(0.0, 2.0, |x| x.powi(62)) / 2f64.powi(63), 1.0 / 63.0, 1e-14, "x^62");
+        close(
+            gauss_legendre(0.0, 2.0, |x| x.powi(62)) / 2f64.powi(63),
+            1.0 / 63.0,
+            1e-14,
+            "x^62",
+        );
         close(gauss_legendre(0.0, PI, f64::sin), 2.0, 1e-14, "∫ sin");
         let (_, w) = gauss_legendre_rule();
         close(w.iter().sum::<f64>(), 2.0, 1e-14, "Σ weights");
@@ -580,17 +700,31 @@ mod tests {
         let e = elastica_tip_load(k);
         close(e.w_over_l / (k / 3.0), 1.0, 1e-5, "w/L relative");
         close(e.tip_angle / (k / 2.0), 1.0, 1e-5, "tip angle relative");
-        close(e.minus_u_over_l / (k * k / 15.0), 1.0, 1e-5, "-u/L relative");
+        close(
+            e.minus_u_over_l / (k * k / 15.0),
+            1.0,
+            1e-5,
+            "-u/L relative",
+        );
         // Continuity across the switch to the linear formulas at k = 1e-8.
         for k in [0.999e-8, 1.001e-8, 1e-6] {
             let e = elastica_tip_load(k);
             close(e.w_over_l / (k / 3.0), 1.0, 1e-12, "w/L near switch");
             close(e.tip_angle / (k / 2.0), 1.0, 1e-12, "angle near switch");
-            close(e.minus_u_over_l / (k * k / 15.0), 1.0, 1e-9, "-u/L near switch");
+            close(
+                e.minus_u_over_l / (k * k / 15.0),
+                1.0,
+                1e-9,
+                "-u/L near switch",
+            );
         }
         assert_eq!(
             elastica_tip_load(0.0),
-            Elastica { w_over_l: 0.0, minus_u_over_l: 0.0, tip_angle: 0.0 }
+            Elastica {
+                w_over_l: 0.0,
+                minus_u_over_l: 0.0,
+                tip_angle: 0.0
+            }
         );
     }
 
@@ -600,8 +734,18 @@ mod tests {
     fn elastica_large_k_asymptote() {
         for k in [1000.0, 1e5] {
             let e = elastica_tip_load(k);
-            close(e.w_over_l, 1.0 - (2.0 - 2f64.sqrt()) / k.sqrt(), 1e-13, "w/L asymptote");
-            close(e.minus_u_over_l, 1.0 - (2.0 / k).sqrt(), 1e-13, "-u/L asymptote");
+            close(
+                e.w_over_l,
+                1.0 - (2.0 - 2f64.sqrt()) / k.sqrt(),
+                1e-13,
+                "w/L asymptote",
+            );
+            close(
+                e.minus_u_over_l,
+                1.0 - (2.0 / k).sqrt(),
+                1e-13,
+                "-u/L asymptote",
+            );
             close(e.tip_angle, FRAC_PI_2, 1e-12, "tip angle asymptote");
         }
     }
@@ -622,7 +766,12 @@ mod tests {
             let tip = TipState::from_tau(tau);
             let sqrt_k = tip.length_integral();
             let direct = 1.0 - (2.0 * tip.sin_alpha).sqrt() / sqrt_k;
-            close(tip.shortening_quadrature(sqrt_k), direct, 2e-15, "quadrature vs closed form");
+            close(
+                tip.shortening_quadrature(sqrt_k),
+                direct,
+                2e-15,
+                "quadrature vs closed form",
+            );
         }
     }
 
@@ -675,5 +824,18 @@ mod tests {
                 e.w_over_l, e.minus_u_over_l, e.tip_angle
             );
         }
+    }
+
+    #[test]
+    fn end_moment_shell_reduces_to_euler_bernoulli_for_thin_strips() {
+        // h → 0: the shell closed form tends to Eqs. 46–47
+        let eb = end_moment_exact(12.0, 2.0);
+        let thin = end_moment_shell(12.0, 1e-6, 2.0);
+        assert!((eb[0] - thin[0]).abs() < 1e-12 && (eb[1] - thin[1]).abs() < 1e-12);
+        // L/h = 120 at the full roll-up: the tip misses the clamp by about L·κ²h²/6
+        let full = end_moment_shell(12.0, 0.1, 2.0 * std::f64::consts::PI);
+        let gap = (12.0 + full[0]).hypot(full[1]) / 12.0;
+        let kh = 2.0 * std::f64::consts::PI / 120.0;
+        assert!((gap / (kh * kh / 6.0) - 1.0).abs() < 0.02, "gap {gap:e}");
     }
 }

@@ -14,8 +14,13 @@ pub const END_MOMENT_PRESET: &str = include_str!("../../presets/cantilever-end-m
 /// The end-shear preset text.
 pub const END_SHEAR_PRESET: &str = include_str!("../../presets/cantilever-end-shear.toml");
 
-/// Tolerance on max |u_tip − exact| / L for the end-moment roll-up.
+/// Tolerance on max |u_tip − exact| / L for the end-moment roll-up against the closed-form
+/// solution of the shell model itself (`reference::end_moment_shell`): the discretisation error.
 pub const END_MOMENT_TOLERANCE: f64 = 5e-4;
+/// Tolerance on max |u_tip − exact| / L against the inextensible Euler–Bernoulli solution
+/// (Eqs. 46–47). It must admit the model difference κ²h²/6 = 4.6e-4 at the full roll-up of the
+/// L/h = 120 strip, which no Green–Lagrange shell removes, on top of the discretisation error.
+pub const END_MOMENT_EB_TOLERANCE: f64 = 1e-3;
 /// Tolerance on the relative error against Sze's tabulated tip displacements.
 pub const SZE_TOLERANCE: f64 = 1e-2;
 /// Tolerance on the relative error against the inextensible elastica at P = Pmax.
@@ -119,14 +124,30 @@ pub fn end_moment_tip(spec: &CantileverSpec, load_fraction: f64) -> [f64; 2] {
     reference::end_moment_exact(spec.length, m_over_m0)
 }
 
-/// Max over the converged steps of |(u_x, u_z) − exact| / L.
+/// Tip displacement `[u_x, u_z]` (mm) of the shell model's own closed-form roll-up solution
+/// (`reference::end_moment_shell`) at load factor `λ`.
+pub fn end_moment_shell_tip(spec: &CantileverSpec, load_fraction: f64) -> [f64; 2] {
+    let m_over_m0 = load_fraction * spec.magnitude * spec.length / bending_stiffness(spec);
+    reference::end_moment_shell(spec.length, spec.thickness, m_over_m0)
+}
+
+/// Max over the converged steps of |(u_x, u_z) − exact| / L against Eqs. 46–47.
 pub fn end_moment_error(spec: &CantileverSpec, run: &CantileverRun) -> MomentError {
+    end_moment_error_against(spec, run, end_moment_tip)
+}
+
+/// Max over the converged steps of |(u_x, u_z) − reference(λ)| / L.
+pub fn end_moment_error_against(
+    spec: &CantileverSpec,
+    run: &CantileverRun,
+    reference: fn(&CantileverSpec, f64) -> [f64; 2],
+) -> MomentError {
     let mut worst = MomentError {
         max_error_over_length: 0.0,
         load_fraction: 0.0,
     };
     for (&lambda, tip) in run.load_factors.iter().zip(&run.tip) {
-        let [ux, uz] = end_moment_tip(spec, lambda);
+        let [ux, uz] = reference(spec, lambda);
         let err = (tip[0] - ux).hypot(tip[2] - uz) / spec.length;
         if err.is_nan() || err > worst.max_error_over_length {
             worst = MomentError {
@@ -298,7 +319,7 @@ fn case_name(kind: &str, spec_steps: usize, triangles: usize) -> String {
 
 fn end_moment_case(steps: usize) -> Vec<CaseResult> {
     let set = format!("steps={steps}");
-    let quantity = "max |u_tip - exact| / L";
+    let quantity = "max |u_tip - exact shell solution| / L";
     let solved = timed_run(preset_spec(END_MOMENT_PRESET, &[&set]));
     let (spec, run, time) = match solved {
         Ok(ok) => ok,
@@ -312,10 +333,19 @@ fn end_moment_case(steps: usize) -> Vec<CaseResult> {
         }
     };
     let case = case_name("end moment", steps, 2 * spec.nx * spec.ny);
-    let err = end_moment_error(&spec, &run).max_error_over_length;
-    let mut r = CaseResult::new(&case, quantity, err, 0.0, err, END_MOMENT_TOLERANCE);
-    r.wall_time_s = time;
-    vec![r]
+    let shell = end_moment_error_against(&spec, &run, end_moment_shell_tip).max_error_over_length;
+    let eb = end_moment_error(&spec, &run).max_error_over_length;
+    let mut a = CaseResult::new(&case, quantity, shell, 0.0, shell, END_MOMENT_TOLERANCE);
+    a.wall_time_s = time;
+    let b = CaseResult::new(
+        &case,
+        "max |u_tip - Euler-Bernoulli (Eqs. 46-47)| / L",
+        eb,
+        0.0,
+        eb,
+        END_MOMENT_EB_TOLERANCE,
+    );
+    vec![a, b]
 }
 
 const SHEAR_QUANTITIES: [(&str, f64); 4] = [

@@ -1,0 +1,19 @@
+//! The validation suite as a test: every case of `magswim validate` must pass its tolerance.
+//!
+//! References (see `magswim::study::reference`): Sze, Liu & Lo (2004) §3.1 table and the
+//! inextensible elastica (Mattiasson 1981) for the end shear; the closed-form roll-up of the
+//! shell model and the Euler–Bernoulli roll-up (paper Eqs. 46–47) for the end moment.
+
+use magswim::study::validate;
+
+#[test]
+fn every_validation_case_passes() {
+    let results = validate::run(false);
+    assert!(results.len() >= 8, "the suite lost cases: {}", results.len());
+    let failed: Vec<String> = results
+        .iter()
+        .filter(|r| !r.pass)
+        .map(|r| format!("{} / {}: {:.3e} > {:.1e}", r.case, r.quantity, r.rel_error, r.tolerance))
+        .collect();
+    assert!(failed.is_empty(), "failed validation cases: {failed:#?}");
+}
