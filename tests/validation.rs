@@ -9,11 +9,20 @@ use magswim::study::validate;
 #[test]
 fn every_validation_case_passes() {
     let results = validate::run(false);
-    assert!(results.len() >= 8, "the suite lost cases: {}", results.len());
+    assert!(
+        results.len() >= 8,
+        "the suite lost cases: {}",
+        results.len()
+    );
     let failed: Vec<String> = results
         .iter()
         .filter(|r| !r.pass)
-        .map(|r| format!("{} / {}: {:.3e} > {:.1e}", r.case, r.quantity, r.rel_error, r.tolerance))
+        .map(|r| {
+            format!(
+                "{} / {}: {:.3e} > {:.1e}",
+                r.case, r.quantity, r.rel_error, r.tolerance
+            )
+        })
         .collect();
     assert!(failed.is_empty(), "failed validation cases: {failed:#?}");
 }

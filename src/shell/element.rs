@@ -160,6 +160,7 @@ struct Directors {
     vn: [Vector3<f64>; 4],
 }
 
+#[inline(always)]
 fn directors(kin: &ElementKin, q: &EVec) -> Directors {
     let mut out = Directors {
         d: [Vector3::zeros(); 4],
@@ -565,6 +566,7 @@ struct MidKin {
     c2x: [f64; 4],
 }
 
+#[inline(always)]
 fn mid_kin(kin: &ElementKin, dir: &Directors, xbar: &[Vector3<f64>; 3], sh: &Shape) -> MidKin {
     let half_a = 0.5 * kin.thickness;
     let mut m = MidKin {
@@ -598,6 +600,7 @@ fn mid_kin(kin: &ElementKin, dir: &Directors, xbar: &[Vector3<f64>; 3], sh: &Sha
 }
 
 /// `vᵀ T_c`: the row of `v · ∂x_c/∂q` (translation columns only).
+#[inline(always)]
 fn t_row(h: &[f64; 3], v: &Vector3<f64>) -> Row {
     let mut r = Row::zeros();
     for k in 0..3 {
@@ -609,6 +612,7 @@ fn t_row(h: &[f64; 3], v: &Vector3<f64>) -> Row {
 }
 
 /// `vᵀ R`: the row of `v · ∂w/∂q` for a rotation-only derivative `R` (rotation columns only).
+#[inline(always)]
 fn r_row(rot: &Rot, v: &Vector3<f64>) -> Row {
     let vr = v.transpose() * rot;
     let mut r = Row::zeros();
@@ -620,6 +624,7 @@ fn r_row(rot: &Rot, v: &Vector3<f64>) -> Row {
 
 /// In-plane metric values `[P_rr, P_ss, P_rs]` at ξ = 0 and their ξ-slopes, as strain
 /// components `[E_rr, E_ss, 2E_rs]` use them (`½ g_r·g_r`, `½ g_s·g_s`, `g_r·g_s`).
+#[inline(always)]
 fn inplane_metric(m: &MidKin) -> ([f64; 3], [f64; 3]) {
     (
         [
@@ -646,6 +651,7 @@ struct TyingLin {
 
 /// Strains and gradients `e = e⁰ + ξ e¹`, `B = B⁰ + ξ B¹` of one in-plane point, with the
 /// MITC3+ assumed transverse shear (rows 3, 4) interpolated from the tying points.
+#[inline(always)]
 fn point_strains_linear(
     lr: &LinearRef,
     m: &MidKin,
@@ -704,6 +710,7 @@ fn point_strains_linear(
     (e0, e1, b0, b1)
 }
 
+#[inline(always)]
 fn tyings_linear(
     eref: &ElementRef,
     kin: &ElementKin,
@@ -776,6 +783,7 @@ impl GeoBlocks {
 
 /// In-plane geometric stiffness of one point: `σ⁰_cd T_cᵀT_d + σ¹_cd (T_cᵀ rd_d + rd_dᵀ T_c)`
 /// plus the second-order director diagonal `−σ¹_cd c2d_d[k] (x_c·Vn_k)`.
+#[inline(always)]
 fn geo_inplane(
     g: &mut GeoBlocks,
     m: &MidKin,
@@ -815,6 +823,7 @@ fn geo_inplane(
 
 /// Shear geometric stiffness through the tying points, with tying weights `w0[t][c]`, `w1[t][c]`
 /// conjugate to `γ⁰_c`, `γ¹_c`: `Σ_c w0_c ∂²(x_c·dir) + w1_c ∂²(dc_c·dir)`.
+#[inline(always)]
 fn geo_shear(
     g: &mut GeoBlocks,
     ty: &[TyingLin; 6],

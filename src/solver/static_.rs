@@ -16,16 +16,16 @@ pub struct NewtonOptions {
     /// Maximum Newton iterations per increment before the increment is cut. Default 20.
     pub max_iterations: usize,
     /// Converged when the force and the moment residual (moments divided by the model size L)
-    /// are both ≤ tol_residual · max(‖λ f_ext‖, ‖reactions‖). Default 1e-8.
+    /// are both ≤ tol_residual · max(‖λ f_ext‖, ‖reactions‖). Default 1e-7.
     pub tol_residual: f64,
     /// Converged when the translation correction ‖du‖∞ ≤ tol_displacement · L, L the diagonal
-    /// of the model's bounding box. Default 1e-8.
+    /// of the model's bounding box. Default 1e-7.
     pub tol_displacement: f64,
-    /// Converged when the rotation correction ‖dθ‖∞ ≤ tol_rotation (rad). Default 1e-8.
+    /// Converged when the rotation correction ‖dθ‖∞ ≤ tol_rotation (rad). Default 1e-7.
     pub tol_rotation: f64,
-    /// Largest nodal rotation (rad) accumulated since the last director update (one iteration
-    /// with `director_update = "iteration"`, one increment with `"increment"`); a larger one is
-    /// treated as divergence and cuts the increment. Default 1.0 rad.
+    /// Rotation guard (rad). With `director_update = "iteration"` a Newton correction rotating
+    /// some node by more than half of it is shortened to that; with `"increment"` an increment
+    /// whose accumulated nodal rotation exceeds it is cut. Default 1.0 rad.
     pub max_rotation_increment: f64,
     /// When directors are updated by the exact rotation: after every Newton `iteration`
     /// (default) or only after each converged `increment` (the paper's scheme).
@@ -38,9 +38,9 @@ impl Default for NewtonOptions {
     fn default() -> Self {
         Self {
             max_iterations: 20,
-            tol_residual: 1e-8,
-            tol_displacement: 1e-8,
-            tol_rotation: 1e-8,
+            tol_residual: 1e-7,
+            tol_displacement: 1e-7,
+            tol_rotation: 1e-7,
             max_rotation_increment: 1.0,
             director_update: DirectorUpdate::Iteration,
             min_step_fraction: 1e-4,
@@ -401,7 +401,7 @@ fn increment(
         };
         model.apply_correction(dq_full, &asm);
         let rot = model.max_rotation_increment();
-        if rot > opts.max_rotation_increment {
+        if opts.director_update == DirectorUpdate::Increment && rot > opts.max_rotation_increment {
             return Err(IncrementFailure::RotationGuard(rot));
         }
         if opts.director_update == DirectorUpdate::Iteration {
