@@ -10,6 +10,7 @@
 //! unit and allowed values; the README's preset reference is written from it.
 
 use crate::mesh::Diagonal;
+use crate::shell::element::ThicknessStrain;
 use crate::solver::NewtonOptions;
 use crate::study::cantilever::{CantileverSpec, EndLoad};
 use serde::{Deserialize, Serialize};
@@ -64,6 +65,11 @@ pub const FIELDS: &[FieldDoc] = &[
         "load.magnitude",
         "N (shear) or N·mm (moment)",
         "a finite number",
+    ),
+    field(
+        "element.thickness_strain",
+        "",
+        "\"linear\" or \"full\"; default \"linear\"",
     ),
     field("newton.max_iterations", "", "an integer in 1..=1000"),
     field("newton.tol_residual", "", "> 0 and finite"),
@@ -205,10 +211,22 @@ pub struct Preset {
     pub mesh: MeshSpec,
     pub material: Material,
     pub load: Load,
+    /// Element formulation options; optional.
+    #[serde(default)]
+    pub element: ElementSpec,
     /// Newton–Raphson and step-control options; every field optional (defaults of
     /// [`NewtonOptions`]).
     #[serde(default)]
     pub newton: NewtonOptions,
+}
+
+/// Element formulation options.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ElementSpec {
+    /// How the in-plane Green–Lagrange strain varies through the thickness: `linear` (first
+    /// order in ξ, the default) or `full` (Eq. 10 complete, quadratic in ξ).
+    pub thickness_strain: ThicknessStrain,
 }
 
 impl Preset {
@@ -259,6 +277,7 @@ impl Preset {
             magnitude: self.load.magnitude,
             steps: self.steps,
             newton: self.newton.clone(),
+            thickness_strain: self.element.thickness_strain,
         }
     }
 

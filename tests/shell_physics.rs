@@ -661,6 +661,7 @@ fn rollup_spec(steps: usize, newton: NewtonOptions) -> CantileverSpec {
         magnitude: 2.0 * PI * 100.0 / 12.0,
         steps,
         newton,
+        thickness_strain: Default::default(),
     }
 }
 

@@ -63,6 +63,8 @@ pub struct Assembled {
     pub tangent: Vec<f64>,
     /// Largest bubble residual |∂W/∂(α4, β4)| (N·mm) before condensation.
     pub bubble_residual: f64,
+    /// Largest translational diagonal entry of an element tangent (N/mm); 0 without tangent.
+    pub stiffness: f64,
     cond: Vec<Condensation>,
 }
 
@@ -434,6 +436,7 @@ impl ShellModel {
             internal,
             tangent: Vec::new(),
             bubble_residual,
+            stiffness: 0.0,
             cond: Vec::new(),
         }
     }
@@ -442,6 +445,7 @@ impl ShellModel {
         let mut internal = vec![0.0; self.full_dofs()];
         let mut tangent = Vec::with_capacity(self.pattern.as_ref().map_or(0, |p| p.entries()));
         let mut bubble_residual = 0.0f64;
+        let mut stiffness = 0.0f64;
         let mut cond = Vec::with_capacity(per_elem.len());
         for (e, (fc, kc, c)) in per_elem.into_iter().enumerate() {
             let d = &self.elem_dofs[e];
@@ -455,12 +459,18 @@ impl ShellModel {
                 }
             }
             bubble_residual = bubble_residual.max(c.rb.amax());
+            for k in 0..3 {
+                for i in 0..3 {
+                    stiffness = stiffness.max(kc[(5 * k + i, 5 * k + i)]);
+                }
+            }
             cond.push(c);
         }
         Assembled {
             internal,
             tangent,
             bubble_residual,
+            stiffness,
             cond,
         }
     }

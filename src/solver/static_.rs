@@ -219,9 +219,10 @@ fn residual_norms(
     internal: &[f64],
     external: &[f64],
     bubble: f64,
+    stiffness: f64,
 ) -> (ResidualNorms, Vec<f64>) {
     let length = model.length_scale();
-    let (mut rf, mut rm, mut reference) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut rf, mut rm, mut reference, mut reactions) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut r_free = vec![0.0; model.free_dofs()];
     for d in 0..internal.len() {
         let scale = if model.is_rotation(d) {
@@ -240,13 +241,14 @@ fn residual_norms(
                     rf += r * r;
                 }
             }
-            None => reference = reference.max((r * scale).powi(2)),
+            None => reactions += (r * scale).powi(2),
         }
     }
-    // Positions carry round-off of ε·|x|, which the membrane stiffness turns into residual
-    // forces of order ε·E·t·L however small the load: below this floor a residual means nothing.
-    let floor = 1e3 * f64::EPSILON * model.material.youngs_modulus * model.thickness * length;
-    let reference = reference.sqrt().max(1e-300);
+    // Positions carry round-off of ε·|x| ≤ ε·L, which the stiffness (up to k = max K_ii, N/mm)
+    // turns into residual forces of ε·L·k per DOF however small the load: below this floor
+    // (summed over the free DOFs, with a margin of 10) a residual means nothing.
+    let floor = 10.0 * f64::EPSILON * length * stiffness * (model.free_dofs() as f64).sqrt();
+    let reference = reference.sqrt().max(reactions.sqrt()).max(1e-300);
     let moment = rm.sqrt().max(bubble / length);
     (
         ResidualNorms {
@@ -325,6 +327,7 @@ fn increment(
     };
     let length = model.length_scale();
     let mut increment_small = false;
+    let mut stiffness = 0.0f64;
     for it in 0..=opts.max_iterations {
         let t0 = Instant::now();
         let external = loads.external(model, lambda_new);
@@ -332,8 +335,13 @@ fn increment(
         if it > 0 && increment_small {
             let forces = model.assemble_force();
             stats.element_evaluations += model.element_count();
-            let (norms, _) =
-                residual_norms(model, &forces.internal, &external, forces.bubble_residual);
+            let (norms, _) = residual_norms(
+                model,
+                &forces.internal,
+                &external,
+                forces.bubble_residual,
+                stiffness,
+            );
             if norms.converged(opts.tol_residual) {
                 stats.assembly_time_s += t0.elapsed().as_secs_f64();
                 history.push(norms.force.max(norms.moment));
@@ -346,7 +354,14 @@ fn increment(
         }
         let asm = model.assemble();
         stats.element_evaluations += model.element_count();
-        let (norms, r) = residual_norms(model, &asm.internal, &external, asm.bubble_residual);
+        stiffness = asm.stiffness;
+        let (norms, r) = residual_norms(
+            model,
+            &asm.internal,
+            &external,
+            asm.bubble_residual,
+            stiffness,
+        );
         stats.assembly_time_s += t0.elapsed().as_secs_f64();
         let rel = norms.force.max(norms.moment);
         if !rel.is_finite() {

@@ -4,6 +4,7 @@
 //! by a total transverse shear force (+z) or a total moment about +y (rolls the strip up).
 
 use crate::mesh::{Diagonal, Mesh};
+use crate::shell::element::ThicknessStrain;
 use crate::shell::loads::{clamp_dofs, LoadCase};
 use crate::shell::{Material, ShellModel};
 use crate::solver::{solve_static, NewtonOptions, SolveError, StepReport};
@@ -38,6 +39,8 @@ pub struct CantileverSpec {
     /// Number of equal load steps to load factor 1.
     pub steps: usize,
     pub newton: NewtonOptions,
+    /// Through-thickness strain model of the elements (default first order).
+    pub thickness_strain: ThicknessStrain,
 }
 
 /// The result of a cantilever run: one entry per converged requested load step.
@@ -75,6 +78,7 @@ pub fn build(spec: &CantileverSpec) -> Result<(ShellModel, LoadCase, Vec<usize>)
         &[],
     )
     .map_err(|e| setup(&e))?;
+    model.set_thickness_strain(spec.thickness_strain);
     let clamped = clamp_dofs(&model, model.mesh.node_set("left").map_err(|e| setup(&e))?);
     model.set_fixed(&clamped).map_err(|e| setup(&e))?;
     let edges = model
