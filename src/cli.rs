@@ -161,6 +161,9 @@ fn print_summary(s: &CantileverSummary) {
         Some(e) => println!("  reference error {e:.3e}: {}", s.max_error_definition),
         None => println!("  reference error: {}", s.max_error_definition),
     }
+    if let Some(e) = s.max_error_shell_solution {
+        println!("  discretisation error {e:.3e}: max over steps of |(u_x, u_z) - shell closed form| / L (study::reference::end_moment_shell)");
+    }
 }
 
 /// The progress line on stderr: rewritten in place on a terminal, otherwise one line per

@@ -9,7 +9,9 @@ use super::OutputError;
 use crate::preset::Preset;
 use crate::solver::RunStats;
 use crate::study::cantilever::{CantileverRun, CantileverSpec, EndLoad};
-use crate::study::validate::{end_moment_tip, max_error, sze_applies, sze_table};
+use crate::study::validate::{
+    end_moment_error_against, end_moment_shell_tip, end_moment_tip, max_error, sze_applies, sze_table,
+};
 use std::path::{Path, PathBuf};
 
 /// Header of `trace.csv`.
@@ -43,6 +45,10 @@ pub struct CantileverSummary {
     /// The reference error (see `max_error_definition`), `null` when no reference applies.
     pub max_error: Option<f64>,
     pub max_error_definition: String,
+    /// End moment only: max over steps of |(u_x, u_z) − u_shell| / L against the closed-form
+    /// solution of the shell model itself (`reference::end_moment_shell`), i.e. the
+    /// discretisation error; `null` for other loads.
+    pub max_error_shell_solution: Option<f64>,
     pub stats: RunStats,
     pub newton_iterations_per_step: Vec<usize>,
     /// Relative residual after each Newton iteration, per step.
@@ -83,6 +89,8 @@ pub fn summary(preset: &Preset, run: &CantileverRun, wall_time_s: f64) -> Cantil
         final_tip: run.tip.last().copied().unwrap_or([0.0; 3]),
         max_error,
         max_error_definition: definition,
+        max_error_shell_solution: (spec.load == EndLoad::Moment)
+            .then(|| end_moment_error_against(&spec, run, end_moment_shell_tip).max_error_over_length),
         stats: run.stats.clone(),
         newton_iterations_per_step: run.newton_iterations.clone(),
         residual_history: run.residual_history.clone(),
