@@ -10,7 +10,8 @@ use crate::preset::Preset;
 use crate::solver::RunStats;
 use crate::study::cantilever::{CantileverRun, CantileverSpec, EndLoad};
 use crate::study::validate::{
-    end_moment_error_against, end_moment_shell_tip, end_moment_tip, max_error, sze_applies, sze_table,
+    end_moment_error_against, end_moment_shell_tip, end_moment_tip, max_error, sze_applies,
+    sze_table,
 };
 use std::path::{Path, PathBuf};
 
@@ -89,8 +90,9 @@ pub fn summary(preset: &Preset, run: &CantileverRun, wall_time_s: f64) -> Cantil
         final_tip: run.tip.last().copied().unwrap_or([0.0; 3]),
         max_error,
         max_error_definition: definition,
-        max_error_shell_solution: (spec.load == EndLoad::Moment)
-            .then(|| end_moment_error_against(&spec, run, end_moment_shell_tip).max_error_over_length),
+        max_error_shell_solution: (spec.load == EndLoad::Moment).then(|| {
+            end_moment_error_against(&spec, run, end_moment_shell_tip).max_error_over_length
+        }),
         stats: run.stats.clone(),
         newton_iterations_per_step: run.newton_iterations.clone(),
         residual_history: run.residual_history.clone(),

@@ -150,34 +150,118 @@ pub struct ElementKin {
     pub x: [Vector3<f64>; 3],
     pub triads: [Triad; 4],
     pub thickness: f64,
+    pub chart: RotationChart,
 }
 
-/// Second-order directors and their first derivatives at the four rotation nodes.
+/// How the incremental rotations (α, β) about (V1, V2) move a director.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RotationChart {
+    /// The exact rotation `exp(θ×) Vn`, θ = α V1 + β V2: unit directors at any angle. Its
+    /// second-order Taylor expansion is Eq. 7, so the tangent at θ = 0 is the same (default).
+    #[default]
+    Exact,
+    /// Eq. 7 itself: `Vn − α V2 + β V1 − ½(α² + β²) Vn` (director length 1 + O(θ⁴)).
+    SecondOrder,
+}
+
+/// Directors and their first and second derivatives at the four rotation nodes.
 struct Directors {
     d: [Vector3<f64>; 4],
     da: [Vector3<f64>; 4],
     db: [Vector3<f64>; 4],
-    vn: [Vector3<f64>; 4],
+    /// `∂²d/∂α²`, `∂²d/∂β²`, `∂²d/∂α∂β`.
+    daa: [Vector3<f64>; 4],
+    dbb: [Vector3<f64>; 4],
+    dab: [Vector3<f64>; 4],
+}
+
+impl Directors {
+    /// `[w·∂²d/∂α², w·∂²d/∂β², w·∂²d/∂α∂β]` at node `n`.
+    #[inline(always)]
+    fn hess(&self, n: usize, w: &Vector3<f64>) -> [f64; 3] {
+        [
+            w.dot(&self.daa[n]),
+            w.dot(&self.dbb[n]),
+            w.dot(&self.dab[n]),
+        ]
+    }
+}
+
+/// `S = sin t / t` and its derivatives with respect to `s = t²`: `[S, dS/ds, d²S/ds²]`
+/// (series for small t, where the closed forms cancel).
+fn sinc_derivatives(t: f64) -> [f64; 3] {
+    let s = t * t;
+    if t < 0.1 {
+        // S = Σ (−s)^n / (2n+1)!
+        let s0 = 1.0 - s / 6.0 + s * s / 120.0 - s * s * s / 5040.0 + s * s * s * s / 362880.0;
+        let s1 = -1.0 / 6.0 + s / 60.0 - s * s / 1680.0 + s * s * s / 90720.0;
+        let s2 = 1.0 / 60.0 - s / 840.0 + s * s / 30240.0 - s * s * s / 1995840.0;
+        [s0, s1, s2]
+    } else {
+        let (sn, cs) = t.sin_cos();
+        [
+            sn / t,
+            (t * cs - sn) / (2.0 * t * s),
+            (3.0 * sn - 3.0 * t * cs - s * sn) / (4.0 * s * s * t),
+        ]
+    }
 }
 
 #[inline(always)]
 fn directors(kin: &ElementKin, q: &EVec) -> Directors {
+    let z = [Vector3::zeros(); 4];
     let mut out = Directors {
-        d: [Vector3::zeros(); 4],
-        da: [Vector3::zeros(); 4],
-        db: [Vector3::zeros(); 4],
-        vn: [Vector3::zeros(); 4],
+        d: z,
+        da: z,
+        db: z,
+        daa: z,
+        dbb: z,
+        dab: z,
     };
     for k in 0..4 {
         let t = &kin.triads[k];
         let (a, b) = (q[rot_col(k)], q[rot_col(k) + 1]);
-        // Eq. 7: director increment −α V2 + β V1 − ½(α² + β²) Vn
-        out.d[k] = t.vn * (1.0 - 0.5 * (a * a + b * b)) - t.v2 * a + t.v1 * b;
-        out.da[k] = -t.v2 - t.vn * a;
-        out.db[k] = t.v1 - t.vn * b;
-        out.vn[k] = t.vn;
+        // u = θ × Vn = −α V2 + β V1
+        let u = t.v1 * b - t.v2 * a;
+        match kin.chart {
+            RotationChart::SecondOrder => {
+                // Eq. 7: director increment −α V2 + β V1 − ½(α² + β²) Vn
+                out.d[k] = t.vn * (1.0 - 0.5 * (a * a + b * b)) + u;
+                out.da[k] = -t.v2 - t.vn * a;
+                out.db[k] = t.v1 - t.vn * b;
+                out.daa[k] = -t.vn;
+                out.dbb[k] = -t.vn;
+            }
+            RotationChart::Exact => {
+                // d = cos t Vn + S(t²) u with S = sin t / t; ∂cos t/∂α = −α S
+                let tt = (a * a + b * b).sqrt();
+                let [sv, s1, s2] = sinc_derivatives(tt);
+                out.d[k] = t.vn * tt.cos() + u * sv;
+                out.da[k] = t.vn * (-a * sv) + u * (2.0 * a * s1) - t.v2 * sv;
+                out.db[k] = t.vn * (-b * sv) + u * (2.0 * b * s1) + t.v1 * sv;
+                out.daa[k] = t.vn * -(sv + 2.0 * a * a * s1) + u * (2.0 * s1 + 4.0 * a * a * s2)
+                    - t.v2 * (4.0 * a * s1);
+                out.dbb[k] = t.vn * -(sv + 2.0 * b * b * s1)
+                    + u * (2.0 * s1 + 4.0 * b * b * s2)
+                    + t.v1 * (4.0 * b * s1);
+                out.dab[k] =
+                    t.vn * (-2.0 * a * b * s1) + u * (4.0 * a * b * s2) + t.v1 * (2.0 * a * s1)
+                        - t.v2 * (2.0 * b * s1);
+            }
+        }
     }
     out
+}
+
+/// Adds a 2×2 rotation Hessian block `h = [αα, ββ, αβ]` of node `n` to the element matrix.
+#[inline(always)]
+fn add_rot_hess_k(k: &mut EMat, n: usize, h: [f64; 3]) {
+    let col = rot_col(n);
+    k[(col, col)] += h[0];
+    k[(col + 1, col + 1)] += h[1];
+    k[(col, col + 1)] += h[2];
+    k[(col + 1, col)] += h[2];
 }
 
 /// Covariant base vectors `g_r, g_s, g_ξ` at one point, their derivatives with respect to the
@@ -498,15 +582,17 @@ fn add_inplane_geometric(k: &mut EMat, pk: &PointKin, dir: &Directors, s: [f64; 
     k.gemm_tr(1.0, &pk.dg[0], &m_r, 1.0);
     k.gemm_tr(1.0, &pk.dg[1], &m_s, 1.0);
     for n in 0..4 {
-        let mut diag = 0.0;
+        let mut acc = [0.0; 3];
         for c in 0..2 {
+            let h = dir.hess(n, &pk.g[c]);
             for d in 0..2 {
-                diag -= tau[c][d] * pk.c2[d][n] * pk.g[c].dot(&dir.vn[n]);
+                let w = tau[c][d] * pk.c2[d][n];
+                for i in 0..3 {
+                    acc[i] += w * h[i];
+                }
             }
         }
-        let col = rot_col(n);
-        k[(col, col)] += diag;
-        k[(col + 1, col + 1)] += diag;
+        add_rot_hess_k(k, n, acc);
     }
 }
 
@@ -520,23 +606,25 @@ fn add_shear_geometric(
 ) {
     for t in 0..6 {
         let mut m = Dg::zeros();
-        let mut diag = [0.0f64; 4];
+        let mut acc = [[0.0f64; 3]; 4];
         for l in 0..3 {
             let pk = &tyings[l][t].pk;
             let [wr, ws] = tw[l][t];
             m += pk.dg[0] * wr + pk.dg[1] * ws;
             for n in 0..4 {
-                diag[n] -= pk.c2[2][n] * (pk.g[0] * wr + pk.g[1] * ws).dot(&dir.vn[n]);
-                diag[n] -= (wr * pk.c2[0][n] + ws * pk.c2[1][n]) * pk.g[2].dot(&dir.vn[n]);
+                let h1 = dir.hess(n, &(pk.g[0] * wr + pk.g[1] * ws));
+                let h2 = dir.hess(n, &pk.g[2]);
+                let w2 = wr * pk.c2[0][n] + ws * pk.c2[1][n];
+                for i in 0..3 {
+                    acc[n][i] += pk.c2[2][n] * h1[i] + w2 * h2[i];
+                }
             }
         }
         let dgx = &tyings[0][t].pk.dg[2];
         k.gemm_tr(1.0, dgx, &m, 1.0);
         k.gemm_tr(1.0, &m, dgx, 1.0);
         for n in 0..4 {
-            let col = rot_col(n);
-            k[(col, col)] += diag[n];
-            k[(col + 1, col + 1)] += diag[n];
+            add_rot_hess_k(k, n, acc[n]);
         }
     }
 }
@@ -757,9 +845,11 @@ impl GeoBlocks {
         }
     }
 
-    fn add_rot_diag(&mut self, n: usize, v: f64) {
-        self.rr[(2 * n, 2 * n)] += v;
-        self.rr[(2 * n + 1, 2 * n + 1)] += v;
+    fn add_rot_hess(&mut self, n: usize, h: [f64; 3]) {
+        self.rr[(2 * n, 2 * n)] += h[0];
+        self.rr[(2 * n + 1, 2 * n + 1)] += h[1];
+        self.rr[(2 * n, 2 * n + 1)] += h[2];
+        self.rr[(2 * n + 1, 2 * n)] += h[2];
     }
 
     fn scatter(&self, k: &mut EMat) {
@@ -811,13 +901,17 @@ fn geo_inplane(
         g.add_tr(&m.h[c], &mc);
     }
     for n in 0..4 {
-        let mut v = 0.0;
+        let mut acc = [0.0; 3];
         for c in 0..2 {
+            let h = dir.hess(n, &m.x[c]);
             for d in 0..2 {
-                v -= s1[c][d] * m.c2d[d][n] * m.x[c].dot(&dir.vn[n]);
+                let w = s1[c][d] * m.c2d[d][n];
+                for i in 0..3 {
+                    acc[i] += w * h[i];
+                }
             }
         }
-        g.add_rot_diag(n, v);
+        g.add_rot_hess(n, acc);
     }
 }
 
@@ -840,13 +934,17 @@ fn geo_shear(
         let rr = mw.transpose() * m.r0;
         g.rr += rr + rr.transpose();
         for n in 0..4 {
-            let vn = &dir.vn[n];
-            let mut v = 0.0;
+            let mut acc = [0.0; 3];
+            let hd = dir.hess(n, &m.dir);
             for c in 0..2 {
-                v -= w0[t][c] * m.c2x[n] * m.x[c].dot(vn);
-                v -= w1[t][c] * (m.c2x[n] * m.dc[c].dot(vn) + m.c2d[c][n] * m.dir.dot(vn));
+                let hx = dir.hess(n, &m.x[c]);
+                let hc = dir.hess(n, &m.dc[c]);
+                for i in 0..3 {
+                    acc[i] += w0[t][c] * m.c2x[n] * hx[i]
+                        + w1[t][c] * (m.c2x[n] * hc[i] + m.c2d[c][n] * hd[i]);
+                }
             }
-            g.add_rot_diag(n, v);
+            g.add_rot_hess(n, acc);
         }
     }
 }
@@ -970,6 +1068,7 @@ mod tests {
             ],
             triads: [t; 4],
             thickness: 0.1,
+            chart: RotationChart::Exact,
         }
     }
 
@@ -1052,9 +1151,25 @@ mod tests {
     }
 
     fn tangent_case(mode: ThicknessStrain) {
-        let kin = deformed_kin();
+        for chart in [RotationChart::Exact, RotationChart::SecondOrder] {
+            tangent_case_chart(mode, chart);
+        }
+    }
+
+    fn tangent_case_chart(mode: ThicknessStrain, chart: RotationChart) {
+        // rotations of ~0.3 rad (closed forms of the exact chart) and ~0.03 rad (its series)
+        for scale in [1.0, 0.1] {
+            tangent_case_scaled(mode, chart, scale);
+        }
+    }
+
+    fn tangent_case_scaled(mode: ThicknessStrain, chart: RotationChart, scale: f64) {
+        let kin = ElementKin {
+            chart,
+            ..deformed_kin()
+        };
         let eref = ElementRef::new(&reference_kin(), &material(), mode);
-        let q = some_q(1.0);
+        let q = some_q(scale);
         let (f, k) = internal_force(&eref, &kin, &q, true);
         let h = 1e-6;
         let mut k_fd = EMat::zeros();

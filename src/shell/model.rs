@@ -9,7 +9,7 @@
 // arrays at once; iterator chains would hide that correspondence.
 #![allow(clippy::needless_range_loop)]
 
-use super::element::{self, EMat, EVec, ElementKin, ElementRef, ThicknessStrain};
+use super::element::{self, EMat, EVec, ElementKin, ElementRef, RotationChart, ThicknessStrain};
 use super::hinge::{Hinge, HingeError, HingeLine};
 use super::material::Material;
 use super::triad::Triad;
@@ -96,6 +96,8 @@ pub struct ShellModel {
     pub elem_slots: Vec<[usize; 3]>,
     /// Bubble-node triads, one per element.
     pub bubbles: Vec<Triad>,
+    /// How the incremental rotations move the directors inside the elements.
+    pub chart: RotationChart,
     /// Slot and bubble triads of the undeformed configuration.
     reference_triads: Vec<Triad>,
     reference_bubbles: Vec<Triad>,
@@ -234,6 +236,7 @@ impl ShellModel {
             x,
             reference_triads: slots.iter().map(|s| s.triad).collect(),
             reference_bubbles: bubbles.clone(),
+            chart: RotationChart::default(),
             slots,
             node_slots,
             elem_slots,
@@ -273,6 +276,7 @@ impl ShellModel {
             ],
             triads: [tr[es[0]], tr[es[1]], tr[es[2]], self.reference_bubbles[e]],
             thickness: self.thickness,
+            chart: self.chart,
         }
     }
 
@@ -377,6 +381,7 @@ impl ShellModel {
                 self.bubbles[e],
             ],
             thickness: self.thickness,
+            chart: self.chart,
         }
     }
 

@@ -5,6 +5,7 @@
 //! iterations, a non-finite or singular system, a rotation beyond the guard) is rolled back
 //! and halved, and the step size grows back after two successes in a row.
 
+use crate::shell::element::RotationChart;
 use crate::shell::loads::LoadCase;
 use crate::shell::{DirectorUpdate, ShellModel};
 use std::time::Instant;
@@ -119,12 +120,19 @@ pub fn solve_static(
         return Err(SolveError::Setup("steps must be ≥ 1".into()));
     }
     let start = Instant::now();
+    // per-iteration updates linearise in the exact rotation chart and re-base by the same
+    // exact rotation (no mismatch at any angle); the paper's per-increment scheme uses Eq. 7
+    model.chart = match opts.director_update {
+        DirectorUpdate::Iteration => RotationChart::Exact,
+        DirectorUpdate::Increment => RotationChart::SecondOrder,
+    };
     let mut run = StaticRun::default();
     let dl0 = 1.0 / steps as f64;
     let (mut lambda, mut dl, mut successes) = (0.0, dl0, 0usize);
     let (mut step_iters, mut step_history) = (0usize, Vec::new());
     let mut k = 1;
     let mut predictor: Option<Increment> = None;
+    let mut last_taken: Option<Increment> = None;
     while k <= steps {
         let target = k as f64 / steps as f64;
         let mut next = (lambda + dl).min(target);
@@ -146,10 +154,37 @@ pub fn solve_static(
             &mut step_history,
         ) {
             Ok((iters, taken)) => {
-                predictor = Some(Increment {
+                let taken = Increment {
                     dlambda: next - lambda,
                     ..taken
-                });
+                };
+                // second-order extrapolation when the last two increments are equal in λ:
+                // Δ_pred = 2Δ_n − Δ_(n−1) follows the curving load path of large rotations
+                let next_pred = match &last_taken {
+                    Some(prev)
+                        if (prev.dlambda - taken.dlambda).abs() <= 1e-9 * taken.dlambda
+                            && taken.max_rotation(model) <= QUADRATIC_PREDICTOR_ROTATION =>
+                    {
+                        Increment {
+                            dq: taken
+                                .dq
+                                .iter()
+                                .zip(&prev.dq)
+                                .map(|(a, b)| 2.0 * a - b)
+                                .collect(),
+                            dqb: taken
+                                .dqb
+                                .iter()
+                                .zip(&prev.dqb)
+                                .map(|(a, b)| [2.0 * a[0] - b[0], 2.0 * a[1] - b[1]])
+                                .collect(),
+                            dlambda: taken.dlambda,
+                        }
+                    }
+                    _ => taken.clone(),
+                };
+                predictor = Some(next_pred);
+                last_taken = Some(taken);
                 lambda = next;
                 step_iters += iters;
                 run.stats.increments += 1;
@@ -174,6 +209,7 @@ pub fn solve_static(
             }
             Err(fail) => {
                 predictor = None;
+                last_taken = None;
                 model.restore(&snap);
                 run.stats.step_cuts += 1;
                 successes = 0;
@@ -260,6 +296,12 @@ fn residual_norms(
     )
 }
 
+/// The predictor extrapolates to second order (2Δ_n − Δ_(n−1)) only while the last
+/// increment rotated no node by more than this (rad); past it the path curves too much within
+/// a step and the quadratic term overshoots (measured: the 10-step roll-up, 0.63 rad a step,
+/// needs 189 iterations with it and 136 without; the 100-step one 303 with and 401 without).
+const QUADRATIC_PREDICTOR_ROTATION: f64 = 0.3;
+
 /// The DOF change of one converged increment (full numbering, bubbles apart), summed over
 /// its iterations; scaled, it predicts the next increment (a secant predictor).
 #[derive(Clone, Debug)]
@@ -280,6 +322,17 @@ impl Increment {
                 .collect(),
             dlambda: self.dlambda * factor,
         }
+    }
+
+    /// Largest nodal rotation of the increment (rad).
+    fn max_rotation(&self, model: &ShellModel) -> f64 {
+        let slots = self
+            .dq
+            .iter()
+            .enumerate()
+            .filter(|(d, _)| model.is_rotation(*d))
+            .map(|(_, v)| v.abs());
+        slots.fold(0.0, f64::max)
     }
 
     fn add_pending(&mut self, model: &ShellModel) {
@@ -421,9 +474,8 @@ fn increment(
         }
         if opts.director_update == DirectorUpdate::Iteration {
             taken.add_pending(model);
-            // the last correction of a converged increment is below tolerance, so the chart and
-            // the exact rotation (Eq. 6) agree there to far below round-off
-            model.update_directors(false);
+            // exact rotation (Eq. 6), the same map the element's chart uses
+            model.update_directors(true);
         }
     }
     unreachable!("the loop returns at it == max_iterations")
