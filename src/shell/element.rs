@@ -352,6 +352,9 @@ pub struct ElementRef {
     lin: [LinearRef; 7],
     /// Whether `C¹` vanishes (flat element with uniform director), so cross terms are skipped.
     c1_zero: bool,
+    /// Whether additionally `C⁰`, `C²` have no in-plane–shear coupling (flat element with
+    /// directors along its normal), so the material tangent takes the structured kernel.
+    block_diagonal: bool,
     /// Reference `[x_c·dir]` and `[dir_c·dir]` at the tying points (first-order path).
     tying_lin: [[[f64; 2]; 2]; 6],
     ip: [[IpRef; 3]; 7],
@@ -459,6 +462,11 @@ impl ElementRef {
         });
         let scale = lin.iter().map(|l| l.c[0].amax()).fold(0.0, f64::max);
         let c1_zero = lin.iter().all(|l| l.c[1].amax() <= 1e-13 * scale);
+        let decoupled = |c: &SMatrix<f64, 5, 5>| {
+            (0..3).all(|a| (3..5).all(|b| c[(a, b)].abs() <= 1e-13 * scale))
+        };
+        let block_diagonal =
+            c1_zero && lin.iter().all(|l| decoupled(&l.c[0]) && decoupled(&l.c[2]));
         let tying_lin = std::array::from_fn(|t| {
             let m = mid_kin(kin, &dir, &kin.x, &tb.tying[t]);
             [
@@ -470,6 +478,7 @@ impl ElementRef {
             strain,
             lin,
             c1_zero,
+            block_diagonal,
             tying_lin,
             ip,
             tying_metric,
@@ -965,6 +974,7 @@ fn internal_force_linear(
     let mut f = EVec::zeros();
     let mut k = EMat::zeros();
     let mut geo = GeoBlocks::new();
+    let mut kmat_upper = [[0.0f64; NDOF]; NDOF];
     let (mut w0, mut w1) = ([[0.0f64; 2]; 6], [[0.0f64; 2]; 6]);
     for p in 0..7 {
         let lr = &eref.lin[p];
@@ -979,11 +989,16 @@ fn internal_force_linear(
         if !want_tangent {
             continue;
         }
-        k.gemm_tr(1.0, &b0, &(c0 * b0), 1.0);
-        k.gemm_tr(1.0, &b1, &(c2 * b1), 1.0);
-        if !eref.c1_zero {
-            let cross = b0.transpose() * (c1 * b1);
-            k += cross + cross.transpose();
+        if eref.block_diagonal {
+            add_material_blocks(&mut kmat_upper, c0, &b0, true);
+            add_material_blocks(&mut kmat_upper, c2, &b1, false);
+        } else {
+            k.gemm_tr(1.0, &b0, &(c0 * b0), 1.0);
+            k.gemm_tr(1.0, &b1, &(c2 * b1), 1.0);
+            if !eref.c1_zero {
+                let cross = b0.transpose() * (c1 * b1);
+                k += cross + cross.transpose();
+            }
         }
         geo_inplane(&mut geo, &m, &dir, &t0, &t1);
         let [ar, br, as_, bs] = coef;
@@ -997,8 +1012,49 @@ fn internal_force_linear(
     if want_tangent {
         geo_shear(&mut geo, &ty, &dir, &w0, &w1);
         geo.scatter(&mut k);
+        for i in 0..NDOF {
+            k[(i, i)] += kmat_upper[i][i];
+            for j in i + 1..NDOF {
+                k[(i, j)] += kmat_upper[i][j];
+                k[(j, i)] += kmat_upper[i][j];
+            }
+        }
     }
     (f, k)
+}
+
+/// Upper triangle of `Bᵀ C B` for a block-diagonal C (in-plane rows 0–2, shear rows 3–4),
+/// accumulated row by row so the inner loop runs over contiguous columns. `membrane` marks
+/// `B⁰`, whose in-plane rows have no rotation entries.
+#[inline(always)]
+fn add_material_blocks(
+    kup: &mut [[f64; NDOF]; NDOF],
+    c: &SMatrix<f64, 5, 5>,
+    b: &SMatrix<f64, 5, NDOF>,
+    membrane: bool,
+) {
+    let mut cb = [[0.0f64; NDOF]; 5];
+    for j in 0..NDOF {
+        let col = b.column(j);
+        for a in 0..5 {
+            let range = if a < 3 { 0..3 } else { 3..5 };
+            cb[a][j] = range.map(|m| c[(a, m)] * col[m]).sum();
+        }
+    }
+    for m in 0..5 {
+        let cm = &cb[m];
+        for i in 0..NDOF {
+            let bi = b[(m, i)];
+            // B⁰'s in-plane rows only touch translations; skip the rotation columns
+            if bi == 0.0 || (membrane && m < 3 && i % 5 >= 3) {
+                continue;
+            }
+            let row = &mut kup[i];
+            for j in i..NDOF {
+                row[j] += bi * cm[j];
+            }
+        }
+    }
 }
 
 fn strain_energy_linear(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
