@@ -254,6 +254,12 @@ fn directors(kin: &ElementKin, q: &EVec) -> Directors {
     out
 }
 
+/// Corner positions `xᵢ + uᵢ` at the incremental DOFs `q` (mm).
+#[inline(always)]
+fn corner_positions(kin: &ElementKin, q: &EVec) -> [Vector3<f64>; 3] {
+    std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]))
+}
+
 /// Adds a 2×2 rotation Hessian block `h = [αα, ββ, αβ]` of node `n` to the element matrix.
 #[inline(always)]
 fn add_rot_hess_k(k: &mut EMat, n: usize, h: [f64; 3]) {
@@ -518,8 +524,7 @@ fn internal_force_full(
 ) -> (EVec, EMat) {
     let tb = tables();
     let dir = directors(kin, q);
-    let xbar: [Vector3<f64>; 3] =
-        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let xbar = corner_positions(kin, q);
     let mut f = EVec::zeros();
     let mut k = EMat::zeros();
     // tying weights W[l][t] = [∂W/∂γ_rξ^t, ∂W/∂γ_sξ^t] accumulated over the integration points
@@ -968,8 +973,7 @@ fn internal_force_linear(
 ) -> (EVec, EMat) {
     let tb = tables();
     let dir = directors(kin, q);
-    let xbar: [Vector3<f64>; 3] =
-        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let xbar = corner_positions(kin, q);
     let ty = tyings_linear(eref, kin, &dir, &xbar);
     let mut f = EVec::zeros();
     let mut k = EMat::zeros();
@@ -1060,8 +1064,7 @@ fn add_material_blocks(
 fn strain_energy_linear(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
     let tb = tables();
     let dir = directors(kin, q);
-    let xbar: [Vector3<f64>; 3] =
-        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let xbar = corner_positions(kin, q);
     let ty = tyings_linear(eref, kin, &dir, &xbar);
     let mut w = 0.0;
     for p in 0..7 {
@@ -1081,8 +1084,7 @@ pub fn strain_energy(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
     }
     let tb = tables();
     let dir = directors(kin, q);
-    let xbar: [Vector3<f64>; 3] =
-        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let xbar = corner_positions(kin, q);
     let mut w = 0.0;
     for l in 0..3 {
         let xi = tb.levels[l].0;
