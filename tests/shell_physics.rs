@@ -810,3 +810,55 @@ fn step_cutting_recovers_and_floor_errors_clearly() {
         ),
     }
 }
+
+/// The paper's scheme (Eq. 7 inside the element, exact director update only after a converged
+/// increment) converges, as the increments shrink, to the discrete solution that the default
+/// (exact rotation chart, update after every iteration) reaches at any step size. Eq. 7 turns
+/// a director by atan(β / (1 − β²/2)) rather than β, so a fixed end couple M·β does O(β²) too
+/// much work per increment: the paper's scheme is second order in the load step. Reference: the
+/// closed-form roll-up of the shell model (`end_moment_shell`, derived in `study::reference`).
+#[test]
+fn paper_director_update_converges_to_the_default_as_steps_shrink() {
+    use magswim::shell::DirectorUpdate;
+    use magswim::study::reference::end_moment_shell;
+    let tip_error = |steps: usize, update: DirectorUpdate| {
+        let newton = NewtonOptions {
+            director_update: update,
+            max_rotation_increment: 1.5,
+            ..NewtonOptions::default()
+        };
+        let run = cantilever::run(&rollup_spec(steps, newton), &mut |_| {}).unwrap();
+        let tip = run.tip.last().unwrap();
+        let exact = end_moment_shell(12.0, 0.1, 2.0 * PI);
+        (tip[0] - exact[0]).hypot(tip[2] - exact[1]) / 12.0
+    };
+    let default_10 = tip_error(10, DirectorUpdate::Iteration);
+    let default_100 = tip_error(100, DirectorUpdate::Iteration);
+    let paper: Vec<f64> = [10, 100, 200]
+        .iter()
+        .map(|&n| tip_error(n, DirectorUpdate::Increment))
+        .collect();
+    println!(
+        "tip error / L: default 10 steps {default_10:.3e}, 100 steps {default_100:.3e}; paper 10/100/200 steps {:.3e} {:.3e} {:.3e}",
+        paper[0], paper[1], paper[2]
+    );
+    // the default does not depend on the step size
+    assert!(
+        (default_10 - default_100).abs() < 1e-9,
+        "{default_10:e} vs {default_100:e}"
+    );
+    // the paper's scheme approaches it at second order in the step: halving divides the gap by 4
+    let (gap_100, gap_200) = (
+        (paper[1] - default_100).abs(),
+        (paper[2] - default_100).abs(),
+    );
+    assert!(
+        gap_200 < 0.35 * gap_100 && gap_200 > 0.15 * gap_100,
+        "gaps {gap_100:e} → {gap_200:e}"
+    );
+    assert!(
+        paper[0] > 10.0 * default_10,
+        "{:e} vs {default_10:e}",
+        paper[0]
+    );
+}
