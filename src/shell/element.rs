@@ -837,6 +837,9 @@ struct GeoBlocks {
     tt: SMatrix<f64, 9, 9>,
     tr: SMatrix<f64, 9, 8>,
     rr: SMatrix<f64, 8, 8>,
+    /// `Σ M_c` of the translation–rotation terms `T_cᵀ M_c`: T_c holds the derivatives of the
+    /// linear shape functions, the same at every point, so it is applied once in `scatter`.
+    mt: [Rot; 2],
 }
 
 impl GeoBlocks {
@@ -845,6 +848,7 @@ impl GeoBlocks {
             tt: SMatrix::zeros(),
             tr: SMatrix::zeros(),
             rr: SMatrix::zeros(),
+            mt: [Rot::zeros(); 2],
         }
     }
 
@@ -866,7 +870,13 @@ impl GeoBlocks {
         self.rr[(2 * n + 1, 2 * n)] += h[2];
     }
 
-    fn scatter(&self, k: &mut EMat) {
+    fn scatter(&mut self, k: &mut EMat) {
+        // ∂h/∂r and ∂h/∂s of Eq. 4
+        let h = [[-1.0, 1.0, 0.0], [-1.0, 0.0, 1.0]];
+        let mt = self.mt;
+        for c in 0..2 {
+            self.add_tr(&h[c], &mt[c]);
+        }
         let tcol = |a: usize| 5 * (a / 3) + a % 3;
         for a in 0..9 {
             for b in 0..9 {
@@ -911,8 +921,7 @@ fn geo_inplane(
         }
     }
     for c in 0..2 {
-        let mc = m.rd[0] * s1[c][0] + m.rd[1] * s1[c][1];
-        g.add_tr(&m.h[c], &mc);
+        g.mt[c] += m.rd[0] * s1[c][0] + m.rd[1] * s1[c][1];
     }
     for n in 0..4 {
         let mut acc = [0.0; 3];
@@ -942,7 +951,7 @@ fn geo_shear(
     for t in 0..6 {
         let m = &ty[t].m;
         for c in 0..2 {
-            g.add_tr(&m.h[c], &(m.r0 * w0[t][c]));
+            g.mt[c] += m.r0 * w0[t][c];
         }
         let mw = m.rd[0] * w1[t][0] + m.rd[1] * w1[t][1];
         let rr = mw.transpose() * m.r0;
@@ -1028,8 +1037,8 @@ fn internal_force_linear(
 }
 
 /// Upper triangle of `Bᵀ C B` for a block-diagonal C (in-plane rows 0–2, shear rows 3–4),
-/// accumulated row by row so the inner loop runs over contiguous columns. `membrane` marks
-/// `B⁰`, whose in-plane rows have no rotation entries.
+/// accumulated as rank-1 row updates over contiguous columns. `membrane` marks `B⁰`, whose
+/// in-plane rows have no rotation entries.
 #[inline(always)]
 fn add_material_blocks(
     kup: &mut [[f64; NDOF]; NDOF],
