@@ -1,10 +1,17 @@
 //! Thin facade over faer's sparse LU: a fixed sparsity pattern analysed once, refactored with
 //! new values at every Newton iteration.
 
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, SymbolicCholesky,
+    SymmetricOrdering,
+};
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
-use faer::Side;
+use faer::{Conj, Par, Side};
+use std::sync::Arc;
 
 /// A square sparse pattern given as a list of (row, col) entries, duplicates allowed (summed).
 /// Values are always supplied in the order of that list.
@@ -14,12 +21,20 @@ pub struct SparsePattern {
     argsort: Argsort<usize>,
     lu: SymbolicLu<usize>,
     llt: SymbolicLlt<usize>,
+    ldlt: Arc<SymbolicCholesky<usize>>,
     entries: usize,
 }
 
 /// A factorised matrix, ready to solve.
 pub enum SparseFactor {
     Llt(Llt<usize, f64>),
+    /// LDLᵀ without pivoting of a symmetric matrix, with the matrix kept to check each solve.
+    Ldlt {
+        symbolic: Arc<SymbolicCholesky<usize>>,
+        values: Vec<f64>,
+        matrix: SparseColMat<usize, f64>,
+        lu: Option<Box<Lu<usize, f64>>>,
+    },
     Lu(Box<Lu<usize, f64>>),
 }
 
@@ -43,12 +58,20 @@ impl SparsePattern {
             .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
         let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower)
             .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
+        let ldlt = factorize_symbolic_cholesky(
+            symbolic.as_ref(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
         Ok(Self {
             n,
             symbolic,
             argsort,
             lu,
             llt,
+            ldlt: Arc::new(ldlt),
             entries: entries.len(),
         })
     }
@@ -75,6 +98,16 @@ impl SparsePattern {
             {
                 return Ok(SparseFactor::Llt(llt));
             }
+            // indefinite (Newton far from equilibrium, or past a limit point): LDLᵀ without
+            // pivoting costs about what Cholesky does, a seventh of faer's sparse LU here
+            if let Some(values) = self.ldlt_values(&mat) {
+                return Ok(SparseFactor::Ldlt {
+                    symbolic: self.ldlt.clone(),
+                    values,
+                    matrix: mat,
+                    lu: None,
+                });
+            }
         }
         let lu = Lu::try_new_with_symbolic(self.lu.clone(), mat.as_ref())
             .map_err(|e| LinalgError::Factor(format!("{e:?}")))?;
@@ -82,14 +115,59 @@ impl SparsePattern {
     }
 }
 
+impl SparsePattern {
+    /// Numerical LDLᵀ values, `None` when a pivot breaks down (zero or non-finite).
+    fn ldlt_values(&self, mat: &SparseColMat<usize, f64>) -> Option<Vec<f64>> {
+        let sym = &*self.ldlt;
+        let mut values = vec![0.0; sym.len_val()];
+        let mut buf =
+            MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()));
+        sym.factorize_numeric_ldlt(
+            &mut values,
+            mat.as_ref(),
+            Side::Lower,
+            LdltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
+        .ok()?;
+        values.iter().all(|v| v.is_finite()).then_some(values)
+    }
+}
+
 impl SparseFactor {
     /// Solves `A x = b` in place (`b` is overwritten by `x`).
-    pub fn solve_in_place(&self, b: &mut [f64]) {
+    pub fn solve_in_place(&mut self, b: &mut [f64]) {
         let n = b.len();
         let mat = faer::MatMut::from_column_major_slice_mut(b, n, 1);
         match self {
             SparseFactor::Llt(f) => f.solve_in_place(mat),
             SparseFactor::Lu(f) => f.solve_in_place(mat),
+            SparseFactor::Ldlt {
+                symbolic,
+                values,
+                matrix,
+                lu,
+            } => {
+                let rhs = b.to_vec();
+                let mut buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+                LdltRef::new(symbolic, values).solve_in_place_with_conj(
+                    Conj::No,
+                    faer::MatMut::from_column_major_slice_mut(b, n, 1),
+                    Par::Seq,
+                    MemStack::new(&mut buf),
+                );
+                // without pivoting, LDLᵀ of an indefinite matrix can lose accuracy: check the
+                // solve and redo it by LU when the residual is not small
+                if residual_ratio(matrix, b, &rhs) > 1e-8 {
+                    let lu = lu.get_or_insert_with(|| {
+                        Box::new(matrix.sp_lu().expect("LU of a finite matrix"))
+                    });
+                    b.copy_from_slice(&rhs);
+                    lu.solve_in_place(faer::MatMut::from_column_major_slice_mut(b, n, 1));
+                }
+            }
         }
     }
 }
@@ -104,7 +182,7 @@ mod tests {
         let entries = [(0, 0), (0, 0), (0, 1), (1, 0), (1, 1)];
         let pat = SparsePattern::new(2, &entries).unwrap();
         for symmetric in [true, false] {
-            let f = pat.factor(&[3.0, 1.0, 1.0, 1.0, 3.0], symmetric).unwrap();
+            let mut f = pat.factor(&[3.0, 1.0, 1.0, 1.0, 3.0], symmetric).unwrap();
             assert_eq!(matches!(f, SparseFactor::Llt(_)), symmetric);
             let mut b = [1.0, 2.0];
             f.solve_in_place(&mut b);
@@ -112,11 +190,34 @@ mod tests {
             assert!((b[0] - 1.0 / 11.0).abs() < 1e-14 && (b[1] - 7.0 / 11.0).abs() < 1e-14);
         }
         assert!(pat.factor(&[f64::NAN, 1.0, 1.0, 1.0, 3.0], true).is_err());
-        // indefinite [[1, 2], [2, 1]]: Cholesky refuses, LU solves: x = A⁻¹ [3, 3] = [1, 1]
-        let f = pat.factor(&[0.5, 0.5, 2.0, 2.0, 1.0], true).unwrap();
-        assert!(matches!(f, SparseFactor::Lu(_)));
+        // indefinite [[1, 2], [2, 1]]: Cholesky refuses, LDLᵀ solves: x = A⁻¹ [3, 3] = [1, 1]
+        let mut f = pat.factor(&[0.5, 0.5, 2.0, 2.0, 1.0], true).unwrap();
+        assert!(matches!(f, SparseFactor::Ldlt { .. }));
         let mut b = [3.0, 3.0];
         f.solve_in_place(&mut b);
         assert!((b[0] - 1.0).abs() < 1e-14 && (b[1] - 1.0).abs() < 1e-14);
+        // [[0, 1], [1, 0]]: a zero first pivot breaks LDLᵀ without pivoting, LU takes over
+        let mut f = pat.factor(&[0.0, 0.0, 1.0, 1.0, 0.0], true).unwrap();
+        let mut b = [2.0, 5.0];
+        f.solve_in_place(&mut b);
+        assert!((b[0] - 5.0).abs() < 1e-14 && (b[1] - 2.0).abs() < 1e-14, "{b:?}");
     }
+}
+
+/// ‖A x − b‖∞ / ‖b‖∞.
+fn residual_ratio(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64]) -> f64 {
+    let mut ax = vec![0.0; b.len()];
+    let a = a.as_ref();
+    for j in 0..a.ncols() {
+        for (i, v) in a.row_idx_of_col(j).zip(a.val_of_col(j)) {
+            ax[i] += v * x[j];
+        }
+    }
+    let num = ax
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max);
+    let den = b.iter().map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
+    num / den
 }

@@ -434,7 +434,7 @@ fn increment(
             return Err(IncrementFailure::NoConvergence(rel));
         }
         let t1 = Instant::now();
-        let factor = model
+        let mut factor = model
             .factor(&asm)
             .map_err(|e| IncrementFailure::Singular(e.to_string()))?;
         let mut dq: Vec<f64> = r.iter().map(|v| -v).collect();
