@@ -200,7 +200,10 @@ mod tests {
         let mut f = pat.factor(&[0.0, 0.0, 1.0, 1.0, 0.0], true).unwrap();
         let mut b = [2.0, 5.0];
         f.solve_in_place(&mut b);
-        assert!((b[0] - 5.0).abs() < 1e-14 && (b[1] - 2.0).abs() < 1e-14, "{b:?}");
+        assert!(
+            (b[0] - 5.0).abs() < 1e-14 && (b[1] - 2.0).abs() < 1e-14,
+            "{b:?}"
+        );
     }
 }
 
@@ -208,9 +211,9 @@ mod tests {
 fn residual_ratio(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64]) -> f64 {
     let mut ax = vec![0.0; b.len()];
     let a = a.as_ref();
-    for j in 0..a.ncols() {
+    for (j, xj) in x.iter().enumerate() {
         for (i, v) in a.row_idx_of_col(j).zip(a.val_of_col(j)) {
-            ax[i] += v * x[j];
+            ax[i] += v * xj;
         }
     }
     let num = ax
