@@ -172,6 +172,24 @@ impl SparseFactor {
     }
 }
 
+/// ‖A x − b‖∞ / ‖b‖∞.
+fn residual_ratio(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64]) -> f64 {
+    let mut ax = vec![0.0; b.len()];
+    let a = a.as_ref();
+    for (j, xj) in x.iter().enumerate() {
+        for (i, v) in a.row_idx_of_col(j).zip(a.val_of_col(j)) {
+            ax[i] += v * xj;
+        }
+    }
+    let num = ax
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max);
+    let den = b.iter().map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
+    num / den
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -205,22 +223,4 @@ mod tests {
             "{b:?}"
         );
     }
-}
-
-/// ‖A x − b‖∞ / ‖b‖∞.
-fn residual_ratio(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64]) -> f64 {
-    let mut ax = vec![0.0; b.len()];
-    let a = a.as_ref();
-    for (j, xj) in x.iter().enumerate() {
-        for (i, v) in a.row_idx_of_col(j).zip(a.val_of_col(j)) {
-            ax[i] += v * xj;
-        }
-    }
-    let num = ax
-        .iter()
-        .zip(b)
-        .map(|(p, q)| (p - q).abs())
-        .fold(0.0, f64::max);
-    let den = b.iter().map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
-    num / den
 }
