@@ -812,23 +812,50 @@ fn point_strains_linear(
     (e0, e1, b0, b1)
 }
 
+/// Tying-point strains of the first-order path, filled in place (the array is large enough
+/// that building it by value costs a measurable copy per element).
 #[inline(always)]
 fn tyings_linear(
+    ty: &mut [TyingLin; 6],
     eref: &ElementRef,
     kin: &ElementKin,
     dir: &Directors,
     xbar: &[Vector3<f64>; 3],
-) -> [TyingLin; 6] {
+) {
     let tb = tables();
-    std::array::from_fn(|t| {
-        let m = mid_kin(kin, dir, xbar, &tb.tying[t]);
+    for (t, out) in ty.iter_mut().enumerate() {
+        out.m = mid_kin(kin, dir, xbar, &tb.tying[t]);
+        let m = &out.m;
         let r = &eref.tying_lin[t];
-        let g0 = [m.x[0].dot(&m.dir) - r[0][0], m.x[1].dot(&m.dir) - r[0][1]];
-        let g1 = [m.dc[0].dot(&m.dir) - r[1][0], m.dc[1].dot(&m.dir) - r[1][1]];
-        let b0 = std::array::from_fn(|c| t_row(&m.h[c], &m.dir) + r_row(&m.r0, &m.x[c]));
-        let b1 = std::array::from_fn(|c| r_row(&m.r0, &m.dc[c]) + r_row(&m.rd[c], &m.dir));
-        TyingLin { g0, g1, b0, b1, m }
-    })
+        out.g0 = [m.x[0].dot(&m.dir) - r[0][0], m.x[1].dot(&m.dir) - r[0][1]];
+        out.g1 = [m.dc[0].dot(&m.dir) - r[1][0], m.dc[1].dot(&m.dir) - r[1][1]];
+        for c in 0..2 {
+            out.b0[c] = t_row(&m.h[c], &m.dir) + r_row(&m.r0, &m.x[c]);
+            out.b1[c] = r_row(&m.r0, &m.dc[c]) + r_row(&m.rd[c], &m.dir);
+        }
+    }
+}
+
+impl TyingLin {
+    fn zero() -> Self {
+        let z = Vector3::zeros();
+        TyingLin {
+            g0: [0.0; 2],
+            g1: [0.0; 2],
+            b0: [Row::zeros(); 2],
+            b1: [Row::zeros(); 2],
+            m: MidKin {
+                x: [z; 2],
+                dc: [z; 2],
+                dir: z,
+                rd: [Rot::zeros(); 2],
+                r0: Rot::zeros(),
+                h: [[0.0; 3]; 2],
+                c2d: [[0.0; 4]; 2],
+                c2x: [0.0; 4],
+            },
+        }
+    }
 }
 
 /// Geometric-stiffness accumulator in blocks: translation–translation (9×9), translation–
@@ -983,7 +1010,8 @@ fn internal_force_linear(
     let tb = tables();
     let dir = directors(kin, q);
     let xbar = corner_positions(kin, q);
-    let ty = tyings_linear(eref, kin, &dir, &xbar);
+    let mut ty: [TyingLin; 6] = std::array::from_fn(|_| TyingLin::zero());
+    tyings_linear(&mut ty, eref, kin, &dir, &xbar);
     let mut f = EVec::zeros();
     let mut k = EMat::zeros();
     let mut geo = GeoBlocks::new();
@@ -1074,7 +1102,8 @@ fn strain_energy_linear(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
     let tb = tables();
     let dir = directors(kin, q);
     let xbar = corner_positions(kin, q);
-    let ty = tyings_linear(eref, kin, &dir, &xbar);
+    let mut ty: [TyingLin; 6] = std::array::from_fn(|_| TyingLin::zero());
+    tyings_linear(&mut ty, eref, kin, &dir, &xbar);
     let mut w = 0.0;
     for p in 0..7 {
         let lr = &eref.lin[p];
