@@ -759,13 +759,8 @@ fn point_strains_linear(
     m: &MidKin,
     coef: &[[f64; 6]; 4],
     ty: &[TyingLin; 6],
-    want_b: bool,
-) -> (
-    SVector<f64, 5>,
-    SVector<f64, 5>,
-    SMatrix<f64, 5, NDOF>,
-    SMatrix<f64, 5, NDOF>,
-) {
+    grads: Option<(&mut SMatrix<f64, 5, NDOF>, &mut SMatrix<f64, 5, NDOF>)>,
+) -> (SVector<f64, 5>, SVector<f64, 5>) {
     let (p0, p1) = inplane_metric(m);
     let mut e0 = SVector::<f64, 5>::zeros();
     let mut e1 = SVector::<f64, 5>::zeros();
@@ -780,9 +775,8 @@ fn point_strains_linear(
         e1[3] += ar[t] * ty[t].g1[0] + br[t] * ty[t].g1[1];
         e1[4] += as_[t] * ty[t].g1[0] + bs[t] * ty[t].g1[1];
     }
-    let mut b0 = SMatrix::<f64, 5, NDOF>::zeros();
-    let mut b1 = SMatrix::<f64, 5, NDOF>::zeros();
-    if want_b {
+    // every row of both gradients is overwritten, so the caller's buffers need no clearing
+    if let Some((b0, b1)) = grads {
         let [hr, hs] = &m.h;
         b0.set_row(0, &t_row(hr, &m.x[0]));
         b0.set_row(1, &t_row(hs, &m.x[1]));
@@ -809,7 +803,7 @@ fn point_strains_linear(
         b1.set_row(3, &s1r);
         b1.set_row(4, &s1s);
     }
-    (e0, e1, b0, b1)
+    (e0, e1)
 }
 
 /// Tying-point strains of the first-order path, filled in place (the array is large enough
@@ -1016,12 +1010,14 @@ fn internal_force_linear(
     let mut k = EMat::zeros();
     let mut geo = GeoBlocks::new();
     let mut kmat_upper = [[0.0f64; NDOF]; NDOF];
+    let mut b0 = SMatrix::<f64, 5, NDOF>::zeros();
+    let mut b1 = SMatrix::<f64, 5, NDOF>::zeros();
     let (mut w0, mut w1) = ([[0.0f64; 2]; 6], [[0.0f64; 2]; 6]);
     for p in 0..7 {
         let lr = &eref.lin[p];
         let (sh, _, coef) = &tb.ip[p];
         let m = mid_kin(kin, &dir, &xbar, sh);
-        let (e0, e1, b0, b1) = point_strains_linear(lr, &m, coef, &ty, true);
+        let (e0, e1) = point_strains_linear(lr, &m, coef, &ty, Some((&mut b0, &mut b1)));
         let [c0, c1, c2] = &lr.c;
         // thickness moments of the stress: τᵐ = Σ_l w_l ξ_lᵐ S(ξ_l)
         let t0 = c0 * e0 + c1 * e1;
@@ -1108,7 +1104,7 @@ fn strain_energy_linear(eref: &ElementRef, kin: &ElementKin, q: &EVec) -> f64 {
     for p in 0..7 {
         let lr = &eref.lin[p];
         let m = mid_kin(kin, &dir, &xbar, &tb.ip[p].0);
-        let (e0, e1, _, _) = point_strains_linear(lr, &m, &tb.ip[p].2, &ty, false);
+        let (e0, e1) = point_strains_linear(lr, &m, &tb.ip[p].2, &ty, None);
         w += 0.5
             * (e0.dot(&(lr.c[0] * e0)) + 2.0 * e0.dot(&(lr.c[1] * e1)) + e1.dot(&(lr.c[2] * e1)));
     }
