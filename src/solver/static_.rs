@@ -159,24 +159,28 @@ pub fn solve_static(
                     ..taken
                 };
                 // second-order extrapolation when the last two increments are equal in λ:
-                // Δ_pred = 2Δ_n − Δ_(n−1) follows the curving load path of large rotations
+                // Δ_pred = Δ_n + w (Δ_n − Δ_(n−1)) follows the curving load path
                 let next_pred = match &last_taken {
-                    Some(prev)
-                        if (prev.dlambda - taken.dlambda).abs() <= 1e-9 * taken.dlambda
-                            && taken.max_rotation(model) <= QUADRATIC_PREDICTOR_ROTATION =>
-                    {
+                    Some(prev) if (prev.dlambda - taken.dlambda).abs() <= 1e-9 * taken.dlambda => {
+                        let w = if taken.max_rotation(model) <= QUADRATIC_PREDICTOR_ROTATION {
+                            1.0
+                        } else {
+                            LARGE_STEP_PREDICTOR_WEIGHT
+                        };
                         Increment {
                             dq: taken
                                 .dq
                                 .iter()
                                 .zip(&prev.dq)
-                                .map(|(a, b)| 2.0 * a - b)
+                                .map(|(a, b)| (1.0 + w) * a - w * b)
                                 .collect(),
                             dqb: taken
                                 .dqb
                                 .iter()
                                 .zip(&prev.dqb)
-                                .map(|(a, b)| [2.0 * a[0] - b[0], 2.0 * a[1] - b[1]])
+                                .map(|(a, b)| {
+                                    [(1.0 + w) * a[0] - w * b[0], (1.0 + w) * a[1] - w * b[1]]
+                                })
                                 .collect(),
                             dlambda: taken.dlambda,
                         }
@@ -296,11 +300,15 @@ fn residual_norms(
     )
 }
 
-/// The predictor extrapolates to second order (2Δ_n − Δ_(n−1)) only while the last
-/// increment rotated no node by more than this (rad); past it the path curves too much within
-/// a step and the quadratic term overshoots (measured: the 10-step roll-up, 0.63 rad a step,
-/// needs 189 iterations with it and 136 without; the 100-step one 303 with and 401 without).
+/// The predictor extrapolates to second order, `Δ_n + w (Δ_n − Δ_(n−1))`, with the full weight
+/// w = 1 while the last increment rotated no node by more than this (rad) ...
 const QUADRATIC_PREDICTOR_ROTATION: f64 = 0.3;
+
+/// ... and with half of it beyond: when the path curves strongly within a step the full
+/// quadratic term overshoots. Measured on the 256-triangle roll-up, Newton iterations for
+/// 10 steps (0.63 rad a step): w = 0 → 136, 0.5 → 103, 1 → 189; for 20 steps 179 → 125;
+/// for 100 steps (w = 1 there) 401 → 303.
+const LARGE_STEP_PREDICTOR_WEIGHT: f64 = 0.5;
 
 /// The DOF change of one converged increment (full numbering, bubbles apart), summed over
 /// its iterations; scaled, it predicts the next increment (a secant predictor).
