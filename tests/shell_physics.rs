@@ -203,7 +203,7 @@ fn tangent_matches_finite_differences_with_hinges() {
             model.q[d] = -th;
         }
     }
-    model.update_directors(true);
+    model.update_directors();
     for &n in &hinge_nodes {
         let (s0, s1) = (model.node_slots[n][0], model.node_slots[n][1]);
         let fold = angle_between(&model.slots[s0].triad.vn, &model.slots[s1].triad.vn);
@@ -220,7 +220,7 @@ fn tangent_matches_finite_differences_with_hinges() {
             model.q[d] = if model.is_rotation(d) { 0.2 } else { 0.04 } * rng.next();
         }
     }
-    model.update_directors(true);
+    model.update_directors();
     let mut min_fold = f64::INFINITY;
     for &n in &hinge_nodes {
         let (s0, s1) = (model.node_slots[n][0], model.node_slots[n][1]);

@@ -553,18 +553,10 @@ impl ShellModel {
         slots.chain(bubbles).fold(0.0, f64::max)
     }
 
-    /// Director update and triad rebuild (Eqs. 8–9; Eq. 18 on hinges), positions advanced by
-    /// the translations; the increments are reset to zero. `exact` rotates the directors by
-    /// the exact rotation (Eq. 6); otherwise by the normalised second-order director of Eq. 7,
-    /// the same chart the tangent linearises (used between Newton iterations).
-    pub fn update_directors(&mut self, exact: bool) {
-        let new_director = |t: &Triad, a: f64, b: f64| {
-            if exact {
-                t.rotated_director(a, b)
-            } else {
-                t.chart_director(a, b)
-            }
-        };
+    /// Director update by the exact rotation (Eq. 6) and triad rebuild (Eqs. 8–9; Eq. 18 on
+    /// hinges), positions advanced by the translations; the increments are reset to zero.
+    pub fn update_directors(&mut self) {
+        let new_director = |t: &Triad, a: f64, b: f64| t.rotated_director(a, b);
         let nn = self.node_count();
         for n in 0..nn {
             self.x[n] += Vector3::new(self.q[4 * n], self.q[4 * n + 1], self.q[4 * n + 2]);

@@ -43,14 +43,6 @@ impl Triad {
         }
     }
 
-    /// Director of the second-order parameterisation (Eq. 7), normalised:
-    /// `(Vn − α V2 + β V1 − ½(α² + β²) Vn) / ‖·‖`. Agrees with the exact rotation to O(θ³)
-    /// in direction and is the retraction that matches the chart Newton linearises.
-    pub fn chart_director(&self, alpha: f64, beta: f64) -> Vector3<f64> {
-        (self.vn * (1.0 - 0.5 * (alpha * alpha + beta * beta)) - self.v2 * alpha + self.v1 * beta)
-            .normalize()
-    }
-
     /// Director after the rotation `α V1 + β V2` (exact, Eq. 6 with Rodrigues' formula).
     pub fn rotated_director(&self, alpha: f64, beta: f64) -> Vector3<f64> {
         rotation_matrix(&(self.v1 * alpha + self.v2 * beta)) * self.vn

@@ -408,7 +408,7 @@ fn increment(
                 history.push(norms.force.max(norms.moment));
                 if opts.director_update == DirectorUpdate::Increment {
                     taken.add_pending(model);
-                    model.update_directors(true);
+                    model.update_directors();
                 }
                 return Ok((it, taken));
             }
@@ -434,7 +434,7 @@ fn increment(
         if it > 0 && increment_small && norms.converged(opts.tol_residual) {
             if opts.director_update == DirectorUpdate::Increment {
                 taken.add_pending(model);
-                model.update_directors(true);
+                model.update_directors();
             }
             return Ok((it, taken));
         }
@@ -483,7 +483,7 @@ fn increment(
         if opts.director_update == DirectorUpdate::Iteration {
             taken.add_pending(model);
             // exact rotation (Eq. 6), the same map the element's chart uses
-            model.update_directors(true);
+            model.update_directors();
         }
     }
     unreachable!("the loop returns at it == max_iterations")
