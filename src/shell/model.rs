@@ -514,17 +514,6 @@ impl ShellModel {
             .collect()
     }
 
-    /// Gathers the free entries of a full vector.
-    pub fn restrict(&self, full: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; self.nfree];
-        for (d, &f) in self.free.iter().enumerate() {
-            if f != FIXED {
-                out[f] = full[d];
-            }
-        }
-        out
-    }
-
     /// Adds a Newton correction (full numbering) to the incremental DOFs and recovers each
     /// element's bubble correction from its condensation: `Δb = −K_bb⁻¹ (r_b + K_bc Δc)`.
     pub fn apply_correction(&mut self, dq_full: &[f64], asm: &Assembled) {

@@ -16,7 +16,6 @@ use std::sync::Arc;
 /// A square sparse pattern given as a list of (row, col) entries, duplicates allowed (summed).
 /// Values are always supplied in the order of that list.
 pub struct SparsePattern {
-    n: usize,
     symbolic: SymbolicSparseColMat<usize>,
     argsort: Argsort<usize>,
     lu: SymbolicLu<usize>,
@@ -66,7 +65,6 @@ impl SparsePattern {
         )
         .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
         Ok(Self {
-            n,
             symbolic,
             argsort,
             lu,
@@ -74,10 +72,6 @@ impl SparsePattern {
             ldlt: Arc::new(ldlt),
             entries: entries.len(),
         })
-    }
-
-    pub fn size(&self) -> usize {
-        self.n
     }
 
     pub fn entries(&self) -> usize {
