@@ -56,6 +56,16 @@ fn boundary_nodes(mesh: &Mesh) -> Vec<usize> {
 
 /// The 2 × 1 mm patch with 4 × 2 cells, its three interior nodes moved by about 0.1 mm in x
 /// and y so that no element is a right or isosceles triangle of the structured grid.
+/// The distorted patch as a model (E = 1e3 N/mm², ν = 0.3, t = 0.01 mm) with its boundary
+/// and interior nodes.
+fn patch_model() -> (ShellModel, Vec<usize>, Vec<usize>) {
+    let mesh = distorted_patch();
+    let boundary = boundary_nodes(&mesh);
+    let interior = interior_nodes(&mesh);
+    let model = ShellModel::new(mesh, Material::new(1e3, 0.3), 0.01, &[]).unwrap();
+    (model, boundary, interior)
+}
+
 fn distorted_patch() -> Mesh {
     let mut mesh = Mesh::rectangle(0.0, 0.0, 2.0, 1.0, 4, 2, Diagonal::Alternate);
     let interior = interior_nodes(&mesh);
@@ -313,10 +323,7 @@ fn tangent_matches_finite_differences_with_hinges() {
 #[test]
 fn patch_constant_membrane_strain() {
     let t0 = Instant::now();
-    let mesh = distorted_patch();
-    let boundary = boundary_nodes(&mesh);
-    let interior = interior_nodes(&mesh);
-    let mut model = ShellModel::new(mesh, Material::new(1e3, 0.3), 0.01, &[]).unwrap();
+    let (mut model, boundary, interior) = patch_model();
     let (exx, eyy, gxy) = (1e-6, -4e-7, 3e-7);
     let field = |x: &Vector3<f64>| {
         Vector3::new(
@@ -379,10 +386,7 @@ fn patch_constant_membrane_strain() {
 #[test]
 fn patch_constant_bending() {
     let t0 = Instant::now();
-    let mesh = distorted_patch();
-    let boundary = boundary_nodes(&mesh);
-    let interior = interior_nodes(&mesh);
-    let mut model = ShellModel::new(mesh, Material::new(1e3, 0.3), 0.01, &[]).unwrap();
+    let (mut model, boundary, interior) = patch_model();
     let (kx, ky, kxy) = (1e-6, -6e-7, 4e-7);
     let w = |x: &Vector3<f64>| -0.5 * (kx * x.x * x.x + ky * x.y * x.y) - kxy * x.x * x.y;
     let w_x = |x: &Vector3<f64>| -kx * x.x - kxy * x.y;
