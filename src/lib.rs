@@ -20,4 +20,5 @@ pub mod output;
 pub mod preset;
 pub mod shell;
 pub mod solver;
+pub mod stokes;
 pub mod study;

@@ -2,7 +2,8 @@
 //!
 //! References (see `magswim::study::reference`): Sze, Liu & Lo (2004) §3.1 table and the
 //! inextensible elastica (Mattiasson 1981) for the end shear; the closed-form roll-up of the
-//! shell model and the Euler–Bernoulli roll-up (paper Eqs. 46–47) for the end moment.
+//! shell model and the Euler–Bernoulli roll-up (paper Eqs. 46–47) for the end moment; Stokes'
+//! law for the sphere drag and Goldman, Cox & Brenner (1967) for the sphere near a wall.
 
 use magswim::study::validate;
 
@@ -10,7 +11,7 @@ use magswim::study::validate;
 fn every_validation_case_passes() {
     let results = validate::run(false);
     assert!(
-        results.len() >= 8,
+        results.len() >= 19,
         "the suite lost cases: {}",
         results.len()
     );

@@ -1,5 +1,6 @@
 //! Runnable problems, reference solutions and the validation suite.
 
 pub mod cantilever;
+pub mod drag;
 pub mod reference;
 pub mod validate;

@@ -398,6 +398,45 @@ fn bracketed_root(f: impl Fn(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64, m
 }
 
 // ---------------------------------------------------------------------------------------------
+// 4. Stokes flow: sphere drag, sphere near a wall
+// ---------------------------------------------------------------------------------------------
+
+/// Stokes' law F = 6πμaU (N) for a sphere of radius a (mm) translating at U (mm/s) in
+/// unbounded fluid of viscosity μ (N·s/mm²) (Stokes 1851; the paper's appendix).
+pub fn stokes_drag(viscosity: f64, radius: f64, speed: f64) -> f64 {
+    6.0 * std::f64::consts::PI * viscosity * radius * speed
+}
+
+/// Goldman, Cox & Brenner (1967) Table 2: F*_t = F / (6πμaU) for a sphere translating (not
+/// rotating) parallel to a plane wall, against h/a (h the centre-to-wall distance), from
+/// O'Neill's exact bispherical series (`reference-data.md` §4).
+pub const GOLDMAN_COX_BRENNER: [(f64, f64); 6] = [
+    (1.04534, 2.64754),
+    (1.12763, 2.15148),
+    (1.54308, 1.56746),
+    (2.35241, 1.30785),
+    (3.76220, 1.17381),
+    (10.06766, 1.05906),
+];
+
+/// The tabulated GCB value at `h_over_a` when it is one of the table's distances (to 1e-4),
+/// else `None` (no interpolation: the values are the reference, not a curve fit).
+pub fn goldman_cox_brenner(h_over_a: f64) -> Option<f64> {
+    GOLDMAN_COX_BRENNER
+        .iter()
+        .find(|(h, _)| (h - h_over_a).abs() <= 1e-4)
+        .map(|&(_, f)| f)
+}
+
+/// Faxén's far-field series for the same problem:
+/// `F*_t ≈ [1 − 9/16 (a/h) + 1/8 (a/h)³ − 45/256 (a/h)⁴ − 1/16 (a/h)⁵]⁻¹`, within 0.1% of the
+/// exact values for h/a ≥ 2.35 (`reference-data.md` §4).
+pub fn faxen_wall_drag(h_over_a: f64) -> f64 {
+    let s = 1.0 / h_over_a;
+    1.0 / (1.0 - 9.0 / 16.0 * s + s.powi(3) / 8.0 - 45.0 / 256.0 * s.powi(4) - s.powi(5) / 16.0)
+}
+
+// ---------------------------------------------------------------------------------------------
 // Numerical building blocks
 // ---------------------------------------------------------------------------------------------
 
@@ -837,5 +876,15 @@ mod tests {
         let gap = (12.0 + full[0]).hypot(full[1]) / 12.0;
         let kh = 2.0 * std::f64::consts::PI / 120.0;
         assert!((gap / (kh * kh / 6.0) - 1.0).abs() < 0.02, "gap {gap:e}");
+    }
+
+    #[test]
+    fn faxen_agrees_with_the_exact_table_far_from_the_wall() {
+        for &(h, f) in &GOLDMAN_COX_BRENNER[3..] {
+            assert!((faxen_wall_drag(h) / f - 1.0).abs() < 1e-3, "h/a = {h}");
+        }
+        assert_eq!(goldman_cox_brenner(1.12763), Some(2.15148));
+        assert_eq!(goldman_cox_brenner(1.2), None);
+        assert!((stokes_drag(2.0, 0.1, 0.5) - 1.88496).abs() < 1e-5);
     }
 }

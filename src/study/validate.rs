@@ -1,12 +1,16 @@
-//! The validation suite: the shipped cantilever presets against published references.
+//! The validation suite: the shipped cantilever presets and the Stokes resistance benchmarks
+//! against published references.
 //!
 //! References (see `reference`): Sze, Liu & Lo (2004) §3.1 table for the end shear, the
 //! inextensible elastica at P·L²/EI = 4, and the exact circular roll-up for the end moment
-//! (paper Eqs. 46–47). The same comparisons feed `magswim run`'s `summary.json` and plots.
+//! (paper Eqs. 46–47); Stokes' law for the sphere drag and Goldman, Cox & Brenner (1967) for
+//! the sphere near a wall. The same comparisons feed `magswim run`'s `summary.json` and plots.
 
 use super::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
+use super::drag::{self, SphereMesh};
 use super::reference;
 use crate::preset::{apply_overrides, parse_table, Preset, PresetError};
+use crate::stokes::BemOptions;
 use std::time::Instant;
 
 /// The end-moment preset text, embedded so the suite runs from any directory.
@@ -293,7 +297,87 @@ pub fn run(quick: bool) -> Vec<CaseResult> {
     }
     results.extend(end_moment_case(10));
     results.extend(end_shear_cases());
+    results.extend(drag_cases(SphereMesh::Icosphere, 3, DRAG_TOLERANCE));
+    results.extend(near_wall_cases(quick));
+    if !quick {
+        results.extend(drag_cases(SphereMesh::Perturbed, 3, DRAG_TOLERANCE));
+        results.extend(drag_cases(SphereMesh::Icosphere, 4, DRAG_FINE_TOLERANCE));
+    }
     results
+}
+
+/// Sphere drag against Stokes' law with ≤ 1,300 triangles.
+pub const DRAG_TOLERANCE: f64 = 1e-2;
+/// Sphere drag on the finest mesh of the table (5,120 triangles).
+pub const DRAG_FINE_TOLERANCE: f64 = 3e-3;
+/// Spurious transverse force |F_y|, |F_z| relative to F_x on structured meshes.
+pub const TRANSVERSE_TOLERANCE: f64 = 1e-3;
+/// Near-wall tolerances by h/a (issue 3; the paper loses accuracy below 1.1276).
+pub const NEAR_WALL_TOLERANCES: [(f64, f64); 4] = [
+    (1.54308, 1e-2),
+    (2.35241, 1e-2),
+    (1.12763, 2e-2),
+    (1.04534, 3e-2),
+];
+
+fn drag_cases(mesh: SphereMesh, level: usize, tolerance: f64) -> Vec<CaseResult> {
+    let name = format!("sphere drag, {mesh:?} level {level}").to_lowercase();
+    let quantity = "F_x vs 6 pi mu a U";
+    let r = match drag::sphere_drag(mesh, level, BemOptions::default()) {
+        Ok(r) => r,
+        Err(e) => {
+            return vec![CaseResult::failed(
+                &name,
+                quantity,
+                tolerance,
+                e.to_string(),
+            )]
+        }
+    };
+    let case = format!("sphere drag, {mesh:?}, {} tri", r.elements).to_lowercase();
+    let mut out = vec![CaseResult::new(
+        &case,
+        quantity,
+        r.drag,
+        r.reference,
+        r.rel_error,
+        tolerance,
+    )];
+    if mesh != SphereMesh::Perturbed {
+        for (q, v) in [("|F_y| / F_x", r.fy_over_fx), ("|F_z| / F_x", r.fz_over_fx)] {
+            out.push(CaseResult::new(&case, q, v, 0.0, v, TRANSVERSE_TOLERANCE));
+        }
+    }
+    for c in &mut out {
+        c.wall_time_s = r.wall_time_s;
+    }
+    out
+}
+
+fn near_wall_cases(quick: bool) -> Vec<CaseResult> {
+    let (cases, mesh): (&[(f64, f64)], _) = if quick {
+        (&NEAR_WALL_TOLERANCES[2..3], drag::NEAR_WALL_MESH_COARSE)
+    } else {
+        (&NEAR_WALL_TOLERANCES, drag::NEAR_WALL_MESH)
+    };
+    let quantity = "F/(6 pi mu a U) vs Goldman-Cox-Brenner";
+    cases
+        .iter()
+        .map(|&(h, tol)| {
+            let name = format!("sphere near wall, h/a = {h}");
+            match drag::sphere_near_wall(h, mesh, BemOptions::default()) {
+                Ok(r) => {
+                    let case = format!("{name}, {} tri", r.elements);
+                    let reference = r.reference.unwrap_or(f64::NAN);
+                    let err = r.rel_error.unwrap_or(f64::NAN);
+                    let mut c = CaseResult::new(&case, quantity, r.f_star, reference, err, tol);
+                    c.wall_time_s = r.wall_time_s;
+                    c
+                }
+                Err(e) => CaseResult::failed(&name, quantity, tol, e.to_string()),
+            }
+        })
+        .collect()
 }
 
 /// The spec of a shipped preset text with `overrides` applied.

@@ -1,0 +1,207 @@
+//! Assembly of the collocation matrix H (Eq. 29) and the traction-to-force matrix M (Eq. 33).
+
+/// Quadrature options of the boundary element method. Dimensionless.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BemOptions {
+    /// A triangle (or sub-triangle) is integrated by the regular 7-point rule when the distance
+    /// from the evaluation point to its centroid is at least `far_ratio` times its radius (the
+    /// largest centroid–vertex distance); closer ones are split into four and tested again.
+    /// Default 4.
+    pub far_ratio: f64,
+    /// Deepest subdivision level of the near-singular rule (each level splits a triangle into
+    /// four); at this depth the regular rule is used whatever the distance. Default 10.
+    pub max_depth: usize,
+    /// Gauss points across the angle of the singular (Duffy/polar) rule for a triangle that has
+    /// the collocation node as a vertex. Default 16.
+    pub singular_points: usize,
+}
+
+impl Default for BemOptions {
+    fn default() -> Self {
+        BemOptions {
+            far_ratio: 4.0,
+            max_depth: 10,
+            singular_points: 16,
+        }
+    }
+}
+
+use super::kernel;
+use super::quadrature::{Quadrature, Triangle};
+use crate::mesh::Mesh;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// The boundary of the fluid: all surfaces' triangles with one global node numbering
+/// (body b's node k is global node `offsets[b] + k`).
+#[derive(Clone, Debug)]
+pub struct Surface {
+    pub nodes: Vec<Vector3<f64>>,
+    pub elements: Vec<[usize; 3]>,
+    pub geometry: Vec<Triangle>,
+    /// First global node of each body, plus the total at the end.
+    pub offsets: Vec<usize>,
+    /// First element of each body, plus the total at the end.
+    pub element_offsets: Vec<usize>,
+}
+
+impl Surface {
+    /// Joins the meshes of several bodies (nodes are not merged between bodies).
+    pub fn new<'a>(meshes: impl IntoIterator<Item = &'a Mesh>) -> Surface {
+        let mut s = Surface {
+            nodes: Vec::new(),
+            elements: Vec::new(),
+            geometry: Vec::new(),
+            offsets: vec![0],
+            element_offsets: vec![0],
+        };
+        for m in meshes {
+            let base = s.nodes.len();
+            s.nodes.extend_from_slice(&m.nodes);
+            for t in &m.triangles {
+                let e = t.map(|k| k + base);
+                s.geometry.push(Triangle::new(e.map(|k| s.nodes[k])));
+                s.elements.push(e);
+            }
+            s.offsets.push(s.nodes.len());
+            s.element_offsets.push(s.elements.len());
+        }
+        s
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+}
+
+/// Accumulated `∫ S N_k dA` for the three corners k of one element: six distinct entries of
+/// each symmetric 3 × 3 block.
+type ElementBlocks = [[f64; 6]; 3];
+
+/// `∫_e S(x − y) N_k(y) dA_y` for the three corners of element `e`, integrated by the rule
+/// that the pair (x, e) needs (see [`super::quadrature`]).
+#[inline]
+pub fn element_blocks(
+    quad: &Quadrature,
+    x: &Vector3<f64>,
+    t: &Triangle,
+    singular_vertex: Option<usize>,
+) -> ElementBlocks {
+    let mut acc = [[0.0; 6]; 3];
+    quad.integrate(x, t, singular_vertex, &mut |y, w, b| {
+        let s = kernel::stokeslet(&(x - y));
+        for k in 0..3 {
+            let wk = w * b[k];
+            for c in 0..6 {
+                acc[k][c] += wk * s[c];
+            }
+        }
+    });
+    acc
+}
+
+/// Index into the six distinct entries `[xx, yy, zz, xy, xz, yz]` of a symmetric 3 × 3 block.
+const SYM: [[usize; 3]; 3] = [[0, 3, 4], [3, 1, 5], [4, 5, 2]];
+
+/// Fills the three rows of H (Eq. 29) that belong to collocation node `i`:
+/// `rows[r · stride + 3j + c] = −(1/8πμ) Σ_e ∫_e S_rc(x_i − y) N_j(y) dA` over all elements.
+/// `rows` holds three rows of length `stride` ≥ 3N; the first 3N entries of each are
+/// overwritten.
+pub fn fill_rows(
+    surface: &Surface,
+    quad: &Quadrature,
+    viscosity: f64,
+    i: usize,
+    rows: &mut [f64],
+    stride: usize,
+) {
+    let n3 = 3 * surface.node_count();
+    for r in 0..3 {
+        rows[r * stride..r * stride + n3].fill(0.0);
+    }
+    let x = surface.nodes[i];
+    let scale = -kernel::scale(viscosity);
+    for (e, t) in surface.elements.iter().zip(&surface.geometry) {
+        let vertex = e.iter().position(|&k| k == i);
+        let blocks = element_blocks(quad, &x, t, vertex);
+        for (k, &j) in e.iter().enumerate() {
+            for r in 0..3 {
+                let row = &mut rows[r * stride + 3 * j..r * stride + 3 * j + 3];
+                for c in 0..3 {
+                    row[c] += scale * blocks[k][SYM[r][c]];
+                }
+            }
+        }
+    }
+}
+
+/// Assembles H (3N × 3N, Eq. 29) into the leading block of the row-major `matrix` whose row
+/// length is `stride`, parallel over collocation nodes. Every row is computed by one thread
+/// in a fixed order, so H does not depend on the thread count.
+pub fn assemble_h(
+    surface: &Surface,
+    quad: &Quadrature,
+    viscosity: f64,
+    matrix: &mut [f64],
+    stride: usize,
+) {
+    let n = surface.node_count();
+    matrix[..3 * n * stride]
+        .par_chunks_mut(3 * stride)
+        .enumerate()
+        .for_each(|(i, rows)| fill_rows(surface, quad, viscosity, i, rows, stride));
+}
+
+/// `∫_e N_k n dA = A_e n_e / 3` summed per node: the weights of the closed-surface
+/// constraint ∫ t·n dA = 0 (mm²), for the nodes of the elements in `elements`.
+pub fn normal_weights(
+    surface: &Surface,
+    elements: std::ops::Range<usize>,
+) -> Vec<(usize, Vector3<f64>)> {
+    let mut w = std::collections::BTreeMap::<usize, Vector3<f64>>::new();
+    for e in elements {
+        let t = &surface.geometry[e];
+        for &k in &surface.elements[e] {
+            *w.entry(k).or_insert_with(Vector3::zeros) += t.normal * (t.area / 3.0);
+        }
+    }
+    w.into_iter().collect()
+}
+
+/// Nodal forces `F = M t` of Eq. 33 on one mesh (N): `F_k = Σ_e Σ_l M^e_kl t_l` with the
+/// consistent linear-triangle matrix `M^e_kl = A_e (1 + δ_kl) / 12` (times the 3 × 3 identity).
+pub fn nodal_forces(mesh: &Mesh, tractions: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    let mut f = vec![Vector3::zeros(); mesh.nodes.len()];
+    for (e, tri) in mesh.triangles.iter().enumerate() {
+        let a = mesh.triangle_area(e);
+        let sum = tractions[tri[0]] + tractions[tri[1]] + tractions[tri[2]];
+        for &k in tri {
+            // A/12 (t_k + Σ_l t_l)
+            f[k] += (tractions[k] + sum) * (a / 12.0);
+        }
+    }
+    f
+}
+
+/// Net force `∫ t dA` (N) and torque `∫ (x − x₀) × t dA` (N·mm) of linear nodal tractions on
+/// one mesh, exact for flat triangles (x and t both linear: `Σ_kl M^e_kl (x_k − x₀) × t_l`).
+pub fn resultants(
+    mesh: &Mesh,
+    tractions: &[Vector3<f64>],
+    x0: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let mut force = Vector3::zeros();
+    let mut torque = Vector3::zeros();
+    for (e, tri) in mesh.triangles.iter().enumerate() {
+        let a = mesh.triangle_area(e);
+        for &k in tri {
+            for &l in tri {
+                let m = a * if k == l { 2.0 } else { 1.0 } / 12.0;
+                torque += (mesh.nodes[k] - x0).cross(&tractions[l]) * m;
+            }
+            force += tractions[k] * (a / 3.0);
+        }
+    }
+    (force, torque)
+}

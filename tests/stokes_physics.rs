@@ -1,0 +1,180 @@
+//! Stokes BEM against analytic solutions (Stokes 1851; Happel & Brenner 1965 §4.2–4.3;
+//! Goldman, Cox & Brenner 1967). Run with `cargo test --release`.
+
+use magswim::mesh::Mesh;
+use magswim::stokes::{field, BemOptions, Body, Motion, ResistanceScene};
+use nalgebra::Vector3;
+use std::f64::consts::PI;
+
+const MU: f64 = 2.0; // N·s/mm²
+const A: f64 = 0.1; // mm
+
+fn sphere_scene(level: usize, motion: Motion) -> ResistanceScene {
+    ResistanceScene {
+        viscosity: MU,
+        bodies: vec![Body {
+            name: "sphere".into(),
+            mesh: Mesh::icosphere(Vector3::zeros(), A, level),
+            motion,
+        }],
+        options: BemOptions::default(),
+    }
+}
+
+fn translating(u: Vector3<f64>) -> Motion {
+    Motion::Rigid {
+        velocity: u,
+        angular_velocity: Vector3::zeros(),
+        center: Vector3::zeros(),
+    }
+}
+
+/// Stokes' law: F = −6πμaU, opposing the motion (the sign check of Eq. 25).
+#[test]
+fn translating_sphere_obeys_stokes_law() {
+    let u = Vector3::new(0.5, 0.0, 0.0);
+    let sol = sphere_scene(3, translating(u)).solve().unwrap();
+    let f = Vector3::from(sol.bodies[0].force);
+    let exact = 6.0 * PI * MU * A * 0.5;
+    assert!(f.x < 0.0, "drag must oppose the motion: {f:?}");
+    assert!(
+        (-f.x / exact - 1.0).abs() < 0.01,
+        "F_x = {} vs {exact}",
+        f.x
+    );
+    assert!(
+        f.y.abs() < 1e-3 * exact && f.z.abs() < 1e-3 * exact,
+        "{f:?}"
+    );
+    // no torque on a translating sphere
+    assert!(Vector3::from(sol.bodies[0].torque).norm() < 1e-3 * exact * A);
+}
+
+/// The traction on a translating sphere is uniform, t = −3μU/(2a) (Happel & Brenner §4.2):
+/// the closed-surface constraint ∫ t·n dA = 0 must select exactly this member of t + c n.
+#[test]
+fn closed_surface_constraint_selects_the_uniform_traction() {
+    let u = Vector3::new(0.0, 0.0, 1.0);
+    let sol = sphere_scene(3, translating(u)).solve().unwrap();
+    let exact = -1.5 * MU / A;
+    let worst = sol.tractions[0]
+        .iter()
+        .map(|t| (t - Vector3::new(0.0, 0.0, exact)).norm() / exact.abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.03, "worst nodal traction error {worst}");
+}
+
+/// A sphere rotating at Ω feels the torque −8πμa³Ω (Happel & Brenner §4.3) and no force.
+#[test]
+fn rotating_sphere_torque() {
+    let omega = Vector3::new(0.0, 3.0, 0.0);
+    let motion = Motion::Rigid {
+        velocity: Vector3::zeros(),
+        angular_velocity: omega,
+        center: Vector3::zeros(),
+    };
+    let sol = sphere_scene(3, motion).solve().unwrap();
+    let torque = Vector3::from(sol.bodies[0].torque);
+    let exact = -8.0 * PI * MU * A.powi(3) * omega.y;
+    assert!(
+        (torque.y / exact - 1.0).abs() < 0.01,
+        "T_y = {} vs {exact}",
+        torque.y
+    );
+    assert!(Vector3::from(sol.bodies[0].force).norm() < 1e-3 * exact.abs() / A);
+}
+
+/// Exact velocity outside a sphere of radius a translating at U (Stokes 1851; Happel &
+/// Brenner 1965 Eq. 4-17.2): `u = (3a/4)(U/r + (U·x) x/r³) + (a³/4)(U/r³ − 3 (U·x) x/r⁵)`.
+fn stokes_flow(x: &Vector3<f64>, u: &Vector3<f64>) -> Vector3<f64> {
+    let r = x.norm();
+    let ux = u.dot(x);
+    (u / r + x * (ux / r.powi(3))) * (0.75 * A)
+        + (u / r.powi(3) - x * (3.0 * ux / r.powi(5))) * (0.25 * A.powi(3))
+}
+
+fn fibonacci_directions(n: usize) -> Vec<Vector3<f64>> {
+    (0..n)
+        .map(|k| {
+            let z = -1.0 + (2.0 * k as f64 + 1.0) / n as f64;
+            let phi = 2.399963 * k as f64;
+            Vector3::new(
+                (1.0 - z * z).sqrt() * phi.cos(),
+                (1.0 - z * z).sqrt() * phi.sin(),
+                z,
+            )
+        })
+        .collect()
+}
+
+/// Off the surface the single layer reproduces the exact Stokes flow, also close to the
+/// surface (1% and 0.1% of the radius away: within 1% of U), so it tends to the no-slip
+/// velocity there; far away it decays like the Stokeslet of the net force, u → −G(x) F with F
+/// the fluid's force on the body. (At 1% of the radius the exact flow itself differs from U
+/// by up to 1.5%: the wall shear 3U/(2a) times the distance.)
+#[test]
+fn flow_field_meets_no_slip_and_decays_like_a_stokeslet() {
+    let u = Vector3::new(0.5, 0.0, 0.0);
+    let scene = sphere_scene(3, translating(u));
+    let sol = scene.solve().unwrap();
+    let dirs = fibonacci_directions(60);
+    for gap in [1e-2, 1e-3] {
+        let near: Vec<_> = dirs.iter().map(|d| d * (A * (1.0 + gap))).collect();
+        for (x, v) in near.iter().zip(field::velocity(&scene, &sol, &near)) {
+            let exact = stokes_flow(x, &u);
+            assert!(
+                (v - exact).norm() / u.norm() < 0.01,
+                "at {x:?}: {v:?} vs {exact:?}"
+            );
+            assert!(
+                (v - u).norm() / u.norm() < 1.6 * gap + 0.005,
+                "at {x:?}: {v:?}"
+            );
+        }
+    }
+    // at the nodes themselves the collocation condition holds exactly
+    let nodes = &scene.bodies[0].mesh.nodes[..50];
+    for v in field::velocity(&scene, &sol, nodes) {
+        assert!((v - u).norm() / u.norm() < 1e-8, "{v:?}");
+    }
+    // far: compare with the Stokeslet of the net force
+    let f = Vector3::from(sol.bodies[0].force);
+    let far: Vec<_> = [20.0, 100.0]
+        .iter()
+        .flat_map(|&r| dirs.iter().map(move |d| d * (r * A)))
+        .collect();
+    let v = field::velocity(&scene, &sol, &far);
+    for (x, v) in far.iter().zip(&v) {
+        let r = x.norm();
+        let g = (-f / r - x * (x.dot(&f) / r.powi(3))) / (8.0 * PI * MU);
+        // the next term (source dipole) is relatively O(a²/r²)
+        let tol = 5.0 * (A / r).powi(2) + 2e-3;
+        assert!(
+            (v - g).norm() / g.norm() < tol,
+            "at r = {} a: {v:?} vs {g:?}",
+            r / A
+        );
+    }
+}
+
+/// Rows of H are computed one thread each in a fixed order: 1 and 2 threads agree.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let scene = sphere_scene(2, translating(Vector3::new(0.5, 0.2, -0.1)));
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| scene.solve().unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    let (f1, f2) = (
+        Vector3::from(one.bodies[0].force),
+        Vector3::from(two.bodies[0].force),
+    );
+    assert!((f1 - f2).norm() <= 1e-12 * f1.norm(), "{f1:?} vs {f2:?}");
+    for (a, b) in one.tractions[0].iter().zip(&two.tractions[0]) {
+        assert!((a - b).norm() <= 1e-12 * f1.norm() / A.powi(2));
+    }
+}
