@@ -3,7 +3,7 @@
 //! The element evaluation (force + consistent tangent), one assembly of the 256-triangle
 //! strip, one sparse factorisation, and the two roll-up runs of the issue (100 and 10 steps).
 
-use magswim::preset::Preset;
+use magswim::preset::CantileverPreset;
 use magswim::study::cantilever::{self, CantileverSpec};
 use magswim::study::validate::END_MOMENT_PRESET;
 
@@ -12,7 +12,7 @@ fn main() {
 }
 
 fn rollup(steps: usize) -> CantileverSpec {
-    let mut spec = Preset::from_toml_str(END_MOMENT_PRESET)
+    let mut spec = CantileverPreset::from_toml_str(END_MOMENT_PRESET)
         .expect("shipped preset parses")
         .to_cantilever_spec();
     spec.steps = steps;

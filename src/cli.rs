@@ -1,10 +1,14 @@
-//! The command-line front end: `magswim run`, `magswim validate`, and the default headless run.
+//! The command-line front end: `magswim run` (cantilever and resistance presets),
+//! `magswim validate`, and the default headless run.
 //!
 //! Exit codes: 0 success; 1 a run, a write or a validation case failed; 2 a bad preset,
 //! a bad `--set` override or bad command-line usage.
 
 use crate::output::cantilever::{summary, write_run, CantileverSummary};
-use crate::preset::{apply_overrides, parse_table, read_table, Preset, PresetError};
+use crate::output::stokes::{self as stokes_output, evaluate_field, ResistanceSummary, Timings};
+use crate::preset::{
+    in_file, parse_table, CantileverPreset, Preset, PresetError, ResistancePreset,
+};
 use crate::solver::StepReport;
 use crate::study::cantilever;
 use crate::study::validate::{self, CaseResult, END_MOMENT_PRESET};
@@ -28,7 +32,9 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run a preset headless and write preset.toml, summary.json, trace.csv and tip.png.
+    /// Run a preset headless: a cantilever writes preset.toml, summary.json, trace.csv and
+    /// tip.png; a resistance scene preset.toml, summary.json, surface.vtu, field.csv and
+    /// field.png.
     Run(RunArgs),
     /// Run the validation suite against published references; exit code 1 if a case fails.
     Validate(ValidateArgs),
@@ -37,9 +43,11 @@ pub enum Command {
 /// Arguments of `magswim run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The preset file (TOML), e.g. presets/cantilever-end-moment.toml.
+    /// The preset file (TOML), e.g. presets/cantilever-end-moment.toml or
+    /// presets/sphere-drag.toml.
     pub preset: PathBuf,
-    /// Override a preset field by its dotted path, e.g. --set steps=10 (repeatable).
+    /// Override a preset field by its dotted path, e.g. --set steps=10 or
+    /// --set bodies.0.mesh.subdivisions=2 (array entries by 0-based index; repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Output directory; default `output/<preset name>/<UTC timestamp>/`.
@@ -104,28 +112,32 @@ pub fn exit_code(err: &anyhow::Error) -> ExitCode {
 }
 
 fn command_run(args: &RunArgs) -> Result<()> {
-    let mut table = read_table(&args.preset)?;
-    apply_overrides(&mut table, &args.set)?;
-    let preset = Preset::from_table(table).map_err(|e| PresetError::InFile {
-        path: args.preset.clone(),
-        source: Box::new(e),
-    })?;
-    run_preset(&preset, args.out.as_deref())
+    let preset = Preset::load_with_overrides(&args.preset, &args.set)?;
+    run_preset(&preset, Some(&args.preset), args.out.as_deref())
 }
 
 fn command_default() -> Result<()> {
     eprintln!("no command given: running the default preset headless (see `magswim --help`)");
     let preset = parse_table(END_MOMENT_PRESET).and_then(Preset::from_table);
     let preset = preset.context("the embedded default preset is invalid")?;
-    run_preset(&preset, None)
+    run_preset(&preset, None, None)
 }
 
-/// Solves `preset` with a progress line, writes the output files and prints a summary.
-fn run_preset(preset: &Preset, out: Option<&Path>) -> Result<()> {
+/// Runs `preset` (read from the file `source`, if any, which errors then name) and writes its
+/// files into `out` (default [`default_output_dir`]).
+fn run_preset(preset: &Preset, source: Option<&Path>, out: Option<&Path>) -> Result<()> {
     let dir = match out {
         Some(dir) => dir.to_path_buf(),
-        None => default_output_dir(&preset.name, SystemTime::now()),
+        None => default_output_dir(preset.name(), SystemTime::now()),
     };
+    match preset {
+        Preset::Cantilever(p) => run_cantilever(p, &dir),
+        Preset::Resistance(p) => run_resistance(p, source, &dir),
+    }
+}
+
+/// Solves a cantilever with a progress line, writes the output files and prints a summary.
+fn run_cantilever(preset: &CantileverPreset, dir: &Path) -> Result<()> {
     let spec = preset.to_cantilever_spec();
     eprintln!(
         "{}: {} ({} steps)",
@@ -137,8 +149,72 @@ fn run_preset(preset: &Preset, out: Option<&Path>) -> Result<()> {
     progress.finish();
     let run = result.with_context(|| format!("solving preset '{}'", preset.name))?;
     let summary = summary(preset, &run, start.elapsed().as_secs_f64());
-    let files = write_run(&dir, preset, &run, &summary).context("writing the results")?;
+    let files = write_run(dir, preset, &run, &summary).context("writing the results")?;
     print_summary(&summary);
+    println!("output: {}", files.dir.display());
+    Ok(())
+}
+
+/// Builds the meshes, solves the resistance problem, evaluates the field slice (a progress
+/// line per stage on stderr), writes the output files and prints a summary.
+fn run_resistance(preset: &ResistancePreset, source: Option<&Path>, dir: &Path) -> Result<()> {
+    let start = Instant::now();
+    eprintln!("{}: {}", preset.name, preset.description);
+    let kinds: Vec<String> = preset
+        .bodies
+        .iter()
+        .map(|b| format!("{} ({})", b.name, b.mesh.kind()))
+        .collect();
+    eprintln!("building meshes: {}", kinds.join(", "));
+    let scene = preset.build_scene().map_err(|e| match source {
+        Some(path) => in_file(path, e),
+        None => e,
+    })?;
+    let mesh_s = start.elapsed().as_secs_f64();
+    let triangles: usize = scene.bodies.iter().map(|b| b.mesh.triangles.len()).sum();
+    let nodes: usize = scene.bodies.iter().map(|b| b.mesh.nodes.len()).sum();
+    let closed = scene.bodies.iter().filter(|b| b.mesh.is_closed()).count();
+    eprintln!("  {triangles} triangles, {nodes} nodes ({mesh_s:.2} s)");
+    eprintln!(
+        "assembling and solving the dense BEM system: {} unknowns",
+        3 * nodes + closed
+    );
+    let solution = scene
+        .solve()
+        .with_context(|| format!("solving preset '{}'", preset.name))?;
+    eprintln!(
+        "  assembled in {:.2} s, solved in {:.2} s",
+        solution.assembly_s, solution.solve_s
+    );
+    let slice = preset.field_slice(&scene);
+    eprintln!(
+        "field: {n} x {n} points on the {} plane through {:?} mm, half-width {} mm",
+        slice.plane.as_str(),
+        slice.center,
+        slice.half_width,
+        n = slice.points
+    );
+    let field_start = Instant::now();
+    let field = evaluate_field(&scene, &solution, &slice);
+    let field_s = field_start.elapsed().as_secs_f64();
+    eprintln!(
+        "  {} points evaluated, {} inside bodies skipped ({field_s:.2} s)",
+        field.points.len() - field.masked(),
+        field.masked()
+    );
+    let mut resolved = preset.clone();
+    resolved.field = slice.spec();
+    let timings = Timings {
+        mesh_s,
+        assembly_s: solution.assembly_s,
+        solve_s: solution.solve_s,
+        field_s,
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let summary = stokes_output::summary(&resolved, &scene, &solution, &field, timings, wall);
+    let files = stokes_output::write_run(dir, &resolved, &scene, &solution, &field, &summary)
+        .context("writing the results")?;
+    print_resistance_summary(&summary);
     println!("output: {}", files.dir.display());
     Ok(())
 }
@@ -164,6 +240,64 @@ fn print_summary(s: &CantileverSummary) {
     if let Some(e) = s.max_error_shell_solution {
         println!("  discretisation error {e:.3e}: max over steps of |(u_x, u_z) - shell closed form| / L (study::reference::end_moment_shell)");
     }
+}
+
+/// `(x, y, z)` with six decimals, round-off below them shown as 0 (not -0.000000).
+fn fmt_vec(v: &[f64; 3]) -> String {
+    let c = |x: f64| {
+        let s = format!("{x:.6}");
+        if s.trim_start_matches('-')
+            .trim_matches(['0', '.'])
+            .is_empty()
+        {
+            "0.000000".to_string()
+        } else {
+            s
+        }
+    };
+    format!("({}, {}, {})", c(v[0]), c(v[1]), c(v[2]))
+}
+
+fn print_resistance_summary(s: &ResistanceSummary) {
+    println!(
+        "{}: {} bodies, {} elements, {} nodes, {} unknowns, wall time {:.3} s",
+        s.preset,
+        s.bodies.len(),
+        s.elements,
+        s.nodes,
+        s.unknowns,
+        s.wall_time_s
+    );
+    for b in &s.bodies {
+        println!(
+            "  {}: force {} N, torque {} N·mm about {} mm",
+            b.name,
+            fmt_vec(&b.force),
+            fmt_vec(&b.torque),
+            fmt_vec(&b.torque_point)
+        );
+    }
+    if let Some(r) = &s.reference {
+        let fx = match r.rel_error_fx {
+            Some(e) => format!("relative error of F_x {e:.3e}, "),
+            None => String::new(),
+        };
+        println!(
+            "  Stokes' law -6 pi mu a U = {} N: {fx}of |F| {:.3e}",
+            fmt_vec(&r.stokes_drag_n),
+            r.rel_error_force
+        );
+    }
+    let t = &s.timings;
+    println!(
+        "  timings: meshes {:.3} s, assembly {:.3} s, solve {:.3} s, field {:.3} s",
+        t.mesh_s, t.assembly_s, t.solve_s, t.field_s
+    );
+    println!(
+        "  field: max |u| = {:.6} mm/s on the {} plane",
+        s.field.max_speed,
+        s.field.slice.plane.as_str()
+    );
 }
 
 /// The progress line on stderr: rewritten in place on a terminal, otherwise one line per

@@ -1,5 +1,7 @@
 //! Integration tests of the `magswim` binary: `run`, `validate`, overrides and bad presets.
 
+use magswim::output::vtk::{parse_vtu, Values};
+use magswim::preset::{Preset, Scene};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -93,7 +95,7 @@ fn run_writes_preset_summary_trace_and_plot() {
     assert_eq!(summary["final_tip"].as_array().map(Vec::len), Some(3));
 
     let resolved = std::fs::read_to_string(dir.join("preset.toml")).unwrap();
-    let resolved = magswim::preset::Preset::from_toml_str(&resolved).unwrap();
+    let resolved = magswim::preset::CantileverPreset::from_toml_str(&resolved).unwrap();
     assert_eq!(resolved.steps, 4);
 
     let png = std::fs::read(dir.join("tip.png")).unwrap();
@@ -103,6 +105,164 @@ fn run_writes_preset_summary_trace_and_plot() {
         4,
         "exactly four files, no temp files"
     );
+}
+
+/// Needs the BEM solver and the field evaluation. The paper's sphere on a coarse mesh (2
+/// subdivisions: 320 triangles): the files, the summary's keys, Stokes' law within 5%, and
+/// the surface file read back.
+#[test]
+fn run_resistance_writes_summary_surface_and_field() {
+    let dir = scratch_dir("run-sphere-drag");
+    let out_dir = dir.to_str().unwrap();
+    let out = magswim(&[
+        "run",
+        &preset("sphere-drag"),
+        "--set",
+        "bodies.0.mesh.subdivisions=2",
+        "--set",
+        "field.points=41",
+        "--out",
+        out_dir,
+    ]);
+    let err = stderr(&out);
+    assert!(out.status.success(), "stderr:\n{err}");
+    for stage in ["building meshes", "assembling and solving", "field:"] {
+        assert!(err.contains(stage), "no {stage:?} progress line in:\n{err}");
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("sphere: force (") && stdout.contains(" N, torque ("),
+        "stdout:\n{stdout}"
+    );
+    assert!(stdout.contains("Stokes' law"), "stdout:\n{stdout}");
+    assert!(
+        stdout.contains(&format!("output: {out_dir}")),
+        "stdout:\n{stdout}"
+    );
+
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        [
+            "field.csv",
+            "field.png",
+            "preset.toml",
+            "summary.json",
+            "surface.vtu"
+        ],
+        "exactly these files, no temp files"
+    );
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "preset",
+        "scene",
+        "wall_time_s",
+        "elements",
+        "nodes",
+        "unknowns",
+        "timings",
+        "bodies",
+        "reference",
+        "field",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
+    }
+    assert_eq!(summary["preset"], "sphere-drag");
+    assert_eq!(summary["scene"], "resistance");
+    assert_eq!(summary["elements"], 320);
+    assert_eq!(summary["nodes"], 162);
+    assert_eq!(summary["unknowns"], 3 * 162 + 1);
+    for key in ["mesh_s", "assembly_s", "solve_s", "field_s"] {
+        assert!(summary["timings"][key].is_f64(), "timings.{key}: {summary}");
+    }
+    let body = &summary["bodies"][0];
+    for key in [
+        "name",
+        "force",
+        "torque",
+        "torque_point",
+        "elements",
+        "nodes",
+        "closed",
+    ] {
+        assert!(body.get(key).is_some(), "bodies[0] lacks {key}: {body}");
+    }
+    assert_eq!(body["closed"], true);
+    // Stokes' law: the drag on the sphere is −6πμaU, here −6π · 2 · 0.1 · 0.5 N along x.
+    let stokes = 6.0 * std::f64::consts::PI * 2.0 * 0.1 * 0.5;
+    let fx = body["force"][0].as_f64().unwrap();
+    assert!(
+        ((fx + stokes) / stokes).abs() < 0.05,
+        "F_x = {fx} N, Stokes' law -{stokes} N"
+    );
+    let reference = &summary["reference"];
+    assert!((reference["stokes_drag_n"][0].as_f64().unwrap() + stokes).abs() < 1e-12);
+    assert!(
+        reference["rel_error_fx"].as_f64().unwrap() < 0.05,
+        "{reference}"
+    );
+
+    let vtu = parse_vtu(&std::fs::read_to_string(dir.join("surface.vtu")).unwrap()).unwrap();
+    assert_eq!((vtu.points.len(), vtu.triangles.len()), (162, 320));
+    let names: Vec<&str> = vtu.point_data.iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(names, ["traction", "traction_magnitude", "velocity"]);
+    let Values::Float64(velocity) = &vtu.point_data[2].values else {
+        panic!("Float64 velocities");
+    };
+    assert!(
+        velocity.chunks(3).all(|u| u == [0.5, 0.0, 0.0]),
+        "prescribed U"
+    );
+    assert_eq!(vtu.cell_data[0].name, "body");
+    for p in &vtu.points {
+        let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        assert!((r - 0.1).abs() < 1e-12, "a node off the sphere: {p:?}");
+    }
+
+    let csv = std::fs::read_to_string(dir.join("field.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("x,y,z,ux,uy,uz"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 41 * 41);
+    let centre = &rows[20 * 41 + 20];
+    assert_eq!(&centre[..3], &[0.0, 0.0, 0.0]);
+    assert!(centre[3].is_nan(), "inside the sphere: not evaluated");
+    let corner = &rows[0];
+    assert!(
+        corner[3].is_finite() && corner[3] > 0.0 && corner[3] < 0.5,
+        "{corner:?}"
+    );
+
+    let png = std::fs::read(dir.join("field.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+
+    let resolved = std::fs::read_to_string(dir.join("preset.toml")).unwrap();
+    let Preset::Resistance(resolved) = Preset::from_toml_str(&resolved).unwrap() else {
+        panic!("a resistance preset");
+    };
+    assert_eq!(resolved.field.points, Some(41));
+}
+
+#[test]
+fn a_bad_resistance_override_names_the_indexed_key() {
+    let sphere = preset("sphere-drag");
+    let out = magswim(&["run", &sphere, "--set", "bodies.0.mesh.subdivisions=9"]);
+    assert_input_error(&out, "'bodies.0.mesh.subdivisions' must be in 0..=7, got 9");
+    let out = magswim(&["run", &sphere, "--set", "bodies.2.name=x"]);
+    assert_input_error(
+        &out,
+        "'bodies' has 1 entries, so its index must be in 0..=1",
+    );
+    let out = magswim(&["run", &sphere, "--set", "steps=3"]);
+    assert_input_error(&out, "unknown key 'steps'");
 }
 
 #[test]
@@ -234,12 +394,24 @@ fn readme_documents_every_preset_field_and_command() {
         .find("cargo test --release")
         .expect("README gives `cargo test --release`");
     assert!(first < 600 && test < 600, "the two commands come first");
-    for field in magswim::preset::FIELDS {
-        assert!(
-            readme.contains(&format!("`{}`", field.key)),
-            "README lacks `{}`",
-            field.key
-        );
+    for scene in [Scene::Cantilever, Scene::Resistance] {
+        for field in magswim::preset::fields(scene) {
+            assert!(
+                readme.contains(&format!("`{}`", field.key)),
+                "README lacks `{}`",
+                field.key
+            );
+        }
+    }
+    for file in [
+        "surface.vtu",
+        "field.png",
+        "field.csv",
+        "presets/sphere-drag.toml",
+        "presets/sphere-near-wall.toml",
+        "`scene = \"resistance\"`",
+    ] {
+        assert!(readme.contains(file), "README lacks {file}");
     }
     for command in [
         "magswim run",

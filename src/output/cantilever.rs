@@ -6,7 +6,7 @@ use super::csv::write_csv;
 use super::json::write_json;
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
-use crate::preset::Preset;
+use crate::preset::CantileverPreset;
 use crate::solver::RunStats;
 use crate::study::cantilever::{CantileverRun, CantileverSpec, EndLoad};
 use crate::study::validate::{
@@ -67,7 +67,11 @@ pub struct RunFiles {
 }
 
 /// The summary of `run`, solved from `preset` in `wall_time_s` seconds.
-pub fn summary(preset: &Preset, run: &CantileverRun, wall_time_s: f64) -> CantileverSummary {
+pub fn summary(
+    preset: &CantileverPreset,
+    run: &CantileverRun,
+    wall_time_s: f64,
+) -> CantileverSummary {
     let spec = preset.to_cantilever_spec();
     let total: usize = run.newton_iterations.iter().sum();
     let (max_error, definition) = match max_error(&spec, run) {
@@ -102,7 +106,7 @@ pub fn summary(preset: &Preset, run: &CantileverRun, wall_time_s: f64) -> Cantil
 /// Writes `preset.toml`, `summary.json`, `trace.csv` and `tip.png` into `dir` (created).
 pub fn write_run(
     dir: &Path,
-    preset: &Preset,
+    preset: &CantileverPreset,
     run: &CantileverRun,
     summary: &CantileverSummary,
 ) -> Result<RunFiles, OutputError> {

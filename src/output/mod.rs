@@ -1,17 +1,27 @@
-//! Result writers: CSV, JSON and PNG plots, each written atomically (temp file + rename).
+//! Result writers: CSV, JSON, VTK and PNG plots, each written atomically (temp file + rename).
 //!
 //! - [`atomic`]: write-to-temp-then-rename, creating directories;
 //! - [`csv`]: numeric tables with a header row;
 //! - [`json`]: pretty JSON of any `Serialize` value;
+//! - [`vtk`]: ASCII VTK XML unstructured grids (`.vtu`) of triangle surfaces, and a reader;
 //! - [`plot`]: PNG line/marker plots with an embedded font (no system fonts needed);
+//! - [`heatmap`]: PNG colour maps of a scalar grid with a colour bar (same font);
 //! - [`cantilever`]: the files of a cantilever run (`preset.toml`, `summary.json`,
-//!   `trace.csv`, `tip.png`).
+//!   `trace.csv`, `tip.png`);
+//! - [`stokes`]: the files of a resistance run (`preset.toml`, `summary.json`,
+//!   `surface.vtu`, `field.csv`, `field.png`);
+//! - [`studies`]: the tables and plots of `magswim study` (sphere drag convergence, sphere
+//!   near a wall).
 
 pub mod atomic;
 pub mod cantilever;
 pub mod csv;
+pub mod heatmap;
 pub mod json;
 pub mod plot;
+pub mod stokes;
+pub mod studies;
+pub mod vtk;
 
 use std::path::PathBuf;
 

@@ -109,7 +109,7 @@ fn palette(i: usize) -> RGBColor {
 }
 
 /// Registers the embedded font once; later calls return the first result.
-fn ensure_font() -> Result<(), String> {
+pub(crate) fn ensure_font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())

@@ -10,7 +10,9 @@ pub struct BemOptions {
     /// Default 4.
     pub far_ratio: f64,
     /// Deepest subdivision level of the near-singular rule (each level splits a triangle into
-    /// four); at this depth the regular rule is used whatever the distance. Default 10.
+    /// four); at this depth the regular rule is used whatever the distance. 0 turns the
+    /// near-singular rule off (the paper's scheme: regular rule for every non-singular pair).
+    /// Default 10.
     pub max_depth: usize,
     /// Gauss points across the angle of the singular (Duffy/polar) rule for a triangle that has
     /// the collocation node as a vertex. Default 16.

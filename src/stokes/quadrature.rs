@@ -258,7 +258,7 @@ impl Quadrature {
         let d = (x - t.centroid).norm();
         if d >= 3.0 * self.options.far_ratio * t.radius {
             self.apply(&self.far, &Piece::whole(t), t.area, f);
-        } else if d >= self.options.far_ratio * t.radius {
+        } else if d >= self.options.far_ratio * t.radius || self.options.max_depth == 0 {
             self.apply(&self.regular, &Piece::whole(t), t.area, f);
         } else if let Some(pieces) = split_at_foot(x, t) {
             for p in pieces.iter().flatten() {

@@ -145,6 +145,8 @@ pub struct NearWallResult {
     /// The GCB value, if tabulated at this h/a.
     pub reference: Option<f64>,
     pub rel_error: Option<f64>,
+    /// The near-singular rule's subdivision depth used (0 = off).
+    pub max_depth: usize,
     pub assembly_s: f64,
     pub solve_s: f64,
     pub wall_time_s: f64,
@@ -199,6 +201,7 @@ pub fn sphere_near_wall(
         f_star,
         reference,
         rel_error: reference.map(|r| (f_star - r).abs() / r),
+        max_depth: options.max_depth,
         assembly_s: sol.assembly_s,
         solve_s: sol.solve_s,
         wall_time_s: start.elapsed().as_secs_f64(),
@@ -297,6 +300,28 @@ pub fn near_wall_truncation(
         let r = sphere_near_wall(h_over_a, mesh, options)?;
         progress(&r);
         rows.push(r);
+    }
+    Ok(rows)
+}
+
+/// The near-singular rule's worth: the same solve with subdivision off (`max_depth = 0`,
+/// the paper's scheme: 7-point rule for every pair that is not singular) and on.
+pub fn near_wall_quadrature(
+    heights: &[f64],
+    mesh: NearWallMesh,
+    progress: &mut dyn FnMut(&NearWallResult),
+) -> Result<Vec<NearWallResult>, StokesError> {
+    let mut rows = Vec::new();
+    for &h in heights {
+        for max_depth in [0, BemOptions::default().max_depth] {
+            let options = BemOptions {
+                max_depth,
+                ..BemOptions::default()
+            };
+            let r = sphere_near_wall(h, mesh, options)?;
+            progress(&r);
+            rows.push(r);
+        }
     }
     Ok(rows)
 }

@@ -9,7 +9,7 @@
 use super::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
 use super::drag::{self, SphereMesh};
 use super::reference;
-use crate::preset::{apply_overrides, parse_table, Preset, PresetError};
+use crate::preset::{apply_overrides, parse_table, CantileverPreset, PresetError};
 use crate::stokes::BemOptions;
 use std::time::Instant;
 
@@ -384,7 +384,7 @@ fn near_wall_cases(quick: bool) -> Vec<CaseResult> {
 pub fn preset_spec(text: &str, overrides: &[&str]) -> Result<CantileverSpec, PresetError> {
     let mut table = parse_table(text)?;
     apply_overrides(&mut table, overrides)?;
-    Ok(Preset::from_table(table)?.to_cantilever_spec())
+    Ok(CantileverPreset::from_table(table)?.to_cantilever_spec())
 }
 
 /// Solves `spec`, returning the run and its wall time (s), or the error text.

@@ -1,21 +1,18 @@
-//! TOML presets: runnable problem descriptions, validated field by field.
+//! The `cantilever` scene: a clamped strip under an end shear force or end moment
+//! ([`crate::study::cantilever`]), solved by load stepping.
 //!
-//! A preset is read into a [`toml::Table`], command-line overrides (`--set KEY=VALUE`) are
-//! applied to that table by dotted path ([`apply_overrides`]), and only then is it
-//! deserialized (unknown keys rejected) and validated ([`Preset::from_table`]). Every error
-//! names the dotted field, the allowed range and quotes the bad value, for example
-//! `'geometry.thickness' must be > 0 mm, got -0.1`.
-//!
-//! Units: mm, N, s (moduli in N/mm², moments in N·mm). [`FIELDS`] lists every key with its
-//! unit and allowed values; the README's preset reference is written from it.
+//! Units: mm, N, s (moduli in N/mm², moments in N·mm). [`CANTILEVER_FIELDS`] lists every key
+//! with its unit and allowed values.
 
+use super::{
+    check, deserialize_at, field, finite, fmt_f64, in_range_usize, positive, validate_name,
+    FieldDoc, PresetError, Scene, HEADER_FIELDS,
+};
 use crate::mesh::Diagonal;
 use crate::shell::element::ThicknessStrain;
 use crate::solver::NewtonOptions;
 use crate::study::cantilever::{CantileverSpec, EndLoad};
 use serde::{Deserialize, Serialize};
-use std::fmt::Display;
-use std::path::{Path, PathBuf};
 
 /// Largest number of requested load steps.
 pub const MAX_STEPS: usize = 100_000;
@@ -26,27 +23,13 @@ pub const MAX_NEWTON_ITERATIONS: usize = 1000;
 /// Largest accepted `newton.max_rotation_increment` (rad).
 pub const MAX_ROTATION_INCREMENT: f64 = 1.5;
 
-/// One preset key: its dotted path, unit and allowed values (used in messages and docs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct FieldDoc {
-    /// Dotted TOML path, e.g. `geometry.thickness`.
-    pub key: &'static str,
-    /// Unit, empty when dimensionless or not a number.
-    pub unit: &'static str,
-    /// Allowed values, in words.
-    pub allowed: &'static str,
-}
-
-const fn field(key: &'static str, unit: &'static str, allowed: &'static str) -> FieldDoc {
-    FieldDoc { key, unit, allowed }
-}
-
-/// Every key a preset may hold (and `--set` may override), in file order. The `newton.*`
-/// keys are optional; their defaults are those of [`NewtonOptions::default`].
-pub const FIELDS: &[FieldDoc] = &[
-    field("name", "", "a non-empty string of [A-Za-z0-9_-]"),
-    field("description", "", "any string; default empty"),
-    field("scene", "", "\"cantilever\""),
+/// Every key a cantilever preset may hold (and `--set` may override), in file order. The
+/// `element.*` and `newton.*` keys are optional; their defaults are those of
+/// [`ThicknessStrain::default`] and [`NewtonOptions::default`].
+pub const CANTILEVER_FIELDS: &[FieldDoc] = &[
+    HEADER_FIELDS[0],
+    HEADER_FIELDS[1],
+    HEADER_FIELDS[2],
     field("steps", "", "an integer in 1..=100000"),
     field("geometry.length", "mm", "> 0"),
     field("geometry.width", "mm", "> 0"),
@@ -83,67 +66,6 @@ pub const FIELDS: &[FieldDoc] = &[
     ),
     field("newton.min_step_fraction", "", "in (0, 1]"),
 ];
-
-/// The documentation entry of a dotted key, if the key exists.
-pub fn field_doc(key: &str) -> Option<&'static FieldDoc> {
-    FIELDS.iter().find(|f| f.key == key)
-}
-
-/// What can go wrong reading, overriding or validating a preset.
-#[derive(Debug, thiserror::Error)]
-pub enum PresetError {
-    /// The preset file could not be read.
-    #[error("cannot read preset '{path}'")]
-    Read {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// An error in the preset file `path`.
-    #[error("in preset '{path}'")]
-    InFile {
-        path: PathBuf,
-        #[source]
-        source: Box<PresetError>,
-    },
-    /// The text is not valid TOML (the message carries line and column).
-    #[error("not valid TOML: {0}")]
-    Syntax(String),
-    /// The TOML does not match the schema (unknown key, missing key, wrong type).
-    #[error("{0}")]
-    Schema(String),
-    /// A value is outside its allowed range.
-    #[error("'{key}' must be {allowed}, got {got}")]
-    Invalid {
-        key: String,
-        allowed: String,
-        got: String,
-    },
-    /// A `--set` argument is not `KEY=VALUE`.
-    #[error("override '{arg}' is not of the form KEY=VALUE")]
-    OverrideSyntax { arg: String },
-    /// A `--set` key is not a preset field.
-    #[error("unknown key '{key}' in override '{arg}' (known keys: {known})")]
-    UnknownKey {
-        key: String,
-        arg: String,
-        known: String,
-    },
-    /// A `--set` key runs through a value that is not a table.
-    #[error("cannot set '{key}': '{parent}' is not a table in the preset")]
-    NotATable { key: String, parent: String },
-    /// The preset could not be written as TOML.
-    #[error("cannot write the preset as TOML: {0}")]
-    Serialize(String),
-}
-
-/// Which problem a preset describes. Later issues add more scenes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scene {
-    /// A clamped strip with an end load ([`crate::study::cantilever`]).
-    Cantilever,
-}
 
 /// Strip dimensions (mm). The strip spans x ∈ [0, length], y ∈ [0, width] and is clamped at x = 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -194,16 +116,16 @@ pub struct Load {
     pub magnitude: f64,
 }
 
-/// A validated preset.
+/// A validated cantilever preset.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Preset {
+pub struct CantileverPreset {
     /// Identifier and output directory name: non-empty, characters [A-Za-z0-9_-].
     pub name: String,
     /// Free text. Default empty.
     #[serde(default)]
     pub description: String,
-    /// The problem type; only `cantilever` for now.
+    /// The problem type: always [`Scene::Cantilever`].
     pub scene: Scene,
     /// Number of equal load steps to load factor 1, 1..=100000.
     pub steps: usize,
@@ -229,37 +151,22 @@ pub struct ElementSpec {
     pub thickness_strain: ThicknessStrain,
 }
 
-impl Preset {
-    /// Parses, deserializes and validates preset text.
-    pub fn from_toml_str(text: &str) -> Result<Preset, PresetError> {
-        Preset::from_table(parse_table(text)?)
+impl CantileverPreset {
+    /// Parses, deserializes and validates cantilever preset text.
+    pub fn from_toml_str(text: &str) -> Result<CantileverPreset, PresetError> {
+        CantileverPreset::from_table(super::parse_table(text)?)
     }
 
-    /// Reads, parses and validates the preset file `path`; errors name the file.
-    pub fn load(path: &Path) -> Result<Preset, PresetError> {
-        Preset::load_with_overrides(path, &[] as &[&str])
-    }
-
-    /// Reads `path`, applies `--set` style `overrides` (see [`apply_overrides`]) and validates.
-    pub fn load_with_overrides<S: AsRef<str>>(
-        path: &Path,
-        overrides: &[S],
-    ) -> Result<Preset, PresetError> {
-        let mut table = read_table(path)?;
-        apply_overrides(&mut table, overrides)?;
-        Preset::from_table(table).map_err(|e| in_file(path, e))
-    }
-
-    /// Deserializes (unknown keys rejected) and validates a preset table.
-    pub fn from_table(table: toml::Table) -> Result<Preset, PresetError> {
-        let preset: Preset = table.try_into().map_err(schema_error)?;
+    /// Deserializes (unknown keys rejected) and validates a cantilever preset table.
+    pub fn from_table(table: toml::Table) -> Result<CantileverPreset, PresetError> {
+        let preset: CantileverPreset = deserialize_at(table, "", CANTILEVER_FIELDS)?;
         preset.validate()?;
         Ok(preset)
     }
 
     /// The fully resolved preset (defaults included) as TOML text.
     pub fn to_toml_string(&self) -> Result<String, PresetError> {
-        toml::to_string(self).map_err(|e| PresetError::Serialize(e.to_string()))
+        super::to_toml(self)
     }
 
     /// The cantilever problem this preset describes.
@@ -283,7 +190,13 @@ impl Preset {
 
     /// Checks every value against its allowed range; the first violation is returned.
     pub fn validate(&self) -> Result<(), PresetError> {
-        validate_name(&self.name)?;
+        validate_name("name", &self.name)?;
+        check(
+            self.scene == Scene::Cantilever,
+            "scene",
+            "\"cantilever\" for a cantilever preset",
+            format!("\"{}\"", self.scene.as_str()),
+        )?;
         in_range_usize("steps", self.steps, 1, MAX_STEPS)?;
         validate_geometry(&self.geometry)?;
         in_range_usize("mesh.nx", self.mesh.nx, 1, MAX_DIVISIONS)?;
@@ -303,158 +216,6 @@ impl Preset {
         finite("load.magnitude", self.load.magnitude)?;
         validate_newton(&self.newton)
     }
-}
-
-/// Reads the preset file `path` into a TOML table (no schema check yet).
-pub fn read_table(path: &Path) -> Result<toml::Table, PresetError> {
-    let text = std::fs::read_to_string(path).map_err(|source| PresetError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    parse_table(&text).map_err(|e| in_file(path, e))
-}
-
-/// Parses TOML text into a table (no schema check yet).
-pub fn parse_table(text: &str) -> Result<toml::Table, PresetError> {
-    toml::from_str(text).map_err(|e| PresetError::Syntax(e.to_string().trim_end().to_string()))
-}
-
-/// Applies `KEY=VALUE` overrides to a preset table, in order (a later one wins).
-///
-/// `KEY` is a dotted path that must be one of [`FIELDS`]; missing tables are created.
-/// `VALUE` is parsed as a TOML value (`10`, `1e-8`, `"text"`, `true`); when it does not parse
-/// it is taken as a string, so `--set mesh.diagonal=left` works unquoted. Type and range
-/// errors surface in [`Preset::from_table`], naming the key.
-pub fn apply_overrides<S: AsRef<str>>(
-    table: &mut toml::Table,
-    overrides: &[S],
-) -> Result<(), PresetError> {
-    for arg in overrides {
-        let (key, value) = parse_override(arg.as_ref())?;
-        set_dotted(table, &key, value)?;
-    }
-    Ok(())
-}
-
-/// Splits `KEY=VALUE` and parses the value; the key must be a known field.
-fn parse_override(arg: &str) -> Result<(String, toml::Value), PresetError> {
-    let Some((key, raw)) = arg.split_once('=') else {
-        return Err(PresetError::OverrideSyntax { arg: arg.into() });
-    };
-    let key = key.trim();
-    if field_doc(key).is_none() {
-        let known = FIELDS.iter().map(|f| f.key).collect::<Vec<_>>().join(", ");
-        return Err(PresetError::UnknownKey {
-            key: key.into(),
-            arg: arg.into(),
-            known,
-        });
-    }
-    Ok((key.to_string(), parse_value(raw.trim())))
-}
-
-/// A command-line value as TOML, falling back to a plain string.
-fn parse_value(raw: &str) -> toml::Value {
-    let parsed: Result<toml::Table, _> = toml::from_str(&format!("v = {raw}"));
-    match parsed {
-        Ok(mut t) if t.len() == 1 => t.remove("v").unwrap_or_else(|| raw.into()),
-        _ => toml::Value::String(raw.to_string()),
-    }
-}
-
-/// Sets `table[a][b]... = value` for the dotted `key`, creating missing tables.
-fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), PresetError> {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let leaf = parts.pop().unwrap_or(key);
-    let mut node = table;
-    for (depth, part) in parts.iter().enumerate() {
-        let entry = node
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        node = entry.as_table_mut().ok_or_else(|| PresetError::NotATable {
-            key: key.into(),
-            parent: parts[..=depth].join("."),
-        })?;
-    }
-    node.insert(leaf.to_string(), value);
-    Ok(())
-}
-
-fn in_file(path: &Path, e: PresetError) -> PresetError {
-    PresetError::InFile {
-        path: path.to_path_buf(),
-        source: Box::new(e),
-    }
-}
-
-/// Rewrites a deserialization error as `'key': message (allowed: ...)` when it names a field.
-fn schema_error(e: toml::de::Error) -> PresetError {
-    let text = e.to_string();
-    let text = text.trim_end();
-    let Some((message, path)) = text.rsplit_once("\nin `") else {
-        return PresetError::Schema(text.to_string());
-    };
-    let path = path.trim_end_matches('`');
-    let message = message.trim();
-    match field_doc(path) {
-        Some(doc) => {
-            PresetError::Schema(format!("'{path}': {message} (allowed: {})", describe(doc)))
-        }
-        None => PresetError::Schema(format!("in '{path}': {message}")),
-    }
-}
-
-/// "allowed values [unit]" for messages.
-fn describe(doc: &FieldDoc) -> String {
-    if doc.unit.is_empty() {
-        doc.allowed.to_string()
-    } else {
-        format!("{}, in {}", doc.allowed, doc.unit)
-    }
-}
-
-/// Formats a float for messages: shortest round-trip form, `1e-9`, `-0.1`, `2.0`, `NaN`.
-pub fn fmt_f64(x: f64) -> String {
-    format!("{x:?}")
-}
-
-fn check(ok: bool, key: &str, allowed: impl Display, got: impl Display) -> Result<(), PresetError> {
-    if ok {
-        return Ok(());
-    }
-    Err(PresetError::Invalid {
-        key: key.into(),
-        allowed: allowed.to_string(),
-        got: got.to_string(),
-    })
-}
-
-fn finite(key: &str, x: f64) -> Result<(), PresetError> {
-    check(x.is_finite(), key, "finite", fmt_f64(x))
-}
-
-/// `x` finite and > 0 (`unit` for the message, may be empty).
-fn positive(key: &str, unit: &str, x: f64) -> Result<(), PresetError> {
-    finite(key, x)?;
-    let allowed = format!("> 0 {unit}");
-    check(x > 0.0, key, allowed.trim_end(), fmt_f64(x))
-}
-
-fn in_range_usize(key: &str, x: usize, lo: usize, hi: usize) -> Result<(), PresetError> {
-    check((lo..=hi).contains(&x), key, format!("in {lo}..={hi}"), x)
-}
-
-fn validate_name(name: &str) -> Result<(), PresetError> {
-    let ok = !name.is_empty()
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-    check(
-        ok,
-        "name",
-        "a non-empty string of [A-Za-z0-9_-]",
-        format!("'{name}'"),
-    )
 }
 
 fn validate_geometry(g: &Geometry) -> Result<(), PresetError> {
@@ -498,19 +259,21 @@ fn validate_newton(n: &NewtonOptions) -> Result<(), PresetError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::{apply_overrides, parse_table, Preset};
     use super::*;
+    use std::path::Path;
 
-    const END_MOMENT: &str = include_str!("../presets/cantilever-end-moment.toml");
-    const END_SHEAR: &str = include_str!("../presets/cantilever-end-shear.toml");
+    const END_MOMENT: &str = include_str!("../../presets/cantilever-end-moment.toml");
+    const END_SHEAR: &str = include_str!("../../presets/cantilever-end-shear.toml");
 
     fn table() -> toml::Table {
         parse_table(END_MOMENT).expect("shipped preset parses")
     }
 
-    fn with(overrides: &[&str]) -> Result<Preset, PresetError> {
+    fn with(overrides: &[&str]) -> Result<CantileverPreset, PresetError> {
         let mut t = table();
         apply_overrides(&mut t, overrides)?;
-        Preset::from_table(t)
+        CantileverPreset::from_table(t)
     }
 
     fn err(overrides: &[&str]) -> String {
@@ -537,7 +300,7 @@ mod tests {
 
     #[test]
     fn shipped_presets_parse_and_match_sze() {
-        let m = Preset::from_toml_str(END_MOMENT).unwrap();
+        let m = CantileverPreset::from_toml_str(END_MOMENT).unwrap();
         assert_eq!(m.load.kind, EndLoad::Moment);
         assert_eq!((m.mesh.nx, m.mesh.ny, m.steps), (128, 1, 100));
         let g = &m.geometry;
@@ -546,7 +309,7 @@ mod tests {
         let mmax = 2.0 * std::f64::consts::PI * ei / g.length;
         assert!((m.load.magnitude - mmax).abs() < 1e-12);
 
-        let s = Preset::from_toml_str(END_SHEAR).unwrap();
+        let s = CantileverPreset::from_toml_str(END_SHEAR).unwrap();
         assert_eq!(s.load.kind, EndLoad::Shear);
         assert_eq!((s.mesh.nx, s.mesh.ny, s.steps), (64, 2, 50));
         assert_eq!((s.geometry.length, s.load.magnitude), (10.0, 4.0));
@@ -554,14 +317,17 @@ mod tests {
 
     #[test]
     fn fields_list_matches_the_resolved_schema() {
-        let text = Preset::from_toml_str(END_MOMENT)
+        let text = CantileverPreset::from_toml_str(END_MOMENT)
             .unwrap()
             .to_toml_string()
             .unwrap();
         let mut keys = Vec::new();
         leaf_keys(&parse_table(&text).unwrap(), "", &mut keys);
         keys.sort();
-        let mut documented: Vec<String> = FIELDS.iter().map(|f| f.key.to_string()).collect();
+        let mut documented: Vec<String> = CANTILEVER_FIELDS
+            .iter()
+            .map(|f| f.key.to_string())
+            .collect();
         documented.sort();
         assert_eq!(keys, documented);
     }
@@ -574,7 +340,7 @@ mod tests {
             text.contains("max_rotation_increment"),
             "defaults written: {text}"
         );
-        assert_eq!(Preset::from_toml_str(&text).unwrap(), p);
+        assert_eq!(CantileverPreset::from_toml_str(&text).unwrap(), p);
     }
 
     #[test]
@@ -601,7 +367,7 @@ mod tests {
         let mut t = table();
         t.remove("newton");
         apply_overrides(&mut t, &["newton.max_iterations=7", "steps=3", "steps=5"]).unwrap();
-        let p = Preset::from_table(t).unwrap();
+        let p = CantileverPreset::from_table(t).unwrap();
         assert_eq!((p.newton.max_iterations, p.steps), (7, 5));
         assert_eq!(p.newton.tol_rotation, NewtonOptions::default().tol_rotation);
     }
@@ -726,13 +492,17 @@ mod tests {
     #[test]
     fn unknown_fields_in_text_are_rejected() {
         let text = END_MOMENT.replace("[geometry]", "[geometry]\nlenght = 3");
-        let e = Preset::from_toml_str(&text).unwrap_err().to_string();
+        let e = CantileverPreset::from_toml_str(&text)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("in 'geometry': unknown field `lenght`"), "{e}");
     }
 
     #[test]
     fn syntax_errors_carry_the_line() {
-        let e = Preset::from_toml_str("name = \n").unwrap_err().to_string();
+        let e = CantileverPreset::from_toml_str("name = \n")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("not valid TOML") && e.contains("line 1"),
             "{e}"
@@ -743,8 +513,11 @@ mod tests {
     fn load_reads_files_and_names_them_in_errors() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
         let path = dir.join("presets/cantilever-end-shear.toml");
-        assert_eq!(Preset::load(&path).unwrap().name, "cantilever-end-shear");
-        let p = Preset::load_with_overrides(&path, &["steps=7"]).unwrap();
+        assert_eq!(Preset::load(&path).unwrap().name(), "cantilever-end-shear");
+        let Preset::Cantilever(p) = Preset::load_with_overrides(&path, &["steps=7"]).unwrap()
+        else {
+            panic!("a cantilever preset");
+        };
         assert_eq!(p.steps, 7);
         let e = Preset::load_with_overrides(&path, &["steps=0"]).unwrap_err();
         assert!(matches!(e, PresetError::InFile { .. }), "{e:?}");

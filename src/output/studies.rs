@@ -1,0 +1,191 @@
+//! Files of the Stokes studies (`magswim study drag`, `magswim study near-wall`): one CSV per
+//! table, a JSON with every row, and PNG plots of error against mesh size.
+
+use super::csv::write_csv;
+use super::json::write_json;
+use super::plot::{write_png, LegendCorner, Plot, Series};
+use super::OutputError;
+use crate::study::drag::{observed_orders, DragResult, NearWallResult, SphereMesh};
+use std::path::{Path, PathBuf};
+
+/// Header of `drag-<mesh>.csv`.
+pub const DRAG_HEADER: [&str; 11] = [
+    "level",
+    "elements",
+    "nodes",
+    "drag_n",
+    "reference_n",
+    "rel_error",
+    "fy_over_fx",
+    "fz_over_fx",
+    "assembly_s",
+    "solve_s",
+    "wall_time_s",
+];
+
+/// Writes `drag-<mesh>.csv` per family, `drag.json` and `drag.png` into `dir`; returns the
+/// paths written.
+pub fn write_drag_study(
+    dir: &Path,
+    tables: &[(SphereMesh, Vec<DragResult>)],
+) -> Result<Vec<PathBuf>, OutputError> {
+    let mut written = Vec::new();
+    for (mesh, rows) in tables {
+        let path = dir.join(format!("drag-{}.csv", mesh_name(*mesh)));
+        let data: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|r| {
+                vec![
+                    r.level as f64,
+                    r.elements as f64,
+                    r.nodes as f64,
+                    r.drag,
+                    r.reference,
+                    r.rel_error,
+                    r.fy_over_fx,
+                    r.fz_over_fx,
+                    r.assembly_s,
+                    r.solve_s,
+                    r.wall_time_s,
+                ]
+            })
+            .collect();
+        write_csv(&path, &DRAG_HEADER, &data)?;
+        written.push(path);
+    }
+    let json: Vec<serde_json::Value> = tables
+        .iter()
+        .map(|(mesh, rows)| {
+            serde_json::json!({
+                "mesh": mesh_name(*mesh),
+                "rows": rows,
+                "observed_orders": observed_orders(rows),
+            })
+        })
+        .collect();
+    let path = dir.join("drag.json");
+    write_json(&path, &json)?;
+    written.push(path);
+
+    let mut plot = Plot::new(
+        "Sphere drag against Stokes' law 6πμaU",
+        "log10(triangles)",
+        "log10(|F_x − 6πμaU| / 6πμaU)",
+    );
+    plot.legend = LegendCorner::UpperRight;
+    for (k, (mesh, rows)) in tables.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| ((r.elements as f64).log10(), r.rel_error.log10()))
+            .collect();
+        plot.series.push(Series::markers(mesh_name(*mesh), pts, k));
+    }
+    if let Some((_, rows)) = tables.first() {
+        if let Some(first) = rows.first() {
+            // second order in h ∝ N^(−1/2): error ∝ 1/N, a slope of −1 here
+            let (x0, y0) = ((first.elements as f64).log10(), first.rel_error.log10());
+            let x1 = x0 + 2.0;
+            plot.series.push(Series::line(
+                "second order (∝ 1/N)",
+                vec![(x0, y0), (x1, y0 - 2.0)],
+                6,
+            ));
+        }
+    }
+    let path = dir.join("drag.png");
+    write_png(&plot, &path)?;
+    written.push(path);
+    Ok(written)
+}
+
+/// Header of the near-wall CSV files.
+pub const NEAR_WALL_HEADER: [&str; 14] = [
+    "h_over_a",
+    "sphere_level",
+    "sphere_ratio",
+    "wall_side_over_a",
+    "wall_n",
+    "wall_ratio",
+    "elements",
+    "nodes",
+    "f_star",
+    "reference",
+    "rel_error",
+    "max_depth",
+    "assembly_s",
+    "wall_time_s",
+];
+
+/// Writes `near-wall-<name>.csv` for each named table, `near-wall.json`, and
+/// `near-wall.png` (error against the central wall cell size of the `refinement` table).
+pub fn write_near_wall_study(
+    dir: &Path,
+    tables: &[(&str, Vec<NearWallResult>)],
+) -> Result<Vec<PathBuf>, OutputError> {
+    let mut written = Vec::new();
+    for (name, rows) in tables {
+        let path = dir.join(format!("near-wall-{name}.csv"));
+        let data: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|r| {
+                vec![
+                    r.h_over_a,
+                    r.mesh.sphere_level as f64,
+                    r.mesh.sphere_ratio,
+                    r.mesh.wall_side,
+                    r.mesh.wall_n as f64,
+                    r.mesh.wall_ratio,
+                    r.elements as f64,
+                    r.nodes as f64,
+                    r.f_star,
+                    r.reference.unwrap_or(f64::NAN),
+                    r.rel_error.unwrap_or(f64::NAN),
+                    r.max_depth as f64,
+                    r.assembly_s,
+                    r.wall_time_s,
+                ]
+            })
+            .collect();
+        write_csv(&path, &NEAR_WALL_HEADER, &data)?;
+        written.push(path);
+    }
+    let json: serde_json::Map<String, serde_json::Value> = tables
+        .iter()
+        .map(|(name, rows)| (name.to_string(), serde_json::json!(rows)))
+        .collect();
+    let path = dir.join("near-wall.json");
+    write_json(&path, &json)?;
+    written.push(path);
+
+    let mut plot = Plot::new(
+        "Sphere near a wall against Goldman, Cox & Brenner (1967)",
+        "log10(central wall cell / a)",
+        "log10(|F* − F*_GCB| / F*_GCB)",
+    );
+    plot.legend = LegendCorner::LowerRight;
+    for (k, (name, rows)) in tables.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter_map(|r| {
+                let cell = r.mesh.wall_ratio * r.mesh.wall_side / r.mesh.wall_n as f64;
+                r.rel_error.map(|e| (cell.log10(), e.log10()))
+            })
+            .collect();
+        if pts.len() > 1 && name.starts_with("refinement") {
+            plot.series.push(Series::markers(*name, pts, k));
+        }
+    }
+    let path = dir.join("near-wall.png");
+    write_png(&plot, &path)?;
+    written.push(path);
+    Ok(written)
+}
+
+/// The kebab-case name of a sphere mesh family.
+pub fn mesh_name(mesh: SphereMesh) -> &'static str {
+    match mesh {
+        SphereMesh::Icosphere => "icosphere",
+        SphereMesh::CubeSphere => "cube-sphere",
+        SphereMesh::Perturbed => "perturbed",
+    }
+}

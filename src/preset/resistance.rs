@@ -1,0 +1,1559 @@
+//! The `resistance` scene: rigid bodies moving through an unbounded Stokes fluid, and still
+//! walls ([`crate::stokes::scene`]). The bodies' forces and torques, the surface tractions and
+//! a slice of the flow field are computed; no shell mechanics.
+//!
+//! A preset holds `[fluid]`, one `[[bodies]]` entry per surface (each with a `[bodies.mesh]`
+//! table whose `kind` chooses the generator or a gmsh file), and the optional `[bem]`
+//! (quadrature) and `[field]` (flow-field slice) tables. [`RESISTANCE_FIELDS`] lists every key
+//! with its unit and allowed values. Units: mm, N, s; viscosity N·s/mm², velocity mm/s,
+//! angular velocity rad/s.
+
+use super::{
+    check, deserialize_at, field, finite_vec3, fmt_f64, fmt_vec3, in_range_usize, positive,
+    validate_name, FieldDoc, PresetError, Scene, HEADER_FIELDS,
+};
+use crate::mesh::{Mesh, MeshError};
+use crate::stokes::field::plane_grid;
+use crate::stokes::{BemOptions, Body, Motion, ResistanceScene};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Largest total number of mesh nodes over all bodies. The BEM system is dense: 3N unknowns,
+/// a 3N × 3N matrix of f64, 72·N² bytes: 7.2 GB at 10000 nodes, twice that with the LU
+/// factorization's copy, which keeps a run within this machine's 23 GB.
+pub const MAX_NODES: usize = 10_000;
+/// Largest icosphere subdivision level (7: 327680 triangles, far beyond [`MAX_NODES`]; the
+/// node limit is what binds).
+pub const MAX_SUBDIVISIONS: usize = 7;
+/// Largest cube-sphere divisions per cube edge.
+pub const MAX_CUBE_SPHERE_N: usize = 100;
+/// Largest plate divisions per side.
+pub const MAX_PLATE_N: usize = 1000;
+/// Largest perturbed-sphere amplitude (fraction of the local edge length).
+pub const MAX_AMPLITUDE: f64 = 0.3;
+/// Deepest near-singular subdivision (`bem.max_depth`).
+pub const MAX_BEM_DEPTH: usize = 20;
+/// Allowed Gauss points across the singular rule (`bem.singular_points`).
+pub const SINGULAR_POINTS: (usize, usize) = (2, 64);
+/// Allowed field points per side (`field.points`).
+pub const FIELD_POINTS: (usize, usize) = (2, 400);
+/// Default field points per side.
+pub const DEFAULT_FIELD_POINTS: usize = 81;
+/// Default field half-width as a multiple of the first rigid body's size (its largest node
+/// distance from its centre: the radius of a sphere).
+pub const DEFAULT_FIELD_SIZE: f64 = 3.0;
+
+/// Every key a resistance preset may hold (and `--set` may override), in file order.
+/// `bodies.<i>` is the 0-based index of a `[[bodies]]` entry (`bodies.0.mesh.radius`).
+pub const RESISTANCE_FIELDS: &[FieldDoc] = &[
+    HEADER_FIELDS[0],
+    HEADER_FIELDS[1],
+    HEADER_FIELDS[2],
+    field("fluid.viscosity", "N·s/mm²", "> 0"),
+    field(
+        "bodies.<i>.name",
+        "",
+        "a non-empty string of [A-Za-z0-9_-], unique among the bodies",
+    ),
+    field(
+        "bodies.<i>.motion",
+        "",
+        "\"rigid\" (moves with velocity and angular_velocity about center) or \"still\" \
+         (a no-slip wall)",
+    ),
+    field(
+        "bodies.<i>.velocity",
+        "mm/s",
+        "[x, y, z], finite; required with motion = \"rigid\", absent with \"still\"",
+    ),
+    field(
+        "bodies.<i>.angular_velocity",
+        "rad/s",
+        "[x, y, z], finite; rigid only; default [0, 0, 0]",
+    ),
+    field(
+        "bodies.<i>.center",
+        "mm",
+        "[x, y, z], finite; rigid only: the rotation centre and torque point; default the \
+         mesh's center ([0, 0, 0] for gmsh)",
+    ),
+    field(
+        "bodies.<i>.mesh.kind",
+        "",
+        "\"icosphere\", \"cube-sphere\", \"perturbed-sphere\", \"graded-sphere\", \"plate\" \
+         or \"gmsh\"",
+    ),
+    field(
+        "bodies.<i>.mesh.center",
+        "mm",
+        "[x, y, z], finite; default [0, 0, 0] (every kind but gmsh)",
+    ),
+    field("bodies.<i>.mesh.radius", "mm", "> 0 (sphere kinds)"),
+    field(
+        "bodies.<i>.mesh.subdivisions",
+        "",
+        "an integer in 0..=7: 20·4^k triangles (icosphere, perturbed-sphere, graded-sphere)",
+    ),
+    field(
+        "bodies.<i>.mesh.n",
+        "",
+        "an integer in 1..=100 for cube-sphere (12·n² triangles), 1..=1000 for plate \
+         (2·n² triangles)",
+    ),
+    field(
+        "bodies.<i>.mesh.amplitude",
+        "",
+        "in [0, 0.3]: random tangential node offsets as a fraction of the local edge length \
+         (perturbed-sphere)",
+    ),
+    field(
+        "bodies.<i>.mesh.seed",
+        "",
+        "an integer >= 0; default 0 (perturbed-sphere)",
+    ),
+    field(
+        "bodies.<i>.mesh.pole",
+        "",
+        "[x, y, z], finite and non-zero: the direction refined (graded-sphere)",
+    ),
+    field(
+        "bodies.<i>.mesh.ratio",
+        "",
+        "in (0, 1]: element size at the pole / the icosphere's (graded-sphere), central cell \
+         size / the uniform side/n (plate; default 1)",
+    ),
+    field(
+        "bodies.<i>.mesh.side",
+        "mm",
+        "> 0: the square's side, in the plane z = center.z (plate)",
+    ),
+    field(
+        "bodies.<i>.mesh.path",
+        "",
+        "a gmsh .msh file, relative to the preset file's directory (gmsh)",
+    ),
+    field(
+        "bodies.<i>.mesh.region",
+        "",
+        "a physical group name in the file; default every triangle (gmsh)",
+    ),
+    field("bem.far_ratio", "", "> 1 and finite; default 4"),
+    field("bem.max_depth", "", "an integer in 0..=20; default 10"),
+    field(
+        "bem.singular_points",
+        "",
+        "an integer in 2..=64; default 16",
+    ),
+    field(
+        "field.plane",
+        "",
+        "\"xy\", \"xz\" or \"yz\"; default \"xz\"",
+    ),
+    field(
+        "field.center",
+        "mm",
+        "[x, y, z], finite; default the first rigid body's center",
+    ),
+    field(
+        "field.half_width",
+        "mm",
+        "> 0; default 3 × the first rigid body's size (its largest node distance from its \
+         center)",
+    ),
+    field(
+        "field.points",
+        "",
+        "an integer in 2..=400 per side; default 81",
+    ),
+];
+
+/// The fluid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// Dynamic viscosity μ (N·s/mm², > 0).
+    pub viscosity: f64,
+}
+
+/// One surface of the scene.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BodySpec {
+    /// Name in outputs: non-empty, [A-Za-z0-9_-], unique.
+    pub name: String,
+    #[serde(flatten)]
+    pub motion: BodyMotion,
+    pub mesh: BodyMesh,
+}
+
+/// How a body moves, as written in a preset (`motion = "rigid"` with its velocities, or
+/// `motion = "still"`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "motion", rename_all = "kebab-case")]
+pub enum BodyMotion {
+    /// `u(x) = velocity + angular_velocity × (x − center)`.
+    Rigid {
+        /// mm/s.
+        velocity: [f64; 3],
+        /// rad/s.
+        angular_velocity: [f64; 3],
+        /// Rotation centre and torque point (mm).
+        center: [f64; 3],
+    },
+    /// A no-slip wall.
+    Still,
+}
+
+impl BodyMotion {
+    /// Moves at all: rigid with a non-zero velocity or angular velocity.
+    pub fn is_moving(&self) -> bool {
+        match self {
+            BodyMotion::Rigid {
+                velocity,
+                angular_velocity,
+                ..
+            } => velocity.iter().chain(angular_velocity).any(|&v| v != 0.0),
+            BodyMotion::Still => false,
+        }
+    }
+
+    /// The motion for the BEM solver.
+    pub fn to_stokes(&self) -> Motion {
+        match self {
+            BodyMotion::Rigid {
+                velocity,
+                angular_velocity,
+                center,
+            } => Motion::Rigid {
+                velocity: Vector3::from(*velocity),
+                angular_velocity: Vector3::from(*angular_velocity),
+                center: Vector3::from(*center),
+            },
+            BodyMotion::Still => Motion::Still,
+        }
+    }
+}
+
+/// A body's surface mesh: a generator and its parameters, or a gmsh file.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum BodyMesh {
+    /// [`Mesh::icosphere`].
+    Icosphere(IcosphereMesh),
+    /// [`Mesh::cube_sphere`].
+    CubeSphere(CubeSphereMesh),
+    /// [`Mesh::perturbed_icosphere`].
+    PerturbedSphere(PerturbedSphereMesh),
+    /// [`Mesh::graded_icosphere`].
+    GradedSphere(GradedSphereMesh),
+    /// [`Mesh::square_plate`].
+    Plate(PlateMesh),
+    /// [`Mesh::read_gmsh`], optionally restricted to a physical group ([`Mesh::region`]).
+    Gmsh(GmshMesh),
+}
+
+/// Subdivided icosahedron: 20·4^k triangles, 10·4^k + 2 nodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IcosphereMesh {
+    /// Centre (mm); default the origin.
+    #[serde(default)]
+    pub center: [f64; 3],
+    /// Radius (mm), > 0.
+    pub radius: f64,
+    /// Subdivision level k, 0..=7.
+    pub subdivisions: usize,
+}
+
+/// Cube sphere: 12·n² triangles, 6·n² + 2 nodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CubeSphereMesh {
+    /// Centre (mm); default the origin.
+    #[serde(default)]
+    pub center: [f64; 3],
+    /// Radius (mm), > 0.
+    pub radius: f64,
+    /// Divisions per cube edge, 1..=100.
+    pub n: usize,
+}
+
+/// Icosphere with randomly moved nodes (an unstructured sphere mesh).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerturbedSphereMesh {
+    /// Centre (mm); default the origin.
+    #[serde(default)]
+    pub center: [f64; 3],
+    /// Radius (mm), > 0.
+    pub radius: f64,
+    /// Subdivision level k, 0..=7.
+    pub subdivisions: usize,
+    /// Tangential node offsets as a fraction of the local edge length, [0, 0.3].
+    pub amplitude: f64,
+    /// Random seed; default 0.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// Icosphere refined towards `pole`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GradedSphereMesh {
+    /// Centre (mm); default the origin.
+    #[serde(default)]
+    pub center: [f64; 3],
+    /// Radius (mm), > 0.
+    pub radius: f64,
+    /// Subdivision level k, 0..=7.
+    pub subdivisions: usize,
+    /// Direction of the refined pole (any finite non-zero vector).
+    pub pole: [f64; 3],
+    /// Element size at the pole relative to the icosphere's, (0, 1].
+    pub ratio: f64,
+}
+
+/// Square plate in the plane z = center.z, graded towards its centre.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateMesh {
+    /// Centre (mm); default the origin.
+    #[serde(default)]
+    pub center: [f64; 3],
+    /// Side (mm), > 0.
+    pub side: f64,
+    /// Cells per side, 1..=1000 (2·n² triangles).
+    pub n: usize,
+    /// Central cell size relative to the uniform side/n, (0, 1]; default 1.
+    #[serde(default = "one")]
+    pub ratio: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A gmsh mesh file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GmshMesh {
+    /// The `.msh` file; relative paths are relative to the preset file's directory.
+    pub path: PathBuf,
+    /// Physical group to keep; default every triangle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region: Option<String>,
+}
+
+/// The `kind` key of a `[bodies.mesh]` table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum MeshKind {
+    Icosphere,
+    CubeSphere,
+    PerturbedSphere,
+    GradedSphere,
+    Plate,
+    Gmsh,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct KindField {
+    kind: MeshKind,
+}
+
+impl BodyMesh {
+    /// The generator's centre (mm); `None` for a gmsh file.
+    pub fn center(&self) -> Option<[f64; 3]> {
+        match self {
+            BodyMesh::Icosphere(m) => Some(m.center),
+            BodyMesh::CubeSphere(m) => Some(m.center),
+            BodyMesh::PerturbedSphere(m) => Some(m.center),
+            BodyMesh::GradedSphere(m) => Some(m.center),
+            BodyMesh::Plate(m) => Some(m.center),
+            BodyMesh::Gmsh(_) => None,
+        }
+    }
+
+    /// Centre (mm) and radius (mm) of a sphere mesh; `None` for plates and gmsh files.
+    pub fn sphere(&self) -> Option<([f64; 3], f64)> {
+        match self {
+            BodyMesh::Icosphere(m) => Some((m.center, m.radius)),
+            BodyMesh::CubeSphere(m) => Some((m.center, m.radius)),
+            BodyMesh::PerturbedSphere(m) => Some((m.center, m.radius)),
+            BodyMesh::GradedSphere(m) => Some((m.center, m.radius)),
+            BodyMesh::Plate(_) | BodyMesh::Gmsh(_) => None,
+        }
+    }
+
+    /// The `kind` as written in presets.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            BodyMesh::Icosphere(_) => "icosphere",
+            BodyMesh::CubeSphere(_) => "cube-sphere",
+            BodyMesh::PerturbedSphere(_) => "perturbed-sphere",
+            BodyMesh::GradedSphere(_) => "graded-sphere",
+            BodyMesh::Plate(_) => "plate",
+            BodyMesh::Gmsh(_) => "gmsh",
+        }
+    }
+
+    /// Builds (or reads) the mesh; a closed gmsh surface is oriented outward. The parameters
+    /// must have passed validation: the generators assert on out-of-range values.
+    pub fn build(&self) -> Result<Mesh, MeshError> {
+        let v = |a: &[f64; 3]| Vector3::from(*a);
+        match self {
+            BodyMesh::Icosphere(m) => Ok(Mesh::icosphere(v(&m.center), m.radius, m.subdivisions)),
+            BodyMesh::CubeSphere(m) => Ok(Mesh::cube_sphere(v(&m.center), m.radius, m.n)),
+            BodyMesh::PerturbedSphere(m) => Ok(Mesh::perturbed_icosphere(
+                v(&m.center),
+                m.radius,
+                m.subdivisions,
+                m.amplitude,
+                m.seed,
+            )),
+            BodyMesh::GradedSphere(m) => Ok(Mesh::graded_icosphere(
+                v(&m.center),
+                m.radius,
+                m.subdivisions,
+                v(&m.pole),
+                m.ratio,
+            )),
+            BodyMesh::Plate(m) => Ok(Mesh::square_plate(v(&m.center), m.side, m.n, m.ratio)),
+            BodyMesh::Gmsh(m) => {
+                let mut mesh = Mesh::read_gmsh(&m.path)?;
+                if let Some(region) = &m.region {
+                    mesh = mesh.region(region)?;
+                }
+                // Gmsh orients triangles by its surface parametrisation; the BEM wants closed
+                // surfaces outward.
+                if mesh.is_closed() {
+                    mesh.orient_outward();
+                }
+                Ok(mesh)
+            }
+        }
+    }
+
+    /// What [`BodyMesh::build`] was doing, for error messages.
+    fn action(&self) -> String {
+        match self {
+            BodyMesh::Gmsh(GmshMesh { path, region: None }) => {
+                format!("cannot read the gmsh mesh '{}'", path.display())
+            }
+            BodyMesh::Gmsh(GmshMesh {
+                path,
+                region: Some(region),
+            }) => format!(
+                "cannot read region '{region}' of the gmsh mesh '{}'",
+                path.display()
+            ),
+            other => format!("cannot build the {} mesh", other.kind()),
+        }
+    }
+}
+
+/// Which coordinate plane the flow-field slice lies in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FieldPlane {
+    Xy,
+    Xz,
+    Yz,
+}
+
+impl FieldPlane {
+    /// The two in-plane coordinate indices (0 = x, 1 = y, 2 = z), horizontal axis first.
+    pub fn axes(self) -> [usize; 2] {
+        match self {
+            FieldPlane::Xy => [0, 1],
+            FieldPlane::Xz => [0, 2],
+            FieldPlane::Yz => [1, 2],
+        }
+    }
+
+    /// The coordinate index normal to the plane.
+    pub fn normal_axis(self) -> usize {
+        match self {
+            FieldPlane::Xy => 2,
+            FieldPlane::Xz => 1,
+            FieldPlane::Yz => 0,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FieldPlane::Xy => "xy",
+            FieldPlane::Xz => "xz",
+            FieldPlane::Yz => "yz",
+        }
+    }
+}
+
+/// The `[field]` table as written: every key optional (defaults in
+/// [`ResistancePreset::field_slice`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plane: Option<FieldPlane>,
+    /// mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 3]>,
+    /// mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_width: Option<f64>,
+    /// Grid points per side.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<usize>,
+}
+
+/// A resolved flow-field slice: a square of `points` × `points` grid points, side
+/// 2·`half_width`, centred at `center` in a coordinate plane.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FieldSlice {
+    pub plane: FieldPlane,
+    /// mm.
+    pub center: [f64; 3],
+    /// mm.
+    pub half_width: f64,
+    pub points: usize,
+}
+
+impl FieldSlice {
+    /// The grid points, listed with the horizontal axis fastest, starting at the low corner.
+    pub fn grid(&self) -> Vec<Vector3<f64>> {
+        let [a, b] = self.plane.axes();
+        let (mut e1, mut e2) = (Vector3::zeros(), Vector3::zeros());
+        e1[a] = 2.0 * self.half_width;
+        e2[b] = 2.0 * self.half_width;
+        let origin = Vector3::from(self.center) - (e1 + e2) * 0.5;
+        plane_grid(origin, e1, e2, self.points, self.points)
+    }
+
+    /// The range (mm) of in-plane axis `k` (0 horizontal, 1 vertical).
+    pub fn range(&self, k: usize) -> (f64, f64) {
+        let c = self.center[self.plane.axes()[k]];
+        (c - self.half_width, c + self.half_width)
+    }
+
+    /// The same slice as a fully specified `[field]` table.
+    pub fn spec(&self) -> FieldSpec {
+        FieldSpec {
+            plane: Some(self.plane),
+            center: Some(self.center),
+            half_width: Some(self.half_width),
+            points: Some(self.points),
+        }
+    }
+}
+
+/// A validated resistance preset.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ResistancePreset {
+    /// Identifier and output directory name: non-empty, characters [A-Za-z0-9_-].
+    pub name: String,
+    /// Free text. Default empty.
+    pub description: String,
+    /// The problem type: always [`Scene::Resistance`].
+    pub scene: Scene,
+    pub fluid: Fluid,
+    /// At least one; at least one moving rigid body; names unique.
+    pub bodies: Vec<BodySpec>,
+    /// Quadrature options; every field optional (defaults of [`BemOptions`]).
+    pub bem: BemOptions,
+    /// The flow-field slice; every field optional.
+    pub field: FieldSpec,
+}
+
+/// The top level as written, bodies still raw (they are read one by one, so that errors
+/// name the entry's index).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ResistanceFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    scene: Scene,
+    fluid: Fluid,
+    bodies: Vec<toml::Table>,
+    #[serde(default)]
+    bem: BemOptions,
+    #[serde(default)]
+    field: FieldSpec,
+}
+
+/// A `[[bodies]]` entry as written, the mesh still raw.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BodyFile {
+    name: String,
+    motion: MotionKind,
+    velocity: Option<[f64; 3]>,
+    angular_velocity: Option<[f64; 3]>,
+    center: Option<[f64; 3]>,
+    mesh: toml::Table,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum MotionKind {
+    Rigid,
+    Still,
+}
+
+impl ResistancePreset {
+    /// Parses, deserializes and validates resistance preset text.
+    pub fn from_toml_str(text: &str) -> Result<ResistancePreset, PresetError> {
+        ResistancePreset::from_table(super::parse_table(text)?)
+    }
+
+    /// Deserializes (unknown keys rejected), fills in the body defaults and validates.
+    pub fn from_table(table: toml::Table) -> Result<ResistancePreset, PresetError> {
+        let file: ResistanceFile = deserialize_at(table, "", RESISTANCE_FIELDS)?;
+        let bodies = file
+            .bodies
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| body_from_table(i, t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let preset = ResistancePreset {
+            name: file.name,
+            description: file.description,
+            scene: file.scene,
+            fluid: file.fluid,
+            bodies,
+            bem: file.bem,
+            field: file.field,
+        };
+        preset.validate()?;
+        Ok(preset)
+    }
+
+    /// The fully resolved preset (defaults included) as TOML text.
+    pub fn to_toml_string(&self) -> Result<String, PresetError> {
+        super::to_toml(self)
+    }
+
+    /// Makes relative gmsh paths relative to `dir` (the preset file's directory) and absolute.
+    pub fn resolve_paths(&mut self, dir: &Path) {
+        for body in &mut self.bodies {
+            if let BodyMesh::Gmsh(m) = &mut body.mesh {
+                if m.path.is_relative() {
+                    let joined = dir.join(&m.path);
+                    m.path = std::path::absolute(&joined).unwrap_or(joined);
+                }
+            }
+        }
+    }
+
+    /// Checks every value against its allowed range; the first violation is returned.
+    pub fn validate(&self) -> Result<(), PresetError> {
+        validate_name("name", &self.name)?;
+        check(
+            self.scene == Scene::Resistance,
+            "scene",
+            "\"resistance\" for a resistance preset",
+            format!("\"{}\"", self.scene.as_str()),
+        )?;
+        positive("fluid.viscosity", "N·s/mm²", self.fluid.viscosity)?;
+        check(
+            !self.bodies.is_empty(),
+            "bodies",
+            "at least one [[bodies]] entry",
+            "none",
+        )?;
+        for (i, body) in self.bodies.iter().enumerate() {
+            validate_body(i, body)?;
+            if let Some(j) = self.bodies[..i].iter().position(|b| b.name == body.name) {
+                check(
+                    false,
+                    &format!("bodies.{i}.name"),
+                    "unique among the bodies",
+                    format!("'{}', the name of bodies.{j}", body.name),
+                )?;
+            }
+        }
+        check(
+            self.bodies.iter().any(|b| b.motion.is_moving()),
+            "bodies",
+            "a list with at least one body of motion = \"rigid\" and a non-zero velocity or \
+             angular_velocity",
+            "no moving body",
+        )?;
+        validate_bem(&self.bem)?;
+        validate_field(&self.field)
+    }
+
+    /// Builds every body's mesh (checked with [`Mesh::check`]) and the BEM scene. Errors name
+    /// the body's mesh (and the gmsh file); more than [`MAX_NODES`] nodes in total are
+    /// rejected.
+    pub fn build_scene(&self) -> Result<ResistanceScene, PresetError> {
+        let mut bodies = Vec::with_capacity(self.bodies.len());
+        let mut nodes = 0;
+        for (i, spec) in self.bodies.iter().enumerate() {
+            let key = format!("bodies.{i}.mesh");
+            let mesh = spec.mesh.build().map_err(|source| PresetError::Mesh {
+                key: key.clone(),
+                what: spec.mesh.action(),
+                source: Box::new(source),
+            })?;
+            mesh.check().map_err(|source| PresetError::Mesh {
+                key,
+                what: format!("the {} mesh is not a valid surface", spec.mesh.kind()),
+                source: Box::new(source),
+            })?;
+            nodes += mesh.nodes.len();
+            check(
+                nodes <= MAX_NODES,
+                "bodies",
+                format!(
+                    "meshes of at most {MAX_NODES} nodes in total (a dense BEM matrix of N \
+                     nodes takes 72·N² bytes: 7.2 GB at {MAX_NODES})"
+                ),
+                format!("{nodes} nodes up to bodies.{i}"),
+            )?;
+            bodies.push(Body {
+                name: spec.name.clone(),
+                mesh,
+                motion: spec.motion.to_stokes(),
+            });
+        }
+        Ok(ResistanceScene {
+            viscosity: self.fluid.viscosity,
+            bodies,
+            options: self.bem,
+        })
+    }
+
+    /// The flow-field slice: the `[field]` values, the missing ones defaulted from the first
+    /// rigid body of `scene` (built from this preset): the xz plane through its centre,
+    /// half-width [`DEFAULT_FIELD_SIZE`] × its size, [`DEFAULT_FIELD_POINTS`] points per side.
+    pub fn field_slice(&self, scene: &ResistanceScene) -> FieldSlice {
+        let first_rigid = self
+            .bodies
+            .iter()
+            .zip(&scene.bodies)
+            .find_map(|(spec, body)| match spec.motion {
+                BodyMotion::Rigid { center, .. } => Some((center, &body.mesh)),
+                BodyMotion::Still => None,
+            });
+        let (center, size) = match first_rigid {
+            Some((center, mesh)) => {
+                let c = Vector3::from(center);
+                let size = mesh
+                    .nodes
+                    .iter()
+                    .map(|p| (p - c).norm())
+                    .fold(0.0, f64::max);
+                (center, size)
+            }
+            None => ([0.0; 3], 0.0),
+        };
+        // Six significant digits: a sphere's node distances differ from its radius by
+        // round-off, which would otherwise show in the resolved preset.
+        let size = if size > 0.0 && size.is_finite() {
+            format!("{size:.5e}").parse().unwrap_or(size)
+        } else {
+            1.0
+        };
+        FieldSlice {
+            plane: self.field.plane.unwrap_or(FieldPlane::Xz),
+            center: self.field.center.unwrap_or(center),
+            half_width: self.field.half_width.unwrap_or(DEFAULT_FIELD_SIZE * size),
+            points: self.field.points.unwrap_or(DEFAULT_FIELD_POINTS),
+        }
+    }
+}
+
+/// Reads `[[bodies]]` entry `i`: its motion fields (checked against `motion`) and its mesh.
+fn body_from_table(i: usize, table: toml::Table) -> Result<BodySpec, PresetError> {
+    let prefix = format!("bodies.{i}");
+    let file: BodyFile = deserialize_at(table, &prefix, RESISTANCE_FIELDS)?;
+    let mesh = mesh_from_table(&format!("{prefix}.mesh"), file.mesh)?;
+    let motion = match file.motion {
+        MotionKind::Rigid => {
+            let Some(velocity) = file.velocity else {
+                return Err(PresetError::Invalid {
+                    key: format!("{prefix}.velocity"),
+                    allowed: "[x, y, z] in mm/s (required with motion = \"rigid\")".into(),
+                    got: "nothing".into(),
+                });
+            };
+            BodyMotion::Rigid {
+                velocity,
+                angular_velocity: file.angular_velocity.unwrap_or([0.0; 3]),
+                center: file.center.or(mesh.center()).unwrap_or([0.0; 3]),
+            }
+        }
+        MotionKind::Still => {
+            let given = [
+                ("velocity", file.velocity),
+                ("angular_velocity", file.angular_velocity),
+                ("center", file.center),
+            ];
+            if let Some((key, Some(v))) = given.iter().find(|(_, v)| v.is_some()) {
+                return Err(PresetError::Invalid {
+                    key: format!("{prefix}.{key}"),
+                    allowed: "absent with motion = \"still\"".into(),
+                    got: fmt_vec3(v),
+                });
+            }
+            BodyMotion::Still
+        }
+    };
+    Ok(BodySpec {
+        name: file.name,
+        motion,
+        mesh,
+    })
+}
+
+/// Reads a `[bodies.mesh]` table at the dotted path `prefix`: `kind`, then that kind's keys.
+fn mesh_from_table(prefix: &str, mut table: toml::Table) -> Result<BodyMesh, PresetError> {
+    let mut kind_table = toml::Table::new();
+    if let Some(kind) = table.remove("kind") {
+        kind_table.insert("kind".into(), kind);
+    }
+    let KindField { kind } = deserialize_at(kind_table, prefix, RESISTANCE_FIELDS)?;
+    let d = RESISTANCE_FIELDS;
+    Ok(match kind {
+        MeshKind::Icosphere => BodyMesh::Icosphere(deserialize_at(table, prefix, d)?),
+        MeshKind::CubeSphere => BodyMesh::CubeSphere(deserialize_at(table, prefix, d)?),
+        MeshKind::PerturbedSphere => BodyMesh::PerturbedSphere(deserialize_at(table, prefix, d)?),
+        MeshKind::GradedSphere => BodyMesh::GradedSphere(deserialize_at(table, prefix, d)?),
+        MeshKind::Plate => BodyMesh::Plate(deserialize_at(table, prefix, d)?),
+        MeshKind::Gmsh => BodyMesh::Gmsh(deserialize_at(table, prefix, d)?),
+    })
+}
+
+fn validate_body(i: usize, body: &BodySpec) -> Result<(), PresetError> {
+    let key = |k: &str| format!("bodies.{i}.{k}");
+    validate_name(&key("name"), &body.name)?;
+    if let BodyMotion::Rigid {
+        velocity,
+        angular_velocity,
+        center,
+    } = &body.motion
+    {
+        finite_vec3(&key("velocity"), velocity)?;
+        finite_vec3(&key("angular_velocity"), angular_velocity)?;
+        finite_vec3(&key("center"), center)?;
+    }
+    validate_mesh(&key("mesh"), &body.mesh)
+}
+
+fn validate_mesh(prefix: &str, mesh: &BodyMesh) -> Result<(), PresetError> {
+    let key = |k: &str| format!("{prefix}.{k}");
+    let subdivisions = |k: usize| in_range_usize(&key("subdivisions"), k, 0, MAX_SUBDIVISIONS);
+    let ratio = |r: f64| check(r > 0.0 && r <= 1.0, &key("ratio"), "in (0, 1]", fmt_f64(r));
+    if let Some(center) = mesh.center() {
+        finite_vec3(&key("center"), &center)?;
+    }
+    if let Some((_, radius)) = mesh.sphere() {
+        positive(&key("radius"), "mm", radius)?;
+    }
+    match mesh {
+        BodyMesh::Icosphere(m) => subdivisions(m.subdivisions),
+        BodyMesh::CubeSphere(m) => in_range_usize(&key("n"), m.n, 1, MAX_CUBE_SPHERE_N),
+        BodyMesh::PerturbedSphere(m) => {
+            subdivisions(m.subdivisions)?;
+            check(
+                (0.0..=MAX_AMPLITUDE).contains(&m.amplitude),
+                &key("amplitude"),
+                "in [0, 0.3]",
+                fmt_f64(m.amplitude),
+            )
+        }
+        BodyMesh::GradedSphere(m) => {
+            subdivisions(m.subdivisions)?;
+            finite_vec3(&key("pole"), &m.pole)?;
+            check(
+                m.pole.iter().any(|&p| p != 0.0),
+                &key("pole"),
+                "a non-zero vector",
+                fmt_vec3(&m.pole),
+            )?;
+            ratio(m.ratio)
+        }
+        BodyMesh::Plate(m) => {
+            positive(&key("side"), "mm", m.side)?;
+            in_range_usize(&key("n"), m.n, 1, MAX_PLATE_N)?;
+            ratio(m.ratio)
+        }
+        BodyMesh::Gmsh(m) => {
+            check(
+                !m.path.as_os_str().is_empty(),
+                &key("path"),
+                "a file name",
+                "''",
+            )?;
+            match &m.region {
+                Some(region) => check(
+                    !region.is_empty(),
+                    &key("region"),
+                    "a non-empty physical group name",
+                    "''",
+                ),
+                None => Ok(()),
+            }
+        }
+    }
+}
+
+fn validate_bem(b: &BemOptions) -> Result<(), PresetError> {
+    check(
+        b.far_ratio.is_finite() && b.far_ratio > 1.0,
+        "bem.far_ratio",
+        "> 1 and finite",
+        fmt_f64(b.far_ratio),
+    )?;
+    in_range_usize("bem.max_depth", b.max_depth, 0, MAX_BEM_DEPTH)?;
+    let (lo, hi) = SINGULAR_POINTS;
+    in_range_usize("bem.singular_points", b.singular_points, lo, hi)
+}
+
+fn validate_field(f: &FieldSpec) -> Result<(), PresetError> {
+    if let Some(center) = &f.center {
+        finite_vec3("field.center", center)?;
+    }
+    if let Some(h) = f.half_width {
+        positive("field.half_width", "mm", h)?;
+    }
+    if let Some(n) = f.points {
+        let (lo, hi) = FIELD_POINTS;
+        in_range_usize("field.points", n, lo, hi)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{apply_overrides, doc_key, parse_table, Preset};
+    use super::*;
+    use std::f64::consts::PI;
+
+    const SPHERE_DRAG: &str = include_str!("../../presets/sphere-drag.toml");
+    const NEAR_WALL: &str = include_str!("../../presets/sphere-near-wall.toml");
+
+    /// One body of every mesh kind, every optional key given.
+    const EVERY_KIND: &str = r#"
+name = "every-kind"
+description = "one body of each mesh kind"
+scene = "resistance"
+[fluid]
+viscosity = 1.0
+[[bodies]]
+name = "ico"
+motion = "rigid"
+velocity = [1.0, 0.0, 0.0]
+angular_velocity = [0.0, 0.0, 1.0]
+center = [0.0, 0.0, 0.0]
+mesh = { kind = "icosphere", center = [0.0, 0.0, 0.0], radius = 0.5, subdivisions = 1 }
+[[bodies]]
+name = "cube"
+motion = "still"
+mesh = { kind = "cube-sphere", center = [3.0, 0.0, 0.0], radius = 0.5, n = 2 }
+[[bodies]]
+name = "perturbed"
+motion = "still"
+mesh = { kind = "perturbed-sphere", center = [6.0, 0.0, 0.0], radius = 0.5, subdivisions = 1, amplitude = 0.2, seed = 7 }
+[[bodies]]
+name = "graded"
+motion = "still"
+mesh = { kind = "graded-sphere", center = [9.0, 0.0, 0.0], radius = 0.5, subdivisions = 1, pole = [0.0, 0.0, -1.0], ratio = 0.5 }
+[[bodies]]
+name = "plate"
+motion = "still"
+mesh = { kind = "plate", center = [0.0, 0.0, -2.0], side = 4.0, n = 4, ratio = 0.5 }
+[[bodies]]
+name = "file"
+motion = "still"
+mesh = { kind = "gmsh", path = "part.msh", region = "top" }
+[bem]
+far_ratio = 3.0
+max_depth = 8
+singular_points = 12
+[field]
+plane = "xy"
+center = [0.0, 0.0, 0.5]
+half_width = 2.0
+points = 11
+"#;
+
+    fn with(text: &str, overrides: &[&str]) -> Result<ResistancePreset, PresetError> {
+        let mut t = parse_table(text)?;
+        apply_overrides(&mut t, overrides)?;
+        ResistancePreset::from_table(t)
+    }
+
+    fn err(overrides: &[&str]) -> String {
+        match with(SPHERE_DRAG, overrides) {
+            Ok(p) => panic!("expected an error for {overrides:?}, got {p:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// All dotted leaf keys of a value, array-of-table indices written `<i>`.
+    fn leaf_keys(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+        let join = |k: &str| {
+            if prefix.is_empty() {
+                k.to_string()
+            } else {
+                format!("{prefix}.{k}")
+            }
+        };
+        match v {
+            toml::Value::Table(t) => t.iter().for_each(|(k, v)| leaf_keys(v, &join(k), out)),
+            toml::Value::Array(a) if a.iter().all(|x| x.is_table()) && !a.is_empty() => {
+                a.iter().for_each(|x| leaf_keys(x, &join("<i>"), out))
+            }
+            _ => out.push(prefix.to_string()),
+        }
+    }
+
+    fn rigid(p: &ResistancePreset, i: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
+        match p.bodies[i].motion {
+            BodyMotion::Rigid {
+                velocity,
+                angular_velocity,
+                center,
+            } => (velocity, angular_velocity, center),
+            BodyMotion::Still => panic!("body {i} is still"),
+        }
+    }
+
+    #[test]
+    fn sphere_drag_is_the_papers_case() {
+        let p = ResistancePreset::from_toml_str(SPHERE_DRAG).unwrap();
+        assert_eq!(p.fluid.viscosity, 2.0);
+        let BodyMesh::Icosphere(m) = &p.bodies[0].mesh else {
+            panic!("an icosphere: {:?}", p.bodies[0].mesh);
+        };
+        assert_eq!((m.radius, m.subdivisions, m.center), (0.1, 3, [0.0; 3]));
+        assert_eq!(20 * 4usize.pow(m.subdivisions as u32), 1280);
+        let (u, w, c) = rigid(&p, 0);
+        assert_eq!((u, w, c), ([0.5, 0.0, 0.0], [0.0; 3], [0.0; 3]));
+        let drag = 6.0 * PI * p.fluid.viscosity * m.radius * u[0];
+        assert!((drag - 1.88496).abs() < 1e-5, "{drag}");
+        assert_eq!(p.bem, BemOptions::default());
+    }
+
+    #[test]
+    fn sphere_near_wall_matches_goldman_cox_brenner_geometry() {
+        let p = ResistancePreset::from_toml_str(NEAR_WALL).unwrap();
+        assert_eq!(p.fluid.viscosity, 1.0);
+        assert_eq!(p.bodies[0].motion, BodyMotion::Still);
+        let BodyMesh::Plate(wall) = &p.bodies[0].mesh else {
+            panic!("a plate wall");
+        };
+        assert_eq!((wall.side, wall.n, wall.ratio), (32.0, 40, 0.1));
+        assert_eq!(wall.center[2], 0.0);
+        let BodyMesh::GradedSphere(s) = &p.bodies[1].mesh else {
+            panic!("a graded sphere");
+        };
+        assert_eq!((s.radius, s.subdivisions, s.ratio), (1.0, 3, 0.3));
+        assert_eq!(s.pole, [0.0, 0.0, -1.0]);
+        assert_eq!(wall.side, 32.0 * s.radius);
+        let h = s.center[2] / s.radius;
+        assert!((h - 0.5f64.cosh()).abs() < 1e-15 && (h - 1.1276).abs() < 1e-4);
+        let (u, _, c) = rigid(&p, 1);
+        assert_eq!((u, c), ([1.0, 0.0, 0.0], s.center));
+        assert_eq!(
+            p.field,
+            FieldSpec::default(),
+            "the field slice is defaulted"
+        );
+    }
+
+    #[test]
+    fn fields_list_matches_the_resolved_schema() {
+        let p = ResistancePreset::from_toml_str(EVERY_KIND).unwrap();
+        let text = p.to_toml_string().unwrap();
+        let mut keys = Vec::new();
+        leaf_keys(
+            &toml::Value::Table(parse_table(&text).unwrap()),
+            "",
+            &mut keys,
+        );
+        keys.sort();
+        keys.dedup();
+        let mut documented: Vec<String> = RESISTANCE_FIELDS
+            .iter()
+            .map(|f| f.key.to_string())
+            .collect();
+        documented.sort();
+        assert_eq!(keys, documented);
+    }
+
+    #[test]
+    fn resolved_toml_round_trips_with_defaults_written() {
+        for text in [SPHERE_DRAG, NEAR_WALL, EVERY_KIND] {
+            let p = ResistancePreset::from_toml_str(text).unwrap();
+            let resolved = p.to_toml_string().unwrap();
+            assert!(resolved.contains("far_ratio"), "{resolved}");
+            assert_eq!(ResistancePreset::from_toml_str(&resolved).unwrap(), p);
+            assert_eq!(
+                Preset::from_toml_str(&resolved).unwrap(),
+                Preset::Resistance(p)
+            );
+        }
+        let minimal = r#"
+name = "m"
+scene = "resistance"
+fluid = { viscosity = 1.0 }
+[[bodies]]
+name = "s"
+motion = "rigid"
+velocity = [0.0, 1.0, 0.0]
+mesh = { kind = "icosphere", center = [1.0, 2.0, 3.0], radius = 1.0, subdivisions = 0 }
+[[bodies]]
+name = "w"
+motion = "still"
+mesh = { kind = "plate", side = 9.0, n = 3 }
+"#;
+        let p = ResistancePreset::from_toml_str(minimal).unwrap();
+        let (_, w, c) = rigid(&p, 0);
+        assert_eq!(
+            (w, c),
+            ([0.0; 3], [1.0, 2.0, 3.0]),
+            "defaults: no spin, mesh centre"
+        );
+        let BodyMesh::Plate(plate) = &p.bodies[1].mesh else {
+            panic!("a plate");
+        };
+        assert_eq!((plate.center, plate.ratio), ([0.0; 3], 1.0));
+        let resolved = p.to_toml_string().unwrap();
+        assert!(
+            resolved.contains("angular_velocity = [0.0, 0.0, 0.0]"),
+            "{resolved}"
+        );
+        assert_eq!(ResistancePreset::from_toml_str(&resolved).unwrap(), p);
+    }
+
+    #[test]
+    fn overrides_reach_every_table() {
+        let p = with(
+            SPHERE_DRAG,
+            &[
+                "fluid.viscosity=1e-9",
+                "bodies.0.mesh.subdivisions=2",
+                "bodies.0.velocity=[0, 0, -1]",
+                "bodies.0.name=ball",
+                "bem.far_ratio=6",
+                "bem.singular_points=32",
+                "field.plane=yz",
+                "field.points=21",
+            ],
+        )
+        .unwrap();
+        assert_eq!(p.fluid.viscosity, 1e-9);
+        assert!(matches!(&p.bodies[0].mesh, BodyMesh::Icosphere(m) if m.subdivisions == 2));
+        assert_eq!(rigid(&p, 0).0, [0.0, 0.0, -1.0]);
+        assert_eq!(p.bodies[0].name, "ball");
+        assert_eq!((p.bem.far_ratio, p.bem.singular_points), (6.0, 32));
+        assert_eq!(p.bem.max_depth, BemOptions::default().max_depth);
+        assert_eq!(p.field.plane, Some(FieldPlane::Yz));
+        assert_eq!(p.field.points, Some(21));
+    }
+
+    #[test]
+    fn every_documented_key_is_reachable_by_override() {
+        for doc in RESISTANCE_FIELDS {
+            let key = doc.key.replace("<i>", "0");
+            let mut t = parse_table(SPHERE_DRAG).unwrap();
+            let arg = format!("{key}=1");
+            apply_overrides(&mut t, &[arg.as_str()]).unwrap_or_else(|e| panic!("{arg}: {e}"));
+            assert_eq!(doc_key(&key), doc.key);
+        }
+    }
+
+    #[test]
+    fn validation_messages_name_field_range_and_value() {
+        let cases: &[(&str, &str)] = &[
+            (
+                "fluid.viscosity=0",
+                "'fluid.viscosity' must be > 0 N·s/mm², got 0.0",
+            ),
+            (
+                "fluid.viscosity=-2",
+                "'fluid.viscosity' must be > 0 N·s/mm², got -2.0",
+            ),
+            (
+                "bodies.0.name=a b",
+                "'bodies.0.name' must be a non-empty string of [A-Za-z0-9_-], got 'a b'",
+            ),
+            (
+                "bodies.0.velocity=[nan, 0, 0]",
+                "'bodies.0.velocity' must be three finite numbers, got [NaN, 0.0, 0.0]",
+            ),
+            (
+                "bodies.0.angular_velocity=[0, inf, 0]",
+                "'bodies.0.angular_velocity' must be three finite numbers, got [0.0, inf, 0.0]",
+            ),
+            (
+                "bodies.0.center=[0, 0, nan]",
+                "'bodies.0.center' must be three finite numbers, got [0.0, 0.0, NaN]",
+            ),
+            (
+                "bodies.0.mesh.radius=-1",
+                "'bodies.0.mesh.radius' must be > 0 mm, got -1.0",
+            ),
+            (
+                "bodies.0.mesh.subdivisions=8",
+                "'bodies.0.mesh.subdivisions' must be in 0..=7, got 8",
+            ),
+            (
+                "bodies.0.mesh.center=[0, nan, 0]",
+                "'bodies.0.mesh.center' must be three finite numbers, got [0.0, NaN, 0.0]",
+            ),
+            (
+                "bodies.0.mesh={kind=\"cube-sphere\", radius=1, n=0}",
+                "'bodies.0.mesh.n' must be in 1..=100, got 0",
+            ),
+            (
+                "bodies.0.mesh={kind=\"perturbed-sphere\", radius=1, subdivisions=1, amplitude=0.31}",
+                "'bodies.0.mesh.amplitude' must be in [0, 0.3], got 0.31",
+            ),
+            (
+                "bodies.0.mesh={kind=\"graded-sphere\", radius=1, subdivisions=1, pole=[0, 0, 0], ratio=0.5}",
+                "'bodies.0.mesh.pole' must be a non-zero vector, got [0.0, 0.0, 0.0]",
+            ),
+            (
+                "bodies.0.mesh={kind=\"graded-sphere\", radius=1, subdivisions=1, pole=[0, 0, 1], ratio=0}",
+                "'bodies.0.mesh.ratio' must be in (0, 1], got 0.0",
+            ),
+            (
+                "bodies.0.mesh={kind=\"plate\", side=0, n=2}",
+                "'bodies.0.mesh.side' must be > 0 mm, got 0.0",
+            ),
+            (
+                "bodies.0.mesh={kind=\"plate\", side=1, n=1001}",
+                "'bodies.0.mesh.n' must be in 1..=1000, got 1001",
+            ),
+            (
+                "bodies.0.mesh={kind=\"plate\", side=1, n=2, ratio=1.5}",
+                "'bodies.0.mesh.ratio' must be in (0, 1], got 1.5",
+            ),
+            (
+                "bodies.0.mesh={kind=\"gmsh\", path=\"\"}",
+                "'bodies.0.mesh.path' must be a file name, got ''",
+            ),
+            (
+                "bodies.0.mesh={kind=\"gmsh\", path=\"a.msh\", region=\"\"}",
+                "'bodies.0.mesh.region' must be a non-empty physical group name, got ''",
+            ),
+            (
+                "bodies.0.velocity=[0, 0, 0]",
+                "'bodies' must be a list with at least one body of motion = \"rigid\" and a \
+                 non-zero velocity or angular_velocity, got no moving body",
+            ),
+            (
+                "bem.far_ratio=1",
+                "'bem.far_ratio' must be > 1 and finite, got 1.0",
+            ),
+            (
+                "bem.max_depth=21",
+                "'bem.max_depth' must be in 0..=20, got 21",
+            ),
+            (
+                "bem.singular_points=1",
+                "'bem.singular_points' must be in 2..=64, got 1",
+            ),
+            (
+                "bem.singular_points=65",
+                "'bem.singular_points' must be in 2..=64, got 65",
+            ),
+            (
+                "field.center=[0, 0, inf]",
+                "'field.center' must be three finite numbers, got [0.0, 0.0, inf]",
+            ),
+            (
+                "field.half_width=0",
+                "'field.half_width' must be > 0 mm, got 0.0",
+            ),
+            ("field.points=1", "'field.points' must be in 2..=400, got 1"),
+            (
+                "field.points=401",
+                "'field.points' must be in 2..=400, got 401",
+            ),
+            (
+                "name=\"\"",
+                "'name' must be a non-empty string of [A-Za-z0-9_-], got ''",
+            ),
+        ];
+        for (arg, expected) in cases {
+            assert_eq!(err(&[arg]), *expected, "override {arg}");
+        }
+    }
+
+    #[test]
+    fn schema_errors_name_the_indexed_field() {
+        let cases: &[(&[&str], &str)] = &[
+            (
+                &["bodies.0.velocity=[1, 0]"],
+                "'bodies.0.velocity': invalid length 2, expected an array of length 3 \
+                 (allowed: [x, y, z], finite; required with motion = \"rigid\", absent with \
+                 \"still\", in mm/s)",
+            ),
+            (
+                &["bodies.0.mesh.subdivisions=2.5"],
+                "'bodies.0.mesh.subdivisions': invalid type: floating point `2.5`, expected usize",
+            ),
+            (
+                &["bodies.0.mesh.kind=cube"],
+                "'bodies.0.mesh.kind': unknown variant `cube`, expected one of `icosphere`, \
+                 `cube-sphere`, `perturbed-sphere`, `graded-sphere`, `plate`, `gmsh`",
+            ),
+            (
+                &["bodies.0.motion=spinning"],
+                "'bodies.0.motion': unknown variant `spinning`, expected `rigid` or `still`",
+            ),
+            (
+                &["bodies.0.mesh.n=3"],
+                "in 'bodies.0.mesh': unknown field `n`, expected one of `center`, `radius`, \
+                 `subdivisions`",
+            ),
+            (
+                &["bodies.0.mesh={radius=1}"],
+                "in 'bodies.0.mesh': missing field `kind`",
+            ),
+            (
+                &["bodies.1.name=wall", "bodies.1.motion=still"],
+                "in 'bodies.1': missing field `mesh`",
+            ),
+            (
+                &["field.plane=ab"],
+                "'field.plane': unknown variant `ab`, expected one of `xy`, `xz`, `yz`",
+            ),
+            (&["bem.order=3"], "unknown key 'bem.order'"),
+            (
+                &["fluid.viscosity=\"thick\""],
+                "'fluid.viscosity': invalid type: string \"thick\", expected f64 (allowed: > 0, \
+                 in N·s/mm²)",
+            ),
+        ];
+        for (args, expected) in cases {
+            let e = err(args);
+            assert!(
+                e.contains(expected),
+                "{args:?}: expected {expected:?} in\n{e}"
+            );
+        }
+        let text = SPHERE_DRAG.replace("name = \"sphere\"", "name = \"sphere\"\nspeed = 3");
+        let e = ResistancePreset::from_toml_str(&text)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("in 'bodies.0': unknown field `speed`"), "{e}");
+        let text = SPHERE_DRAG.replace("[fluid]", "[fluid]\ndensity = 1");
+        let e = ResistancePreset::from_toml_str(&text)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("in 'fluid': unknown field `density`"), "{e}");
+    }
+
+    #[test]
+    fn motion_fields_must_match_the_motion() {
+        let e = err(&["bodies.0.motion=still"]);
+        assert_eq!(
+            e,
+            "'bodies.0.velocity' must be absent with motion = \"still\", got [0.5, 0.0, 0.0]"
+        );
+        let text = SPHERE_DRAG.replace("velocity = [0.5, 0.0, 0.0]\n", "");
+        let e = ResistancePreset::from_toml_str(&text)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "'bodies.0.velocity' must be [x, y, z] in mm/s (required with motion = \"rigid\"), \
+             got nothing"
+        );
+    }
+
+    #[test]
+    fn bodies_must_exist_move_and_have_unique_names() {
+        let text = NEAR_WALL.replace("name = \"wall\"", "name = \"sphere\"");
+        let e = ResistancePreset::from_toml_str(&text)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "'bodies.1.name' must be unique among the bodies, got 'sphere', the name of bodies.0"
+        );
+        let head = SPHERE_DRAG.split("[[bodies]]").next().unwrap();
+        let e = ResistancePreset::from_toml_str(&format!("bodies = []\n{head}"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "'bodies' must be at least one [[bodies]] entry, got none"
+        );
+        let e = ResistancePreset::from_toml_str(head)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "missing field `bodies`");
+        let spinning = with(
+            SPHERE_DRAG,
+            &[
+                "bodies.0.velocity=[0, 0, 0]",
+                "bodies.0.angular_velocity=[0, 0, 2]",
+            ],
+        );
+        assert!(spinning.is_ok(), "a rotating body moves: {spinning:?}");
+    }
+
+    #[test]
+    fn gmsh_paths_are_taken_relative_to_the_preset_file() {
+        let mut p = ResistancePreset::from_toml_str(EVERY_KIND).unwrap();
+        p.resolve_paths(Path::new("/data/scenes"));
+        let BodyMesh::Gmsh(m) = &p.bodies[5].mesh else {
+            panic!("a gmsh body");
+        };
+        assert_eq!(m.path, Path::new("/data/scenes/part.msh"));
+        p.resolve_paths(Path::new("/elsewhere"));
+        let BodyMesh::Gmsh(m) = &p.bodies[5].mesh else {
+            panic!("a gmsh body");
+        };
+        assert_eq!(
+            m.path,
+            Path::new("/data/scenes/part.msh"),
+            "absolute paths stay"
+        );
+    }
+
+    #[test]
+    fn a_missing_gmsh_file_is_named() {
+        let p = with(
+            SPHERE_DRAG,
+            &["bodies.0.mesh={kind=\"gmsh\", path=\"/no/such/file.msh\"}"],
+        )
+        .unwrap();
+        let e = p.build_scene().unwrap_err();
+        let chain = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+        assert!(
+            chain.starts_with("'bodies.0.mesh': cannot read the gmsh mesh '/no/such/file.msh'"),
+            "{chain}"
+        );
+    }
+
+    #[test]
+    fn gmsh_meshes_are_read_oriented_outward_and_cut_to_a_region() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let tetra = |region: &str| {
+            let mut p = with(
+                SPHERE_DRAG,
+                &[&format!(
+                    "bodies.0.mesh={{kind=\"gmsh\", path=\"tests/meshes/tetra_v41.msh\"{region}}}"
+                )],
+            )
+            .unwrap();
+            p.resolve_paths(root);
+            p
+        };
+        // The file lists the faces inward: the closed surface is turned outward.
+        let scene = tetra("").build_scene().unwrap();
+        let mesh = &scene.bodies[0].mesh;
+        assert!(mesh.is_closed() && mesh.signed_volume() > 0.0);
+        let sides = tetra(", region=\"sides\"").build_scene().unwrap();
+        assert_eq!(sides.bodies[0].mesh.triangles.len(), 3);
+        assert!(!sides.bodies[0].mesh.is_closed());
+        let e = tetra(", region=\"lid\"").build_scene().unwrap_err();
+        let chain = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+        assert!(
+            chain.starts_with("'bodies.0.mesh': cannot read region 'lid' of the gmsh mesh '")
+                && chain.contains("tests/meshes/tetra_v41.msh")
+                && chain.contains("no triangle set (region) named 'lid'"),
+            "{chain}"
+        );
+    }
+
+    #[test]
+    fn loading_a_preset_file_resolves_gmsh_paths_against_its_directory() {
+        let dir = std::env::temp_dir().join(format!("magswim-gmsh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        std::fs::copy(
+            root.join("tests/meshes/tetra_v41.msh"),
+            dir.join("tetra.msh"),
+        )
+        .unwrap();
+        let file = dir.join("tetra.toml");
+        let text = r#"
+name = "tetra"
+scene = "resistance"
+fluid = { viscosity = 1.0 }
+[[bodies]]
+name = "tetra"
+motion = "rigid"
+velocity = [1.0, 0.0, 0.0]
+mesh = { kind = "gmsh", path = "tetra.msh" }
+"#;
+        std::fs::write(&file, text).unwrap();
+        let Preset::Resistance(p) = Preset::load(&file).unwrap() else {
+            panic!("a resistance preset");
+        };
+        let BodyMesh::Gmsh(m) = &p.bodies[0].mesh else {
+            panic!("a gmsh body: {:?}", p.bodies[0].mesh);
+        };
+        assert!(
+            m.path.is_absolute() && m.path.ends_with("tetra.msh"),
+            "{m:?}"
+        );
+        assert_eq!(p.build_scene().unwrap().bodies[0].mesh.triangles.len(), 4);
+        let resolved = ResistancePreset::from_toml_str(&p.to_toml_string().unwrap()).unwrap();
+        assert_eq!(resolved, p, "the resolved preset runs from anywhere");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn scenes_are_built_with_the_preset_motions() {
+        let p = ResistancePreset::from_toml_str(NEAR_WALL).unwrap();
+        let scene = p.build_scene().unwrap();
+        assert_eq!(scene.viscosity, 1.0);
+        assert_eq!(scene.options, BemOptions::default());
+        let names: Vec<&str> = scene.bodies.iter().map(|b| b.name.as_str()).collect();
+        assert_eq!(names, ["wall", "sphere"]);
+        assert_eq!(scene.bodies[0].mesh.triangles.len(), 2 * 40 * 40);
+        assert_eq!(scene.bodies[1].mesh.triangles.len(), 20 * 4usize.pow(3));
+        assert_eq!(scene.bodies[0].motion, Motion::Still);
+        let h = 0.5f64.cosh();
+        let x = Vector3::new(0.0, 1.0, h);
+        assert_eq!(scene.bodies[1].motion.velocity_at(&x), Vector3::x());
+        assert!(!scene.bodies[0].mesh.is_closed() && scene.bodies[1].mesh.is_closed());
+    }
+
+    #[test]
+    fn the_default_field_slice_follows_the_first_rigid_body() {
+        let p = ResistancePreset::from_toml_str(NEAR_WALL).unwrap();
+        let slice = p.field_slice(&p.build_scene().unwrap());
+        assert_eq!(slice.plane, FieldPlane::Xz);
+        assert_eq!(slice.center, [0.0, 0.0, 0.5f64.cosh()]);
+        assert_eq!(slice.half_width, 3.0);
+        assert_eq!(slice.points, DEFAULT_FIELD_POINTS);
+        let grid = slice.grid();
+        assert_eq!(grid.len(), 81 * 81);
+        assert!((grid[0] - Vector3::new(-3.0, 0.0, slice.center[2] - 3.0)).norm() < 1e-12);
+        assert!((grid[80] - Vector3::new(3.0, 0.0, slice.center[2] - 3.0)).norm() < 1e-12);
+        assert_eq!(
+            slice.range(1),
+            (slice.center[2] - 3.0, slice.center[2] + 3.0)
+        );
+        // Given keys win; the rest are defaulted.
+        let q = with(NEAR_WALL, &["field.points=5", "field.plane=xy"]).unwrap();
+        let slice = q.field_slice(&q.build_scene().unwrap());
+        assert_eq!((slice.points, slice.plane), (5, FieldPlane::Xy));
+        assert_eq!(slice.half_width, 3.0);
+        assert_eq!(slice.spec().points, Some(5));
+    }
+
+    #[test]
+    fn too_many_nodes_are_rejected_before_solving() {
+        let p = with(SPHERE_DRAG, &["bodies.0.mesh.subdivisions=5"]).unwrap();
+        let e = p.build_scene().unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "'bodies' must be meshes of at most 10000 nodes in total (a dense BEM matrix of N \
+             nodes takes 72·N² bytes: 7.2 GB at 10000), got 10242 nodes up to bodies.0"
+        );
+    }
+}
