@@ -120,8 +120,11 @@ fn flow_field_meets_no_slip_and_decays_like_a_stokeslet() {
     let dirs = fibonacci_directions(60);
     for gap in [1e-2, 1e-3] {
         let near: Vec<_> = dirs.iter().map(|d| d * (A * (1.0 + gap))).collect();
+        let mut worst = (0.0f64, 0.0f64);
         for (x, v) in near.iter().zip(field::velocity(&scene, &sol, &near)) {
             let exact = stokes_flow(x, &u);
+            worst.0 = worst.0.max((v - exact).norm() / u.norm());
+            worst.1 = worst.1.max((v - u).norm() / u.norm());
             assert!(
                 (v - exact).norm() / u.norm() < 0.01,
                 "at {x:?}: {v:?} vs {exact:?}"
@@ -131,7 +134,27 @@ fn flow_field_meets_no_slip_and_decays_like_a_stokeslet() {
                 "at {x:?}: {v:?}"
             );
         }
+        eprintln!(
+            "gap {gap} a: worst |u - exact| / U = {:.3e}, worst |u - U| / U = {:.3e}",
+            worst.0, worst.1
+        );
     }
+    // the paper's scheme (no subdivision) cannot do this: off by more than 2% of U at 0.1% of a
+    let paper = ResistanceScene {
+        options: BemOptions {
+            max_depth: 0,
+            ..BemOptions::default()
+        },
+        ..scene.clone()
+    };
+    let near: Vec<_> = dirs.iter().map(|d| d * (A * 1.001)).collect();
+    let worst = field::velocity(&paper, &sol, &near)
+        .iter()
+        .zip(&near)
+        .map(|(v, x)| (v - stokes_flow(x, &u)).norm() / u.norm())
+        .fold(0.0, f64::max);
+    eprintln!("worst error without subdivision at 1.001 a: {worst:.3e}");
+    assert!(worst > 0.02, "worst {worst}");
     // at the nodes themselves the collocation condition holds exactly
     let nodes = &scene.bodies[0].mesh.nodes[..50];
     for v in field::velocity(&scene, &sol, nodes) {

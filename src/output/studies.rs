@@ -81,13 +81,13 @@ pub fn write_drag_study(
         plot.series.push(Series::markers(mesh_name(*mesh), pts, k));
     }
     if let Some((_, rows)) = tables.first() {
-        if let Some(first) = rows.first() {
+        if let (Some(first), Some(last)) = (rows.first(), rows.last()) {
             // second order in h ∝ N^(−1/2): error ∝ 1/N, a slope of −1 here
             let (x0, y0) = ((first.elements as f64).log10(), first.rel_error.log10());
-            let x1 = x0 + 2.0;
+            let x1 = (last.elements as f64).log10();
             plot.series.push(Series::line(
                 "second order (∝ 1/N)",
-                vec![(x0, y0), (x1, y0 - 2.0)],
+                vec![(x0, y0), (x1, y0 - (x1 - x0))],
                 6,
             ));
         }
@@ -157,8 +157,13 @@ pub fn write_near_wall_study(
     write_json(&path, &json)?;
     written.push(path);
 
+    let h = tables
+        .iter()
+        .find(|(name, _)| name.starts_with("refinement"))
+        .and_then(|(_, rows)| rows.first())
+        .map_or(String::new(), |r| format!(", h/a = {}", r.h_over_a));
     let mut plot = Plot::new(
-        "Sphere near a wall against Goldman, Cox & Brenner (1967)",
+        format!("Sphere near a wall{h}: wall refined under it, against Goldman, Cox & Brenner"),
         "log10(central wall cell / a)",
         "log10(|F* − F*_GCB| / F*_GCB)",
     );

@@ -233,6 +233,9 @@ pub fn default_levels(mesh: SphereMesh) -> Vec<usize> {
     }
 }
 
+/// The tabulated heights h/a of the near-wall study, closest first (GCB; `reference-data.md` §4).
+pub const NEAR_WALL_HEIGHTS: [f64; 4] = [1.04534, 1.12763, 1.54308, 2.35241];
+
 /// The near-wall mesh that meets the 2% target at h/a = 1.1276 and 3% at 1.0453 with
 /// margin (measured 0.3% at both): icosphere level 3 graded to 0.3 at the wall-facing pole,
 /// wall 32a with 40 × 40 cells graded to 0.1 under the sphere (4,480 triangles in all).

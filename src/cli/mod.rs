@@ -1,8 +1,10 @@
 //! The command-line front end: `magswim run` (cantilever and resistance presets),
-//! `magswim validate`, and the default headless run.
+//! `magswim validate`, `magswim study`, and the default headless run.
 //!
 //! Exit codes: 0 success; 1 a run, a write or a validation case failed; 2 a bad preset,
 //! a bad `--set` override or bad command-line usage.
+
+mod study;
 
 use crate::output::cantilever::{summary, write_run, CantileverSummary};
 use crate::output::stokes::{self as stokes_output, evaluate_field, ResistanceSummary, Timings};
@@ -38,6 +40,10 @@ pub enum Command {
     Run(RunArgs),
     /// Run the validation suite against published references; exit code 1 if a case fails.
     Validate(ValidateArgs),
+    /// Run a convergence study (drag: sphere drag against Stokes' law for three mesh
+    /// families; near-wall: the sphere near a wall against Goldman–Cox–Brenner) and write its
+    /// tables (CSV, JSON) and plots (PNG).
+    Study(study::StudyArgs),
 }
 
 /// Arguments of `magswim run`.
@@ -90,6 +96,7 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Some(Command::Run(args)) => command_run(&args).map(|()| ExitCode::SUCCESS),
         Some(Command::Validate(args)) => command_validate(&args),
+        Some(Command::Study(args)) => study::command_study(&args).map(|()| ExitCode::SUCCESS),
         None => command_default().map(|()| ExitCode::SUCCESS),
     }
 }
