@@ -15,6 +15,7 @@
 //! - [`cli`]: the command-line front end (`magswim run`, `magswim validate`).
 
 pub mod cli;
+pub mod magnet;
 pub mod mesh;
 pub mod output;
 pub mod preset;

@@ -11,7 +11,7 @@ use magswim::study::validate;
 fn every_validation_case_passes() {
     let results = validate::run(false);
     assert!(
-        results.len() >= 19,
+        results.len() >= 26,
         "the suite lost cases: {}",
         results.len()
     );

@@ -12,10 +12,10 @@
 //! * Flat generators ([`Mesh::rectangle`], [`Mesh::square_plate`]) lie in a plane z = const
 //!   with normal +z.
 //!
-//! Submodules add the generators and readers as further `impl Mesh` blocks:
+//! Submodules add the generators and readers, most as further `impl Mesh` blocks:
 //! `sphere` (icosphere, cube sphere, perturbed and graded icospheres), `plate` (graded square
-//! plate), `gmsh` (MSH 2.2 / 4.1 ASCII reader) and `topology` (edges, closedness, volume,
-//! validity checks).
+//! plate), `swimmer` (the paper's foldable two-armed swimmer, [`SwimmerGeometry`]), `gmsh`
+//! (MSH 2.2 / 4.1 ASCII reader) and `topology` (edges, closedness, volume, validity checks).
 
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
@@ -23,7 +23,10 @@ use std::collections::BTreeMap;
 mod gmsh;
 mod plate;
 mod sphere;
+mod swimmer;
 mod topology;
+
+pub use swimmer::{Dimensionless, Swimmer, SwimmerError, SwimmerGeometry};
 
 /// How each structured quad cell is split into two triangles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

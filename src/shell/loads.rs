@@ -28,6 +28,9 @@ pub struct LoadCase {
     /// `(full DOF, value at λ = 1)`; the DOF must be fixed. Translations in mm; rotations are
     /// increments (rad) about the current triad, meaningful for small rotations only.
     pub prescribed: Vec<(usize, f64)>,
+    /// Uniform external magnetic field b at λ = 1 (N/(mm·A)), scaled with the load factor;
+    /// it acts on the model's magnetic regions (`ShellModel::add_magnetic_region`).
+    pub field: Vector3<f64>,
 }
 
 #[derive(Debug, thiserror::Error)]

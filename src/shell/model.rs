@@ -13,6 +13,7 @@ use super::element::{self, EMat, EVec, ElementKin, ElementRef, RotationChart, Th
 use super::hinge::{Hinge, HingeError, HingeLine};
 use super::material::Material;
 use super::triad::Triad;
+use crate::magnet::couple::{magnetic_force, MagneticElement};
 use crate::mesh::Mesh;
 use crate::solver::linalg::{LinalgError, SparseFactor, SparsePattern};
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
@@ -78,6 +79,10 @@ pub enum ModelError {
     Degenerate(usize),
     #[error("no free degree of freedom left")]
     NoFreeDofs,
+    #[error(
+        "magnetic region: triangle {0} does not exist or its magnetization m0 is normal to it"
+    )]
+    Magnetization(usize),
     #[error(transparent)]
     Linalg(#[from] LinalgError),
 }
@@ -113,6 +118,10 @@ pub struct ShellModel {
     /// Incremental DOFs since the last director update (full numbering) and bubble increments.
     pub q: Vec<f64>,
     pub qb: Vec<[f64; 2]>,
+    /// Magnetized elements (paper §2.3), `None` where the material is not magnetic.
+    magnetic: Vec<Option<MagneticElement>>,
+    /// The external field b (N/(mm·A)) the magnetic couples see.
+    field: Vector3<f64>,
 }
 
 /// A copy of the state, to roll back a failed increment.
@@ -250,6 +259,8 @@ impl ShellModel {
             elem_free_local: Vec::new(),
             q: vec![0.0; nfull],
             qb: vec![[0.0; 2]; mesh.triangles.len()],
+            magnetic: vec![None; mesh.triangles.len()],
+            field: Vector3::zeros(),
             mesh,
         };
         model.set_thickness_strain(ThicknessStrain::default());
@@ -397,14 +408,59 @@ impl ShellModel {
         q
     }
 
-    /// Full internal force and, optionally, the element tangent of element `e` (17 DOFs).
+    /// Full internal force and, optionally, the element tangent of element `e` (17 DOFs),
+    /// net of the magnetic couple on a magnetized element: `f_int − f_m`, `K_s − K_m`.
     pub fn element_force(&self, e: usize, want_tangent: bool) -> (EVec, EMat) {
-        element::internal_force(
-            &self.erefs[e],
-            &self.element_kin(e),
-            &self.element_q(e),
-            want_tangent,
-        )
+        let kin = self.element_kin(e);
+        let q = self.element_q(e);
+        let (mut f, mut k) = element::internal_force(&self.erefs[e], &kin, &q, want_tangent);
+        if let Some(me) = &self.magnetic[e] {
+            if self.field != Vector3::zeros() {
+                let (fm, km) = magnetic_force(me, &kin, &q, &self.field, want_tangent);
+                f -= fm;
+                if want_tangent {
+                    k -= km;
+                }
+            }
+        }
+        (f, k)
+    }
+
+    /// Magnetizes the triangles `elements` with remanence `remanence` (A/mm) along the
+    /// initial direction `m0` (projected onto each triangle's plane).
+    pub fn add_magnetic_region(
+        &mut self,
+        elements: &[usize],
+        m0: Vector3<f64>,
+        remanence: f64,
+    ) -> Result<(), ModelError> {
+        for &e in elements {
+            let t = self
+                .mesh
+                .triangles
+                .get(e)
+                .ok_or(ModelError::Magnetization(e))?;
+            let corners = t.map(|k| self.reference[k]);
+            let me =
+                MagneticElement::new(corners, m0, remanence).ok_or(ModelError::Magnetization(e))?;
+            self.magnetic[e] = Some(me);
+        }
+        Ok(())
+    }
+
+    /// Sets the external field b (N/(mm·A)).
+    pub fn set_field(&mut self, field: Vector3<f64>) {
+        self.field = field;
+    }
+
+    /// The external field b (N/(mm·A)).
+    pub fn field(&self) -> Vector3<f64> {
+        self.field
+    }
+
+    /// Whether magnetic couples act (they make the tangent nonsymmetric).
+    pub fn has_magnetic_load(&self) -> bool {
+        self.field != Vector3::zeros() && self.magnetic.iter().any(Option::is_some)
     }
 
     /// Assembles the condensed internal force (full numbering) and the condensed tangent
@@ -502,8 +558,10 @@ impl ShellModel {
     /// Factorises an assembled tangent.
     pub fn factor(&self, asm: &Assembled) -> Result<SparseFactor, ModelError> {
         let pattern = self.pattern.as_ref().ok_or(ModelError::NoFreeDofs)?;
-        // the shell tangent is the Hessian of the strain energy: symmetric (Cholesky first)
-        Ok(pattern.factor(&asm.tangent, true)?)
+        // the shell tangent is the Hessian of the strain energy: symmetric (Cholesky first);
+        // the magnetic load's K_m is not (m follows the translations, the couple acts on the
+        // rotations), and then LU is used
+        Ok(pattern.factor(&asm.tangent, !self.has_magnetic_load())?)
     }
 
     /// Scatters a free-DOF vector into the full numbering (fixed DOFs get 0).

@@ -370,6 +370,7 @@ fn increment(
     for &(dof, value) in &loads.prescribed {
         model.q[dof] += (lambda_new - lambda_old) * value;
     }
+    model.set_field(loads.field * lambda_new);
     if let Some(p) = predictor {
         for (d, v) in p.dq.iter().enumerate() {
             if model.free_index(d).is_some() {

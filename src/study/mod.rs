@@ -2,5 +2,6 @@
 
 pub mod cantilever;
 pub mod drag;
+pub mod magnetic_strip;
 pub mod reference;
 pub mod validate;

@@ -437,6 +437,86 @@ pub fn faxen_wall_drag(h_over_a: f64) -> f64 {
 }
 
 // ---------------------------------------------------------------------------------------------
+// 5. Magnetoelastic elastica: a cantilever with a magnetized segment in a uniform field
+// ---------------------------------------------------------------------------------------------
+
+/// Tip angle φ(L) (rad) of an inextensible Euler–Bernoulli cantilever whose segment
+/// `s ∈ [(1 − fraction) L, L]` carries remanent magnetization along its tangent, in a uniform
+/// field at angle ψ from the undeformed axis (in the bending plane).
+///
+/// Derivation (ours; the hard-magnetic rod model of Lum et al. 2016 and Zhao et al. 2019):
+/// the couple per length `m_r A b sin(ψ − φ)` acts on the magnetized part (A = W t the
+/// cross-section; m = tangent because m follows the mid-surface), and with no distributed
+/// force and a free end the internal force vanishes, so moment balance is
+/// `EI φ'' + m_r A b χ(s) sin(ψ − φ) = 0`, φ(0) = 0, φ'(L) = 0. In s̃ = s/L:
+/// `φ'' = −λ χ sin(ψ − φ)` with `λ = m_r A b L² / EI = 12 m_r b L² / (E t²)`. Solved by shooting
+/// from the tip (φ(1) = φ_tip, φ'(1) = 0, integrated to s̃ = 0 by classical RK4 with 4000
+/// steps, the grid aligned with the segment's start) and bisection for φ(0) = 0 on the
+/// branch nearest ψ (0 < ψ ≤ π).
+pub fn magnetic_strip_tip_angle(lambda: f64, psi: f64, fraction: f64) -> f64 {
+    // φ(0) from the tip state (φ_tip, 0), integrating s̃ from 1 down to 0 in two stretches
+    // (magnetized, then bare) so that χ is constant within each RK4 stretch
+    let base = |tip: f64| -> f64 {
+        let march = |y: [f64; 2], length: f64, chi: f64, n: usize| -> [f64; 2] {
+            let rhs = |y: [f64; 2]| [y[1], -lambda * chi * (psi - y[0]).sin()];
+            let h = -length / n as f64;
+            let mut y = y;
+            for _ in 0..n {
+                let k1 = rhs(y);
+                let k2 = rhs([y[0] + 0.5 * h * k1[0], y[1] + 0.5 * h * k1[1]]);
+                let k3 = rhs([y[0] + 0.5 * h * k2[0], y[1] + 0.5 * h * k2[1]]);
+                let k4 = rhs([y[0] + h * k3[0], y[1] + h * k3[1]]);
+                for i in 0..2 {
+                    y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+            y
+        };
+        let steps = |length: f64| ((4000.0 * length).ceil() as usize).max(1);
+        let y = march([tip, 0.0], fraction, 1.0, steps(fraction));
+        let y = if fraction < 1.0 {
+            march(y, 1.0 - fraction, 0.0, steps(1.0 - fraction))
+        } else {
+            y
+        };
+        y[0]
+    };
+    // The physical root is the one nearest ψ: going back from the tip, φ falls away from ψ
+    // (φ = ψ is a saddle of φ'' = λ sin(φ − ψ)), and for large λ trajectories that start
+    // further from ψ swing past 0 and back, so φ(0) is not monotone in φ_tip. Scan the
+    // distance δ = ψ − φ_tip upwards on a log grid from 1e-15 ψ for the first sign change,
+    // then bisect inside it.
+    let at = |delta: f64| base(psi - delta);
+    let mut lo = 1e-15 * psi;
+    let mut hi = lo;
+    let mut found = false;
+    for k in 1..=240 {
+        let next = psi * 10f64.powf(-15.0 + 15.0 * k as f64 / 240.0);
+        if at(next) <= 0.0 {
+            hi = next;
+            found = true;
+            break;
+        }
+        lo = next;
+    }
+    if !found {
+        return 0.0; // no bending (ψ = 0 or λ = 0)
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if at(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-16 * psi {
+            break;
+        }
+    }
+    psi - 0.5 * (lo + hi)
+}
+
+// ---------------------------------------------------------------------------------------------
 // Numerical building blocks
 // ---------------------------------------------------------------------------------------------
 
@@ -886,5 +966,21 @@ mod tests {
         assert_eq!(goldman_cox_brenner(1.12763), Some(2.15148));
         assert_eq!(goldman_cox_brenner(1.2), None);
         assert!((stokes_drag(2.0, 0.1, 0.5) - 1.88496).abs() < 1e-5);
+    }
+
+    #[test]
+    fn magnetic_strip_reduces_to_linear_theory_and_aligns_in_strong_fields() {
+        // small λ, full magnetization, ψ = π/2: φ'' = −λ, φ(0) = 0, φ'(1) = 0 → φ(1) = λ/2
+        let lambda = 1e-4;
+        let tip = magnetic_strip_tip_angle(lambda, std::f64::consts::FRAC_PI_2, 1.0);
+        assert!((tip / (0.5 * lambda) - 1.0).abs() < 1e-3, "{tip}");
+        // tip segment of length f: φ' = λ min(f, 1 − s̃), so φ(1) = λ (f − f²/2) at small λ
+        let f = 0.1;
+        let tip = magnetic_strip_tip_angle(lambda, std::f64::consts::FRAC_PI_2, f);
+        let linear = lambda * (f - 0.5 * f * f);
+        assert!((tip / linear - 1.0).abs() < 1e-3, "{tip} vs {linear}");
+        // a strong field aligns the tip with it
+        let tip = magnetic_strip_tip_angle(200.0, 1.0, 1.0);
+        assert!((tip - 1.0).abs() < 1e-3, "{tip}");
     }
 }

@@ -8,6 +8,7 @@
 
 use super::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
 use super::drag::{self, SphereMesh};
+use super::magnetic_strip;
 use super::reference;
 use crate::preset::{apply_overrides, parse_table, CantileverPreset, PresetError};
 use crate::stokes::BemOptions;
@@ -299,6 +300,7 @@ pub fn run(quick: bool) -> Vec<CaseResult> {
     results.extend(end_shear_cases());
     results.extend(drag_cases(SphereMesh::Icosphere, 3, DRAG_TOLERANCE));
     results.extend(near_wall_cases(quick));
+    results.extend(magnetic_strip_cases(quick));
     if !quick {
         results.extend(drag_cases(SphereMesh::Perturbed, 3, DRAG_TOLERANCE));
         results.extend(drag_cases(SphereMesh::Icosphere, 4, DRAG_FINE_TOLERANCE));
@@ -319,6 +321,42 @@ pub const NEAR_WALL_TOLERANCES: [(f64, f64); 4] = [
     (1.12763, 2e-2),
     (1.04534, 3e-2),
 ];
+
+fn magnetic_strip_cases(quick: bool) -> Vec<CaseResult> {
+    let cases: &[(f64, f64, f64)] = if quick {
+        &magnetic_strip::CASES[4..5]
+    } else {
+        &magnetic_strip::CASES
+    };
+    let quantity = "tip angle vs magnetoelastic elastica";
+    let tol = magnetic_strip::TIP_ANGLE_TOLERANCE;
+    cases
+        .iter()
+        .map(|&(lambda, fraction, psi)| {
+            let spec = magnetic_strip::MagneticStripSpec::paper_like(lambda, fraction, psi);
+            let case = format!(
+                "magnetized strip, lambda = {lambda}, {:.0}% magnetic, psi = {:.0} deg",
+                100.0 * fraction,
+                psi.to_degrees()
+            );
+            match magnetic_strip::run(&spec) {
+                Ok(r) => {
+                    let mut c = CaseResult::new(
+                        &case,
+                        quantity,
+                        r.tip_angle,
+                        r.reference,
+                        r.rel_error,
+                        tol,
+                    );
+                    c.wall_time_s = r.wall_time_s;
+                    c
+                }
+                Err(e) => CaseResult::failed(&case, quantity, tol, e.to_string()),
+            }
+        })
+        .collect()
+}
 
 fn drag_cases(mesh: SphereMesh, level: usize, tolerance: f64) -> Vec<CaseResult> {
     let name = format!("sphere drag, {mesh:?} level {level}").to_lowercase();

@@ -1,0 +1,196 @@
+//! Magnetic body couples `q = m_r m × b` (paper §2.3, Eqs. 34–38).
+//!
+//! Per unit volume a magnetized material with remanent magnetization m_r (A/mm) along the
+//! unit vector m feels the couple `q = m_r m × b` (N·mm/mm³) in the field b (N/(mm·A)).
+//! m follows the mid-surface (Eq. 34): `m = F_M m0 / |F_M m0|`, and on a linear triangle
+//! `F_M m0 = Σ_k c_k x_k` with `c_k = ∇₀h_k · m0` constant, so m and q are constant over an
+//! element. The couple does work on the virtual rotation field
+//! `δφ = Σ_i f_i (δα_i V1_i + δβ_i V2_i)` (corner functions `f_i = h_i − f4/3` and the bubble
+//! `f4`, Eqs. 36–38), over the current area with the thickness t0 (Eq. 35):
+//! `f_α,i = t0 A w_i V1_i · q`, `f_β,i = t0 A w_i V2_i · q`, with `w_i = ∫ f_i dA / A` =
+//! 11/60 at the corners and 9/20 at the bubble (exact for the constant q; the paper's 3-point
+//! rule gives the same). The drilling part q·Vn does no work (no drilling DOF), as in the
+//! paper. The components are taken on the triads of the last director update ("within an
+//! increment, the body couple is decomposed along V1, V2"), so the load depends on the
+//! translations only, through m and the current area; [`magnetic_force`] returns its exact
+//! derivative (K_m, not symmetric).
+
+use crate::shell::element::{EMat, EVec, ElementKin};
+use nalgebra::{Matrix3, Vector3};
+
+/// ∫ f_i dA / A for a corner: 1/3 − (∫ f4 dA / A)/3 with ∫ f4 dA / A = 27 · 2/5! = 9/20.
+pub const CORNER_WEIGHT: f64 = 11.0 / 60.0;
+/// ∫ f4 dA / A for the bubble function f4 = 27 r s (1 − r − s).
+pub const BUBBLE_WEIGHT: f64 = 9.0 / 20.0;
+
+/// The reference data of one magnetized triangle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MagneticElement {
+    /// `c_k = ∇₀h_k · m0` (1/mm): `F_M m0 = Σ c_k x_k`.
+    pub coeffs: [f64; 3],
+    /// Remanent magnetization m_r (A/mm).
+    pub remanence: f64,
+}
+
+impl MagneticElement {
+    /// From the reference corners and the initial magnetization direction `m0` (projected
+    /// onto the element's plane; it must not be normal to it).
+    pub fn new(reference: [Vector3<f64>; 3], m0: Vector3<f64>, remanence: f64) -> Option<Self> {
+        let [x0, x1, x2] = reference;
+        let normal2 = (x1 - x0).cross(&(x2 - x0));
+        let twice_area = normal2.norm();
+        if twice_area <= 0.0 {
+            return None;
+        }
+        let n = normal2 / twice_area;
+        let m0 = m0 - n * n.dot(&m0);
+        if m0.norm() <= 1e-12 {
+            return None;
+        }
+        let m0 = m0.normalize();
+        // ∇h_k = n × (x_{k+2} − x_{k+1}) / (2A)
+        let grad =
+            |k: usize| n.cross(&(reference[(k + 2) % 3] - reference[(k + 1) % 3])) / twice_area;
+        Some(MagneticElement {
+            coeffs: [grad(0).dot(&m0), grad(1).dot(&m0), grad(2).dot(&m0)],
+            remanence,
+        })
+    }
+}
+
+/// The current magnetization direction m (Eq. 34) of an element with corners `x`.
+pub fn magnetization(me: &MagneticElement, x: &[Vector3<f64>; 3]) -> Vector3<f64> {
+    (x[0] * me.coeffs[0] + x[1] * me.coeffs[1] + x[2] * me.coeffs[2]).normalize()
+}
+
+/// The generalized magnetic force on the 17 element DOFs (N·mm on the rotations, zero on the
+/// translations) in the field `b` (N/(mm·A)) and, when `want_tangent`, its derivative
+/// `K_m = ∂f/∂q` (nonzero only in the translation columns).
+pub fn magnetic_force(
+    me: &MagneticElement,
+    kin: &ElementKin,
+    q: &EVec,
+    b: &Vector3<f64>,
+    want_tangent: bool,
+) -> (EVec, EMat) {
+    let x: [Vector3<f64>; 3] =
+        std::array::from_fn(|k| kin.x[k] + Vector3::new(q[5 * k], q[5 * k + 1], q[5 * k + 2]));
+    let a = x[0] * me.coeffs[0] + x[1] * me.coeffs[1] + x[2] * me.coeffs[2];
+    let a_norm = a.norm();
+    let m = a / a_norm;
+    let couple = m.cross(b) * me.remanence;
+    let normal2 = (x[1] - x[0]).cross(&(x[2] - x[0]));
+    let area = 0.5 * normal2.norm();
+    let t0 = kin.thickness;
+    // (row, weight, axis) of the eight rotation DOFs
+    let rows: [(usize, f64, Vector3<f64>); 8] = [
+        (3, CORNER_WEIGHT, kin.triads[0].v1),
+        (4, CORNER_WEIGHT, kin.triads[0].v2),
+        (8, CORNER_WEIGHT, kin.triads[1].v1),
+        (9, CORNER_WEIGHT, kin.triads[1].v2),
+        (13, CORNER_WEIGHT, kin.triads[2].v1),
+        (14, CORNER_WEIGHT, kin.triads[2].v2),
+        (15, BUBBLE_WEIGHT, kin.triads[3].v1),
+        (16, BUBBLE_WEIGHT, kin.triads[3].v2),
+    ];
+    let mut f = EVec::zeros();
+    for &(r, w, axis) in &rows {
+        f[r] = t0 * area * w * axis.dot(&couple);
+    }
+    let mut k = EMat::zeros();
+    if want_tangent {
+        let n = normal2 / (2.0 * area);
+        let projector = (Matrix3::identity() - m * m.transpose()) / a_norm;
+        for &(r, w, axis) in &rows {
+            // ∂(axis·q)/∂a = m_r ((I − m mᵀ)/|a|) (b × axis)
+            let dq_da = projector * b.cross(&axis) * me.remanence;
+            let aq = axis.dot(&couple);
+            for c in 0..3 {
+                // ∂A/∂x_c = ½ (x_{c+1} − x_{c+2}) × n
+                let da = 0.5 * (x[(c + 1) % 3] - x[(c + 2) % 3]).cross(&n);
+                let g = (da * aq + dq_da * (area * me.coeffs[c])) * (t0 * w);
+                for i in 0..3 {
+                    k[(r, 5 * c + i)] = g[i];
+                }
+            }
+        }
+    }
+    (f, k)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shell::element::RotationChart;
+    use crate::shell::triad::Triad;
+
+    fn kin() -> ElementKin {
+        let x = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.2, 0.1),
+            Vector3::new(0.1, 0.9, -0.2),
+        ];
+        let n = (x[1] - x[0]).cross(&(x[2] - x[0])).normalize();
+        let t = Triad::from_director(n);
+        let t2 = Triad::from_director((n + Vector3::new(0.1, -0.05, 0.02)).normalize());
+        ElementKin {
+            x,
+            triads: [t, t2, t, t2],
+            thickness: 0.1,
+            chart: RotationChart::Exact,
+        }
+    }
+
+    #[test]
+    fn weights_integrate_the_interpolation_functions() {
+        assert!((3.0 * CORNER_WEIGHT + BUBBLE_WEIGHT - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn magnetization_follows_the_mid_surface() {
+        // a rigid rotation of the element carries m0 with it; a stretch along m0 keeps it
+        let x = [
+            Vector3::zeros(),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(0.0, 1.0, 0.0),
+        ];
+        let me = MagneticElement::new(x, Vector3::new(1.0, 1.0, 0.0), 1.0).unwrap();
+        let r = crate::shell::triad::rotation_matrix(&Vector3::new(0.3, -0.7, 0.2));
+        let m = magnetization(&me, &x.map(|p| r * p));
+        assert!((m - r * Vector3::new(1.0, 1.0, 0.0).normalize()).norm() < 1e-14);
+        let stretched = x.map(|p| Vector3::new(3.0 * p.x, p.y, p.z));
+        let m = magnetization(&me, &stretched);
+        assert!((m - Vector3::new(3.0, 1.0, 0.0).normalize()).norm() < 1e-14);
+    }
+
+    #[test]
+    fn tangent_matches_finite_differences() {
+        let kin = kin();
+        let me = MagneticElement::new(kin.x, Vector3::new(0.3, 1.0, 0.0), 62.9).unwrap();
+        let b = Vector3::new(0.1, -0.3, 0.7) * 2.65e-4;
+        let mut q = EVec::zeros();
+        for i in 0..15 {
+            q[i] = 0.01 * ((i * 7 % 5) as f64 - 2.0);
+        }
+        let (_, k) = magnetic_force(&me, &kin, &q, &b, true);
+        let h = 1e-6;
+        let scale = k.amax();
+        for c in 0..17 {
+            let mut qp = q;
+            let mut qm = q;
+            qp[c] += h;
+            qm[c] -= h;
+            let fd = (magnetic_force(&me, &kin, &qp, &b, false).0
+                - magnetic_force(&me, &kin, &qm, &b, false).0)
+                / (2.0 * h);
+            for r in 0..17 {
+                assert!(
+                    (fd[r] - k[(r, c)]).abs() <= 1e-7 * scale,
+                    "({r},{c}): {} vs {}",
+                    fd[r],
+                    k[(r, c)]
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,1233 @@
+//! The foldable bi-directional swimmer (paper §3, Fig. 1, Table 1): a middle piece and two
+//! arms joined along internal hinges, with a magnetic segment on each arm.
+//!
+//! Coordinates: x along the hinge axes (the arm width), y along the arms, z normal to the
+//! flat swimmer (the swimming direction); the flat swimmer lies in z = 0. Lengths in mm.
+//!
+//! ```text
+//!         y
+//!         ^    arm + : x ∈ [−W/2, W/2], y ∈ [B/2, B/2 + L]
+//!   B/2 + L ┌───────┐ ─┐
+//!           │▒▒▒▒▒▒▒│  │ magnetic segment (default: the tip L_m), m0 = +y
+//!           │       │  │
+//!           │       │  │ L = L_e + L_m
+//!       B/2 └─┬───┬─┘ ─┘ ← hinge + (x ∈ [−S/2, S/2]) when hinge_offset = 0
+//!             │ · │      middle piece: x ∈ [−S/2, S/2], y ∈ [−B/2, B/2]; · = tracked node
+//!      −B/2 ┌─┴───┴─┐    ← hinge −
+//!           │  ...  │    arm − : the mirror image in y, m0 = −y
+//!           └───────┘ ──> x
+//! ```
+//!
+//! # Mesh
+//!
+//! * **Arm x grid.** The breakpoints −W/2, −S/2, S/2, W/2 are grid lines, so the arm root
+//!   has nodes at x = ±S/2. The middle segment [−S/2, S/2] carries exactly
+//!   `middle_divisions_width` cells, with the same node coordinates as the middle piece, so
+//!   the junction is conforming (the middle piece and the arm share every node of the
+//!   junction edge; no hanging nodes on the hinge). The two outer segments share the rest
+//!   equally: `arm_divisions_width = middle_divisions_width + 2k`, k ≥ 1 cells per outer
+//!   segment ([`SwimmerGeometry::validate`] insists on it; with S = W there are no outer
+//!   segments and the two counts must be equal). This is the only split that is both
+//!   conforming and mirror symmetric in x; the outer segments being equally long, it is also
+//!   the proportional one. Table 1 (W = 2, S = 2/3, 3 and 1 divisions) gives the uniform grid
+//!   x = −1, −1/3, 1/3, 1.
+//! * **Arm y grid** (distance s from the arm root, 0 … L). Grid lines are forced at the hinge
+//!   offset (when > 0, on both arms whether or not their hinge is present, so both arms are
+//!   meshed alike) and at the two ends of the magnetic segment; breakpoints closer than the
+//!   merge tolerance are one line. The `arm_divisions_length` cells are then distributed over
+//!   the segments between those lines, at least one each, each further cell going to the
+//!   segment whose cells are currently the longest (this minimises the longest cell; a
+//!   segment that is 1/n of the arm gets about 1/n of the cells). The total is exactly
+//!   `arm_divisions_length` unless that is smaller than the number of segments (at most 4),
+//!   in which case every segment gets one cell. Table 1 gives 18 + 2 cells of 0.5 mm.
+//! * **Middle piece.** An x × y = `middle_divisions_width` × `middle_divisions_length` grid;
+//!   the y count must be even so that y = 0 is a grid line. The tracked node (x = y = 0)
+//!   is then a grid node when the x count is even. When it is odd (Table 1: 1), x = 0 is not
+//!   a grid line, and inserting one would change the element count, the junction and the
+//!   arms. Instead the two rows of cells on either side of y = 0 form one band of "crossed"
+//!   cells: each column's pair of cells becomes one cell twice as tall, split into 4
+//!   triangles around a node at its centre, which lies on y = 0; the centre column's centre
+//!   is the origin. The band has the same number of triangles as the two rows it replaces
+//!   and one node fewer, and the junction edges keep their `middle_divisions_width` + 1
+//!   nodes, so Table 1's middle piece is 4 triangles around the tracked node (5 nodes) with
+//!   2-node hinges.
+//! * Cells outside the crossed band are split along alternating diagonals (a checkerboard
+//!   counted from the centre line y = 0 outwards), and the arm − and the lower half of the
+//!   middle piece are the mirror images (y → −y) of the arm + and the upper half, so the mesh
+//!   is mirror symmetric in y. Every triangle is counter-clockwise seen from +z.
+//! * Arm-root nodes coinciding with middle-piece nodes (within 1e-9·L) are merged.
+//!
+//! # Hinges
+//!
+//! With `hinge_offset` = 0 (Table 1) each hinge is the junction edge y = ±B/2,
+//! x ∈ [−S/2, S/2]. With an offset d > 0 the hinge moves into the arm: the line
+//! y = ±(B/2 + d) cuts the whole arm width, x ∈ [−W/2, W/2], and the junction with the middle
+//! piece becomes a monolithic (rigid) joint through its shared nodes. An absent hinge
+//! (`hinge_plus` / `hinge_minus` false) leaves that arm monolithically joined at the junction.
+
+use super::Mesh;
+use crate::shell::HingeLine;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Largest mesh division count accepted per direction.
+const MAX_DIVISIONS: usize = 1000;
+
+/// Geometry and mesh of the foldable swimmer; the defaults are the paper's Table 1 and mesh
+/// (§3: 3 × 20 divisions per arm, 1 × 2 for the middle piece). Lengths in mm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwimmerGeometry {
+    /// Elastic (non-magnetic) length of each arm L_e (mm, ≥ 0; 0 makes the whole arm
+    /// magnetic, L* = 1); default 9.
+    pub arm_elastic_length: f64,
+    /// Magnetic length of each arm L_m (mm, > 0); default 1. The arm length is L = L_e + L_m.
+    pub arm_magnetic_length: f64,
+    /// Arm width W, the arm's extent along x (mm, > 0); default 2.
+    pub arm_width: f64,
+    /// Middle-piece length B, its extent along y and the arm spacing (mm, > 0); default 2.
+    pub middle_length: f64,
+    /// Middle-piece width S, its extent along x and the hinge length (mm, > 0, ≤ W);
+    /// default 2/3.
+    pub middle_width: f64,
+    /// Shell thickness t0 (mm, > 0, < W); default 0.1.
+    pub thickness: f64,
+    /// Cells across each arm's width (x): `middle_divisions_width` + 2k, k ≥ 1 (equal to
+    /// `middle_divisions_width` when S = W); 1..=1000; default 3.
+    pub arm_divisions_width: usize,
+    /// Cells along each arm's length (y), 1..=1000; default 20. Grid lines are added at the
+    /// hinge offset and the magnetic-segment ends, keeping this total (see the module docs).
+    pub arm_divisions_length: usize,
+    /// Cells across the middle piece (x), 1..=1000; default 1.
+    pub middle_divisions_width: usize,
+    /// Cells along the middle piece (y), even, 2..=1000; default 2.
+    pub middle_divisions_length: usize,
+    /// Whether the + arm (y > 0) is hinged; false joins it rigidly. Default true.
+    pub hinge_plus: bool,
+    /// Whether the − arm (y < 0) is hinged; false joins it rigidly. Default true.
+    pub hinge_minus: bool,
+    /// Distance of the hinge lines from the middle-piece junction into the arms (mm): the
+    /// hinges lie at y = ±(B/2 + offset). In [0, L), outside the magnetic segment; default 0
+    /// (at the junction).
+    pub hinge_offset: f64,
+    /// Start of the magnetic segment, measured from the arm root (mm): the segment is
+    /// [start, start + L_m], within the arm, so start ∈ [0, L_e]. Default (absent): L_e,
+    /// the tip, which follows L_e when that changes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnetic_start: Option<f64>,
+}
+
+impl Default for SwimmerGeometry {
+    fn default() -> Self {
+        SwimmerGeometry {
+            arm_elastic_length: 9.0,
+            arm_magnetic_length: 1.0,
+            arm_width: 2.0,
+            middle_length: 2.0,
+            middle_width: 2.0 / 3.0,
+            thickness: 0.1,
+            arm_divisions_width: 3,
+            arm_divisions_length: 20,
+            middle_divisions_width: 1,
+            middle_divisions_length: 2,
+            hinge_plus: true,
+            hinge_minus: true,
+            hinge_offset: 0.0,
+            magnetic_start: None,
+        }
+    }
+}
+
+/// The meshed swimmer.
+#[derive(Clone, Debug)]
+pub struct Swimmer {
+    /// Flat mesh in z = 0, normal +z. Triangle sets `middle`, `arm-plus`, `arm-minus`,
+    /// `magnetic-plus`, `magnetic-minus`; node (and edge) sets `hinge-plus`, `hinge-minus`
+    /// (present hinges only) and `junction-plus`, `junction-minus` (the nodes shared by the
+    /// middle piece and each arm along y = ±B/2), all ordered along +x.
+    pub mesh: Mesh,
+    /// The present hinges, named `hinge-plus` / `hinge-minus`, each from its −x to its +x end.
+    pub hinges: Vec<HingeLine>,
+    /// Triangles of the + arm's magnetic segment.
+    pub magnetic_plus: Vec<usize>,
+    /// Triangles of the − arm's magnetic segment.
+    pub magnetic_minus: Vec<usize>,
+    /// Initial magnetization direction of the + arm's magnetic segment: +y (outward).
+    pub m0_plus: Vector3<f64>,
+    /// Initial magnetization direction of the − arm's magnetic segment: −y (outward).
+    pub m0_minus: Vector3<f64>,
+    /// The node at the middle piece's centre x = y = 0, whose z is the swimmer's position.
+    pub tracked_node: usize,
+    /// Length of the flat swimmer along y, B + 2L (mm).
+    pub body_length: f64,
+}
+
+/// The paper's dimensionless numbers (Eq. 42).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Dimensionless {
+    /// Magnetic length fraction L* = L_m / L.
+    pub l_star: f64,
+    /// Magnetic number M_n = (12 m_r b / E)(L² / (t² W))(L_m / L) sin α_rot.
+    pub m_n: f64,
+    /// Fluid number F_n = 12 μ ω L⁴ / (E W t³), ω = 2π / T.
+    pub f_n: f64,
+}
+
+/// An invalid [`SwimmerGeometry`] field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SwimmerError {
+    #[error("'{field}' must be {allowed}, got {got}")]
+    Invalid {
+        field: &'static str,
+        allowed: String,
+        got: String,
+    },
+}
+
+fn invalid(field: &'static str, allowed: impl Into<String>, got: impl ToString) -> SwimmerError {
+    SwimmerError::Invalid {
+        field,
+        allowed: allowed.into(),
+        got: got.to_string(),
+    }
+}
+
+impl SwimmerGeometry {
+    /// Arm length L = L_e + L_m (mm).
+    pub fn arm_length(&self) -> f64 {
+        self.arm_elastic_length + self.arm_magnetic_length
+    }
+
+    /// The magnetic segment [start, end] along the arm, from its root (mm).
+    pub fn magnetic_interval(&self) -> (f64, f64) {
+        let start = self.magnetic_start.unwrap_or(self.arm_elastic_length);
+        (start, start + self.arm_magnetic_length)
+    }
+
+    /// Node-merging tolerance, 1e-9·L (mm).
+    fn tolerance(&self) -> f64 {
+        1e-9 * self.arm_length()
+    }
+
+    /// Checks every field; the error names the first bad one and its allowed range.
+    pub fn validate(&self) -> Result<(), SwimmerError> {
+        let positive = [
+            ("arm_magnetic_length", self.arm_magnetic_length),
+            ("arm_width", self.arm_width),
+            ("middle_length", self.middle_length),
+            ("middle_width", self.middle_width),
+            ("thickness", self.thickness),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(invalid(field, "finite and > 0 (mm)", value));
+            }
+        }
+        let l_e = self.arm_elastic_length;
+        if !(l_e.is_finite() && l_e >= 0.0) {
+            return Err(invalid(
+                "arm_elastic_length",
+                "finite and ≥ 0 (mm; 0 makes the whole arm magnetic)",
+                l_e,
+            ));
+        }
+        let divisions = [
+            ("arm_divisions_width", self.arm_divisions_width),
+            ("arm_divisions_length", self.arm_divisions_length),
+            ("middle_divisions_width", self.middle_divisions_width),
+            ("middle_divisions_length", self.middle_divisions_length),
+        ];
+        for (field, n) in divisions {
+            if !(1..=MAX_DIVISIONS).contains(&n) {
+                return Err(invalid(
+                    field,
+                    format!("an integer in 1..={MAX_DIVISIONS}"),
+                    n,
+                ));
+            }
+        }
+        if !self.middle_divisions_length.is_multiple_of(2) {
+            return Err(invalid(
+                "middle_divisions_length",
+                format!(
+                    "even, in 2..={MAX_DIVISIONS} (y = 0, the tracked centre, must be a grid line)"
+                ),
+                self.middle_divisions_length,
+            ));
+        }
+        let (s, w) = (self.middle_width, self.arm_width);
+        if s > w {
+            return Err(invalid("middle_width", format!("≤ arm_width = {w} mm"), s));
+        }
+        let (n_arm, n_mid) = (self.arm_divisions_width, self.middle_divisions_width);
+        if s < w {
+            if n_arm < n_mid + 2 || !(n_arm - n_mid).is_multiple_of(2) {
+                return Err(invalid(
+                    "arm_divisions_width",
+                    format!(
+                        "middle_divisions_width + 2k with k ≥ 1 (k cells on each side of the \
+                         middle piece's junction), i.e. one of {}, {}, {}, …",
+                        n_mid + 2,
+                        n_mid + 4,
+                        n_mid + 6
+                    ),
+                    n_arm,
+                ));
+            }
+        } else if n_arm != n_mid {
+            return Err(invalid(
+                "arm_divisions_width",
+                format!("equal to middle_divisions_width = {n_mid} when middle_width = arm_width"),
+                n_arm,
+            ));
+        }
+        if self.thickness >= w {
+            return Err(invalid(
+                "thickness",
+                format!("finite, > 0 and < arm_width = {w} mm"),
+                self.thickness,
+            ));
+        }
+        if let Some(start) = self.magnetic_start {
+            if !(start.is_finite() && (0.0..=l_e).contains(&start)) {
+                return Err(invalid(
+                    "magnetic_start",
+                    format!(
+                        "in [0, arm_elastic_length] = [0, {l_e}] mm, so that the magnetic \
+                         segment [start, start + {}] lies within the arm",
+                        self.arm_magnetic_length
+                    ),
+                    start,
+                ));
+            }
+        }
+        let (m0, m1) = self.magnetic_interval();
+        let (d, l) = (self.hinge_offset, self.arm_length());
+        if !(d.is_finite() && d >= 0.0 && d < l) || (d > m0 && d < m1) {
+            return Err(invalid(
+                "hinge_offset",
+                format!("in [0, L) = [0, {l}) mm and outside the magnetic segment ({m0}, {m1}) mm"),
+                d,
+            ));
+        }
+        Ok(())
+    }
+
+    /// The dimensionless numbers of Eq. 42 for this geometry (L = L_e + L_m, t = thickness,
+    /// W = arm width) with remanent magnetization `m_r` (A/mm), field intensity `b`
+    /// (N/(mm·A)), Young's modulus `e` (N/mm²), viscosity `mu` (N·s/mm²), field period
+    /// `period` (s, ω = 2π/T) and oscillation amplitude `alpha_rot` (rad).
+    pub fn dimensionless(
+        &self,
+        m_r: f64,
+        b: f64,
+        e: f64,
+        mu: f64,
+        period: f64,
+        alpha_rot: f64,
+    ) -> Dimensionless {
+        let l = self.arm_length();
+        let (t, w, l_m) = (self.thickness, self.arm_width, self.arm_magnetic_length);
+        let l_star = l_m / l;
+        let omega = 2.0 * std::f64::consts::PI / period;
+        Dimensionless {
+            l_star,
+            m_n: 12.0 * m_r * b / e * (l * l / (t * t * w)) * l_star * alpha_rot.sin(),
+            f_n: 12.0 * mu * omega * l.powi(4) / (e * w * t.powi(3)),
+        }
+    }
+
+    /// The arm's x grid, increasing from −W/2 to W/2 (see the module docs).
+    fn arm_x_grid(&self) -> Vec<f64> {
+        let middle = self.middle_x_grid();
+        if self.middle_width >= self.arm_width {
+            return middle;
+        }
+        let k = (self.arm_divisions_width - self.middle_divisions_width) / 2;
+        let outer = segment(0.5 * self.middle_width, 0.5 * self.arm_width, k);
+        let mut xs: Vec<f64> = outer.iter().rev().map(|x| -x).collect();
+        xs.pop(); // −S/2 is the middle grid's first value
+        xs.extend_from_slice(&middle);
+        xs.extend_from_slice(&outer[1..]);
+        xs
+    }
+
+    /// The middle piece's x grid: `middle_divisions_width` cells over [−S/2, S/2], exactly
+    /// mirror symmetric (x_{n−i} = −x_i, and x = 0 when n is even).
+    fn middle_x_grid(&self) -> Vec<f64> {
+        symmetric_lattice(0.5 * self.middle_width, self.middle_divisions_width)
+    }
+
+    /// The middle piece's y grid over [−B/2, B/2], exactly mirror symmetric with y = 0.
+    fn middle_y_grid(&self) -> Vec<f64> {
+        symmetric_lattice(0.5 * self.middle_length, self.middle_divisions_length)
+    }
+
+    /// The arm's grid along its length: distances from the root, 0 … L (module docs).
+    fn arm_s_grid(&self) -> Vec<f64> {
+        let l = self.arm_length();
+        let tol = self.tolerance();
+        let (m0, m1) = self.magnetic_interval();
+        let mut breaks = vec![0.0, self.hinge_offset, m0, m1.min(l), l];
+        breaks.sort_by(f64::total_cmp);
+        let mut lines: Vec<f64> = Vec::with_capacity(breaks.len());
+        for b in breaks {
+            match lines.last() {
+                Some(&last) if b - last <= tol => {}
+                _ => lines.push(b),
+            }
+        }
+        // the arm end is exactly L even if a breakpoint within tol of it came first
+        if let Some(last) = lines.last_mut() {
+            *last = l;
+        }
+        let lengths: Vec<f64> = lines.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut cells = vec![1usize; lengths.len()];
+        while cells.iter().sum::<usize>() < self.arm_divisions_length {
+            let longest = (0..cells.len())
+                .max_by(|&a, &b| {
+                    (lengths[a] / cells[a] as f64)
+                        .total_cmp(&(lengths[b] / cells[b] as f64))
+                        .then(b.cmp(&a)) // ties: the segment nearer the root
+                })
+                .expect("an arm has at least one segment");
+            cells[longest] += 1;
+        }
+        let mut s = vec![0.0];
+        for (k, &n) in cells.iter().enumerate() {
+            let grid = segment(lines[k], lines[k + 1], n);
+            s.extend_from_slice(&grid[1..]);
+        }
+        s
+    }
+
+    /// Validates the geometry and meshes the swimmer (see the module docs).
+    pub fn build(&self) -> Result<Swimmer, SwimmerError> {
+        self.validate()?;
+        let mut b = Builder::default();
+        let middle = self.mesh_middle(&mut b);
+        let plus = self.mesh_arm(&mut b, 1.0, &middle.junction_plus);
+        let minus = self.mesh_arm(&mut b, -1.0, &middle.junction_minus);
+
+        let mut mesh = Mesh {
+            nodes: b.nodes,
+            triangles: b.triangles,
+            ..Default::default()
+        };
+        let mut hinges = Vec::new();
+        for (name, present, arm) in [
+            ("hinge-plus", self.hinge_plus, &plus),
+            ("hinge-minus", self.hinge_minus, &minus),
+        ] {
+            if present {
+                let nodes = arm.hinge_nodes.clone();
+                let (a, b) = (mesh.nodes[nodes[0]], mesh.nodes[nodes[nodes.len() - 1]]);
+                let name = name.to_string();
+                mesh.add_polyline_set(&name, nodes);
+                hinges.push(HingeLine { name, a, b });
+            }
+        }
+        mesh.add_polyline_set("junction-plus", middle.junction_plus);
+        mesh.add_polyline_set("junction-minus", middle.junction_minus);
+        for (name, set) in [
+            ("middle", &middle.triangles),
+            ("arm-plus", &plus.triangles),
+            ("arm-minus", &minus.triangles),
+            ("magnetic-plus", &plus.magnetic),
+            ("magnetic-minus", &minus.magnetic),
+        ] {
+            mesh.triangle_sets.insert(name.to_string(), set.clone());
+        }
+        Ok(Swimmer {
+            mesh,
+            hinges,
+            magnetic_plus: plus.magnetic,
+            magnetic_minus: minus.magnetic,
+            m0_plus: Vector3::y(),
+            m0_minus: -Vector3::y(),
+            tracked_node: middle.tracked_node,
+            body_length: self.middle_length + 2.0 * self.arm_length(),
+        })
+    }
+
+    /// Meshes the middle piece (module docs: plain grid, or a crossed band about y = 0 when
+    /// the x count is odd).
+    fn mesh_middle(&self, b: &mut Builder) -> MiddlePiece {
+        let xs = self.middle_x_grid();
+        let ys = self.middle_y_grid();
+        let (nx, ny) = (xs.len() - 1, ys.len() - 1);
+        let crossed = !nx.is_multiple_of(2);
+        let centre_row = ny / 2;
+        // node ids per grid point (the y = 0 row is absent when crossed)
+        let mut grid = vec![vec![usize::MAX; nx + 1]; ny + 1];
+        for (j, &y) in ys.iter().enumerate() {
+            if !(crossed && j == centre_row) {
+                for (i, &x) in xs.iter().enumerate() {
+                    grid[j][i] = b.node(x, y);
+                }
+            }
+        }
+        let first = b.triangles.len();
+        let mut tracked = None;
+        for j in 0..ny {
+            if crossed && j + 1 == centre_row {
+                // the band of rows j and j + 1: one crossed cell per column
+                for i in 0..nx {
+                    let centre = b.node(0.5 * (xs[i] + xs[i + 1]), 0.0);
+                    if 2 * i + 1 == nx {
+                        tracked = Some(centre);
+                    }
+                    let (bl, br) = (grid[j][i], grid[j][i + 1]);
+                    let (tl, tr) = (grid[j + 2][i], grid[j + 2][i + 1]);
+                    for [p, q] in [[bl, br], [br, tr], [tr, tl], [tl, bl]] {
+                        b.triangles.push([p, q, centre]);
+                    }
+                }
+                continue;
+            }
+            if crossed && j == centre_row {
+                continue; // made with the row below
+            }
+            // rows counted outwards from y = 0; the lower half mirrors the upper
+            let upper = j >= centre_row;
+            let r = if upper {
+                j - centre_row
+            } else {
+                centre_row - 1 - j
+            };
+            for i in 0..nx {
+                let corners = [
+                    grid[j][i],
+                    grid[j][i + 1],
+                    grid[j + 1][i + 1],
+                    grid[j + 1][i],
+                ];
+                b.quad(corners, checker(i, r) == upper);
+            }
+        }
+        MiddlePiece {
+            triangles: (first..b.triangles.len()).collect(),
+            tracked_node: tracked.unwrap_or(grid[centre_row][nx / 2]),
+            junction_plus: grid[ny].clone(),
+            junction_minus: grid[0].clone(),
+        }
+    }
+
+    /// Meshes the arm on the `sign` side (+1: y > 0, −1: y < 0), reusing the middle piece's
+    /// `junction` nodes on its root row.
+    fn mesh_arm(&self, b: &mut Builder, sign: f64, junction: &[usize]) -> Arm {
+        let tol = self.tolerance();
+        let half_b = 0.5 * self.middle_length;
+        let xs = self.arm_x_grid();
+        let s_grid = self.arm_s_grid();
+        let (m0, m1) = self.magnetic_interval();
+        let mut rows: Vec<Vec<usize>> = Vec::with_capacity(s_grid.len());
+        for (r, &s) in s_grid.iter().enumerate() {
+            let y = sign * (half_b + s);
+            let row = xs
+                .iter()
+                .map(|&x| {
+                    let shared = if r == 0 {
+                        junction.iter().copied().find(|&n| {
+                            let p = b.nodes[n];
+                            (p.x - x).abs() <= tol && (p.y - y).abs() <= tol
+                        })
+                    } else {
+                        None
+                    };
+                    shared.unwrap_or_else(|| b.node(x, y))
+                })
+                .collect();
+            rows.push(row);
+        }
+        let first = b.triangles.len();
+        let mut magnetic = Vec::new();
+        for r in 0..s_grid.len() - 1 {
+            let in_magnet = s_grid[r] >= m0 - tol && s_grid[r + 1] <= m1 + tol;
+            let (inner, outer) = (&rows[r], &rows[r + 1]);
+            for i in 0..xs.len() - 1 {
+                // corners counter-clockwise from the cell's (−x, −y) corner; the − arm is
+                // the mirror image of the + arm, so its diagonals flip
+                let (corners, right) = if sign > 0.0 {
+                    let c = [inner[i], inner[i + 1], outer[i + 1], outer[i]];
+                    (c, checker(i, r))
+                } else {
+                    let c = [outer[i], outer[i + 1], inner[i + 1], inner[i]];
+                    (c, !checker(i, r))
+                };
+                if in_magnet {
+                    magnetic.extend([b.triangles.len(), b.triangles.len() + 1]);
+                }
+                b.quad(corners, right);
+            }
+        }
+        // at the junction the hinge is the shared edge only, inside the arm the whole row
+        let hinge_row = s_grid
+            .iter()
+            .position(|&s| (s - self.hinge_offset).abs() <= tol)
+            .expect("the hinge offset is an arm grid line");
+        let hinge_nodes = if hinge_row == 0 {
+            rows[0]
+                .iter()
+                .copied()
+                .filter(|&n| b.nodes[n].x.abs() <= 0.5 * self.middle_width + tol)
+                .collect()
+        } else {
+            rows.swap_remove(hinge_row)
+        };
+        Arm {
+            triangles: (first..b.triangles.len()).collect(),
+            magnetic,
+            hinge_nodes,
+        }
+    }
+}
+
+/// The middle piece's part of the mesh.
+struct MiddlePiece {
+    triangles: Vec<usize>,
+    tracked_node: usize,
+    /// Nodes along y = +B/2, ordered along +x.
+    junction_plus: Vec<usize>,
+    /// Nodes along y = −B/2, ordered along +x.
+    junction_minus: Vec<usize>,
+}
+
+/// One arm's part of the mesh.
+struct Arm {
+    triangles: Vec<usize>,
+    magnetic: Vec<usize>,
+    /// Nodes of the arm's hinge line (whether or not the hinge is present), along +x.
+    hinge_nodes: Vec<usize>,
+}
+
+/// Diagonal of cell (i, r) in a checkerboard: true = along the (−x, −y) → (+x, +y) diagonal
+/// (in the local frame of the piece, r counted away from y = 0).
+fn checker(i: usize, r: usize) -> bool {
+    (i + r).is_multiple_of(2)
+}
+
+/// `n + 1` points from `lo` to `hi` (both exact), equally spaced.
+fn segment(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    (0..=n)
+        .map(|i| match i {
+            0 => lo,
+            _ if i == n => hi,
+            _ => lo + (hi - lo) * i as f64 / n as f64,
+        })
+        .collect()
+}
+
+/// `n + 1` equally spaced points over [−h, h], exactly mirror symmetric: x_i = h(2i − n)/n.
+fn symmetric_lattice(h: f64, n: usize) -> Vec<f64> {
+    (0..=n)
+        .map(|i| h * (2.0 * i as f64 - n as f64) / n as f64)
+        .collect()
+}
+
+/// Nodes and triangles under construction.
+#[derive(Default)]
+struct Builder {
+    nodes: Vec<Vector3<f64>>,
+    triangles: Vec<[usize; 3]>,
+}
+
+impl Builder {
+    fn node(&mut self, x: f64, y: f64) -> usize {
+        self.nodes.push(Vector3::new(x, y, 0.0));
+        self.nodes.len() - 1
+    }
+
+    /// Two triangles of the cell with corners counter-clockwise from its (−x, −y) corner;
+    /// `right` splits it along the (−x, −y) → (+x, +y) diagonal.
+    fn quad(&mut self, [bl, br, tr, tl]: [usize; 4], right: bool) {
+        if right {
+            self.triangles.push([bl, br, tr]);
+            self.triangles.push([bl, tr, tl]);
+        } else {
+            self.triangles.push([bl, br, tl]);
+            self.triangles.push([br, tr, tl]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shell::hinge::Hinge;
+
+    fn table1() -> Swimmer {
+        SwimmerGeometry::default()
+            .build()
+            .expect("Table 1 is valid")
+    }
+
+    fn set_area(mesh: &Mesh, name: &str) -> f64 {
+        mesh.triangle_set(name)
+            .expect("set exists")
+            .iter()
+            .map(|&e| mesh.triangle_area(e))
+            .sum()
+    }
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * a.abs().max(b.abs())
+    }
+
+    /// No two nodes closer than the merge tolerance (brute force).
+    fn assert_no_duplicate_nodes(mesh: &Mesh, tol: f64) {
+        for i in 0..mesh.nodes.len() {
+            for j in i + 1..mesh.nodes.len() {
+                assert!(
+                    (mesh.nodes[i] - mesh.nodes[j]).norm() > tol,
+                    "nodes {i} and {j} coincide"
+                );
+            }
+        }
+    }
+
+    /// Every triangle counter-clockwise seen from +z with positive area, every edge used by
+    /// at most two triangles, every node used, and the whole a disc.
+    fn assert_valid_flat_mesh(mesh: &Mesh) {
+        let mut used = vec![false; mesh.nodes.len()];
+        let mut edges = std::collections::HashMap::new();
+        for (e, t) in mesh.triangles.iter().enumerate() {
+            assert!(mesh.triangle_area_vector(e).z > 0.0, "triangle {e} not CCW");
+            for k in 0..3 {
+                used[t[k]] = true;
+                let (p, q) = (t[k], t[(k + 1) % 3]);
+                *edges.entry((p.min(q), p.max(q))).or_insert(0) += 1;
+            }
+        }
+        assert!(used.iter().all(|&u| u), "unused node");
+        assert!(edges.values().all(|&c| c <= 2), "non-manifold edge");
+        mesh.check().expect("valid mesh");
+        assert_eq!(mesh.euler_characteristic(), 1, "not a disc");
+    }
+
+    fn outline_length(g: &SwimmerGeometry) -> f64 {
+        let (l, w, s, b) = (g.arm_length(), g.arm_width, g.middle_width, g.middle_length);
+        // two arms (perimeter minus the shared junction), two middle sides of length B
+        2.0 * (2.0 * l + 2.0 * w - s) + 2.0 * b
+    }
+
+    fn boundary_length(mesh: &Mesh) -> f64 {
+        let mut edges = std::collections::HashMap::new();
+        for t in &mesh.triangles {
+            for k in 0..3 {
+                let (p, q) = (t[k], t[(k + 1) % 3]);
+                *edges.entry((p.min(q), p.max(q))).or_insert(0) += 1;
+            }
+        }
+        edges
+            .iter()
+            .filter(|(_, &c)| c == 1)
+            .map(|(&(p, q), _)| (mesh.nodes[p] - mesh.nodes[q]).norm())
+            .sum()
+    }
+
+    #[test]
+    fn table1_counts() {
+        let sw = table1();
+        let m = &sw.mesh;
+        assert_eq!(m.triangle_set("middle").unwrap().len(), 4);
+        assert_eq!(m.triangle_set("arm-plus").unwrap().len(), 120);
+        assert_eq!(m.triangle_set("arm-minus").unwrap().len(), 120);
+        assert_eq!(m.triangles.len(), 244);
+        // middle: 2 + 2 grid nodes at y = ±B/2 and the crossed centre node = 5;
+        // each arm: 4 × 21 grid nodes, 2 of them (x = ±S/2 at the root) shared: 82 new
+        assert_eq!(m.nodes.len(), 5 + 2 * (4 * 21 - 2));
+        assert_eq!(m.nodes.len(), 169);
+        // magnetic tip: 2 of 20 rows × 3 columns × 2 triangles
+        assert_eq!(sw.magnetic_plus.len(), 12);
+        assert_eq!(sw.magnetic_minus.len(), 12);
+        assert_eq!(sw.body_length, 22.0);
+        assert_valid_flat_mesh(m);
+        assert_no_duplicate_nodes(m, 1e-6);
+        assert!(close(
+            boundary_length(m),
+            outline_length(&SwimmerGeometry::default()),
+            1e-12
+        ));
+    }
+
+    #[test]
+    fn table1_arm_grid_is_uniform() {
+        let g = SwimmerGeometry::default();
+        let s = g.arm_s_grid();
+        assert_eq!(s.len(), 21);
+        for (j, &v) in s.iter().enumerate() {
+            assert_eq!(v, 0.5 * j as f64);
+        }
+        let x = g.arm_x_grid();
+        let expected = [-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0];
+        for (a, b) in x.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-15);
+        }
+        assert_eq!(x.len(), 4);
+    }
+
+    #[test]
+    fn junctions_share_nodes() {
+        let sw = table1();
+        let m = &sw.mesh;
+        let s = 1.0 / 3.0;
+        for (name, arm, y) in [
+            ("junction-plus", "arm-plus", 1.0),
+            ("junction-minus", "arm-minus", -1.0),
+        ] {
+            let nodes = m.node_set(name).unwrap();
+            assert_eq!(nodes.len(), 2);
+            assert!((m.nodes[nodes[0]] - Vector3::new(-s, y, 0.0)).norm() < 1e-15);
+            assert!((m.nodes[nodes[1]] - Vector3::new(s, y, 0.0)).norm() < 1e-15);
+            for &n in nodes {
+                for region in ["middle", arm] {
+                    let touches = m
+                        .triangle_set(region)
+                        .unwrap()
+                        .iter()
+                        .any(|&e| m.triangles[e].contains(&n));
+                    assert!(touches, "junction node {n} not in {region}");
+                }
+            }
+            // the shared edge belongs to one middle and one arm triangle
+            assert_eq!(m.edges_within(nodes).len(), 1);
+        }
+    }
+
+    #[test]
+    fn tracked_node_at_origin() {
+        let sw = table1();
+        assert_eq!(sw.mesh.nodes[sw.tracked_node], Vector3::zeros());
+        let middle = sw.mesh.triangle_set("middle").unwrap();
+        // the 4 middle triangles fan around it
+        assert!(middle
+            .iter()
+            .all(|&e| sw.mesh.triangles[e].contains(&sw.tracked_node)));
+        for (nx, ny, n_arm) in [(2, 2, 4), (2, 4, 6), (3, 2, 5), (3, 6, 7), (1, 4, 3)] {
+            let g = SwimmerGeometry {
+                middle_divisions_width: nx,
+                middle_divisions_length: ny,
+                arm_divisions_width: n_arm,
+                ..Default::default()
+            };
+            let sw = g.build().unwrap();
+            assert_eq!(
+                sw.mesh.nodes[sw.tracked_node],
+                Vector3::zeros(),
+                "{nx}×{ny}"
+            );
+        }
+    }
+
+    #[test]
+    fn areas_are_exact() {
+        let g = SwimmerGeometry::default();
+        let sw = g.build().unwrap();
+        let m = &sw.mesh;
+        let total: f64 = (0..m.triangles.len()).map(|e| m.triangle_area(e)).sum();
+        let (s, b, w, l, lm) = (2.0 / 3.0, 2.0, 2.0, 10.0, 1.0);
+        assert!(close(total, s * b + 2.0 * w * l, 1e-13));
+        assert!(close(set_area(m, "middle"), s * b, 1e-13));
+        assert!(close(set_area(m, "arm-plus"), w * l, 1e-13));
+        assert!(close(set_area(m, "arm-minus"), w * l, 1e-13));
+        let magnetic = set_area(m, "magnetic-plus") + set_area(m, "magnetic-minus");
+        assert!(close(magnetic, 2.0 * w * lm, 1e-13));
+        // the magnetic triangles are the tips
+        for (name, sign) in [("magnetic-plus", 1.0), ("magnetic-minus", -1.0)] {
+            for &e in m.triangle_set(name).unwrap() {
+                for n in m.triangles[e] {
+                    assert!(sign * m.nodes[n].y >= 1.0 + 9.0 - 1e-12);
+                }
+            }
+        }
+        assert_eq!(sw.m0_plus, Vector3::y());
+        assert_eq!(sw.m0_minus, -Vector3::y());
+    }
+
+    #[test]
+    fn mesh_is_mirror_symmetric_in_y() {
+        for g in [
+            SwimmerGeometry::default(),
+            SwimmerGeometry {
+                middle_divisions_width: 3,
+                middle_divisions_length: 6,
+                arm_divisions_width: 5,
+                hinge_offset: 2.0,
+                ..Default::default()
+            },
+        ] {
+            let m = g.build().unwrap().mesh;
+            let key = |p: &Vector3<f64>| ((p.x * 1e9).round() as i64, (p.y * 1e9).round() as i64);
+            let index: std::collections::HashMap<_, _> = m
+                .nodes
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (key(p), i))
+                .collect();
+            let mirror = |n: usize| {
+                let p = m.nodes[n];
+                index[&key(&Vector3::new(p.x, -p.y, 0.0))]
+            };
+            let mut tris: std::collections::HashSet<[usize; 3]> = Default::default();
+            for t in &m.triangles {
+                let mut s = *t;
+                s.sort();
+                tris.insert(s);
+            }
+            for t in &m.triangles {
+                let mut s = t.map(mirror);
+                s.sort();
+                assert!(tris.contains(&s), "mirror of {t:?} missing");
+            }
+        }
+    }
+
+    #[test]
+    fn hinges_at_the_junction() {
+        let sw = table1();
+        let m = &sw.mesh;
+        assert_eq!(sw.hinges.len(), 2);
+        let s = 1.0 / 3.0;
+        for (line, y) in sw.hinges.iter().zip([1.0, -1.0]) {
+            let nodes = m.node_set(&line.name).unwrap();
+            assert_eq!(nodes.len(), 2);
+            assert!((line.a - Vector3::new(-s, y, 0.0)).norm() < 1e-15);
+            assert!((line.b - Vector3::new(s, y, 0.0)).norm() < 1e-15);
+            assert_eq!(m.nodes_on_segment(line.a, line.b, 1e-9), nodes);
+            assert_eq!(m.edge_set(&line.name).unwrap().len(), 1);
+            let hinge = Hinge::resolve(m, line, 1e-9).expect("hinge resolves");
+            assert_eq!(hinge.nodes, nodes);
+        }
+        assert_eq!(sw.hinges[0].name, "hinge-plus");
+        assert_eq!(sw.hinges[1].name, "hinge-minus");
+    }
+
+    #[test]
+    fn hinge_offset_cuts_the_arm() {
+        let g = SwimmerGeometry {
+            hinge_offset: 3.0,
+            ..Default::default()
+        };
+        let sw = g.build().unwrap();
+        let m = &sw.mesh;
+        assert_eq!(m.triangles.len(), 244);
+        // 3 : 6 : 1 mm segments get 6 + 12 + 2 cells: still uniform
+        let s = g.arm_s_grid();
+        assert_eq!(s.len(), 21);
+        assert!(s.contains(&3.0) && s.contains(&9.0));
+        for (line, y) in sw.hinges.iter().zip([4.0, -4.0]) {
+            let nodes = m.node_set(&line.name).unwrap();
+            assert_eq!(nodes.len(), 4);
+            assert_eq!(line.a, Vector3::new(-1.0, y, 0.0));
+            assert_eq!(line.b, Vector3::new(1.0, y, 0.0));
+            let xs: Vec<f64> = nodes.iter().map(|&n| m.nodes[n].x).collect();
+            assert!(xs.windows(2).all(|w| w[0] < w[1]));
+            let hinge = Hinge::resolve(m, line, 1e-9).expect("hinge resolves");
+            assert_eq!(hinge.nodes, nodes);
+        }
+        // the junction stays shared (monolithic joint)
+        assert_eq!(m.node_set("junction-plus").unwrap().len(), 2);
+        assert_eq!(m.nodes.len(), 169);
+
+        // an offset that does not fall on the uniform grid gets its own line
+        let g = SwimmerGeometry {
+            hinge_offset: 1.25,
+            ..Default::default()
+        };
+        let s = g.arm_s_grid();
+        assert_eq!(s.len(), 21);
+        assert!(s.contains(&1.25) && s.contains(&9.0) && s.contains(&10.0));
+        let sw = g.build().unwrap();
+        assert_eq!(sw.mesh.node_set("hinge-minus").unwrap().len(), 4);
+        assert!(close(set_area(&sw.mesh, "arm-plus"), 20.0, 1e-13));
+    }
+
+    #[test]
+    fn absent_hinges_leave_monolithic_joints() {
+        let g = SwimmerGeometry {
+            hinge_plus: false,
+            ..Default::default()
+        };
+        let sw = g.build().unwrap();
+        assert_eq!(sw.hinges.len(), 1);
+        assert_eq!(sw.hinges[0].name, "hinge-minus");
+        assert!(sw.mesh.node_set("hinge-plus").is_err());
+        assert_eq!(sw.mesh.node_set("junction-plus").unwrap().len(), 2);
+        assert_eq!(sw.mesh.nodes.len(), 169);
+        let none = SwimmerGeometry {
+            hinge_plus: false,
+            hinge_minus: false,
+            ..Default::default()
+        };
+        assert!(none.build().unwrap().hinges.is_empty());
+    }
+
+    #[test]
+    fn magnetic_segment_can_move_along_the_arm() {
+        let g = SwimmerGeometry {
+            magnetic_start: Some(4.0),
+            ..Default::default()
+        };
+        let sw = g.build().unwrap();
+        let m = &sw.mesh;
+        assert_eq!(m.triangles.len(), 244);
+        assert!(close(set_area(m, "magnetic-plus"), 2.0, 1e-13));
+        assert!(close(set_area(m, "magnetic-minus"), 2.0, 1e-13));
+        for (name, sign) in [("magnetic-plus", 1.0), ("magnetic-minus", -1.0)] {
+            for &e in m.triangle_set(name).unwrap() {
+                for n in m.triangles[e] {
+                    let y = sign * m.nodes[n].y;
+                    assert!((5.0 - 1e-12..=6.0 + 1e-12).contains(&y), "y = {y}");
+                }
+            }
+        }
+        // at the root, and a short segment off the uniform grid
+        for (start, l_m) in [(0.0, 1.0), (2.2, 0.3)] {
+            let g = SwimmerGeometry {
+                arm_elastic_length: 10.0 - l_m,
+                arm_magnetic_length: l_m,
+                magnetic_start: Some(start),
+                ..Default::default()
+            };
+            let s = g.arm_s_grid();
+            assert_eq!(s.len(), 21);
+            assert!(s.contains(&start));
+            assert!(s.iter().any(|&v| (v - (start + l_m)).abs() < 1e-12));
+            let sw = g.build().unwrap();
+            assert!(close(set_area(&sw.mesh, "magnetic-plus"), 2.0 * l_m, 1e-12));
+            assert_valid_flat_mesh(&sw.mesh);
+        }
+    }
+
+    #[test]
+    fn short_tip_keeps_the_division_count() {
+        // L* = 0.05: 9.5 + 0.5, still on the uniform 0.5 grid; L* = 0.03: 9.7 + 0.3
+        for (l_e, l_m, tip_cells) in [(9.5, 0.5, 1), (9.7, 0.3, 1), (0.0, 10.0, 20)] {
+            let g = SwimmerGeometry {
+                arm_elastic_length: l_e,
+                arm_magnetic_length: l_m,
+                ..Default::default()
+            };
+            let sw = g.build().unwrap();
+            assert_eq!(sw.mesh.triangles.len(), 244);
+            assert_eq!(sw.magnetic_plus.len(), 6 * tip_cells);
+            assert!(close(
+                set_area(&sw.mesh, "magnetic-minus"),
+                2.0 * l_m,
+                1e-12
+            ));
+        }
+    }
+
+    #[test]
+    fn other_meshes_count_as_predicted() {
+        // (middle x, middle y, arm x, arm y): nodes per the module docs
+        for (nx, ny, ax, ay) in [(2, 4, 4, 10), (3, 2, 5, 7), (1, 6, 5, 30), (3, 4, 3, 5)] {
+            let s = if ax == nx { 2.0 } else { 2.0 / 3.0 };
+            let g = SwimmerGeometry {
+                middle_width: s,
+                middle_divisions_width: nx,
+                middle_divisions_length: ny,
+                arm_divisions_width: ax,
+                arm_divisions_length: ay,
+                ..Default::default()
+            };
+            let sw = g.build().unwrap();
+            let m = &sw.mesh;
+            let middle_nodes = (nx + 1) * (ny + 1) - usize::from(!nx.is_multiple_of(2));
+            let arm_nodes = (ax + 1) * (ay + 1) - (nx + 1);
+            assert_eq!(
+                m.nodes.len(),
+                middle_nodes + 2 * arm_nodes,
+                "{nx} {ny} {ax} {ay}"
+            );
+            assert_eq!(m.triangles.len(), 2 * nx * ny + 4 * ax * ay);
+            assert_eq!(m.node_set("hinge-plus").unwrap().len(), nx + 1);
+            assert_valid_flat_mesh(m);
+            assert_no_duplicate_nodes(m, 1e-6);
+            assert!(close(boundary_length(m), outline_length(&g), 1e-12));
+            let total: f64 = (0..m.triangles.len()).map(|e| m.triangle_area(e)).sum();
+            assert!(close(total, s * 2.0 + 2.0 * 2.0 * 10.0, 1e-13));
+            for line in &sw.hinges {
+                Hinge::resolve(m, line, 1e-9).expect("hinge resolves");
+            }
+        }
+    }
+
+    #[test]
+    fn fig11_widths_mesh() {
+        // Fig. 11: S from 1/6 to 4/3 (B = 2) and B from 0.5 to 4 (S = 2/3)
+        for s in [1.0 / 6.0, 1.0 / 3.0, 2.0 / 3.0, 4.0 / 3.0] {
+            let g = SwimmerGeometry {
+                middle_width: s,
+                ..Default::default()
+            };
+            let sw = g.build().unwrap();
+            assert_eq!(sw.mesh.triangles.len(), 244);
+            assert!(close(set_area(&sw.mesh, "middle"), 2.0 * s, 1e-13));
+        }
+        for b in [0.5, 1.0, 2.0, 4.0] {
+            let g = SwimmerGeometry {
+                middle_length: b,
+                ..Default::default()
+            };
+            let sw = g.build().unwrap();
+            assert_eq!(sw.body_length, b + 20.0);
+            assert!(close(set_area(&sw.mesh, "middle"), b * 2.0 / 3.0, 1e-13));
+        }
+    }
+
+    fn error_of(g: SwimmerGeometry) -> String {
+        g.validate().expect_err("invalid geometry").to_string()
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let d = SwimmerGeometry::default;
+        assert_eq!(
+            error_of(SwimmerGeometry {
+                arm_width: 0.0,
+                ..d()
+            }),
+            "'arm_width' must be finite and > 0 (mm), got 0"
+        );
+        assert_eq!(
+            error_of(SwimmerGeometry {
+                thickness: f64::NAN,
+                ..d()
+            }),
+            "'thickness' must be finite and > 0 (mm), got NaN"
+        );
+        assert!(error_of(SwimmerGeometry {
+            arm_elastic_length: -1.0,
+            ..d()
+        })
+        .starts_with("'arm_elastic_length' must be finite and ≥ 0"));
+        assert_eq!(
+            error_of(SwimmerGeometry {
+                arm_divisions_length: 0,
+                ..d()
+            }),
+            "'arm_divisions_length' must be an integer in 1..=1000, got 0"
+        );
+        assert_eq!(
+            error_of(SwimmerGeometry {
+                middle_divisions_width: 1001,
+                ..d()
+            }),
+            "'middle_divisions_width' must be an integer in 1..=1000, got 1001"
+        );
+        assert!(error_of(SwimmerGeometry {
+            middle_divisions_length: 3,
+            ..d()
+        })
+        .starts_with("'middle_divisions_length' must be even"));
+        assert_eq!(
+            error_of(SwimmerGeometry {
+                middle_width: 3.0,
+                ..d()
+            }),
+            "'middle_width' must be ≤ arm_width = 2 mm, got 3"
+        );
+        for n in [1, 2, 4] {
+            let e = error_of(SwimmerGeometry {
+                arm_divisions_width: n,
+                ..d()
+            });
+            assert!(e.starts_with("'arm_divisions_width' must be middle_divisions_width + 2k"));
+            assert!(e.ends_with(&format!("one of 3, 5, 7, …, got {n}")), "{e}");
+        }
+        assert_eq!(
+            error_of(SwimmerGeometry {
+                middle_width: 2.0,
+                ..d()
+            }),
+            "'arm_divisions_width' must be equal to middle_divisions_width = 1 when \
+             middle_width = arm_width, got 3"
+        );
+        assert_eq!(
+            error_of(SwimmerGeometry {
+                thickness: 2.0,
+                ..d()
+            }),
+            "'thickness' must be finite, > 0 and < arm_width = 2 mm, got 2"
+        );
+        assert!(error_of(SwimmerGeometry {
+            magnetic_start: Some(9.5),
+            ..d()
+        })
+        .starts_with("'magnetic_start' must be in [0, arm_elastic_length] = [0, 9] mm"));
+        assert!(error_of(SwimmerGeometry {
+            magnetic_start: Some(-0.1),
+            ..d()
+        })
+        .ends_with("got -0.1"));
+        for bad in [-1.0, 9.5, 10.0, f64::INFINITY] {
+            assert_eq!(
+                error_of(SwimmerGeometry {
+                    hinge_offset: bad,
+                    ..d()
+                }),
+                format!(
+                    "'hinge_offset' must be in [0, L) = [0, 10) mm and outside the magnetic \
+                     segment (9, 10) mm, got {bad}"
+                )
+            );
+        }
+        assert!(SwimmerGeometry {
+            hinge_offset: 9.0,
+            ..d()
+        }
+        .validate()
+        .is_ok());
+        assert!(SwimmerGeometry {
+            middle_width: 2.0,
+            arm_divisions_width: 1,
+            ..d()
+        }
+        .build()
+        .is_ok());
+        // build refuses what validate refuses
+        assert!(SwimmerGeometry {
+            arm_width: -2.0,
+            ..d()
+        }
+        .build()
+        .is_err());
+    }
+
+    #[test]
+    fn table1_dimensionless_numbers() {
+        let g = SwimmerGeometry::default();
+        let pi = std::f64::consts::PI;
+        let d = g.dimensionless(62.9, 2.65e-4, 0.5, 1e-9, 0.0375, pi / 6.0);
+        // L* = 1/10; M_n = (12·62.9·2.65e-4/0.5)(100/(0.01·2))(0.1)(0.5) = 100.011;
+        // F_n = 12·1e-9·(2π/0.0375)·1e4/(0.5·2·1e-3) = 6.4π = 20.106
+        assert!(close(d.l_star, 0.1, 1e-15));
+        assert!(close(d.m_n, 100.011, 1e-5));
+        assert!(close(d.f_n, 6.4 * pi, 1e-13));
+        // the paper's rounded values, to 5 %
+        assert!(close(d.m_n, 100.0, 0.05));
+        assert!(close(d.f_n, 20.0, 0.05));
+    }
+
+    #[test]
+    fn serde_round_trip_and_defaults() {
+        let g = SwimmerGeometry {
+            hinge_offset: 2.0,
+            magnetic_start: Some(3.0),
+            ..Default::default()
+        };
+        let text = toml::to_string(&g).unwrap();
+        let back: SwimmerGeometry = toml::from_str(&text).unwrap();
+        assert_eq!(back, g);
+        let text = toml::to_string(&SwimmerGeometry::default()).unwrap();
+        assert!(!text.contains("magnetic_start"));
+        let partial: SwimmerGeometry = toml::from_str("arm_elastic_length = 5.0").unwrap();
+        assert_eq!(partial.magnetic_interval(), (5.0, 6.0));
+        assert_eq!(partial.arm_divisions_length, 20);
+        let err = toml::from_str::<SwimmerGeometry>("arm_lenght = 5.0").unwrap_err();
+        assert!(err.to_string().contains("arm_lenght"));
+    }
+}
