@@ -448,6 +448,27 @@ impl ShellModel {
         Ok(())
     }
 
+    /// The assembled magnetic couples f_m alone (full numbering, N·mm on the rotations), the
+    /// load that residuals are measured against when it is the only one.
+    pub fn magnetic_load(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.full_dofs()];
+        for (e, me) in self.magnetic.iter().enumerate() {
+            let Some(me) = me else { continue };
+            let (fm, _) = magnetic_force(
+                me,
+                &self.element_kin(e),
+                &self.element_q(e),
+                &self.field,
+                false,
+            );
+            let d = &self.elem_dofs[e];
+            for a in 0..15 {
+                out[d[a]] += fm[a];
+            }
+        }
+        out
+    }
+
     /// Sets the external field b (N/(mm·A)).
     pub fn set_field(&mut self, field: Vector3<f64>) {
         self.field = field;
@@ -472,6 +493,28 @@ impl ShellModel {
             .map(|e| condense(&self.element_force(e, true)))
             .collect();
         self.scatter(per_elem)
+    }
+
+    /// As [`Self::assemble`], plus the condensed tangent as a dense matrix over the free DOFs
+    /// (row-major, `free_dofs()²`), for solvers that add a dense block (the fluid stiffness
+    /// of the coupled problem, Eq. 45).
+    pub fn assemble_dense(&self) -> (Assembled, Vec<f64>) {
+        let per_elem: Vec<(CVec, CMat, Condensation)> = (0..self.element_count())
+            .into_par_iter()
+            .map(|e| condense(&self.element_force(e, true)))
+            .collect();
+        let n = self.nfree;
+        let mut dense = vec![0.0; n * n];
+        for (e, (_, kc, _)) in per_elem.iter().enumerate() {
+            let d = &self.elem_dofs[e];
+            for &a in &self.elem_free_local[e] {
+                let row = self.free[d[a as usize]];
+                for &b in &self.elem_free_local[e] {
+                    dense[row * n + self.free[d[b as usize]]] += kc[(a as usize, b as usize)];
+                }
+            }
+        }
+        (self.scatter(per_elem), dense)
     }
 
     /// The internal force alone (about a third of the cost of [`Self::assemble`]), not

@@ -1,7 +1,10 @@
-//! Solvers: the static load-stepping Newton–Raphson driver over a sparse global system.
+//! Solvers: the static load-stepping Newton–Raphson driver over a sparse global system, and
+//! the monolithic fluid–structure time stepping.
 //!
-//! `static_` holds the load stepping with step cutting; `linalg` is the thin facade over faer.
+//! `static_` holds the load stepping with step cutting; `coupled` the backward-Euler FSI
+//! steps (Eqs. 43–45); `linalg` is the thin facade over faer.
 
+pub mod coupled;
 pub mod linalg;
 pub mod static_;
 

@@ -4,4 +4,5 @@ pub mod cantilever;
 pub mod drag;
 pub mod magnetic_strip;
 pub mod reference;
+pub mod swimmer;
 pub mod validate;

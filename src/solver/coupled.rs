@@ -1,0 +1,396 @@
+//! Monolithic fluid–structure time stepping (paper appendix, Eqs. 43–45).
+//!
+//! Inertia is absent: at t_{n+1} the elastic, magnetic and viscous forces balance,
+//! `f_int(U) − f_m(U, b(t_{n+1})) − f_ext − f_f = 0`, with backward Euler for the structural
+//! velocity `U̇ = (U − U_n)/Δt` on the translations (the fluid sees no rotations: A of Eq. 30).
+//! The fluid force on the nodes is `f_f = M t`, `t = H⁻¹ U̇` (Eqs. 31–33), so
+//! `f_f = K_f (U − U_n)` with `K_f = M H⁻¹ / Δt` (Eq. 44). H and M are assembled on the
+//! configuration at the start of the step and kept through its Newton iterations; the
+//! tangent is `K_s − K_m − K_f` (Eq. 45), dense because K_f is. H carries the minus sign of
+//! Eq. 25, so −K_f is positive: the fluid damps.
+//!
+//! The structure may be free (a swimmer): the fluid then supplies the stiffness against
+//! rigid-body motion. A failed step is cut in half (and grows back after two successes)
+//! down to `min_dt`; progress is reported after every converged step, and a cancellation
+//! flag is checked between steps.
+
+use super::static_::NewtonOptions;
+use crate::mesh::Mesh;
+use crate::shell::loads::LoadCase;
+use crate::shell::ShellModel;
+use crate::stokes::assembly::{assemble_h, Surface};
+use crate::stokes::quadrature::Quadrature;
+use crate::stokes::BemOptions;
+use faer::linalg::solvers::Solve;
+use nalgebra::Vector3;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// The fluid around the shell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fluid {
+    /// Dynamic viscosity μ (N·s/mm²).
+    pub viscosity: f64,
+    pub bem: BemOptions,
+}
+
+/// Time-stepping options.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimeOptions {
+    /// Time step Δt (s).
+    pub dt: f64,
+    /// Start and end time (s).
+    pub t_start: f64,
+    pub t_end: f64,
+    /// Smallest step (s) before giving up on a step that does not converge.
+    pub min_dt: f64,
+    /// Newton options: `max_iterations`, `tol_residual` (relative to the largest of the
+    /// internal, fluid and external force norms), `tol_displacement` (relative to the model
+    /// size) and `tol_rotation` (rad); the other fields are not used here.
+    pub newton: NewtonOptions,
+}
+
+/// One converged time step.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TimeStepReport {
+    pub step: usize,
+    /// t_{n+1} (s) and the step taken (s).
+    pub time: f64,
+    pub dt: f64,
+    pub iterations: usize,
+    /// Final relative residual.
+    pub residual: f64,
+    /// Position of the tracked node (mm).
+    pub tracked: [f64; 3],
+    /// Field at t_{n+1} (N/(mm·A)).
+    pub field: [f64; 3],
+    /// |Σ f_f| over the nodes (N): zero for a force-free swimmer.
+    pub net_fluid_force: f64,
+    /// max_k |f_f,k| (N).
+    pub max_nodal_fluid_force: f64,
+}
+
+/// Timers of a transient run (s).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct TransientStats {
+    pub wall_time_s: f64,
+    pub h_assembly_s: f64,
+    pub h_factor_s: f64,
+    pub fluid_stiffness_s: f64,
+    pub structure_assembly_s: f64,
+    pub newton_solve_s: f64,
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub step_cuts: usize,
+}
+
+/// Why a transient solve stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum TransientError {
+    #[error("invalid time stepping: {0}")]
+    Setup(String),
+    #[error("Newton did not converge at t = {time:.6} s: the time step was cut below min_dt = {min_dt:e} s (last relative residual {residual:.3e})")]
+    StepTooSmall {
+        time: f64,
+        min_dt: f64,
+        residual: f64,
+    },
+    #[error("cancelled at t = {time:.6} s")]
+    Cancelled { time: f64 },
+}
+
+/// The fluid operator of one step: `K_f = M H⁻¹ / Δt` over the translations (row-major,
+/// 3N × 3N).
+fn fluid_stiffness(
+    model: &ShellModel,
+    fluid: &Fluid,
+    dt: f64,
+    stats: &mut TransientStats,
+) -> Result<Vec<f64>, TransientError> {
+    let current = Mesh {
+        nodes: model.x.clone(),
+        triangles: model.mesh.triangles.clone(),
+        ..Default::default()
+    };
+    let surface = Surface::new([&current]);
+    let n3 = 3 * surface.node_count();
+    let start = Instant::now();
+    let mut h = vec![0.0; n3 * n3];
+    assemble_h(
+        &surface,
+        &Quadrature::new(fluid.bem),
+        fluid.viscosity,
+        &mut h,
+        n3,
+    );
+    stats.h_assembly_s += start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    // row-major H read column-major is Hᵀ; X = H⁻¹ from Hᵀ's LU by transposed solves
+    let lu = faer::MatRef::from_column_major_slice(&h, n3, n3).partial_piv_lu();
+    let mut x = faer::Mat::<f64>::identity(n3, n3);
+    lu.solve_transpose_in_place(x.as_mut());
+    if !(0..n3).all(|i| x[(i, i)].is_finite()) {
+        return Err(TransientError::Setup(
+            "the BEM matrix H is singular (overlapping surfaces?)".into(),
+        ));
+    }
+    stats.h_factor_s += start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    // K_f = M X / Δt with the consistent M_kl = A (1 + δ_kl)/12 (Eq. 33)
+    let mut kf = vec![0.0; n3 * n3];
+    for (e, tri) in current.triangles.iter().enumerate() {
+        let a = current.triangle_area(e) / dt;
+        for &k in tri {
+            for &l in tri {
+                let m = a * if k == l { 2.0 } else { 1.0 } / 12.0;
+                for c in 0..3 {
+                    let row = &mut kf[(3 * k + c) * n3..(3 * k + c + 1) * n3];
+                    for (j, v) in row.iter_mut().enumerate() {
+                        *v += m * x[(3 * l + c, j)];
+                    }
+                }
+            }
+        }
+    }
+    stats.fluid_stiffness_s += start.elapsed().as_secs_f64();
+    Ok(kf)
+}
+
+/// Integrates from `opts.t_start` to `opts.t_end`: the field `field(t)` (N/(mm·A)) acts on the
+/// model's magnetic regions, `loads` (at λ = 1) are held constant, and `fluid` (if any)
+/// resists the motion. `progress` sees every converged step; `cancel` stops the run between
+/// steps.
+#[allow(clippy::too_many_arguments)]
+pub fn solve_transient(
+    model: &mut ShellModel,
+    loads: &LoadCase,
+    field: &dyn Fn(f64) -> Vector3<f64>,
+    fluid: Option<&Fluid>,
+    opts: &TimeOptions,
+    tracked_node: usize,
+    progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+) -> Result<TransientStats, TransientError> {
+    let valid = opts.dt > 0.0
+        && opts.t_end > opts.t_start
+        && opts.min_dt > 0.0
+        && opts.min_dt <= opts.dt
+        && opts.t_start.is_finite()
+        && opts.t_end.is_finite();
+    if !valid {
+        return Err(TransientError::Setup(format!(
+            "need dt > 0, t_end > t_start and 0 < min_dt ≤ dt (got dt = {}, t_start = {}, t_end = {}, min_dt = {})",
+            opts.dt, opts.t_start, opts.t_end, opts.min_dt
+        )));
+    }
+    if tracked_node >= model.node_count() {
+        return Err(TransientError::Setup(format!(
+            "tracked node {tracked_node} does not exist"
+        )));
+    }
+    let wall = Instant::now();
+    let mut stats = TransientStats::default();
+    let (mut t, mut dt, mut successes, mut step) = (opts.t_start, opts.dt, 0usize, 0usize);
+    let eps_t = 1e-12 * opts.t_end.abs().max(opts.dt);
+    while t < opts.t_end - eps_t {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(TransientError::Cancelled { time: t });
+        }
+        let dt_step = dt.min(opts.t_end - t);
+        let snapshot = model.snapshot();
+        let b = field(t + dt_step);
+        match time_step(model, loads, b, fluid, dt_step, &opts.newton, &mut stats) {
+            Ok((iterations, residual, ff)) => {
+                t += dt_step;
+                step += 1;
+                stats.steps += 1;
+                stats.newton_iterations += iterations;
+                let net: Vector3<f64> = ff.iter().sum();
+                let max_nodal = ff.iter().map(|f| f.norm()).fold(0.0, f64::max);
+                let x = model.x[tracked_node];
+                progress(
+                    &TimeStepReport {
+                        step,
+                        time: t,
+                        dt: dt_step,
+                        iterations,
+                        residual,
+                        tracked: [x.x, x.y, x.z],
+                        field: [b.x, b.y, b.z],
+                        net_fluid_force: net.norm(),
+                        max_nodal_fluid_force: max_nodal,
+                    },
+                    model,
+                );
+                successes += 1;
+                if dt < opts.dt && successes >= 2 {
+                    dt = (2.0 * dt).min(opts.dt);
+                    successes = 0;
+                }
+            }
+            Err(residual) => {
+                model.restore(&snapshot);
+                stats.step_cuts += 1;
+                successes = 0;
+                dt *= 0.5;
+                if dt < opts.min_dt {
+                    return Err(TransientError::StepTooSmall {
+                        time: t,
+                        min_dt: opts.min_dt,
+                        residual,
+                    });
+                }
+            }
+        }
+    }
+    stats.wall_time_s = wall.elapsed().as_secs_f64();
+    Ok(stats)
+}
+
+/// One backward-Euler step by Newton on the dense system; the iterations, final residual and
+/// nodal fluid forces, or the last residual on failure. Directors are updated after every
+/// iteration (the exact-rotation scheme of the static solver's default).
+fn time_step(
+    model: &mut ShellModel,
+    loads: &LoadCase,
+    b: Vector3<f64>,
+    fluid: Option<&Fluid>,
+    dt: f64,
+    newton: &NewtonOptions,
+    stats: &mut TransientStats,
+) -> Result<(usize, f64, Vec<Vector3<f64>>), f64> {
+    model.set_field(b);
+    let nn = model.node_count();
+    let kf = match fluid {
+        Some(f) => Some(fluid_stiffness(model, f, dt, stats).map_err(|_| f64::INFINITY)?),
+        None => None,
+    };
+    let x_start = model.x.clone();
+    let external = loads.external(model, 1.0);
+    let length = model.length_scale();
+    let nfree = model.free_dofs();
+    let mut last_residual = f64::INFINITY;
+    let mut last_du = f64::INFINITY;
+    let mut last_dr = f64::INFINITY;
+    for it in 0..=newton.max_iterations {
+        let start = Instant::now();
+        let (asm, mut k) = model.assemble_dense();
+        stats.structure_assembly_s += start.elapsed().as_secs_f64();
+        // fluid force f_f = K_f (x − x_n) on the translations
+        let mut ff = vec![Vector3::zeros(); nn];
+        if let Some(kf) = &kf {
+            let v: Vec<f64> = (0..nn)
+                .flat_map(|k| {
+                    (model.x[k] - x_start[k])
+                        .iter()
+                        .copied()
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            for (i, f) in ff.iter_mut().enumerate() {
+                for c in 0..3 {
+                    let row = &kf[(3 * i + c) * 3 * nn..(3 * i + c + 1) * 3 * nn];
+                    f[c] = row.iter().zip(&v).map(|(a, b)| a * b).sum();
+                }
+            }
+        }
+        // the magnetic couples are inside `asm.internal` (which tends to zero at equilibrium
+        // when they are the only load), so they are measured on their own for the reference
+        let magnetic = model.magnetic_load();
+        let mut r = vec![0.0; nfree];
+        let (mut scale_int, mut scale_f, mut scale_ext) = (0.0f64, 0.0f64, 0.0f64);
+        for d in 0..model.full_dofs() {
+            let Some(i) = model.free_index(d) else {
+                continue;
+            };
+            let s = if model.is_rotation(d) {
+                1.0 / length
+            } else {
+                1.0
+            };
+            let fluid_part = if d < 4 * nn && d % 4 < 3 {
+                ff[d / 4][d % 4]
+            } else {
+                0.0
+            };
+            r[i] = asm.internal[d] - external[d] - fluid_part;
+            scale_int += (asm.internal[d] * s).powi(2);
+            scale_f += fluid_part.powi(2);
+            scale_ext += (external[d] * s).powi(2) + (magnetic[d] * s).powi(2);
+        }
+        let reference = scale_int
+            .sqrt()
+            .max(scale_f.sqrt())
+            .max(scale_ext.sqrt())
+            .max(1e-300);
+        let norm: f64 = (0..model.full_dofs())
+            .filter_map(|d| model.free_index(d).map(|i| (d, i)))
+            .map(|(d, i)| {
+                (r[i]
+                    * if model.is_rotation(d) {
+                        1.0 / length
+                    } else {
+                        1.0
+                    })
+                .powi(2)
+            })
+            .sum::<f64>()
+            .sqrt();
+        last_residual = norm / reference;
+        // positions carry round-off ε·L, which the stiffness turns into residual forces
+        // (the floor of the static solver, `static_::residual_norms`)
+        let floor =
+            10.0 * f64::EPSILON * length * asm.stiffness * (nfree as f64).sqrt() / reference;
+        if it > 0
+            && last_residual <= newton.tol_residual.max(floor)
+            && last_du <= newton.tol_displacement * length
+            && last_dr <= newton.tol_rotation
+        {
+            return Ok((it, last_residual, ff));
+        }
+        if it == newton.max_iterations || !last_residual.is_finite() {
+            break;
+        }
+        // tangent K_s − K_m − K_f
+        if let Some(kf) = &kf {
+            for i in 0..nn {
+                for c in 0..3 {
+                    let Some(row) = model.free_index(model.dof_u(i, c)) else {
+                        continue;
+                    };
+                    let kf_row = &kf[(3 * i + c) * 3 * nn..(3 * i + c + 1) * 3 * nn];
+                    for j in 0..nn {
+                        for e in 0..3 {
+                            if let Some(col) = model.free_index(model.dof_u(j, e)) {
+                                k[row * nfree + col] -= kf_row[3 * j + e];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let start = Instant::now();
+        let lu = faer::MatRef::from_column_major_slice(&k, nfree, nfree).partial_piv_lu();
+        let mut du = faer::Mat::from_fn(nfree, 1, |i, _| -r[i]);
+        lu.solve_transpose_in_place(du.as_mut());
+        stats.newton_solve_s += start.elapsed().as_secs_f64();
+        let du: Vec<f64> = (0..nfree).map(|i| du[(i, 0)]).collect();
+        if du.iter().any(|v| !v.is_finite()) {
+            break;
+        }
+        let full = model.expand(&du);
+        last_du = 0.0;
+        last_dr = 0.0;
+        for (d, v) in full.iter().enumerate() {
+            if model.is_rotation(d) {
+                last_dr = last_dr.max(v.abs());
+            } else {
+                last_du = last_du.max(v.abs());
+            }
+        }
+        model.apply_correction(&full, &asm);
+        last_dr = last_dr.max(model.max_rotation_increment());
+        model.update_directors();
+    }
+    Err(last_residual)
+}

@@ -1,0 +1,118 @@
+//! The monolithic fluid–structure solver (paper appendix, Eqs. 43–45) against physics it must
+//! reproduce. Run with `cargo test --release`.
+
+use magswim::mesh::{Diagonal, Mesh};
+use magswim::shell::loads::{LoadCase, NodalLoad};
+use magswim::shell::{Material, ShellModel};
+use magswim::solver::coupled::{solve_transient, Fluid, TimeOptions};
+use magswim::solver::NewtonOptions;
+use magswim::stokes::{BemOptions, Body, Motion, ResistanceScene};
+use magswim::study::swimmer::{self, ProtocolKind, SwimmerSpec};
+use nalgebra::Vector3;
+use std::sync::atomic::AtomicBool;
+
+/// Stokes flow has no inertia, so a stiff plate pulled by a constant force F moves at once
+/// with the velocity V that the resistance problem gives for it (F = R V, the sign check of
+/// K_f in Eq. 45): after one backward-Euler step of Δt it has moved V Δt.
+#[test]
+fn pulled_plate_moves_at_its_resistance_velocity() {
+    let mu = 1e-3;
+    let mesh = Mesh::rectangle(-0.5, -0.5, 1.0, 1.0, 8, 8, Diagonal::Alternate);
+    // resistance of the rigid plate moving along z (independent BEM solve)
+    let scene = ResistanceScene {
+        viscosity: mu,
+        bodies: vec![Body {
+            name: "plate".into(),
+            mesh: mesh.clone(),
+            motion: Motion::Rigid {
+                velocity: Vector3::z(),
+                angular_velocity: Vector3::zeros(),
+                center: Vector3::zeros(),
+            },
+        }],
+        options: BemOptions::default(),
+    };
+    let resistance = -scene.solve().unwrap().bodies[0].force[2]; // N per (mm/s)
+    assert!(resistance > 0.0);
+
+    let mut model = ShellModel::new(mesh, Material::new(1e8, 0.3), 0.05, &[]).unwrap();
+    model.set_fixed(&[]).unwrap();
+    let force = 1e-4; // N in all, spread over the nodes
+    let nn = model.node_count();
+    let loads = LoadCase {
+        nodal: (0..nn)
+            .map(|k| NodalLoad {
+                node: k,
+                slot: model.node_slots[k][0],
+                force: Vector3::new(0.0, 0.0, force / nn as f64),
+                moment: Vector3::zeros(),
+            })
+            .collect(),
+        ..LoadCase::default()
+    };
+    let fluid = Fluid {
+        viscosity: mu,
+        bem: BemOptions::default(),
+    };
+    let dt = 0.01;
+    let opts = TimeOptions {
+        dt,
+        t_start: 0.0,
+        t_end: dt,
+        min_dt: 1e-6,
+        newton: NewtonOptions::default(),
+    };
+    solve_transient(
+        &mut model,
+        &loads,
+        &|_| Vector3::zeros(),
+        Some(&fluid),
+        &opts,
+        0,
+        &mut |_, _| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    let moved: f64 = (0..nn).map(|k| model.displacement(k).z).sum::<f64>() / nn as f64;
+    let expected = force / resistance * dt;
+    // the uniform nodal load differs from the rigid plate's traction, so the plate bends a
+    // little (E = 1e8 N/mm² keeps that below 1e-4)
+    assert!(
+        (moved / expected - 1.0).abs() < 1e-4,
+        "moved {moved:e} mm vs {expected:e} mm"
+    );
+}
+
+/// The swimmer is force-free at every converged step, and protocols A and B mirror each
+/// other (z_A = −z_B). Phase I at Δt = 0.15 s and a few steps of phase II (Δt = T/16).
+#[test]
+fn swimmer_is_force_free_and_protocols_mirror() {
+    let run = |kind| {
+        let mut spec = SwimmerSpec::paper(kind, 0.15, 0.0375 / 16.0);
+        spec.t_final = spec.t_p1 + 4.0 * spec.dt_phase2;
+        swimmer::run(&spec, &mut |_| {}, &AtomicBool::new(false)).unwrap()
+    };
+    let (a, b) = (run(ProtocolKind::A), run(ProtocolKind::B));
+    assert_eq!(a.steps.len(), b.steps.len());
+    let length = 10.0;
+    for (sa, sb) in a.steps.iter().zip(&b.steps) {
+        for s in [sa, sb] {
+            assert!(
+                s.net_fluid_force <= 1e-8 * s.max_nodal_fluid_force,
+                "t = {}: net {:e} vs nodal {:e}",
+                s.time,
+                s.net_fluid_force,
+                s.max_nodal_fluid_force
+            );
+        }
+        assert!(
+            (sa.tracked[2] + sb.tracked[2]).abs() <= 1e-6 * length,
+            "t = {}: z_A = {}, z_B = {}",
+            sa.time,
+            sa.tracked[2],
+            sb.tracked[2]
+        );
+    }
+    // protocol A folds the arms down (−z field): the middle piece rises while they fold
+    assert!(a.steps[9].tracked[2] > 0.0);
+}
