@@ -47,3 +47,59 @@ fn magnetized_strip_is_odd_in_the_field() {
     let flat = run(&MagneticStripSpec::paper_like(0.0, 1.0, 1.0)).unwrap();
     assert!(flat.tip_angle.abs() < 1e-12);
 }
+
+/// Newton converges quadratically also when the field has a component along the directors
+/// (q·Vn ≠ 0): the couple's tangent carries the rotation terms of the director chart
+/// (without them this case needs 152 iterations instead of 57 and converges linearly).
+#[test]
+fn newton_is_quadratic_with_an_oblique_field() {
+    use magswim::mesh::{Diagonal, Mesh};
+    use magswim::shell::loads::{clamp_dofs, LoadCase};
+    use magswim::shell::{Material, ShellModel};
+    use magswim::solver::{solve_static, NewtonOptions};
+    use nalgebra::Vector3;
+    let spec = MagneticStripSpec::paper_like(5.0, 1.0, 1.0);
+    let mesh = Mesh::rectangle(
+        0.0,
+        0.0,
+        spec.length,
+        spec.width,
+        40,
+        1,
+        Diagonal::Alternate,
+    );
+    let mut model = ShellModel::new(
+        mesh,
+        Material::new(spec.youngs_modulus, 0.0),
+        spec.thickness,
+        &[],
+    )
+    .unwrap();
+    let clamped = clamp_dofs(&model, model.mesh.node_set("left").unwrap());
+    model.set_fixed(&clamped).unwrap();
+    let all: Vec<usize> = (0..model.element_count()).collect();
+    model
+        .add_magnetic_region(&all, Vector3::x(), spec.remanence)
+        .unwrap();
+    let loads = LoadCase {
+        field: Vector3::new(0.3, 0.6, 0.7).normalize() * spec.field_strength(),
+        ..LoadCase::default()
+    };
+    let run = solve_static(
+        &mut model,
+        &loads,
+        10,
+        &NewtonOptions::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    // measured: 57 iterations over the 10 steps with the rotation terms, 152 without
+    let iterations: usize = run.reports.iter().map(|r| r.iterations).sum();
+    assert!(iterations <= 80, "{iterations} Newton iterations");
+    // and each step ends quadratically: some iteration cuts the residual by 1e3 or more
+    // (measured 0.04 → 9.7e-6 → 1.7e-9 in the last step; linear convergence here is ~0.15)
+    for history in &run.residual_history {
+        let fast = history.windows(2).any(|w| w[1] <= 1e-3 * w[0]);
+        assert!(fast, "{history:?}");
+    }
+}

@@ -10,12 +10,13 @@
 //! `f_α,i = t0 A w_i V1_i · q`, `f_β,i = t0 A w_i V2_i · q`, with `w_i = ∫ f_i dA / A` =
 //! 11/60 at the corners and 9/20 at the bubble (exact for the constant q; the paper's 3-point
 //! rule gives the same). The drilling part q·Vn does no work (no drilling DOF), as in the
-//! paper. The components are taken on the triads of the last director update ("within an
-//! increment, the body couple is decomposed along V1, V2"), so the load depends on the
-//! translations only, through m and the current area; [`magnetic_force`] returns its exact
-//! derivative (K_m, not symmetric).
+//! paper. The couple acts on the directors through the element's exact rotation chart, which
+//! at θ = 0 gives the components along V1, V2 of Eq. 36 ("within an increment, the body
+//! couple is decomposed along V1, V2"), so the load depends on the translations through m
+//! and the current area and on the rotations through the directors;
+//! [`magnetic_force`] returns its exact derivative (K_m, not symmetric).
 
-use crate::shell::element::{EMat, EVec, ElementKin};
+use crate::shell::element::{directors, rot_col, EMat, EVec, ElementKin};
 use nalgebra::{Matrix3, Vector3};
 
 /// ∫ f_i dA / A for a corner: 1/3 − (∫ f4 dA / A)/3 with ∫ f4 dA / A = 27 · 2/5! = 9/20.
@@ -65,7 +66,14 @@ pub fn magnetization(me: &MagneticElement, x: &[Vector3<f64>; 3]) -> Vector3<f64
 
 /// The generalized magnetic force on the 17 element DOFs (N·mm on the rotations, zero on the
 /// translations) in the field `b` (N/(mm·A)) and, when `want_tangent`, its derivative
-/// `K_m = ∂f/∂q` (nonzero only in the translation columns).
+/// `K_m = ∂f/∂q` (not symmetric).
+///
+/// The couple works on the directors: `δW = δφ·q = δd·(q × d)` (the drilling part of δφ does
+/// nothing, there is no drilling DOF), so with the element's exact rotation chart d(α, β)
+/// the force on rotation DOF a of node k is `f_a = t0 A w_k (∂d_k/∂a)·(q × d_k)`. At θ = 0
+/// this is `t0 A w_k V1·q` and `t0 A w_k V2·q` (Eq. 36 with nodal triads); its derivative
+/// also has the rotation terms `∂f_α/∂β = −t0 A w (q·Vn)`, `∂f_β/∂α = +t0 A w (q·Vn)` that
+/// make Newton quadratic when b has a component along the director.
 pub fn magnetic_force(
     me: &MagneticElement,
     kin: &ElementKin,
@@ -82,40 +90,47 @@ pub fn magnetic_force(
     let normal2 = (x[1] - x[0]).cross(&(x[2] - x[0]));
     let area = 0.5 * normal2.norm();
     let t0 = kin.thickness;
-    // (row, weight, axis) of the eight rotation DOFs
-    let rows: [(usize, f64, Vector3<f64>); 8] = [
-        (3, CORNER_WEIGHT, kin.triads[0].v1),
-        (4, CORNER_WEIGHT, kin.triads[0].v2),
-        (8, CORNER_WEIGHT, kin.triads[1].v1),
-        (9, CORNER_WEIGHT, kin.triads[1].v2),
-        (13, CORNER_WEIGHT, kin.triads[2].v1),
-        (14, CORNER_WEIGHT, kin.triads[2].v2),
-        (15, BUBBLE_WEIGHT, kin.triads[3].v1),
-        (16, BUBBLE_WEIGHT, kin.triads[3].v2),
-    ];
+    let dir = directors(kin, q);
+    let weights = [CORNER_WEIGHT, CORNER_WEIGHT, CORNER_WEIGHT, BUBBLE_WEIGHT];
     let mut f = EVec::zeros();
-    for &(r, w, axis) in &rows {
-        f[r] = t0 * area * w * axis.dot(&couple);
+    for k in 0..4 {
+        let load = couple.cross(&dir.d[k]) * (t0 * area * weights[k]);
+        f[rot_col(k)] = dir.da[k].dot(&load);
+        f[rot_col(k) + 1] = dir.db[k].dot(&load);
     }
-    let mut k = EMat::zeros();
+    let mut km = EMat::zeros();
     if want_tangent {
         let n = normal2 / (2.0 * area);
         let projector = (Matrix3::identity() - m * m.transpose()) / a_norm;
-        for &(r, w, axis) in &rows {
-            // ∂(axis·q)/∂a = m_r ((I − m mᵀ)/|a|) (b × axis)
-            let dq_da = projector * b.cross(&axis) * me.remanence;
-            let aq = axis.dot(&couple);
-            for c in 0..3 {
-                // ∂A/∂x_c = ½ (x_{c+1} − x_{c+2}) × n
-                let da = 0.5 * (x[(c + 1) % 3] - x[(c + 2) % 3]).cross(&n);
-                let g = (da * aq + dq_da * (area * me.coeffs[c])) * (t0 * w);
-                for i in 0..3 {
-                    k[(r, 5 * c + i)] = g[i];
+        for k in 0..4 {
+            let s = t0 * weights[k];
+            let (ca, cb) = (rot_col(k), rot_col(k) + 1);
+            let qd = couple.cross(&dir.d[k]);
+            // rotation–rotation: ∂²d/∂a∂b·(q × d) + ∂d/∂a·(q × ∂d/∂b)
+            let rr = |d2: &Vector3<f64>, da: &Vector3<f64>, db: &Vector3<f64>| {
+                s * area * (d2.dot(&qd) + da.dot(&couple.cross(db)))
+            };
+            km[(ca, ca)] = rr(&dir.daa[k], &dir.da[k], &dir.da[k]);
+            km[(cb, cb)] = rr(&dir.dbb[k], &dir.db[k], &dir.db[k]);
+            km[(ca, cb)] = rr(&dir.dab[k], &dir.da[k], &dir.db[k]);
+            km[(cb, ca)] = rr(&dir.dab[k], &dir.db[k], &dir.da[k]);
+            // rotation–translation, through the area and m: ∂d/∂a·(q × d) = q·(d × ∂d/∂a)
+            for (row, dd) in [(ca, dir.da[k]), (cb, dir.db[k])] {
+                let lever = dir.d[k].cross(&dd);
+                let dq_da = projector * b.cross(&lever) * me.remanence;
+                let value = couple.dot(&lever);
+                for c in 0..3 {
+                    // ∂A/∂x_c = ½ (x_{c+1} − x_{c+2}) × n
+                    let da = 0.5 * (x[(c + 1) % 3] - x[(c + 2) % 3]).cross(&n);
+                    let g = (da * value + dq_da * (area * me.coeffs[c])) * s;
+                    for i in 0..3 {
+                        km[(row, 5 * c + i)] = g[i];
+                    }
                 }
             }
         }
     }
-    (f, k)
+    (f, km)
 }
 
 #[cfg(test)]
@@ -169,7 +184,7 @@ mod tests {
         let me = MagneticElement::new(kin.x, Vector3::new(0.3, 1.0, 0.0), 62.9).unwrap();
         let b = Vector3::new(0.1, -0.3, 0.7) * 2.65e-4;
         let mut q = EVec::zeros();
-        for i in 0..15 {
+        for i in 0..17 {
             q[i] = 0.01 * ((i * 7 % 5) as f64 - 2.0);
         }
         let (_, k) = magnetic_force(&me, &kin, &q, &b, true);

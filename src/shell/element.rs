@@ -166,14 +166,14 @@ pub enum RotationChart {
 }
 
 /// Directors and their first and second derivatives at the four rotation nodes.
-struct Directors {
-    d: [Vector3<f64>; 4],
-    da: [Vector3<f64>; 4],
-    db: [Vector3<f64>; 4],
+pub(crate) struct Directors {
+    pub(crate) d: [Vector3<f64>; 4],
+    pub(crate) da: [Vector3<f64>; 4],
+    pub(crate) db: [Vector3<f64>; 4],
     /// `∂²d/∂α²`, `∂²d/∂β²`, `∂²d/∂α∂β`.
-    daa: [Vector3<f64>; 4],
-    dbb: [Vector3<f64>; 4],
-    dab: [Vector3<f64>; 4],
+    pub(crate) daa: [Vector3<f64>; 4],
+    pub(crate) dbb: [Vector3<f64>; 4],
+    pub(crate) dab: [Vector3<f64>; 4],
 }
 
 impl Directors {
@@ -209,7 +209,7 @@ fn sinc_derivatives(t: f64) -> [f64; 3] {
 }
 
 #[inline(always)]
-fn directors(kin: &ElementKin, q: &EVec) -> Directors {
+pub(crate) fn directors(kin: &ElementKin, q: &EVec) -> Directors {
     let z = [Vector3::zeros(); 4];
     let mut out = Directors {
         d: z,

@@ -279,14 +279,13 @@ fn time_step(
         // fluid force f_f = K_f (x − x_n) on the translations
         let mut ff = vec![Vector3::zeros(); nn];
         if let Some(kf) = &kf {
-            let v: Vec<f64> = (0..nn)
-                .flat_map(|k| {
-                    (model.x[k] - x_start[k])
-                        .iter()
-                        .copied()
-                        .collect::<Vec<_>>()
-                })
-                .collect();
+            // current positions x + q_u (q ≠ 0 while a predictor is being corrected)
+            let mut v = vec![0.0; 3 * nn];
+            for k in 0..nn {
+                for c in 0..3 {
+                    v[3 * k + c] = model.x[k][c] + model.q[4 * k + c] - x_start[k][c];
+                }
+            }
             for (i, f) in ff.iter_mut().enumerate() {
                 for c in 0..3 {
                     let row = &kf[(3 * i + c) * 3 * nn..(3 * i + c + 1) * 3 * nn];
