@@ -99,6 +99,17 @@ pub enum TransientError {
     Cancelled { time: f64 },
 }
 
+/// A one-thread rayon pool for the dense Newton solves (built once).
+fn single_thread() -> &'static rayon::ThreadPool {
+    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("a one-thread pool")
+    })
+}
+
 /// The fluid operator of one step: `K_f = M H⁻¹ / Δt` over the translations (row-major,
 /// 3N × 3N).
 fn fluid_stiffness(
@@ -369,9 +380,13 @@ fn time_step(
             }
         }
         let start = Instant::now();
-        let lu = faer::MatRef::from_column_major_slice(&k, nfree, nfree).partial_piv_lu();
+        // at these sizes (≈ 850 DOFs for the paper's swimmer) faer's LU is faster on one
+        // thread than on two here (measured 20–24 vs 29 ms a solve): run it in a one-thread pool
         let mut du = faer::Mat::from_fn(nfree, 1, |i, _| -r[i]);
-        lu.solve_transpose_in_place(du.as_mut());
+        single_thread().install(|| {
+            let lu = faer::MatRef::from_column_major_slice(&k, nfree, nfree).partial_piv_lu();
+            lu.solve_transpose_in_place(du.as_mut());
+        });
         stats.newton_solve_s += start.elapsed().as_secs_f64();
         let du: Vec<f64> = (0..nfree).map(|i| du[(i, 0)]).collect();
         if du.iter().any(|v| !v.is_finite()) {
