@@ -1,18 +1,24 @@
 //! # magswim
 //!
 //! Magnetically driven, flexible shell-type micro-swimmers at Stokes flow (Özdemir 2019).
-//! Units are mm, N, s throughout (E in N/mm², μ in N·s/mm²).
+//! Units are mm, N, s throughout (E in N/mm², μ in N·s/mm², b in N/(mm·A), m_r in A/mm).
 //!
 //! The pipeline, in dependency order:
-//! - [`mesh`]: triangle meshes, generators and selections (geometry only);
+//! - [`mesh`]: triangle meshes, generators (strip, spheres, plate, swimmer), Gmsh import and
+//!   selections (geometry only);
 //! - [`shell`]: the geometrically nonlinear MITC3+ shell: material, element, triads, hinges,
 //!   supports and loads, and the assembled shell model;
-//! - [`solver`]: Newton–Raphson load stepping over faer's sparse LU;
-//! - [`study`]: runnable problems (cantilever benchmarks), reference solutions and the
-//!   validation suite;
+//! - [`stokes`]: the boundary element fluid: Stokeslet kernel, regular / singular /
+//!   near-singular quadrature, H assembly, resistance scenes, flow field;
+//! - [`magnet`]: field protocols and the magnetic body couples with their tangent;
+//! - [`solver`]: Newton–Raphson load stepping over faer's sparse factorizations, and the
+//!   monolithic fluid–structure time stepping;
+//! - [`study`]: runnable problems (cantilevers, sphere drag and near-wall, magnetized strip,
+//!   swimmer), reference solutions and the validation suite;
 //! - [`preset`]: TOML presets ↔ problem specifications, with validation;
-//! - [`output`]: CSV, JSON and PNG writers (atomic);
-//! - [`cli`]: the command-line front end (`magswim run`, `magswim validate`).
+//! - [`output`]: CSV, JSON, VTK and PNG writers (atomic);
+//! - [`cli`]: the command-line front end (`magswim run`, `magswim validate`,
+//!   `magswim study`).
 
 pub mod cli;
 pub mod magnet;
