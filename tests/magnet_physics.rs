@@ -53,34 +53,13 @@ fn magnetized_strip_is_odd_in_the_field() {
 /// (without them this case needs 152 iterations instead of 57 and converges linearly).
 #[test]
 fn newton_is_quadratic_with_an_oblique_field() {
-    use magswim::mesh::{Diagonal, Mesh};
-    use magswim::shell::loads::{clamp_dofs, LoadCase};
-    use magswim::shell::{Material, ShellModel};
+    use magswim::shell::loads::LoadCase;
     use magswim::solver::{solve_static, NewtonOptions};
     use nalgebra::Vector3;
-    let spec = MagneticStripSpec::paper_like(5.0, 1.0, 1.0);
-    let mesh = Mesh::rectangle(
-        0.0,
-        0.0,
-        spec.length,
-        spec.width,
-        40,
-        1,
-        Diagonal::Alternate,
-    );
-    let mut model = ShellModel::new(
-        mesh,
-        Material::new(spec.youngs_modulus, 0.0),
-        spec.thickness,
-        &[],
-    )
-    .unwrap();
-    let clamped = clamp_dofs(&model, model.mesh.node_set("left").unwrap());
-    model.set_fixed(&clamped).unwrap();
-    let all: Vec<usize> = (0..model.element_count()).collect();
-    model
-        .add_magnetic_region(&all, Vector3::x(), spec.remanence)
-        .unwrap();
+    // the whole strip magnetized (fraction 1), 40 cells
+    let mut spec = MagneticStripSpec::paper_like(5.0, 1.0, 1.0);
+    spec.nx = 40;
+    let mut model = magswim::study::magnetic_strip::build(&spec).unwrap();
     let loads = LoadCase {
         field: Vector3::new(0.3, 0.6, 0.7).normalize() * spec.field_strength(),
         ..LoadCase::default()

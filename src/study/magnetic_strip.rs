@@ -78,9 +78,8 @@ pub struct MagneticStripResult {
     pub wall_time_s: f64,
 }
 
-/// Solves one case.
-pub fn run(spec: &MagneticStripSpec) -> Result<MagneticStripResult, SolveError> {
-    let start = Instant::now();
+/// The clamped, magnetized strip of `spec` (no field set yet).
+pub fn build(spec: &MagneticStripSpec) -> Result<ShellModel, SolveError> {
     let setup = |e: &dyn std::fmt::Display| SolveError::Setup(e.to_string());
     let mesh = Mesh::rectangle(
         0.0,
@@ -110,6 +109,14 @@ pub fn run(spec: &MagneticStripSpec) -> Result<MagneticStripResult, SolveError> 
     model
         .add_magnetic_region(&magnetic, Vector3::x(), spec.remanence)
         .map_err(|e| setup(&e))?;
+    Ok(model)
+}
+
+/// Solves one case.
+pub fn run(spec: &MagneticStripSpec) -> Result<MagneticStripResult, SolveError> {
+    let start = Instant::now();
+    let setup = |e: &dyn std::fmt::Display| SolveError::Setup(e.to_string());
+    let mut model = build(spec)?;
     let tip: Vec<usize> = model
         .mesh
         .node_set("right")
