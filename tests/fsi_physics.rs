@@ -88,9 +88,9 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
 #[test]
 fn swimmer_is_force_free_and_protocols_mirror() {
     let run = |kind| {
-        let mut spec = SwimmerSpec::paper(kind, 0.15, 0.0375 / 16.0);
-        spec.t_final = spec.t_p1 + 4.0 * spec.dt_phase2;
-        swimmer::run(&spec, &mut |_| {}, &AtomicBool::new(false)).unwrap()
+        let mut spec = SwimmerSpec::paper(kind, 0.15, 16);
+        spec.truncate(1.5 + 4.0 * 0.0375 / 16.0);
+        swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
     };
     let (a, b) = (run(ProtocolKind::A), run(ProtocolKind::B));
     assert_eq!(a.steps.len(), b.steps.len());

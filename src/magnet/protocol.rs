@@ -89,6 +89,19 @@ impl Phase {
         }
     }
 
+    /// Shortens the phase to `duration` (s) without changing its field history: a ramp keeps
+    /// its rate and ends at the field it had reached.
+    pub fn set_duration(&mut self, new: f64) {
+        let end = self.field_at(new);
+        match self {
+            Phase::Ramp { duration, to, .. } => {
+                *duration = new;
+                *to = [end.x, end.y, end.z];
+            }
+            Phase::Hold { duration, .. } | Phase::Oscillation { duration, .. } => *duration = new,
+        }
+    }
+
     /// The phase with its field mirrored in z (b_z → −b_z at every time).
     pub fn mirrored_z(&self) -> Phase {
         let flip = |v: [f64; 3]| [v[0], v[1], -v[2]];

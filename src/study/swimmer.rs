@@ -1,8 +1,14 @@
 //! The foldable swimmer (paper §3, Table 1): two arms with magnetic tips, hinged to a middle
 //! piece, driven by a field protocol in an unbounded Stokes fluid.
+//!
+//! A run integrates the protocol phase by phase: ramps and holds with a fixed step
+//! `ramp_dt`, oscillations with `steps_per_period` steps per field period, so that every
+//! periodic point t_start + kT of an oscillation is a step end. The swimming velocity is the
+//! least-squares slope of the tracked z through those periodic points once the start-up
+//! transient has passed (design notes §2, paper Fig. 7 inset).
 
-use crate::magnet::protocol::Protocol;
-use crate::mesh::SwimmerGeometry;
+use crate::magnet::protocol::{Phase, Protocol};
+use crate::mesh::{Dimensionless, SwimmerGeometry};
 use crate::shell::loads::LoadCase;
 use crate::shell::{Material, ShellModel};
 use crate::solver::coupled::{
@@ -10,9 +16,10 @@ use crate::solver::coupled::{
 };
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
+use std::f64::consts::FRAC_PI_6;
 use std::sync::atomic::AtomicBool;
 
-/// Which field protocol drives the swimmer (design notes §2).
+/// Which of the paper's field protocols drives the swimmer (design notes §2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ProtocolKind {
@@ -20,6 +27,39 @@ pub enum ProtocolKind {
     A,
     /// The same mirrored in z, swims +z.
     B,
+}
+
+/// Table 1's field: b (N/(mm·A)), t_p1, t_final, T (s) and α_rot (rad).
+pub const PAPER_FIELD: f64 = 2.65e-4;
+pub const PAPER_T_P1: f64 = 1.5;
+pub const PAPER_T_FINAL: f64 = 3.0;
+pub const PAPER_PERIOD: f64 = 0.0375;
+pub const PAPER_ALPHA_ROT: f64 = FRAC_PI_6;
+
+/// The paper's protocol A or B with Table 1's numbers.
+pub fn paper_protocol(kind: ProtocolKind) -> Protocol {
+    let a = Protocol::paper_protocol_a(
+        PAPER_FIELD,
+        PAPER_T_P1,
+        PAPER_T_FINAL,
+        PAPER_PERIOD,
+        PAPER_ALPHA_ROT,
+    );
+    match kind {
+        ProtocolKind::A => a,
+        ProtocolKind::B => a.mirrored_z(),
+    }
+}
+
+/// How a swimmer run steps through its protocol.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TimeStepping {
+    /// Step of ramp and hold phases (s, > 0).
+    pub ramp_dt: f64,
+    /// Steps per field period in oscillation phases (Δt = T / n, n ≥ 1).
+    pub steps_per_period: usize,
+    /// Periods of each oscillation skipped before the velocity fit (the start-up transient).
+    pub skip_periods: usize,
 }
 
 /// Everything a swimmer run needs (units mm, N, s).
@@ -31,39 +71,30 @@ pub struct SwimmerSpec {
     pub poisson_ratio: f64,
     /// μ (N·s/mm²).
     pub viscosity: f64,
-    /// m_r (A/mm) and the field amplitude b (N/(mm·A)).
+    /// m_r (A/mm).
     pub remanence: f64,
-    pub field: f64,
-    /// End of phase I and of the run (s), oscillation period T (s), amplitude α_rot (rad).
-    pub t_p1: f64,
-    pub t_final: f64,
-    pub period: f64,
-    pub alpha_rot: f64,
-    pub protocol: ProtocolKind,
-    /// Time steps of phase I and II (s).
-    pub dt_phase1: f64,
-    pub dt_phase2: f64,
+    /// The field b(t) (N/(mm·A)).
+    pub protocol: Protocol,
+    pub time: TimeStepping,
     pub newton: NewtonOptions,
     pub bem: BemOptions,
 }
 
 impl SwimmerSpec {
-    /// Table 1 with protocol A or B and the given time steps.
-    pub fn paper(protocol: ProtocolKind, dt_phase1: f64, dt_phase2: f64) -> SwimmerSpec {
+    /// Table 1 with protocol A or B, the ramp step (s) and the steps per period.
+    pub fn paper(kind: ProtocolKind, ramp_dt: f64, steps_per_period: usize) -> SwimmerSpec {
         SwimmerSpec {
             geometry: SwimmerGeometry::default(),
             youngs_modulus: 0.5,
             poisson_ratio: 0.3,
             viscosity: 1e-9,
             remanence: 62.9,
-            field: 2.65e-4,
-            t_p1: 1.5,
-            t_final: 3.0,
-            period: 0.0375,
-            alpha_rot: std::f64::consts::FRAC_PI_6,
-            protocol,
-            dt_phase1,
-            dt_phase2,
+            protocol: paper_protocol(kind),
+            time: TimeStepping {
+                ramp_dt,
+                steps_per_period,
+                skip_periods: 2,
+            },
             newton: NewtonOptions {
                 tol_residual: 1e-10,
                 ..NewtonOptions::default()
@@ -72,19 +103,66 @@ impl SwimmerSpec {
         }
     }
 
-    /// The field protocol.
-    pub fn protocol(&self) -> Protocol {
-        let a = Protocol::paper_protocol_a(
-            self.field,
-            self.t_p1,
-            self.t_final,
-            self.period,
-            self.alpha_rot,
-        );
-        match self.protocol {
-            ProtocolKind::A => a,
-            ProtocolKind::B => a.mirrored_z(),
+    /// The time step of a phase (s).
+    pub fn phase_dt(&self, phase: &Phase) -> f64 {
+        match *phase {
+            Phase::Oscillation { period, .. } => period / self.time.steps_per_period as f64,
+            _ => self.time.ramp_dt.min(phase.duration()),
         }
+    }
+
+    /// Total number of steps without cuts.
+    pub fn planned_steps(&self) -> usize {
+        self.protocol
+            .phases
+            .iter()
+            .map(|p| (p.duration() / self.phase_dt(p) - 1e-9).ceil().max(1.0) as usize)
+            .sum()
+    }
+
+    /// The first oscillation phase's intensity (N/(mm·A)), period (s) and amplitude (rad).
+    pub fn oscillation(&self) -> Option<(f64, f64, f64)> {
+        self.protocol.phases.iter().find_map(|p| match *p {
+            Phase::Oscillation {
+                amplitude,
+                period,
+                angle_amplitude,
+                ..
+            } => Some((amplitude, period, angle_amplitude)),
+            _ => None,
+        })
+    }
+
+    /// The dimensionless numbers of Eq. 42, from the first oscillation phase.
+    pub fn dimensionless(&self) -> Option<Dimensionless> {
+        let (b, period, alpha) = self.oscillation()?;
+        Some(self.geometry.dimensionless(
+            self.remanence,
+            b,
+            self.youngs_modulus,
+            self.viscosity,
+            period,
+            alpha,
+        ))
+    }
+
+    /// The protocol cut off at `t_end` (s): phases after it dropped, the one across it
+    /// shortened. For short test runs.
+    pub fn truncate(&mut self, t_end: f64) {
+        let mut start = 0.0;
+        let mut phases = Vec::new();
+        for mut phase in self.protocol.phases.drain(..) {
+            if start >= t_end {
+                break;
+            }
+            let d = phase.duration();
+            if start + d > t_end {
+                phase.set_duration(t_end - start);
+            }
+            start += d;
+            phases.push(phase);
+        }
+        self.protocol.phases = phases;
     }
 }
 
@@ -92,15 +170,111 @@ impl SwimmerSpec {
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct SwimmerRun {
     pub steps: Vec<TimeStepReport>,
-    pub stats_phase1: TransientStats,
-    pub stats_phase2: TransientStats,
+    /// Timers and counts per protocol phase.
+    pub phase_stats: Vec<TransientStats>,
     pub elements: usize,
     pub nodes: usize,
     pub dofs: usize,
+    /// B + 2L (mm).
+    pub body_length: f64,
 }
 
-/// Builds the model: free-floating, hinged, magnetized tips.
-pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize), TransientError> {
+impl SwimmerRun {
+    /// The phases' timers and counts added up.
+    pub fn totals(&self) -> TransientStats {
+        let mut t = TransientStats::default();
+        for s in &self.phase_stats {
+            t.wall_time_s += s.wall_time_s;
+            t.h_assembly_s += s.h_assembly_s;
+            t.h_factor_s += s.h_factor_s;
+            t.fluid_stiffness_s += s.fluid_stiffness_s;
+            t.structure_assembly_s += s.structure_assembly_s;
+            t.newton_solve_s += s.newton_solve_s;
+            t.steps += s.steps;
+            t.newton_iterations += s.newton_iterations;
+            t.step_cuts += s.step_cuts;
+        }
+        t
+    }
+
+    /// The largest net fluid force over the steps (N), and the same relative to the largest
+    /// nodal fluid force of its step.
+    pub fn max_net_fluid_force(&self) -> (f64, f64) {
+        self.steps.iter().fold((0.0, 0.0), |(a, r), s| {
+            let rel = if s.max_nodal_fluid_force > 0.0 {
+                s.net_fluid_force / s.max_nodal_fluid_force
+            } else {
+                0.0
+            };
+            (a.max(s.net_fluid_force), r.max(rel))
+        })
+    }
+}
+
+/// The average swimming velocity: the fit and the points it went through.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SwimVelocity {
+    /// dz/dt (mm/s): negative for protocol A.
+    pub mm_per_s: f64,
+    /// The periodic points (t in s, z in mm) of the fit.
+    pub points: Vec<[f64; 2]>,
+}
+
+/// The least-squares slope of the tracked z through the protocol's periodic points, after
+/// skipping the first `skip_periods` of each oscillation (z interpolated linearly between
+/// step ends when a point is not one). `None` with fewer than two points.
+pub fn swimming_velocity(
+    steps: &[TimeStepReport],
+    protocol: &Protocol,
+    skip_periods: usize,
+) -> Option<SwimVelocity> {
+    let mut times = Vec::new();
+    let mut start = 0.0;
+    for phase in &protocol.phases {
+        if let Phase::Oscillation {
+            duration, period, ..
+        } = *phase
+        {
+            let periods = (duration / period + 1e-9).floor() as usize;
+            times.extend((skip_periods..=periods).map(|k| start + k as f64 * period));
+        }
+        start += phase.duration();
+    }
+    let points: Vec<[f64; 2]> = times
+        .iter()
+        .filter_map(|&t| z_at(steps, t).map(|z| [t, z]))
+        .collect();
+    if points.len() < 2 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let (mt, mz) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
+    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), p| {
+        (a + (p[0] - mt) * (p[1] - mz), b + (p[0] - mt).powi(2))
+    });
+    Some(SwimVelocity {
+        mm_per_s: sxy / sxx,
+        points,
+    })
+}
+
+/// The tracked z at time `t` (s), linear between step ends (within 1e-9 s of the last).
+fn z_at(steps: &[TimeStepReport], t: f64) -> Option<f64> {
+    let eps = 1e-9 * t.abs().max(1.0);
+    let i = steps.iter().position(|s| s.time >= t - eps)?;
+    let s1 = &steps[i];
+    if (s1.time - t).abs() <= eps || i == 0 {
+        return ((s1.time - t).abs() <= eps).then_some(s1.tracked[2]);
+    }
+    let s0 = &steps[i - 1];
+    let w = (t - s0.time) / (s1.time - s0.time);
+    Some(s0.tracked[2] + w * (s1.tracked[2] - s0.tracked[2]))
+}
+
+/// Builds the model: free-floating, hinged, magnetized tips; and the tracked node.
+pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize, f64), TransientError> {
     let setup = |e: &dyn std::fmt::Display| TransientError::Setup(e.to_string());
     let swimmer = spec.geometry.build().map_err(|e| setup(&e))?;
     let mut model = ShellModel::new(
@@ -117,18 +291,29 @@ pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize), TransientError> 
     model
         .add_magnetic_region(&swimmer.magnetic_minus, swimmer.m0_minus, spec.remanence)
         .map_err(|e| setup(&e))?;
-    Ok((model, swimmer.tracked_node))
+    Ok((model, swimmer.tracked_node, swimmer.body_length))
 }
 
-/// Runs phase I (ramp) and phase II (oscillation) with their time steps.
+/// Runs the protocol phase by phase; `progress` sees every converged step with the model
+/// in its state at the step's end.
 pub fn run(
     spec: &SwimmerSpec,
-    progress: &mut dyn FnMut(&TimeStepReport),
+    progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<SwimmerRun, TransientError> {
-    let (mut model, tracked) = build(spec)?;
-    let protocol = spec.protocol();
-    let field = |t: f64| protocol.field_at(t);
+    spec.protocol
+        .validate()
+        .map_err(|e| TransientError::Setup(e.to_string()))?;
+    if !(spec.time.ramp_dt.is_finite() && spec.time.ramp_dt > 0.0)
+        || spec.time.steps_per_period == 0
+    {
+        return Err(TransientError::Setup(format!(
+            "need ramp_dt > 0 (s) and steps_per_period ≥ 1 (got {} s, {})",
+            spec.time.ramp_dt, spec.time.steps_per_period
+        )));
+    }
+    let (mut model, tracked, body_length) = build(spec)?;
+    let field = |t: f64| spec.protocol.field_at(t);
     let fluid = Fluid {
         viscosity: spec.viscosity,
         bem: spec.bem,
@@ -137,19 +322,14 @@ pub fn run(
         elements: model.element_count(),
         nodes: model.node_count(),
         dofs: model.free_dofs(),
+        body_length,
         ..Default::default()
     };
     let loads = LoadCase::default();
-    for (phase, (t0, t1, dt)) in [
-        (0.0, spec.t_p1, spec.dt_phase1),
-        (spec.t_p1, spec.t_final, spec.dt_phase2),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        if t1 <= t0 {
-            continue;
-        }
+    let mut t0 = 0.0;
+    for phase in &spec.protocol.phases {
+        let t1 = t0 + phase.duration();
+        let dt = spec.phase_dt(phase);
         let opts = TimeOptions {
             dt,
             t_start: t0,
@@ -158,6 +338,7 @@ pub fn run(
             newton: spec.newton.clone(),
         };
         let mut steps = Vec::new();
+        let step0 = out.steps.len();
         let stats = solve_transient(
             &mut model,
             &loads,
@@ -165,18 +346,17 @@ pub fn run(
             Some(&fluid),
             &opts,
             tracked,
-            &mut |r, _| {
-                progress(r);
-                steps.push(r.clone());
+            &mut |r, m| {
+                let mut r = r.clone();
+                r.step += step0;
+                progress(&r, m);
+                steps.push(r);
             },
             cancel,
         )?;
         out.steps.extend(steps);
-        if phase == 0 {
-            out.stats_phase1 = stats;
-        } else {
-            out.stats_phase2 = stats;
-        }
+        out.phase_stats.push(stats);
+        t0 = t1;
     }
     Ok(out)
 }
