@@ -8,7 +8,8 @@
 //! transient has passed (design notes §2, paper Fig. 7 inset).
 
 use crate::magnet::protocol::{Phase, Protocol};
-use crate::mesh::{Dimensionless, SwimmerGeometry};
+use crate::mesh::{Dimensionless, Mesh, SwimmerGeometry};
+use crate::shell::hinge::HingeLine;
 use crate::shell::loads::LoadCase;
 use crate::shell::{Material, ShellModel};
 use crate::solver::coupled::{
@@ -16,6 +17,7 @@ use crate::solver::coupled::{
 };
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
+use nalgebra::Vector3;
 use std::f64::consts::FRAC_PI_6;
 use std::sync::atomic::AtomicBool;
 
@@ -62,10 +64,75 @@ pub struct TimeStepping {
     pub skip_periods: usize,
 }
 
+/// A magnetized part of a shell body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MagneticRegion {
+    /// Name in messages (a mesh group).
+    pub name: String,
+    /// Its triangles.
+    pub elements: Vec<usize>,
+    /// Initial magnetization direction m0 (unit vector in the reference mid-surface).
+    pub m0: Vector3<f64>,
+}
+
+/// A shell body ready for the coupled solver: its reference mesh, hinge lines, magnetized
+/// regions, clamped nodes (all six DOFs fixed; none for a swimmer) and the node whose
+/// position is traced. Built from the swimmer generator or from a Gmsh file.
+#[derive(Clone, Debug)]
+pub struct ShellBody {
+    pub mesh: Mesh,
+    pub hinges: Vec<HingeLine>,
+    pub magnetic: Vec<MagneticRegion>,
+    pub clamped_nodes: Vec<usize>,
+    pub tracked_node: usize,
+    /// Shell thickness t0 (mm).
+    pub thickness: f64,
+    /// The body's characteristic length (mm): B + 2L for the swimmer.
+    pub body_length: f64,
+}
+
+impl ShellBody {
+    /// The generator's swimmer as a body.
+    pub fn from_geometry(geometry: &SwimmerGeometry) -> Result<ShellBody, TransientError> {
+        let sw = geometry
+            .build()
+            .map_err(|e| TransientError::Setup(e.to_string()))?;
+        Ok(ShellBody {
+            mesh: sw.mesh,
+            hinges: sw.hinges,
+            magnetic: vec![
+                MagneticRegion {
+                    name: "magnetic-plus".into(),
+                    elements: sw.magnetic_plus,
+                    m0: sw.m0_plus,
+                },
+                MagneticRegion {
+                    name: "magnetic-minus".into(),
+                    elements: sw.magnetic_minus,
+                    m0: sw.m0_minus,
+                },
+            ],
+            clamped_nodes: Vec::new(),
+            tracked_node: sw.tracked_node,
+            thickness: geometry.thickness,
+            body_length: sw.body_length,
+        })
+    }
+}
+
+/// Where a run's shell body comes from.
+#[derive(Clone, Debug)]
+pub enum BodySource {
+    /// The paper's swimmer from its geometric parameters.
+    Generator(SwimmerGeometry),
+    /// A body built elsewhere (a Gmsh scene).
+    Body(Box<ShellBody>),
+}
+
 /// Everything a swimmer run needs (units mm, N, s).
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug)]
 pub struct SwimmerSpec {
-    pub geometry: SwimmerGeometry,
+    pub body: BodySource,
     /// E (N/mm²), ν.
     pub youngs_modulus: f64,
     pub poisson_ratio: f64,
@@ -83,8 +150,9 @@ pub struct SwimmerSpec {
 impl SwimmerSpec {
     /// Table 1 with protocol A or B, the ramp step (s) and the steps per period.
     pub fn paper(kind: ProtocolKind, ramp_dt: f64, steps_per_period: usize) -> SwimmerSpec {
+        let geometry = SwimmerGeometry::default();
         SwimmerSpec {
-            geometry: SwimmerGeometry::default(),
+            body: BodySource::Generator(geometry),
             youngs_modulus: 0.5,
             poisson_ratio: 0.3,
             viscosity: 1e-9,
@@ -133,10 +201,27 @@ impl SwimmerSpec {
         })
     }
 
-    /// The dimensionless numbers of Eq. 42, from the first oscillation phase.
+    /// The generator's geometry, if the body comes from it.
+    pub fn geometry(&self) -> Option<&SwimmerGeometry> {
+        match &self.body {
+            BodySource::Generator(g) => Some(g),
+            BodySource::Body(_) => None,
+        }
+    }
+
+    /// The shell body.
+    pub fn shell_body(&self) -> Result<ShellBody, TransientError> {
+        match &self.body {
+            BodySource::Generator(g) => ShellBody::from_geometry(g),
+            BodySource::Body(b) => Ok((**b).clone()),
+        }
+    }
+
+    /// The dimensionless numbers of Eq. 42, from the first oscillation phase (generator
+    /// bodies only).
     pub fn dimensionless(&self) -> Option<Dimensionless> {
         let (b, period, alpha) = self.oscillation()?;
-        Some(self.geometry.dimensionless(
+        Some(self.geometry()?.dimensionless(
             self.remanence,
             b,
             self.youngs_modulus,
@@ -273,25 +358,30 @@ fn z_at(steps: &[TimeStepReport], t: f64) -> Option<f64> {
     Some(s0.tracked[2] + w * (s1.tracked[2] - s0.tracked[2]))
 }
 
-/// Builds the model: free-floating, hinged, magnetized tips; and the tracked node.
+/// Builds the model of the body: hinged, magnetized, clamped where asked (a swimmer is
+/// free-floating); and the tracked node and body length.
 pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize, f64), TransientError> {
     let setup = |e: &dyn std::fmt::Display| TransientError::Setup(e.to_string());
-    let swimmer = spec.geometry.build().map_err(|e| setup(&e))?;
+    let body = spec.shell_body()?;
     let mut model = ShellModel::new(
-        swimmer.mesh.clone(),
+        body.mesh.clone(),
         Material::new(spec.youngs_modulus, spec.poisson_ratio),
-        spec.geometry.thickness,
-        &swimmer.hinges,
+        body.thickness,
+        &body.hinges,
     )
     .map_err(|e| setup(&e))?;
-    model.set_fixed(&[]).map_err(|e| setup(&e))?;
-    model
-        .add_magnetic_region(&swimmer.magnetic_plus, swimmer.m0_plus, spec.remanence)
-        .map_err(|e| setup(&e))?;
-    model
-        .add_magnetic_region(&swimmer.magnetic_minus, swimmer.m0_minus, spec.remanence)
-        .map_err(|e| setup(&e))?;
-    Ok((model, swimmer.tracked_node, swimmer.body_length))
+    let fixed: Vec<usize> = body
+        .clamped_nodes
+        .iter()
+        .flat_map(|&n| model.node_dofs(n))
+        .collect();
+    model.set_fixed(&fixed).map_err(|e| setup(&e))?;
+    for region in &body.magnetic {
+        model
+            .add_magnetic_region(&region.elements, region.m0, spec.remanence)
+            .map_err(|e| setup(&format!("magnetic region '{}': {e}", region.name)))?;
+    }
+    Ok((model, body.tracked_node, body.body_length))
 }
 
 /// Runs the protocol phase by phase; `progress` sees every converged step with the model
