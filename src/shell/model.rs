@@ -309,6 +309,15 @@ impl ShellModel {
         self.nfree
     }
 
+    /// The free indices of element `e`'s (condensed) DOFs: the pairs among them are the
+    /// nonzeros its tangent contributes.
+    pub fn element_free_dofs(&self, e: usize) -> Vec<usize> {
+        self.elem_free_local[e]
+            .iter()
+            .map(|&a| self.free[self.elem_dofs[e][a as usize]])
+            .collect()
+    }
+
     /// Full index of translation `i` (0..3) of node `n`.
     pub fn dof_u(&self, n: usize, i: usize) -> usize {
         4 * n + i

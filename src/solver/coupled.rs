@@ -14,6 +14,7 @@
 //! down to `min_dt`; progress is reported after every converged step, and a cancellation
 //! flag is checked between steps.
 
+use super::condense::Condenser;
 use super::static_::NewtonOptions;
 use crate::mesh::Mesh;
 use crate::shell::loads::LoadCase;
@@ -136,10 +137,11 @@ fn fluid_stiffness(
     );
     stats.h_assembly_s += start.elapsed().as_secs_f64();
     let start = Instant::now();
-    // row-major H read column-major is Hᵀ; X = H⁻¹ from Hᵀ's LU by transposed solves
+    // row-major H read column-major is Hᵀ: solving with its LU gives X = H⁻ᵀ column-major,
+    // which is H⁻¹ row-major, so the rows of H⁻¹ that K_f combines are contiguous
     let lu = faer::MatRef::from_column_major_slice(&h, n3, n3).partial_piv_lu();
     let mut x = faer::Mat::<f64>::identity(n3, n3);
-    lu.solve_transpose_in_place(x.as_mut());
+    lu.solve_in_place(x.as_mut());
     if !(0..n3).all(|i| x[(i, i)].is_finite()) {
         return Err(TransientError::Setup(
             "the BEM matrix H is singular (overlapping surfaces?)".into(),
@@ -147,24 +149,42 @@ fn fluid_stiffness(
     }
     stats.h_factor_s += start.elapsed().as_secs_f64();
     let start = Instant::now();
-    // K_f = M X / Δt with the consistent M_kl = A (1 + δ_kl)/12 (Eq. 33)
+    // K_f = M H⁻¹ / Δt with the consistent M_kl = A (1 + δ_kl)/12 (Eq. 33), M summed node
+    // by node first so that each row of K_f is a few passes over rows of H⁻¹
+    let mass = node_mass(&current, dt);
     let mut kf = vec![0.0; n3 * n3];
-    for (e, tri) in current.triangles.iter().enumerate() {
-        let a = current.triangle_area(e) / dt;
-        for &k in tri {
-            for &l in tri {
-                let m = a * if k == l { 2.0 } else { 1.0 } / 12.0;
-                for c in 0..3 {
-                    let row = &mut kf[(3 * k + c) * n3..(3 * k + c + 1) * n3];
-                    for (j, v) in row.iter_mut().enumerate() {
-                        *v += m * x[(3 * l + c, j)];
-                    }
+    for (k, neighbours) in mass.iter().enumerate() {
+        for c in 0..3 {
+            let row = &mut kf[(3 * k + c) * n3..(3 * k + c + 1) * n3];
+            for &(l, m) in neighbours {
+                let hinv_row = x.col(3 * l + c);
+                for (v, h) in row.iter_mut().zip(hinv_row.iter()) {
+                    *v += m * h;
                 }
             }
         }
     }
     stats.fluid_stiffness_s += start.elapsed().as_secs_f64();
     Ok(kf)
+}
+
+/// The consistent surface mass matrix of Eq. 33 divided by Δt, as per-node lists of
+/// (node, M_kl / Δt).
+fn node_mass(mesh: &Mesh, dt: f64) -> Vec<Vec<(usize, f64)>> {
+    let mut mass: Vec<Vec<(usize, f64)>> = vec![Vec::new(); mesh.nodes.len()];
+    for (e, tri) in mesh.triangles.iter().enumerate() {
+        let a = mesh.triangle_area(e) / dt;
+        for &k in tri {
+            for &l in tri {
+                let m = a * if k == l { 2.0 } else { 1.0 } / 12.0;
+                match mass[k].iter_mut().find(|(n, _)| *n == l) {
+                    Some(entry) => entry.1 += m,
+                    None => mass[k].push((l, m)),
+                }
+            }
+        }
+    }
+    mass
 }
 
 /// Integrates from `opts.t_start` to `opts.t_end`: the field `field(t)` (N/(mm·A)) acts on the
@@ -200,6 +220,7 @@ pub fn solve_transient(
         )));
     }
     let wall = Instant::now();
+    let condenser = Condenser::new(model);
     let mut stats = TransientStats::default();
     let (mut t, mut dt, mut successes, mut step) = (opts.t_start, opts.dt, 0usize, 0usize);
     let eps_t = 1e-12 * opts.t_end.abs().max(opts.dt);
@@ -210,7 +231,16 @@ pub fn solve_transient(
         let dt_step = dt.min(opts.t_end - t);
         let snapshot = model.snapshot();
         let b = field(t + dt_step);
-        match time_step(model, loads, b, fluid, dt_step, &opts.newton, &mut stats) {
+        match time_step(
+            model,
+            loads,
+            b,
+            fluid,
+            dt_step,
+            &opts.newton,
+            &condenser,
+            &mut stats,
+        ) {
             Ok((iterations, residual, ff)) => {
                 t += dt_step;
                 step += 1;
@@ -258,9 +288,39 @@ pub fn solve_transient(
     Ok(stats)
 }
 
+/// The tangent system `(K_s − K_m − K_f) x = rhs` solved whole by dense LU: the fallback
+/// when the rotations cannot be condensed without pivoting.
+fn solve_full(model: &ShellModel, k: &mut [f64], kf: Option<&[f64]>, rhs: &[f64]) -> Vec<f64> {
+    let nfree = model.free_dofs();
+    let nn = model.node_count();
+    if let Some(kf) = kf {
+        for i in 0..nn {
+            for c in 0..3 {
+                let Some(row) = model.free_index(model.dof_u(i, c)) else {
+                    continue;
+                };
+                let kf_row = &kf[(3 * i + c) * 3 * nn..(3 * i + c + 1) * 3 * nn];
+                for j in 0..nn {
+                    for e in 0..3 {
+                        if let Some(col) = model.free_index(model.dof_u(j, e)) {
+                            k[row * nfree + col] -= kf_row[3 * j + e];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // row-major K read column-major is Kᵀ: factor that and solve transposed
+    let mut x = faer::Mat::from_fn(nfree, 1, |i, _| rhs[i]);
+    let lu = faer::MatRef::from_column_major_slice(k, nfree, nfree).partial_piv_lu();
+    lu.solve_transpose_in_place(x.as_mut());
+    (0..nfree).map(|i| x[(i, 0)]).collect()
+}
+
 /// One backward-Euler step by Newton on the dense system; the iterations, final residual and
 /// nodal fluid forces, or the last residual on failure. Directors are updated after every
 /// iteration (the exact-rotation scheme of the static solver's default).
+#[allow(clippy::too_many_arguments)]
 fn time_step(
     model: &mut ShellModel,
     loads: &LoadCase,
@@ -268,6 +328,7 @@ fn time_step(
     fluid: Option<&Fluid>,
     dt: f64,
     newton: &NewtonOptions,
+    condenser: &Condenser,
     stats: &mut TransientStats,
 ) -> Result<(usize, f64, Vec<Vector3<f64>>), f64> {
     model.set_field(b);
@@ -361,34 +422,14 @@ fn time_step(
         if it == newton.max_iterations || !last_residual.is_finite() {
             break;
         }
-        // tangent K_s − K_m − K_f
-        if let Some(kf) = &kf {
-            for i in 0..nn {
-                for c in 0..3 {
-                    let Some(row) = model.free_index(model.dof_u(i, c)) else {
-                        continue;
-                    };
-                    let kf_row = &kf[(3 * i + c) * 3 * nn..(3 * i + c + 1) * 3 * nn];
-                    for j in 0..nn {
-                        for e in 0..3 {
-                            if let Some(col) = model.free_index(model.dof_u(j, e)) {
-                                k[row * nfree + col] -= kf_row[3 * j + e];
-                            }
-                        }
-                    }
-                }
-            }
-        }
         let start = Instant::now();
-        // at these sizes (≈ 850 DOFs for the paper's swimmer) faer's LU is faster on one
-        // thread than on two here (measured 20–24 vs 29 ms a solve): run it in a one-thread pool
-        let mut du = faer::Mat::from_fn(nfree, 1, |i, _| -r[i]);
-        single_thread().install(|| {
-            let lu = faer::MatRef::from_column_major_slice(&k, nfree, nfree).partial_piv_lu();
-            lu.solve_transpose_in_place(du.as_mut());
+        let rhs: Vec<f64> = r.iter().map(|v| -v).collect();
+        let du = single_thread().install(|| {
+            condenser
+                .solve(&k, nfree, kf.as_deref(), &rhs)
+                .unwrap_or_else(|| solve_full(model, &mut k, kf.as_deref(), &rhs))
         });
         stats.newton_solve_s += start.elapsed().as_secs_f64();
-        let du: Vec<f64> = (0..nfree).map(|i| du[(i, 0)]).collect();
         if du.iter().any(|v| !v.is_finite()) {
             break;
         }

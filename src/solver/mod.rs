@@ -4,6 +4,7 @@
 //! `static_` holds the load stepping with step cutting; `coupled` the backward-Euler FSI
 //! steps (Eqs. 43–45); `linalg` is the thin facade over faer.
 
+pub mod condense;
 pub mod coupled;
 pub mod linalg;
 pub mod static_;
