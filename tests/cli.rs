@@ -251,6 +251,180 @@ fn run_resistance_writes_summary_surface_and_field() {
     assert_eq!(resolved.field.points, Some(41));
 }
 
+/// Reads a CSV file written by `magswim run`: its header and rows of numbers.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn assert_png(path: &Path) {
+    let png = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(png.len() > 1000, "{}: {} bytes", path.display(), png.len());
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+}
+
+/// `∫ t dA` over the frame's surface (N) and the largest nodal force `|M t|_k` (N), from the
+/// points, triangles and `traction` array of a `.vtu` frame (linear tractions, the
+/// consistent P1 mass matrix M^e_kl = A_e (1 + δ_kl) / 12).
+fn frame_forces(path: &Path) -> (f64, f64) {
+    let grid = parse_vtu(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let traction = grid
+        .point_data
+        .iter()
+        .find(|a| a.name == "traction")
+        .expect("a traction array");
+    let Values::Float64(t) = &traction.values else {
+        panic!("Float64 tractions");
+    };
+    let p = |k: usize| grid.points[k];
+    let t = |k: usize| [t[3 * k], t[3 * k + 1], t[3 * k + 2]];
+    let mut net = [0.0; 3];
+    let mut nodal = vec![[0.0; 3]; grid.points.len()];
+    for tri in &grid.triangles {
+        let [a, b, c] = tri.map(p);
+        let (u, v) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        let area = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        for &k in tri {
+            for &l in tri {
+                let m = area * if k == l { 2.0 } else { 1.0 } / 12.0;
+                for c in 0..3 {
+                    nodal[k][c] += m * t(l)[c];
+                    net[c] += m * t(l)[c];
+                }
+            }
+        }
+    }
+    let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (norm(&net), nodal.iter().map(norm).fold(0.0, f64::max))
+}
+
+/// Needs the coupled solver. Protocol A cut at 1.6 s (phase I at Δt = 0.15 s, then 0.1 s of
+/// oscillation at T/16): every file, the trace's columns, z rising while the arms fold down
+/// in phase I, the summary's keys, valid PNGs, and a VTK frame whose tractions are
+/// force-free (the swimmer has no external force: ∫ t dA ≈ 0 against the nodal forces).
+#[test]
+fn run_swimmer_writes_trace_summary_plots_and_frames() {
+    let dir = scratch_dir("run-swimmer");
+    let out_dir = dir.to_str().unwrap();
+    let out = magswim(&[
+        "run",
+        &preset("paper-protocol-a"),
+        "--set",
+        "protocol.t_final=1.6",
+        "--set",
+        "time.ramp_dt=0.15",
+        "--set",
+        "time.skip_periods=0",
+        "--set",
+        "output.vtk_frames=4",
+        "--set",
+        "output.flow_points=31",
+        "--out",
+        out_dir,
+    ]);
+    assert!(out.status.success(), "stderr:\n{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("mm/s") && stdout.contains("body lengths per period"),
+        "{stdout}"
+    );
+
+    let (header, rows) = read_csv(&dir.join("trace.csv"));
+    assert_eq!(
+        header.join(","),
+        "step,t_s,dt_s,x_mm,y_mm,z_mm,bx_N_per_mm_A,by_N_per_mm_A,bz_N_per_mm_A,\
+         newton_iterations,residual,net_fluid_force_N,max_nodal_fluid_force_N"
+    );
+    assert!(rows.iter().all(|r| r.len() == 13));
+    // 10 ramp steps of 0.15 s (the first ones cut by the step control) and 0.1 s at T/16
+    assert!(rows.len() >= 53, "{} rows", rows.len());
+    let steps: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert!(steps.iter().enumerate().all(|(i, &s)| s == (i + 1) as f64));
+    assert!((rows.last().unwrap()[1] - 1.6).abs() < 1e-9);
+    let phase_one: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[1] <= 1.5 + 1e-9)
+        .map(|r| r[5])
+        .collect();
+    assert!(phase_one.len() >= 10);
+    assert!(phase_one[0] > 0.0, "z rises from the start: {phase_one:?}");
+    assert!(phase_one.windows(2).all(|w| w[1] > w[0]), "{phase_one:?}");
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "velocity_mm_per_s",
+        "body_lengths_per_period",
+        "M_n",
+        "F_n",
+        "L_star",
+        "steps",
+        "newton_iterations",
+        "step_cuts",
+        "wall_time_s",
+        "timings",
+        "max_net_fluid_force_n",
+        "max_net_fluid_force_ratio",
+        "elements",
+        "nodes",
+        "dofs",
+        "periodic_points",
+        "flow_slice",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
+    }
+    for key in [
+        "h_assembly_s",
+        "h_factor_s",
+        "fluid_stiffness_s",
+        "structure_assembly_s",
+        "newton_solve_s",
+    ] {
+        assert!(summary["timings"].get(key).is_some(), "timings lack {key}");
+    }
+    assert_eq!(summary["steps"], rows.len());
+    assert_eq!(summary["elements"], 244);
+    assert!(summary["velocity_mm_per_s"].is_f64(), "{summary}");
+    assert!((summary["L_star"].as_f64().unwrap() - 0.1).abs() < 1e-12);
+
+    let resolved = std::fs::read_to_string(dir.join("preset.toml")).unwrap();
+    let resolved = magswim::preset::SwimmerPreset::from_toml_str(&resolved).unwrap();
+    assert_eq!(resolved.time.ramp_dt, 0.15);
+    assert!(resolved.output.flow_half_width.is_some());
+
+    for png in ["z_trace.png", "snapshots.png", "flow_vz.png"] {
+        assert_png(&dir.join(png));
+    }
+    let pvd = std::fs::read_to_string(dir.join("swimmer.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet ").count(), 4, "{pvd}");
+    for k in 0..4 {
+        let frame = dir.join(format!("frames/frame_{k:04}.vtu"));
+        assert!(pvd.contains(&format!("frames/frame_{k:04}.vtu")), "{pvd}");
+        let (net, nodal) = frame_forces(&frame);
+        assert!(nodal > 0.0, "{}: no fluid force", frame.display());
+        // The frame holds x_{n+1}, the tractions act on x_n: the areas differ by the step's
+        // membrane strain (measured up to 3e-5 of the nodal force), not by round-off.
+        assert!(
+            net <= 1e-4 * nodal,
+            "{}: net {net:e} N vs largest nodal {nodal:e} N",
+            frame.display()
+        );
+    }
+}
+
 #[test]
 fn a_bad_resistance_override_names_the_indexed_key() {
     let sphere = preset("sphere-drag");
@@ -394,7 +568,7 @@ fn readme_documents_every_preset_field_and_command() {
         .find("cargo test --release")
         .expect("README gives `cargo test --release`");
     assert!(first < 600 && test < 600, "the two commands come first");
-    for scene in [Scene::Cantilever, Scene::Resistance] {
+    for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
         for field in magswim::preset::fields(scene) {
             assert!(
                 readme.contains(&format!("`{}`", field.key)),
@@ -410,6 +584,12 @@ fn readme_documents_every_preset_field_and_command() {
         "presets/sphere-drag.toml",
         "presets/sphere-near-wall.toml",
         "`scene = \"resistance\"`",
+        "`scene = \"swimmer\"`",
+        "presets/paper-protocol-a.toml",
+        "z_trace.png",
+        "snapshots.png",
+        "flow_vz.png",
+        "swimmer.pvd",
     ] {
         assert!(readme.contains(file), "README lacks {file}");
     }

@@ -1,10 +1,11 @@
-//! The command-line front end: `magswim run` (cantilever and resistance presets),
+//! The command-line front end: `magswim run` (cantilever, resistance and swimmer presets),
 //! `magswim validate`, `magswim study`, and the default headless run.
 //!
 //! Exit codes: 0 success; 1 a run, a write or a validation case failed; 2 a bad preset,
 //! a bad `--set` override or bad command-line usage.
 
 mod study;
+mod swimmer;
 
 use crate::output::cantilever::{summary, write_run, CantileverSummary};
 use crate::output::stokes::{self as stokes_output, evaluate_field, ResistanceSummary, Timings};
@@ -36,7 +37,8 @@ pub struct Cli {
 pub enum Command {
     /// Run a preset headless: a cantilever writes preset.toml, summary.json, trace.csv and
     /// tip.png; a resistance scene preset.toml, summary.json, surface.vtu, field.csv and
-    /// field.png.
+    /// field.png; a swimmer preset.toml, trace.csv, summary.json, z_trace.png,
+    /// snapshots.png, flow_vz.png and swimmer.pvd with frames/*.vtu.
     Run(RunArgs),
     /// Run the validation suite against published references; exit code 1 if a case fails.
     Validate(ValidateArgs),
@@ -140,6 +142,7 @@ fn run_preset(preset: &Preset, source: Option<&Path>, out: Option<&Path>) -> Res
     match preset {
         Preset::Cantilever(p) => run_cantilever(p, &dir),
         Preset::Resistance(p) => run_resistance(p, source, &dir),
+        Preset::Swimmer(p) => swimmer::run_swimmer(p, &dir),
     }
 }
 

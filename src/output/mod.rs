@@ -10,6 +10,9 @@
 //!   `trace.csv`, `tip.png`);
 //! - [`stokes`]: the files of a resistance run (`preset.toml`, `summary.json`,
 //!   `surface.vtu`, `field.csv`, `field.png`);
+//! - [`shapes`]: PNG panels of deformed triangle meshes projected onto the y–z plane;
+//! - [`swimmer`]: the files of a swimmer run (`preset.toml`, `trace.csv`, `summary.json`,
+//!   `z_trace.png`, `snapshots.png`, `flow_vz.png`, `swimmer.pvd` + `frames/*.vtu`);
 //! - [`studies`]: the tables and plots of `magswim study` (sphere drag convergence, sphere
 //!   near a wall).
 
@@ -19,8 +22,10 @@ pub mod csv;
 pub mod heatmap;
 pub mod json;
 pub mod plot;
+pub mod shapes;
 pub mod stokes;
 pub mod studies;
+pub mod swimmer;
 pub mod vtk;
 
 use std::path::PathBuf;

@@ -2,7 +2,8 @@
 //! for ParaView; and a reader for the files written here (used by the tests).
 //!
 //! The layout is VTK's: `Points` (Float64 × 3), `Cells` (`connectivity`, `offsets`, `types`;
-//! every cell a triangle, VTK type 5), then `PointData` and `CellData` arrays.
+//! every cell a triangle, VTK type 5), then `PointData` and `CellData` arrays. A `.pvd`
+//! collection lists several `.vtu` files as a time series.
 
 use super::atomic::write_atomic;
 use super::OutputError;
@@ -170,6 +171,29 @@ pub fn write_vtu(path: &Path, grid: &UnstructuredGrid) -> Result<(), OutputError
         message,
     })?;
     write_atomic(path, text.as_bytes())
+}
+
+/// The `.pvd` collection text listing `(time in s, file)` entries, file paths relative to
+/// the `.pvd` file (ParaView plays them as a time series).
+pub fn pvd_string(entries: &[(f64, String)]) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" \
+         byte_order=\"LittleEndian\">\n  <Collection>\n",
+    );
+    for (time, file) in entries {
+        let _ = writeln!(
+            s,
+            "    <DataSet timestep=\"{time:?}\" group=\"\" part=\"0\" file=\"{}\"/>",
+            escape(file)
+        );
+    }
+    s.push_str("  </Collection>\n</VTKFile>\n");
+    s
+}
+
+/// Writes a `.pvd` collection atomically (see [`pvd_string`]).
+pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), OutputError> {
+    write_atomic(path, pvd_string(entries).as_bytes())
 }
 
 fn write_array(s: &mut String, ty: &str, name: Option<&str>, components: usize, lines: &[String]) {
@@ -386,6 +410,20 @@ fn data_arrays(mut text: &str) -> Result<Vec<(Option<String>, usize, Values)>, S
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pvd_lists_the_frames_with_their_times() {
+        let text = pvd_string(&[
+            (0.5, "frames/frame_0000.vtu".into()),
+            (1.0, "a&b.vtu".into()),
+        ]);
+        assert!(text.starts_with("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\""));
+        assert!(text.contains(
+            "<DataSet timestep=\"0.5\" group=\"\" part=\"0\" file=\"frames/frame_0000.vtu\"/>"
+        ));
+        assert!(text.contains("timestep=\"1.0\"") && text.contains("a&amp;b.vtu"));
+        assert!(text.ends_with("</Collection>\n</VTKFile>\n"));
+    }
 
     /// Two triangles of a unit square and one of a second body, with data.
     fn sample() -> UnstructuredGrid {

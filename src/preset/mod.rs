@@ -3,8 +3,9 @@
 //! A preset is read into a [`toml::Table`], command-line overrides (`--set KEY=VALUE`) are
 //! applied to that table by dotted path ([`apply_overrides`]), and only then is it
 //! deserialized (unknown keys rejected) and validated ([`Preset::from_table`]). The `scene`
-//! key chooses the schema: [`cantilever`] (a shell strip under an end load) or
-//! [`resistance`] (rigid bodies and walls in a Stokes fluid). Every error names the dotted
+//! key chooses the schema: [`cantilever`] (a shell strip under an end load),
+//! [`resistance`] (rigid bodies and walls in a Stokes fluid) or [`swimmer`] (the paper's
+//! foldable swimmer driven by a field protocol). Every error names the dotted
 //! field, the allowed range and quotes the bad value, for example
 //! `'geometry.thickness' must be > 0 mm, got -0.1` or
 //! `'bodies.0.mesh.radius' must be > 0 mm, got -1.0`.
@@ -18,6 +19,7 @@
 
 pub mod cantilever;
 pub mod resistance;
+pub mod swimmer;
 
 pub use cantilever::{
     CantileverPreset, ElementSpec, Geometry, Load, Material, MeshSpec, CANTILEVER_FIELDS,
@@ -27,6 +29,7 @@ pub use resistance::{
     BodyMesh, BodyMotion, BodySpec, FieldPlane, FieldSlice, FieldSpec, Fluid, ResistancePreset,
     MAX_NODES, RESISTANCE_FIELDS,
 };
+pub use swimmer::{ProtocolSpec, SwimmerPreset, SWIMMER_FIELDS};
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -61,6 +64,7 @@ pub fn fields(scene: Scene) -> &'static [FieldDoc] {
     match scene {
         Scene::Cantilever => CANTILEVER_FIELDS,
         Scene::Resistance => RESISTANCE_FIELDS,
+        Scene::Swimmer => SWIMMER_FIELDS,
     }
 }
 
@@ -155,6 +159,8 @@ pub enum Scene {
     Cantilever,
     /// Rigid bodies and still walls in a Stokes fluid ([`crate::stokes::scene`]).
     Resistance,
+    /// The foldable swimmer driven by a field protocol ([`crate::study::swimmer`]).
+    Swimmer,
 }
 
 impl Scene {
@@ -163,6 +169,7 @@ impl Scene {
         match self {
             Scene::Cantilever => "cantilever",
             Scene::Resistance => "resistance",
+            Scene::Swimmer => "swimmer",
         }
     }
 }
@@ -172,6 +179,7 @@ impl Scene {
 pub enum Preset {
     Cantilever(CantileverPreset),
     Resistance(ResistancePreset),
+    Swimmer(SwimmerPreset),
 }
 
 impl Preset {
@@ -208,6 +216,7 @@ impl Preset {
         match scene_of(&table)? {
             Scene::Cantilever => CantileverPreset::from_table(table).map(Preset::Cantilever),
             Scene::Resistance => ResistancePreset::from_table(table).map(Preset::Resistance),
+            Scene::Swimmer => SwimmerPreset::from_table(table).map(Preset::Swimmer),
         }
     }
 
@@ -216,6 +225,7 @@ impl Preset {
         match self {
             Preset::Cantilever(p) => to_toml(p),
             Preset::Resistance(p) => to_toml(p),
+            Preset::Swimmer(p) => to_toml(p),
         }
     }
 
@@ -224,6 +234,7 @@ impl Preset {
         match self {
             Preset::Cantilever(p) => &p.name,
             Preset::Resistance(p) => &p.name,
+            Preset::Swimmer(p) => &p.name,
         }
     }
 
@@ -232,6 +243,7 @@ impl Preset {
         match self {
             Preset::Cantilever(p) => &p.description,
             Preset::Resistance(p) => &p.description,
+            Preset::Swimmer(p) => &p.description,
         }
     }
 
@@ -239,6 +251,7 @@ impl Preset {
         match self {
             Preset::Cantilever(_) => Scene::Cantilever,
             Preset::Resistance(_) => Scene::Resistance,
+            Preset::Swimmer(_) => Scene::Swimmer,
         }
     }
 }
@@ -259,7 +272,7 @@ fn scene_of(table: &toml::Table) -> Result<Scene, PresetError> {
 pub(crate) const HEADER_FIELDS: [FieldDoc; 3] = [
     field("name", "", "a non-empty string of [A-Za-z0-9_-]"),
     field("description", "", "any string; default empty"),
-    field("scene", "", "\"cantilever\" or \"resistance\""),
+    field("scene", "", "\"cantilever\", \"resistance\" or \"swimmer\""),
 ];
 
 pub(crate) fn to_toml<T: Serialize>(value: &T) -> Result<String, PresetError> {
@@ -310,7 +323,11 @@ pub fn apply_overrides<S: AsRef<str>>(
 /// The keys of every scene, without repeats.
 fn all_fields() -> Vec<FieldDoc> {
     let mut out: Vec<FieldDoc> = Vec::new();
-    for doc in CANTILEVER_FIELDS.iter().chain(RESISTANCE_FIELDS) {
+    for doc in CANTILEVER_FIELDS
+        .iter()
+        .chain(RESISTANCE_FIELDS)
+        .chain(SWIMMER_FIELDS)
+    {
         if !out.iter().any(|d| d.key == doc.key) {
             out.push(*doc);
         }
@@ -480,7 +497,7 @@ fn schema_error(e: toml::de::Error, prefix: &str, docs: &[FieldDoc]) -> PresetEr
 }
 
 /// "allowed values [unit]" for messages.
-fn describe(doc: &FieldDoc) -> String {
+pub(crate) fn describe(doc: &FieldDoc) -> String {
     if doc.unit.is_empty() {
         doc.allowed.to_string()
     } else {
@@ -585,11 +602,11 @@ mod tests {
         assert_eq!((p.scene(), p.name()), (Scene::Resistance, "sphere-drag"));
         let e = Preset::from_toml_str("name = \"a\"\n").unwrap_err();
         assert_eq!(e.to_string(), "missing field `scene`");
-        let e = Preset::from_toml_str("scene = \"swimmer\"\n").unwrap_err();
+        let e = Preset::from_toml_str("scene = \"rocket\"\n").unwrap_err();
         assert_eq!(
             e.to_string(),
-            "'scene': unknown variant `swimmer`, expected `cantilever` or `resistance` \
-             (allowed: \"cantilever\" or \"resistance\")"
+            "'scene': unknown variant `rocket`, expected one of `cantilever`, `resistance`, \
+             `swimmer` (allowed: \"cantilever\", \"resistance\" or \"swimmer\")"
         );
     }
 

@@ -901,7 +901,7 @@ fn validate_mesh(prefix: &str, mesh: &BodyMesh) -> Result<(), PresetError> {
     }
 }
 
-fn validate_bem(b: &BemOptions) -> Result<(), PresetError> {
+pub(crate) fn validate_bem(b: &BemOptions) -> Result<(), PresetError> {
     check(
         b.far_ratio.is_finite() && b.far_ratio > 1.0,
         "bem.far_ratio",

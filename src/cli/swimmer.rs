@@ -1,0 +1,280 @@
+//! `magswim run` for swimmer presets: the coupled solve with a progress line, then the
+//! post-processing (tractions of the VTK frames, the flow slice) and the output files.
+
+use crate::output::swimmer::{
+    flow_slice, step_tractions, write_run, FlowSlice, Recorder, RunOutput, StepShapes,
+    SwimmerSummary, Timings,
+};
+use crate::preset::{Scene, SwimmerPreset};
+use crate::solver::coupled::TimeStepReport;
+use crate::study::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
+use anyhow::{Context, Result};
+use nalgebra::Vector3;
+use std::io::{IsTerminal, Write};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+/// Solves a swimmer preset, writes its files into `dir` and prints a summary.
+pub(super) fn run_swimmer(preset: &SwimmerPreset, dir: &Path) -> Result<()> {
+    let start = Instant::now();
+    let spec = preset.to_swimmer_spec();
+    let body = spec
+        .shell_body()
+        .with_context(|| format!("building the swimmer of preset '{}'", preset.name))?;
+    let planned = spec.planned_steps();
+    let t_end = spec.protocol.duration();
+    eprintln!("{}: {}", preset.name, preset.description);
+    eprintln!(
+        "  {} triangles, {} nodes; {planned} steps to t = {t_end} s",
+        body.mesh.triangles.len(),
+        body.mesh.nodes.len()
+    );
+    let out = &preset.output;
+    let mut recorder = Recorder::new(out.snapshots, out.vtk_frames, t_end);
+    let mut progress = Progress::new(std::io::stderr().is_terminal(), &spec);
+    let result = swimmer::run(
+        &spec,
+        &mut |r, m| {
+            recorder.record(r, m);
+            progress.report(r);
+        },
+        &AtomicBool::new(false),
+    );
+    progress.finish();
+    let run = result.with_context(|| format!("solving preset '{}'", preset.name))?;
+    let solve_time_s = start.elapsed().as_secs_f64();
+    let velocity = swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods);
+
+    let post = Instant::now();
+    let (frame_tractions, flow) = post_process(preset, &spec, &body, &recorder)?;
+    let post_processing_s = post.elapsed().as_secs_f64();
+    let mut resolved = preset.clone();
+    if let Some(f) = &flow {
+        resolved.output.flow_half_width = Some(f.half_width);
+    }
+    let mut summary = summarize(&resolved, &spec, &run, velocity.as_ref(), &recorder, flow);
+    summary.solve_time_s = solve_time_s;
+    summary.timings.post_processing_s = post_processing_s;
+    summary.wall_time_s = start.elapsed().as_secs_f64();
+    let output = RunOutput {
+        preset: &resolved,
+        run: &run,
+        velocity: velocity.as_ref(),
+        body: &body,
+        recorder: &recorder,
+        frame_tractions: &frame_tractions,
+        summary: &summary,
+    };
+    let files = write_run(dir, &output).context("writing the results")?;
+    print_summary(&summary, velocity.as_ref());
+    println!("output: {}", files.dir.display());
+    Ok(())
+}
+
+/// The tractions of every recorded VTK frame and the flow slice at the final step (each a
+/// dense BEM solve on the step-start surface).
+fn post_process(
+    preset: &SwimmerPreset,
+    spec: &SwimmerSpec,
+    body: &ShellBody,
+    recorder: &Recorder,
+) -> Result<(Vec<Vec<Vector3<f64>>>, Option<FlowSlice>)> {
+    let triangles = &body.mesh.triangles;
+    let tractions = |s: &StepShapes| {
+        step_tractions(s, triangles, spec.viscosity, spec.bem)
+            .with_context(|| format!("the fluid tractions of step {} (t = {} s)", s.step, s.time))
+    };
+    if !recorder.frames.is_empty() {
+        eprintln!(
+            "tractions of {} VTK frames (one BEM solve each)",
+            recorder.frames.len()
+        );
+    }
+    let frames = recorder
+        .frames
+        .iter()
+        .map(&tractions)
+        .collect::<Result<Vec<_>>>()?;
+    let out = &preset.output;
+    let flow = match (&recorder.last, out.flow_slice) {
+        (Some(last), true) => {
+            let n = out.flow_points;
+            eprintln!("flow slice: v_z on {n} x {n} points of the plane x = 0 at the final step");
+            let reuse = recorder.frames.last().filter(|f| f.step == last.step);
+            let t = match reuse {
+                Some(_) => frames.last().cloned().unwrap_or_default(),
+                None => tractions(last)?,
+            };
+            Some(flow_slice(
+                last,
+                triangles,
+                &t,
+                spec.viscosity,
+                spec.bem,
+                n,
+                out.flow_half_width,
+            ))
+        }
+        _ => None,
+    };
+    Ok((frames, flow))
+}
+
+/// The summary of a finished run (wall times filled in by the caller).
+fn summarize(
+    preset: &SwimmerPreset,
+    spec: &SwimmerSpec,
+    run: &SwimmerRun,
+    velocity: Option<&SwimVelocity>,
+    recorder: &Recorder,
+    flow_slice: Option<FlowSlice>,
+) -> SwimmerSummary {
+    let totals = run.totals();
+    let (max_net, max_ratio) = run.max_net_fluid_force();
+    let period = spec.oscillation().map(|(_, t, _)| t);
+    let d = spec.dimensionless();
+    let last = run.steps.last();
+    SwimmerSummary {
+        preset: preset.name.clone(),
+        description: preset.description.clone(),
+        scene: Scene::Swimmer,
+        velocity_mm_per_s: velocity.map(|v| v.mm_per_s),
+        body_lengths_per_period: velocity
+            .zip(period)
+            .map(|(v, t)| v.mm_per_s * t / run.body_length),
+        body_length_mm: run.body_length,
+        period_s: period,
+        l_star: d.map(|d| d.l_star),
+        m_n: d.map(|d| d.m_n),
+        f_n: d.map(|d| d.f_n),
+        periodic_points: velocity.map(|v| v.points.clone()).unwrap_or_default(),
+        steps: run.steps.len(),
+        newton_iterations: totals.newton_iterations,
+        step_cuts: totals.step_cuts,
+        wall_time_s: 0.0,
+        solve_time_s: totals.wall_time_s,
+        timings: Timings {
+            h_assembly_s: totals.h_assembly_s,
+            h_factor_s: totals.h_factor_s,
+            fluid_stiffness_s: totals.fluid_stiffness_s,
+            structure_assembly_s: totals.structure_assembly_s,
+            newton_solve_s: totals.newton_solve_s,
+            post_processing_s: 0.0,
+        },
+        max_net_fluid_force_n: max_net,
+        max_net_fluid_force_ratio: max_ratio,
+        elements: run.elements,
+        nodes: run.nodes,
+        dofs: run.dofs,
+        final_time_s: last.map_or(0.0, |s| s.time),
+        final_tracked_mm: last.map_or([0.0; 3], |s| s.tracked),
+        snapshot_times_s: recorder.snapshots.iter().map(|s| s.time).collect(),
+        vtk_frames: recorder.frames.len(),
+        flow_slice,
+    }
+}
+
+fn print_summary(s: &SwimmerSummary, velocity: Option<&SwimVelocity>) {
+    match (s.velocity_mm_per_s, s.body_lengths_per_period) {
+        (Some(v), Some(bl)) => println!(
+            "{}: V = {v:.6} mm/s = {bl:.6} body lengths per period ({} periodic points)",
+            s.preset,
+            velocity.map_or(0, |v| v.points.len())
+        ),
+        _ => println!(
+            "{}: no swimming velocity (fewer than two periodic points after the skipped periods)",
+            s.preset
+        ),
+    }
+    println!(
+        "  {} steps, {} Newton iterations, {} step cuts; wall time {:.2} s (solve {:.2} s)",
+        s.steps, s.newton_iterations, s.step_cuts, s.wall_time_s, s.solve_time_s
+    );
+    println!(
+        "  force-free check: max |net fluid force| = {:.3e} N = {:.3e} of the largest nodal fluid force",
+        s.max_net_fluid_force_n, s.max_net_fluid_force_ratio
+    );
+    let [x, y, z] = s.final_tracked_mm;
+    println!(
+        "  tracked point at t = {:.4} s: ({x:.6}, {y:.6}, {z:.6}) mm",
+        s.final_time_s
+    );
+}
+
+/// The progress line on stderr: step, t (s), z (mm), Newton iterations, elapsed and ETA;
+/// rewritten in place on a terminal, otherwise one line per tenth of the protocol's time.
+struct Progress {
+    tty: bool,
+    /// Each phase's (start, end, step) in s, to count the steps still to come.
+    phases: Vec<(f64, f64, f64)>,
+    start: Instant,
+    last_decile: usize,
+    drawn: bool,
+}
+
+impl Progress {
+    fn new(tty: bool, spec: &SwimmerSpec) -> Progress {
+        let mut t0 = 0.0;
+        let phases = spec
+            .protocol
+            .phases
+            .iter()
+            .map(|p| {
+                let t1 = t0 + p.duration();
+                let phase = (t0, t1, spec.phase_dt(p));
+                t0 = t1;
+                phase
+            })
+            .collect();
+        Progress {
+            tty,
+            phases,
+            start: Instant::now(),
+            last_decile: 0,
+            drawn: false,
+        }
+    }
+
+    /// Steps still to come after time `t` (s) at the planned step sizes (cuts add more).
+    fn remaining_steps(&self, t: f64) -> usize {
+        self.phases
+            .iter()
+            .map(|&(t0, t1, dt)| ((t1 - t.max(t0)).max(0.0) / dt - 1e-9).ceil() as usize)
+            .sum()
+    }
+
+    fn report(&mut self, r: &TimeStepReport) {
+        let done = r.step;
+        let left = self.remaining_steps(r.time);
+        let elapsed = self.start.elapsed().as_secs_f64();
+        // ETA from the mean step time so far
+        let eta = elapsed / done.max(1) as f64 * left as f64;
+        let t_end = self.phases.last().map_or(0.0, |p| p.1);
+        let line = format!(
+            "step {done}/{}  t = {:.4}/{t_end} s  z = {:.6} mm  {} Newton iterations  elapsed {elapsed:.1} s  ETA {eta:.1} s",
+            done + left,
+            r.time,
+            r.tracked[2],
+            r.iterations
+        );
+        let mut err = std::io::stderr().lock();
+        if self.tty {
+            let _ = write!(err, "\r{line}\x1b[K");
+            let _ = err.flush();
+            self.drawn = true;
+            return;
+        }
+        let decile = (10.0 * r.time / t_end.max(f64::MIN_POSITIVE)) as usize;
+        if decile > self.last_decile || left == 0 {
+            self.last_decile = decile;
+            let _ = writeln!(err, "{line}");
+        }
+    }
+
+    fn finish(&mut self) {
+        if self.tty && self.drawn {
+            eprintln!();
+        }
+    }
+}

@@ -1,0 +1,910 @@
+//! The `swimmer` scene: the paper's foldable shell swimmer (§3, Fig. 1, Table 1) driven by a
+//! field protocol in an unbounded Stokes fluid ([`crate::study::swimmer`]).
+//!
+//! A preset holds `[geometry]` (every [`SwimmerGeometry`] field), `[material]`, `[fluid]`,
+//! `[protocol]` (the paper's protocol A or B with its numbers, or a custom list of
+//! `[[protocol.phases]]`), `[time]`, and the optional `[newton]`, `[bem]` and `[output]`
+//! tables. Every number not given takes Table 1's value. [`SWIMMER_FIELDS`] lists every key
+//! with its unit and allowed values. Units: mm, N, s; E in N/mm², μ in N·s/mm², the field b
+//! in N/(mm·A), m_r in A/mm, angles in rad.
+
+use super::{
+    check, deserialize_at, field, fmt_f64, in_range_usize, positive, resistance::validate_bem,
+    validate_name, FieldDoc, PresetError, Scene, HEADER_FIELDS,
+};
+use crate::magnet::protocol::{Phase, Protocol, ProtocolError};
+use crate::mesh::{SwimmerError, SwimmerGeometry};
+use crate::solver::NewtonOptions;
+use crate::stokes::BemOptions;
+use crate::study::swimmer::{
+    SwimmerSpec, TimeStepping, PAPER_ALPHA_ROT, PAPER_FIELD, PAPER_PERIOD, PAPER_T_FINAL,
+    PAPER_T_P1,
+};
+use serde::{Deserialize, Serialize};
+
+/// Largest number of steps a run may plan (ramp and hold steps plus oscillation steps).
+pub const MAX_SWIMMER_STEPS: usize = 1_000_000;
+/// Largest `time.steps_per_period`.
+pub const MAX_STEPS_PER_PERIOD: usize = 10_000;
+/// Largest `time.skip_periods`.
+pub const MAX_SKIP_PERIODS: usize = 100_000;
+/// Largest `output.snapshots`.
+pub const MAX_SNAPSHOTS: usize = 24;
+/// Largest `output.vtk_frames`.
+pub const MAX_VTK_FRAMES: usize = 10_000;
+/// Allowed `output.flow_points` (grid points per side of the flow slice).
+pub const FLOW_POINTS: (usize, usize) = (2, 400);
+
+/// Every key a swimmer preset may hold (and `--set` may override), in file order.
+/// `protocol.phases.<i>` is the 0-based index of a `[[protocol.phases]]` entry.
+pub const SWIMMER_FIELDS: &[FieldDoc] = &[
+    HEADER_FIELDS[0],
+    HEADER_FIELDS[1],
+    HEADER_FIELDS[2],
+    field(
+        "geometry.arm_elastic_length",
+        "mm",
+        "finite and ≥ 0; default 9 (L_e; 0 makes the whole arm magnetic)",
+    ),
+    field(
+        "geometry.arm_magnetic_length",
+        "mm",
+        "> 0; default 1 (L_m; the arm length is L = L_e + L_m)",
+    ),
+    field("geometry.arm_width", "mm", "> 0; default 2 (W)"),
+    field("geometry.middle_length", "mm", "> 0; default 2 (B)"),
+    field(
+        "geometry.middle_width",
+        "mm",
+        "> 0 and ≤ arm_width; default 2/3 (S)",
+    ),
+    field(
+        "geometry.thickness",
+        "mm",
+        "> 0 and < arm_width; default 0.1 (t0)",
+    ),
+    field(
+        "geometry.arm_divisions_width",
+        "",
+        "an integer in 1..=1000, middle_divisions_width + 2k with k ≥ 1 (equal to it when \
+         middle_width = arm_width); default 3",
+    ),
+    field(
+        "geometry.arm_divisions_length",
+        "",
+        "an integer in 1..=1000; default 20",
+    ),
+    field(
+        "geometry.middle_divisions_width",
+        "",
+        "an integer in 1..=1000; default 1",
+    ),
+    field(
+        "geometry.middle_divisions_length",
+        "",
+        "an even integer in 2..=1000; default 2",
+    ),
+    field("geometry.hinge_plus", "", "true or false; default true"),
+    field("geometry.hinge_minus", "", "true or false; default true"),
+    field(
+        "geometry.hinge_offset",
+        "mm",
+        "in [0, L), outside the magnetic segment; default 0",
+    ),
+    field(
+        "geometry.magnetic_start",
+        "mm",
+        "in [0, arm_elastic_length]; default arm_elastic_length (the tip)",
+    ),
+    field("material.youngs_modulus", "N/mm²", "> 0; default 0.5"),
+    field("material.poisson_ratio", "", "in [0, 0.5); default 0.3"),
+    field("material.remanence", "A/mm", "finite and ≥ 0; default 62.9"),
+    field("fluid.viscosity", "N·s/mm²", "> 0; default 1e-9"),
+    field(
+        "protocol.kind",
+        "",
+        "\"paper-a\", \"paper-b\" or \"custom\"",
+    ),
+    field(
+        "protocol.field",
+        "N/(mm·A)",
+        "finite and ≥ 0; default 2.65e-4 (paper kinds)",
+    ),
+    field("protocol.t_p1", "s", "> 0; default 1.5 (paper kinds)"),
+    field("protocol.t_final", "s", "> t_p1; default 3.0 (paper kinds)"),
+    field("protocol.period", "s", "> 0; default 0.0375 (paper kinds)"),
+    field(
+        "protocol.alpha_rot",
+        "rad",
+        "in [0, π/2]; default π/6 (paper kinds)",
+    ),
+    field(
+        "protocol.phases.<i>.kind",
+        "",
+        "\"ramp\", \"hold\" or \"oscillation\" (custom)",
+    ),
+    field("protocol.phases.<i>.duration", "s", "> 0 (custom)"),
+    field(
+        "protocol.phases.<i>.from",
+        "N/(mm·A)",
+        "[x, y, z], finite: the field at the ramp's start (ramp)",
+    ),
+    field(
+        "protocol.phases.<i>.to",
+        "N/(mm·A)",
+        "[x, y, z], finite: the field at the ramp's end (ramp)",
+    ),
+    field(
+        "protocol.phases.<i>.field",
+        "N/(mm·A)",
+        "[x, y, z], finite (hold)",
+    ),
+    field(
+        "protocol.phases.<i>.amplitude",
+        "N/(mm·A)",
+        "finite: the field intensity (oscillation)",
+    ),
+    field(
+        "protocol.phases.<i>.mean_angle",
+        "rad",
+        "finite: the mean direction from +y towards −z (oscillation)",
+    ),
+    field(
+        "protocol.phases.<i>.angle_amplitude",
+        "rad",
+        "finite: the swing α_rot (oscillation)",
+    ),
+    field(
+        "protocol.phases.<i>.period",
+        "s",
+        "> 0: the swing period T (oscillation)",
+    ),
+    field(
+        "protocol.phases.<i>.mirror_z",
+        "",
+        "true or false; default false (oscillation)",
+    ),
+    field("time.ramp_dt", "s", "> 0; default 0.05"),
+    field(
+        "time.steps_per_period",
+        "",
+        "an integer in 1..=10000; default 16",
+    ),
+    field(
+        "time.skip_periods",
+        "",
+        "an integer in 0..=100000; default 2",
+    ),
+    field(
+        "newton.max_iterations",
+        "",
+        "an integer in 1..=1000; default 20",
+    ),
+    field("newton.tol_residual", "", "> 0 and finite; default 1e-10"),
+    field(
+        "newton.tol_displacement",
+        "",
+        "> 0 and finite; default 1e-7",
+    ),
+    field("newton.tol_rotation", "rad", "> 0 and finite; default 1e-7"),
+    field("bem.far_ratio", "", "> 1 and finite; default 4"),
+    field("bem.max_depth", "", "an integer in 0..=20; default 10"),
+    field(
+        "bem.singular_points",
+        "",
+        "an integer in 2..=64; default 16",
+    ),
+    field(
+        "output.snapshots",
+        "",
+        "an integer in 0..=24; default 8 (0: no snapshots.png)",
+    ),
+    field(
+        "output.vtk_frames",
+        "",
+        "an integer in 0..=10000; default 60 (0: no VTK series)",
+    ),
+    field("output.flow_slice", "", "true or false; default true"),
+    field(
+        "output.flow_points",
+        "",
+        "an integer in 2..=400 per side; default 81",
+    ),
+    field(
+        "output.flow_half_width",
+        "mm",
+        "> 0; default 0.6 × the final swimmer's larger y–z extent",
+    ),
+];
+
+/// E, ν and the remanence; Table 1 by default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwimmerMaterial {
+    /// Young's modulus E (N/mm², > 0); default 0.5.
+    pub youngs_modulus: f64,
+    /// Poisson's ratio ν, in [0, 0.5); default 0.3.
+    pub poisson_ratio: f64,
+    /// Remanent magnetization m_r of the magnetic segments (A/mm, ≥ 0); default 62.9.
+    pub remanence: f64,
+}
+
+impl Default for SwimmerMaterial {
+    fn default() -> Self {
+        // Table 1
+        SwimmerMaterial {
+            youngs_modulus: 0.5,
+            poisson_ratio: 0.3,
+            remanence: 62.9,
+        }
+    }
+}
+
+/// The fluid; Table 1's water by default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwimmerFluid {
+    /// Dynamic viscosity μ (N·s/mm², > 0); default 1e-9 (1 mPa·s, Table 1).
+    pub viscosity: f64,
+}
+
+impl Default for SwimmerFluid {
+    fn default() -> Self {
+        SwimmerFluid { viscosity: 1e-9 }
+    }
+}
+
+/// The numbers of the paper's protocols A and B (Eqs. 39–41); Table 1 by default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PaperProtocol {
+    /// Field intensity b (N/(mm·A), ≥ 0); default 2.65e-4.
+    pub field: f64,
+    /// End of phase I, the ramp (s, > 0); default 1.5.
+    pub t_p1: f64,
+    /// End of phase II, the oscillation (s, > t_p1); default 3.0.
+    pub t_final: f64,
+    /// Oscillation period T (s, > 0); default 0.0375.
+    pub period: f64,
+    /// Oscillation amplitude α_rot (rad, in [0, π/2]); default π/6.
+    pub alpha_rot: f64,
+}
+
+impl Default for PaperProtocol {
+    fn default() -> Self {
+        PaperProtocol {
+            field: PAPER_FIELD,
+            t_p1: PAPER_T_P1,
+            t_final: PAPER_T_FINAL,
+            period: PAPER_PERIOD,
+            alpha_rot: PAPER_ALPHA_ROT,
+        }
+    }
+}
+
+/// The `[protocol]` table: `kind` chooses the paper's protocol A or B, or custom phases.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum ProtocolSpec {
+    /// Protocol A: ramp to b(0, 0, −1), then swing about −z; swims towards −z.
+    PaperA(PaperProtocol),
+    /// Protocol B: protocol A mirrored in z; swims towards +z.
+    PaperB(PaperProtocol),
+    /// Any sequence of ramps, holds and oscillations.
+    Custom { phases: Vec<Phase> },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum ProtocolKindName {
+    PaperA,
+    PaperB,
+    Custom,
+}
+
+/// A custom protocol's table as written, the phases still raw (read one by one, so that
+/// errors name the entry's index).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CustomFile {
+    phases: Vec<toml::Table>,
+}
+
+impl ProtocolSpec {
+    /// The field protocol b(t).
+    pub fn to_protocol(&self) -> Protocol {
+        let paper = |p: &PaperProtocol| {
+            Protocol::paper_protocol_a(p.field, p.t_p1, p.t_final, p.period, p.alpha_rot)
+        };
+        match self {
+            ProtocolSpec::PaperA(p) => paper(p),
+            ProtocolSpec::PaperB(p) => paper(p).mirrored_z(),
+            ProtocolSpec::Custom { phases } => Protocol {
+                phases: phases.clone(),
+            },
+        }
+    }
+
+    /// The end of phase I (s) for the paper's kinds: where plots mark the phase boundary.
+    pub fn phase_boundaries(&self) -> Vec<f64> {
+        let p = self.to_protocol();
+        let mut t = 0.0;
+        let mut out = Vec::new();
+        for phase in &p.phases[..p.phases.len().saturating_sub(1)] {
+            t += phase.duration();
+            out.push(t);
+        }
+        out
+    }
+}
+
+/// Reads `[protocol]`: its `kind` first, then the rest against that kind's schema.
+fn protocol_from_table(mut table: toml::Table) -> Result<ProtocolSpec, PresetError> {
+    let doc = super::field_doc(SWIMMER_FIELDS, "protocol.kind").map(super::describe);
+    let allowed = doc.unwrap_or_default();
+    let Some(kind) = table.remove("kind") else {
+        return Err(PresetError::Schema(format!(
+            "'protocol.kind': missing (allowed: {allowed})"
+        )));
+    };
+    let kind: ProtocolKindName = kind.try_into().map_err(|e: toml::de::Error| {
+        PresetError::Schema(format!(
+            "'protocol.kind': {} (allowed: {allowed})",
+            e.to_string().trim_end()
+        ))
+    })?;
+    match kind {
+        ProtocolKindName::PaperA => {
+            deserialize_at(table, "protocol", SWIMMER_FIELDS).map(ProtocolSpec::PaperA)
+        }
+        ProtocolKindName::PaperB => {
+            deserialize_at(table, "protocol", SWIMMER_FIELDS).map(ProtocolSpec::PaperB)
+        }
+        ProtocolKindName::Custom => {
+            let file: CustomFile = deserialize_at(table, "protocol", SWIMMER_FIELDS)?;
+            let phases = file
+                .phases
+                .into_iter()
+                .enumerate()
+                .map(|(i, t)| deserialize_at(t, &format!("protocol.phases.{i}"), SWIMMER_FIELDS))
+                .collect::<Result<Vec<Phase>, _>>()?;
+            Ok(ProtocolSpec::Custom { phases })
+        }
+    }
+}
+
+/// How the run steps through the protocol.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeSpec {
+    /// Step of ramp and hold phases (s, > 0); default 0.05.
+    pub ramp_dt: f64,
+    /// Steps per field period in oscillation phases (1..=10000); default 16.
+    pub steps_per_period: usize,
+    /// Periods skipped before the velocity fit (the start-up transient); default 2.
+    pub skip_periods: usize,
+}
+
+impl Default for TimeSpec {
+    fn default() -> Self {
+        // The time step is chosen by the convergence study; change it here and in the
+        // shipped presets together.
+        TimeSpec {
+            ramp_dt: 0.05,
+            steps_per_period: 16,
+            skip_periods: 2,
+        }
+    }
+}
+
+/// The Newton options the coupled solver reads; defaults those of [`SwimmerSpec::paper`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwimmerNewton {
+    /// Iterations per step before it is cut (1..=1000); default 20.
+    pub max_iterations: usize,
+    /// Relative residual tolerance; default 1e-10.
+    pub tol_residual: f64,
+    /// Translation correction tolerance relative to the model size; default 1e-7.
+    pub tol_displacement: f64,
+    /// Rotation correction tolerance (rad); default 1e-7.
+    pub tol_rotation: f64,
+}
+
+impl Default for SwimmerNewton {
+    fn default() -> Self {
+        let paper = NewtonOptions {
+            tol_residual: 1e-10,
+            ..NewtonOptions::default()
+        };
+        SwimmerNewton {
+            max_iterations: paper.max_iterations,
+            tol_residual: paper.tol_residual,
+            tol_displacement: paper.tol_displacement,
+            tol_rotation: paper.tol_rotation,
+        }
+    }
+}
+
+/// What a run writes besides the trace and the summary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwimmerOutput {
+    /// Deformed shapes drawn in snapshots.png, evenly spaced in time from 0 (0..=24; 0 = none).
+    pub snapshots: usize,
+    /// Frames of the VTK series, evenly spaced in time (0..=10000; 0 = none).
+    pub vtk_frames: usize,
+    /// Whether to write flow_vz.png (v_z on the plane x = 0 at the final step).
+    pub flow_slice: bool,
+    /// Grid points per side of the flow slice (2..=400).
+    pub flow_points: usize,
+    /// Half the side of the square flow slice (mm, > 0); default (absent) 0.6 × the final
+    /// swimmer's larger extent in y and z.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flow_half_width: Option<f64>,
+}
+
+impl Default for SwimmerOutput {
+    fn default() -> Self {
+        SwimmerOutput {
+            snapshots: 8,
+            vtk_frames: 60,
+            flow_slice: true,
+            flow_points: 81,
+            flow_half_width: None,
+        }
+    }
+}
+
+/// A validated swimmer preset.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SwimmerPreset {
+    /// Identifier and output directory name: non-empty, characters [A-Za-z0-9_-].
+    pub name: String,
+    /// Free text. Default empty.
+    pub description: String,
+    /// Always [`Scene::Swimmer`].
+    pub scene: Scene,
+    pub geometry: SwimmerGeometry,
+    pub material: SwimmerMaterial,
+    pub fluid: SwimmerFluid,
+    pub protocol: ProtocolSpec,
+    pub time: TimeSpec,
+    pub newton: SwimmerNewton,
+    pub bem: BemOptions,
+    pub output: SwimmerOutput,
+}
+
+/// The top level as written, the protocol still raw.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SwimmerFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    scene: Scene,
+    #[serde(default)]
+    geometry: SwimmerGeometry,
+    #[serde(default)]
+    material: SwimmerMaterial,
+    #[serde(default)]
+    fluid: SwimmerFluid,
+    protocol: toml::Table,
+    #[serde(default)]
+    time: TimeSpec,
+    #[serde(default)]
+    newton: SwimmerNewton,
+    #[serde(default)]
+    bem: BemOptions,
+    #[serde(default)]
+    output: SwimmerOutput,
+}
+
+impl SwimmerPreset {
+    /// Parses, deserializes and validates swimmer preset text.
+    pub fn from_toml_str(text: &str) -> Result<SwimmerPreset, PresetError> {
+        SwimmerPreset::from_table(super::parse_table(text)?)
+    }
+
+    /// Deserializes (unknown keys rejected) and validates a swimmer preset table.
+    pub fn from_table(table: toml::Table) -> Result<SwimmerPreset, PresetError> {
+        let file: SwimmerFile = deserialize_at(table, "", SWIMMER_FIELDS)?;
+        let preset = SwimmerPreset {
+            name: file.name,
+            description: file.description,
+            scene: file.scene,
+            geometry: file.geometry,
+            material: file.material,
+            fluid: file.fluid,
+            protocol: protocol_from_table(file.protocol)?,
+            time: file.time,
+            newton: file.newton,
+            bem: file.bem,
+            output: file.output,
+        };
+        preset.validate()?;
+        Ok(preset)
+    }
+
+    /// The fully resolved preset (defaults included) as TOML text.
+    pub fn to_toml_string(&self) -> Result<String, PresetError> {
+        super::to_toml(self)
+    }
+
+    /// The swimmer run this preset describes.
+    pub fn to_swimmer_spec(&self) -> SwimmerSpec {
+        let n = &self.newton;
+        SwimmerSpec {
+            body: crate::study::swimmer::BodySource::Generator(self.geometry.clone()),
+            youngs_modulus: self.material.youngs_modulus,
+            poisson_ratio: self.material.poisson_ratio,
+            viscosity: self.fluid.viscosity,
+            remanence: self.material.remanence,
+            protocol: self.protocol.to_protocol(),
+            time: TimeStepping {
+                ramp_dt: self.time.ramp_dt,
+                steps_per_period: self.time.steps_per_period,
+                skip_periods: self.time.skip_periods,
+            },
+            newton: NewtonOptions {
+                max_iterations: n.max_iterations,
+                tol_residual: n.tol_residual,
+                tol_displacement: n.tol_displacement,
+                tol_rotation: n.tol_rotation,
+                ..NewtonOptions::default()
+            },
+            bem: self.bem,
+        }
+    }
+
+    /// Checks every value against its allowed range; the first violation is returned.
+    pub fn validate(&self) -> Result<(), PresetError> {
+        validate_name("name", &self.name)?;
+        check(
+            self.scene == Scene::Swimmer,
+            "scene",
+            "\"swimmer\" for a swimmer preset",
+            format!("\"{}\"", self.scene.as_str()),
+        )?;
+        self.geometry.validate().map_err(geometry_error)?;
+        validate_material(&self.material)?;
+        positive("fluid.viscosity", "N·s/mm²", self.fluid.viscosity)?;
+        validate_protocol(&self.protocol)?;
+        self.validate_time()?;
+        validate_newton(&self.newton)?;
+        validate_bem(&self.bem)?;
+        validate_output(&self.output)
+    }
+
+    fn validate_time(&self) -> Result<(), PresetError> {
+        let t = &self.time;
+        positive("time.ramp_dt", "s", t.ramp_dt)?;
+        in_range_usize(
+            "time.steps_per_period",
+            t.steps_per_period,
+            1,
+            MAX_STEPS_PER_PERIOD,
+        )?;
+        in_range_usize("time.skip_periods", t.skip_periods, 0, MAX_SKIP_PERIODS)?;
+        // A tiny step over a long protocol would run for days: refuse it up front.
+        let planned = self.to_swimmer_spec().planned_steps();
+        check(
+            planned <= MAX_SWIMMER_STEPS,
+            "time.ramp_dt",
+            format!(
+                "large enough (with time.steps_per_period) for at most {MAX_SWIMMER_STEPS} \
+                 steps over the protocol"
+            ),
+            format!("{} s, giving {planned} steps", fmt_f64(t.ramp_dt)),
+        )
+    }
+}
+
+/// A geometry error as a preset error on `geometry.<field>`.
+fn geometry_error(e: SwimmerError) -> PresetError {
+    let SwimmerError::Invalid {
+        field,
+        allowed,
+        got,
+    } = e;
+    PresetError::Invalid {
+        key: format!("geometry.{field}"),
+        allowed,
+        got,
+    }
+}
+
+fn validate_material(m: &SwimmerMaterial) -> Result<(), PresetError> {
+    positive("material.youngs_modulus", "N/mm²", m.youngs_modulus)?;
+    let nu = m.poisson_ratio;
+    check(
+        (0.0..0.5).contains(&nu),
+        "material.poisson_ratio",
+        "in [0, 0.5)",
+        fmt_f64(nu),
+    )?;
+    check(
+        m.remanence.is_finite() && m.remanence >= 0.0,
+        "material.remanence",
+        "finite and ≥ 0 A/mm",
+        fmt_f64(m.remanence),
+    )
+}
+
+fn validate_protocol(p: &ProtocolSpec) -> Result<(), PresetError> {
+    match p {
+        ProtocolSpec::PaperA(p) | ProtocolSpec::PaperB(p) => validate_paper_protocol(p),
+        ProtocolSpec::Custom { phases } => {
+            let protocol = Protocol {
+                phases: phases.clone(),
+            };
+            protocol.validate().map_err(|e| match e {
+                ProtocolError::Empty => PresetError::Invalid {
+                    key: "protocol.phases".into(),
+                    allowed: "at least one [[protocol.phases]] entry".into(),
+                    got: "none".into(),
+                },
+                ProtocolError::Invalid { key, allowed, got } => PresetError::Invalid {
+                    key: format!("protocol.{key}"),
+                    allowed: allowed.into(),
+                    got,
+                },
+            })
+        }
+    }
+}
+
+fn validate_paper_protocol(p: &PaperProtocol) -> Result<(), PresetError> {
+    check(
+        p.field.is_finite() && p.field >= 0.0,
+        "protocol.field",
+        "finite and ≥ 0 N/(mm·A)",
+        fmt_f64(p.field),
+    )?;
+    positive("protocol.t_p1", "s", p.t_p1)?;
+    check(
+        p.t_final.is_finite() && p.t_final > p.t_p1,
+        "protocol.t_final",
+        format!("> t_p1 = {} s", fmt_f64(p.t_p1)),
+        fmt_f64(p.t_final),
+    )?;
+    positive("protocol.period", "s", p.period)?;
+    check(
+        (0.0..=std::f64::consts::FRAC_PI_2).contains(&p.alpha_rot),
+        "protocol.alpha_rot",
+        "in [0, π/2] rad",
+        fmt_f64(p.alpha_rot),
+    )
+}
+
+fn validate_newton(n: &SwimmerNewton) -> Result<(), PresetError> {
+    in_range_usize(
+        "newton.max_iterations",
+        n.max_iterations,
+        1,
+        super::MAX_NEWTON_ITERATIONS,
+    )?;
+    positive("newton.tol_residual", "", n.tol_residual)?;
+    positive("newton.tol_displacement", "", n.tol_displacement)?;
+    positive("newton.tol_rotation", "rad", n.tol_rotation)
+}
+
+fn validate_output(o: &SwimmerOutput) -> Result<(), PresetError> {
+    in_range_usize("output.snapshots", o.snapshots, 0, MAX_SNAPSHOTS)?;
+    in_range_usize("output.vtk_frames", o.vtk_frames, 0, MAX_VTK_FRAMES)?;
+    let (lo, hi) = FLOW_POINTS;
+    in_range_usize("output.flow_points", o.flow_points, lo, hi)?;
+    match o.flow_half_width {
+        Some(h) => positive("output.flow_half_width", "mm", h),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{apply_overrides, parse_table, Preset};
+    use super::*;
+    use crate::study::swimmer::ProtocolKind;
+
+    const PAPER_A: &str = include_str!("../../presets/paper-protocol-a.toml");
+    const PAPER_B: &str = include_str!("../../presets/paper-protocol-b.toml");
+    const MINIMAL: &str = "name = \"m\"\nscene = \"swimmer\"\n[protocol]\nkind = \"paper-a\"\n";
+
+    fn with(text: &str, overrides: &[&str]) -> Result<SwimmerPreset, PresetError> {
+        let mut t = parse_table(text)?;
+        apply_overrides(&mut t, overrides)?;
+        SwimmerPreset::from_table(t)
+    }
+
+    fn err(overrides: &[&str]) -> String {
+        match with(PAPER_A, overrides) {
+            Ok(p) => panic!("expected an error for {overrides:?}, got {p:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// Every number of a spec against `SwimmerSpec::paper` (Table 1 of the paper: L_e = 9,
+    /// L_m = 1, W = 2, B = 2, S = 2/3, t0 = 0.1 mm; E = 0.5 N/mm², ν = 0.3; μ = 1e-9
+    /// N·s/mm²; b = 2.65e-4 N/(mm·A); m_r = 62.9 A/mm; t_p1 = 1.5 s, t_final = 3.0 s,
+    /// T = 0.0375 s, α_rot = π/6 rad).
+    fn assert_table_1(spec: &SwimmerSpec, kind: ProtocolKind) {
+        let paper = SwimmerSpec::paper(kind, 0.05, 16);
+        assert_eq!(spec.geometry(), paper.geometry());
+        assert_eq!(spec.geometry(), Some(&SwimmerGeometry::default()));
+        let numbers =
+            |s: &SwimmerSpec| (s.youngs_modulus, s.poisson_ratio, s.viscosity, s.remanence);
+        assert_eq!(numbers(spec), (0.5, 0.3, 1e-9, 62.9));
+        assert_eq!(numbers(spec), numbers(&paper));
+        assert_eq!(spec.protocol, paper.protocol);
+        assert_eq!(spec.time, paper.time);
+        assert_eq!(spec.newton, paper.newton);
+        assert_eq!(spec.bem, paper.bem);
+    }
+
+    #[test]
+    fn defaults_are_table_1() {
+        let p = SwimmerPreset::from_toml_str(MINIMAL).unwrap();
+        assert_table_1(&p.to_swimmer_spec(), ProtocolKind::A);
+        assert_eq!(p.output, SwimmerOutput::default());
+        let d = p.to_swimmer_spec().dimensionless().unwrap();
+        assert!((d.l_star - 0.1).abs() < 1e-12, "{d:?}");
+        assert!(
+            (d.m_n - 100.0).abs() < 1.0 && (d.f_n - 20.0).abs() < 1.0,
+            "{d:?}"
+        );
+    }
+
+    #[test]
+    fn shipped_presets_are_table_1() {
+        let a = SwimmerPreset::from_toml_str(PAPER_A).unwrap();
+        assert_table_1(&a.to_swimmer_spec(), ProtocolKind::A);
+        let b = SwimmerPreset::from_toml_str(PAPER_B).unwrap();
+        assert_table_1(&b.to_swimmer_spec(), ProtocolKind::B);
+        assert_eq!(
+            Preset::from_toml_str(PAPER_A).unwrap().scene(),
+            Scene::Swimmer
+        );
+    }
+
+    #[test]
+    fn resolved_toml_round_trips_for_every_protocol_kind() {
+        let custom = [
+            "protocol={kind=\"custom\"}",
+            "protocol.phases.0={kind=\"ramp\", duration=0.5, from=[0, 0, 0], to=[0, 0, -1e-4]}",
+            "protocol.phases.1={kind=\"hold\", duration=0.2, field=[0, 0, -1e-4]}",
+            "protocol.phases.2={kind=\"oscillation\", duration=0.3, amplitude=1e-4, \
+             mean_angle=1.5707963267948966, angle_amplitude=0.5, period=0.05}",
+        ];
+        for overrides in [&["output.flow_half_width=5"][..], &custom[..]] {
+            let p = with(PAPER_A, overrides).unwrap();
+            let text = p.to_toml_string().unwrap();
+            assert_eq!(SwimmerPreset::from_toml_str(&text).unwrap(), p, "{text}");
+        }
+        let p = with(PAPER_A, &custom).unwrap();
+        assert_eq!(p.to_swimmer_spec().protocol.phases.len(), 3);
+        assert_eq!(p.protocol.phase_boundaries(), vec![0.5, 0.7]);
+    }
+
+    #[test]
+    fn validation_messages_name_field_range_and_value() {
+        let cases: &[(&str, &str)] = &[
+            (
+                "geometry.thickness=-0.1",
+                "'geometry.thickness' must be finite and > 0 (mm), got -0.1",
+            ),
+            (
+                "geometry.thickness=3",
+                "'geometry.thickness' must be finite, > 0 and < arm_width = 2 mm, got 3",
+            ),
+            (
+                "geometry.middle_width=3",
+                "'geometry.middle_width' must be ≤ arm_width = 2 mm, got 3",
+            ),
+            (
+                "protocol.t_final=1",
+                "'protocol.t_final' must be > t_p1 = 1.5 s, got 1.0",
+            ),
+            (
+                "protocol.alpha_rot=2",
+                "'protocol.alpha_rot' must be in [0, π/2] rad, got 2.0",
+            ),
+            (
+                "material.poisson_ratio=0.5",
+                "'material.poisson_ratio' must be in [0, 0.5), got 0.5",
+            ),
+            (
+                "material.remanence=-1",
+                "'material.remanence' must be finite and ≥ 0 A/mm, got -1.0",
+            ),
+            (
+                "fluid.viscosity=0",
+                "'fluid.viscosity' must be > 0 N·s/mm², got 0.0",
+            ),
+            ("time.ramp_dt=0", "'time.ramp_dt' must be > 0 s, got 0.0"),
+            (
+                "time.steps_per_period=0",
+                "'time.steps_per_period' must be in 1..=10000, got 0",
+            ),
+            (
+                "output.snapshots=25",
+                "'output.snapshots' must be in 0..=24, got 25",
+            ),
+            (
+                "output.flow_points=1",
+                "'output.flow_points' must be in 2..=400, got 1",
+            ),
+            (
+                "bem.far_ratio=1",
+                "'bem.far_ratio' must be > 1 and finite, got 1.0",
+            ),
+            (
+                "newton.max_iterations=0",
+                "'newton.max_iterations' must be in 1..=1000, got 0",
+            ),
+        ];
+        for (arg, expected) in cases {
+            assert_eq!(err(&[arg]), *expected, "override {arg}");
+        }
+        let e = err(&["time.ramp_dt=1e-7"]);
+        assert!(e.starts_with("'time.ramp_dt' must be large enough"), "{e}");
+    }
+
+    #[test]
+    fn protocol_errors_name_the_kind_and_the_phase() {
+        let e = err(&["protocol.kind=paper-c"]);
+        assert!(
+            e.starts_with("'protocol.kind': unknown variant `paper-c`"),
+            "{e}"
+        );
+        let e = err(&["protocol={kind=\"custom\", phases=[]}"]);
+        assert_eq!(
+            e,
+            "'protocol.phases' must be at least one [[protocol.phases]] entry, got none"
+        );
+        let e = err(&[
+            "protocol={kind=\"custom\"}",
+            "protocol.phases.0={kind=\"hold\", duration=-1, field=[0, 0, 1]}",
+        ]);
+        assert_eq!(
+            e,
+            "'protocol.phases.0.duration' must be finite and > 0 (s), got -1"
+        );
+        let e = err(&[
+            "protocol={kind=\"custom\"}",
+            "protocol.phases.0={kind=\"hold\", duration=1, feld=[0, 0, 1]}",
+        ]);
+        assert!(
+            e.contains("'protocol.phases.0'") && e.contains("feld"),
+            "{e}"
+        );
+        let text = PAPER_A.replace("kind = \"paper-a\"", "kind = \"paper-a\"\nperiod_s = 1");
+        let e = SwimmerPreset::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.contains("in 'protocol': unknown field `period_s`"), "{e}");
+    }
+
+    #[test]
+    fn spec_carries_every_value() {
+        let p = with(
+            PAPER_B,
+            &[
+                "geometry.arm_elastic_length=4",
+                "material.youngs_modulus=2",
+                "fluid.viscosity=2e-9",
+                "protocol.period=0.05",
+                "time.ramp_dt=0.1",
+                "time.steps_per_period=8",
+                "newton.tol_residual=1e-9",
+                "bem.singular_points=8",
+            ],
+        )
+        .unwrap();
+        let s = p.to_swimmer_spec();
+        assert_eq!(s.geometry().unwrap().arm_elastic_length, 4.0);
+        assert_eq!((s.youngs_modulus, s.viscosity), (2.0, 2e-9));
+        assert_eq!(s.oscillation().unwrap().1, 0.05);
+        assert_eq!((s.time.ramp_dt, s.time.steps_per_period), (0.1, 8));
+        assert_eq!((s.newton.tol_residual, s.bem.singular_points), (1e-9, 8));
+        // protocol B ramps to +z
+        assert!(s.protocol.field_at(0.75).z > 0.0);
+    }
+}
