@@ -72,6 +72,9 @@ pub(super) fn run_swimmer(preset: &SwimmerPreset, dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Nodal tractions of one step (N/mm²).
+type Tractions = Vec<Vector3<f64>>;
+
 /// The tractions of every recorded VTK frame and the flow slice at the final step (each a
 /// dense BEM solve on the step-start surface).
 fn post_process(
@@ -79,7 +82,7 @@ fn post_process(
     spec: &SwimmerSpec,
     body: &ShellBody,
     recorder: &Recorder,
-) -> Result<(Vec<Vec<Vector3<f64>>>, Option<FlowSlice>)> {
+) -> Result<(Vec<Tractions>, Option<FlowSlice>)> {
     let triangles = &body.mesh.triangles;
     let tractions = |s: &StepShapes| {
         step_tractions(s, triangles, spec.viscosity, spec.bem)
