@@ -15,8 +15,10 @@
 //!   monolithic fluid–structure time stepping;
 //! - [`study`]: runnable problems (cantilevers, sphere drag and near-wall, magnetized strip,
 //!   swimmer), reference solutions and the validation suite;
-//! - [`preset`]: TOML presets ↔ problem specifications, with validation;
-//! - [`output`]: CSV, JSON, VTK and PNG writers (atomic);
+//! - [`preset`]: TOML presets ↔ problem specifications (cantilever, resistance, swimmer),
+//!   with validation;
+//! - [`output`]: CSV, JSON, VTK (`.vtu`, `.pvd`) and PNG writers (atomic), and the files of
+//!   each scene's run;
 //! - [`cli`]: the command-line front end (`magswim run`, `magswim validate`,
 //!   `magswim study`).
 
