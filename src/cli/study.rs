@@ -6,12 +6,21 @@
 //!   observed order;
 //! - `magswim study near-wall`: the sphere near a wall against Goldman–Cox–Brenner: the four
 //!   tabulated heights, wall refinement under the sphere, wall truncation, and the
-//!   near-singular rule switched off.
+//!   near-singular rule switched off;
+//! - `magswim study swimmer-dt`: the paper's swimmer (protocol A, Table 1, the full 3.0 s)
+//!   at 4, 8, 16, 32 and 64 steps per field period (the ramp step halved alike), with the
+//!   velocity change per halving and the wall times;
+//! - `magswim study swimmer-mesh`: the same at 16 steps per period over the mesh levels of
+//!   `study::swimmer_convergence::MESH_LEVELS`, over the first ten periods of phase II.
 
 use super::default_output_dir;
-use crate::output::studies::{mesh_name, write_drag_study, write_near_wall_study};
+use crate::output::studies::{
+    mesh_name, write_drag_study, write_near_wall_study, write_swimmer_study,
+};
 use crate::stokes::BemOptions;
 use crate::study::drag::{self, DragResult, NearWallMesh, NearWallResult, SphereMesh};
+use crate::study::swimmer::{ProtocolKind, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1};
+use crate::study::swimmer_convergence::{self as conv, ConvergenceRow, MESH_LEVELS};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -37,6 +46,12 @@ pub enum StudyKind {
     Drag,
     /// Sphere near a wall (about 3 min; `--quick` under a minute).
     NearWall,
+    /// Swimming velocity against the time step (about 15 min; `--quick`: 4, 8, 16 steps
+    /// per period over six periods, about 1 min).
+    SwimmerDt,
+    /// Swimming velocity against the mesh (about 15 min; `--quick`: the three coarser
+    /// levels over six periods).
+    SwimmerMesh,
 }
 
 /// Runs the study, prints its tables and writes its files.
@@ -44,6 +59,8 @@ pub fn command_study(args: &StudyArgs) -> Result<()> {
     let name = match args.study {
         StudyKind::Drag => "study-drag",
         StudyKind::NearWall => "study-near-wall",
+        StudyKind::SwimmerDt => "study-swimmer-dt",
+        StudyKind::SwimmerMesh => "study-swimmer-mesh",
     };
     let dir = args
         .out
@@ -52,6 +69,8 @@ pub fn command_study(args: &StudyArgs) -> Result<()> {
     let written = match args.study {
         StudyKind::Drag => study_drag(args.quick, &dir)?,
         StudyKind::NearWall => study_near_wall(args.quick, &dir)?,
+        StudyKind::SwimmerDt => study_swimmer_dt(args.quick, &dir)?,
+        StudyKind::SwimmerMesh => study_swimmer_mesh(args.quick, &dir)?,
     };
     eprintln!("output: {}", dir.display());
     for p in written {
@@ -212,6 +231,108 @@ pub fn near_wall_table(name: &str, rows: &[NearWallResult]) -> String {
             r.assembly_s,
             r.solve_s,
             r.wall_time_s
+        );
+    }
+    s
+}
+
+/// The base of the swimmer studies: Table 1, protocol A, 16 steps per period with a 0.05 s
+/// ramp step; `periods` shortens phase II.
+fn swimmer_base(periods: Option<usize>) -> SwimmerSpec {
+    let mut spec = SwimmerSpec::paper(ProtocolKind::A, 0.05, 16);
+    if let Some(p) = periods {
+        spec.truncate(PAPER_T_P1 + p as f64 * PAPER_PERIOD);
+    }
+    spec
+}
+
+/// A progress line per tenth of a run, and one per finished run.
+fn swimmer_progress() -> impl FnMut(&SwimmerSpec, usize, f64, f64) {
+    let mut count = 0usize;
+    move |spec: &SwimmerSpec, planned: usize, t: f64, z: f64| {
+        count += 1;
+        if count % (planned / 10).max(1) == 0 {
+            eprintln!(
+                "    {:>3} steps/period: t = {t:.4} s, z = {z:.4} mm ({count}/{planned} steps)",
+                spec.time.steps_per_period
+            );
+        }
+        if count >= planned {
+            count = 0;
+        }
+    }
+}
+
+fn print_row(r: &ConvergenceRow) {
+    eprintln!(
+        "  {} steps/period, {} triangles: V = {:.5} mm/s, {} steps, {} Newton iterations, {:.1} s",
+        r.steps_per_period,
+        r.elements,
+        r.velocity_mm_per_s,
+        r.steps,
+        r.newton_iterations,
+        r.wall_time_s
+    );
+}
+
+fn study_swimmer_dt(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
+    let (base, levels): (_, &[usize]) = if quick {
+        (swimmer_base(Some(6)), &[4, 8, 16])
+    } else {
+        (swimmer_base(None), &[4, 8, 16, 32, 64])
+    };
+    eprintln!("swimmer, protocol A: steps per period {levels:?}");
+    let rows = conv::dt_convergence(&base, levels, &mut swimmer_progress(), &mut print_row)?;
+    println!("{}", swimmer_table("time step", &rows));
+    Ok(write_swimmer_study(
+        dir,
+        "dt",
+        &rows,
+        "phase II time step Δt (ms)",
+        &|r| 1e3 * PAPER_PERIOD / r.steps_per_period as f64,
+    )?)
+}
+
+fn study_swimmer_mesh(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
+    let (base, levels) = if quick {
+        (swimmer_base(Some(6)), &MESH_LEVELS[..3])
+    } else {
+        (swimmer_base(Some(10)), &MESH_LEVELS[..])
+    };
+    eprintln!("swimmer, protocol A: mesh levels {levels:?}");
+    let rows = conv::mesh_convergence(&base, levels, &mut swimmer_progress(), &mut print_row)?;
+    println!("{}", swimmer_table("mesh", &rows));
+    Ok(write_swimmer_study(
+        dir,
+        "mesh",
+        &rows,
+        "triangles",
+        &|r| r.elements as f64,
+    )?)
+}
+
+/// The Markdown table of a swimmer study.
+pub fn swimmer_table(name: &str, rows: &[ConvergenceRow]) -> String {
+    let mut s = format!(
+        "{name}:\n\n| steps/period | Δt (ms) | arm cells | triangles | DOFs | V (mm/s) | change | steps | Newton its | cuts | wall (s) | s/step |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for r in rows {
+        s += &format!(
+            "| {} | {:.4} | {} × {} | {} | {} | {:.5} | {} | {} | {} | {} | {:.1} | {:.3} |\n",
+            r.steps_per_period,
+            1e3 * PAPER_PERIOD / r.steps_per_period as f64,
+            r.arm_divisions_length,
+            r.arm_divisions_width,
+            r.elements,
+            r.dofs,
+            r.velocity_mm_per_s,
+            r.change
+                .map_or("-".into(), |c| format!("{:.2}%", 100.0 * c)),
+            r.steps,
+            r.newton_iterations,
+            r.step_cuts,
+            r.wall_time_s,
+            r.wall_time_s / r.steps.max(1) as f64
         );
     }
     s

@@ -6,6 +6,7 @@ use super::json::write_json;
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
 use crate::study::drag::{observed_orders, DragResult, NearWallResult, SphereMesh};
+use crate::study::swimmer_convergence::ConvergenceRow;
 use std::path::{Path, PathBuf};
 
 /// Header of `drag-<mesh>.csv`.
@@ -193,4 +194,74 @@ pub fn mesh_name(mesh: SphereMesh) -> &'static str {
         SphereMesh::CubeSphere => "cube-sphere",
         SphereMesh::Perturbed => "perturbed",
     }
+}
+
+/// Header of `swimmer-<study>.csv`.
+pub const SWIMMER_HEADER: [&str; 16] = [
+    "steps_per_period",
+    "ramp_dt_s",
+    "arm_divisions_length",
+    "arm_divisions_width",
+    "elements",
+    "nodes",
+    "dofs",
+    "velocity_mm_per_s",
+    "rel_change",
+    "steps",
+    "newton_iterations",
+    "step_cuts",
+    "wall_time_s",
+    "newton_solve_s",
+    "structure_assembly_s",
+    "h_assembly_s",
+];
+
+/// Writes `swimmer-<study>.csv`, `.json` and `.png` (V against the refinement) into `dir`;
+/// `x_label` and `x` give the plot's abscissa per row.
+pub fn write_swimmer_study(
+    dir: &Path,
+    study: &str,
+    rows: &[ConvergenceRow],
+    x_label: &str,
+    x: &dyn Fn(&ConvergenceRow) -> f64,
+) -> Result<Vec<PathBuf>, OutputError> {
+    let data: Vec<Vec<f64>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                r.steps_per_period as f64,
+                r.ramp_dt,
+                r.arm_divisions_length as f64,
+                r.arm_divisions_width as f64,
+                r.elements as f64,
+                r.nodes as f64,
+                r.dofs as f64,
+                r.velocity_mm_per_s,
+                r.change.unwrap_or(f64::NAN),
+                r.steps as f64,
+                r.newton_iterations as f64,
+                r.step_cuts as f64,
+                r.wall_time_s,
+                r.timing.newton_solve_s,
+                r.timing.structure_assembly_s,
+                r.timing.h_assembly_s,
+            ]
+        })
+        .collect();
+    let csv = dir.join(format!("swimmer-{study}.csv"));
+    write_csv(&csv, &SWIMMER_HEADER, &data)?;
+    let json = dir.join(format!("swimmer-{study}.json"));
+    write_json(&json, rows)?;
+    let mut plot = Plot::new(
+        format!("Swimming velocity of the paper's swimmer (protocol A): {study} study"),
+        x_label,
+        "V (mm/s)",
+    );
+    plot.legend = LegendCorner::UpperRight;
+    let pts: Vec<(f64, f64)> = rows.iter().map(|r| (x(r), r.velocity_mm_per_s)).collect();
+    plot.series.push(Series::line("V", pts.clone(), 0));
+    plot.series.push(Series::markers("runs", pts, 0));
+    let png = dir.join(format!("swimmer-{study}.png"));
+    write_png(&plot, &png)?;
+    Ok(vec![csv, json, png])
 }

@@ -5,4 +5,5 @@ pub mod drag;
 pub mod magnetic_strip;
 pub mod reference;
 pub mod swimmer;
+pub mod swimmer_convergence;
 pub mod validate;
