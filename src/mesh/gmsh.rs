@@ -1,16 +1,23 @@
-//! Reader for Gmsh MSH files, ASCII versions 4.1 and 2.2, keeping the linear triangles.
+//! Reader for Gmsh MSH files, ASCII versions 4.1 and 2.2, keeping the linear triangles and
+//! the physical lines on them (the writer is `gmsh_writer`).
 //!
 //! * Nodes: coordinates as written (the file's length unit is taken to be mm). Node tags may
 //!   be arbitrary and non-contiguous; the mesh keeps only nodes used by a triangle, numbered
 //!   compactly in increasing tag order.
 //! * Elements: 3-node triangles (type 2) become [`Mesh::triangles`] in file order, with the
 //!   file's corner order (Gmsh orients them by the surface parametrisation: call
-//!   [`Mesh::orient_outward`] on closed surfaces). Points and lines (and, in 2.2 files,
-//!   volume elements) are skipped; any other surface element (6-node triangles, quadrangles, …)
-//!   is an error asking for linear triangles.
+//!   [`Mesh::orient_outward`] on closed surfaces). Points, lines outside physical groups,
+//!   higher-order lines (and, in 2.2 files, volume elements) are skipped; any other surface
+//!   element (6-node triangles, quadrangles, …) is an error asking for linear triangles.
 //! * Physical surfaces (dimension 2) become [`Mesh::triangle_sets`] named by `$PhysicalNames`,
-//!   or `physical-<tag>` when unnamed. In 4.1 files the physical tags of a triangle are those of
-//!   its surface entity in `$Entities`; in 2.2 files the first element tag.
+//!   or `physical-<tag>` when unnamed. In 4.1 files the physical tags of an element are those of
+//!   its entity in `$Entities`; in 2.2 files the first element tag.
+//! * Physical lines (dimension 1, 2-node line elements, type 1) become [`Mesh::edge_sets`]
+//!   (node pairs in file order and orientation, compact numbering) and [`Mesh::node_sets`]
+//!   of the same name (their nodes in order of first appearance, so a polyline written in
+//!   order comes back in order). Hinge lines and clamped edges are named this way. A physical
+//!   line with a node that no triangle uses is an error naming the group: it could not act
+//!   on the shell. Physical points are skipped.
 //! * Other sections (`$Comments`, `$NodeData`, `$Periodic`, …) are skipped.
 //!
 //! The reader never panics: every malformed input yields a [`MeshError`] naming the file, the
@@ -48,6 +55,15 @@ enum Version {
     V41,
 }
 
+/// A line element of a physical group, as read: nodes by tag.
+struct RawLine {
+    line: usize,
+    tag: u64,
+    nodes: [u64; 2],
+    /// Index into `Parser::groups`.
+    group: usize,
+}
+
 /// A triangle as read: nodes by tag, resolved once all sections are read.
 struct RawTriangle {
     line: usize,
@@ -70,8 +86,11 @@ struct Parser<'a> {
     physical_names: HashMap<(i64, i64), String>,
     /// Physical tags of each surface entity, once `$Entities` was read (4.1).
     surface_groups: Option<HashMap<i64, Vec<i64>>>,
+    /// Physical tags of each curve entity, once `$Entities` was read (4.1).
+    curve_groups: Option<HashMap<i64, Vec<i64>>>,
     nodes: HashMap<u64, Vector3<f64>>,
     triangles: Vec<RawTriangle>,
+    line_elements: Vec<RawLine>,
     /// Distinct lists of physical tags; index 0 is the empty list.
     groups: Vec<Vec<i64>>,
     group_index: HashMap<Vec<i64>, usize>,
@@ -90,8 +109,10 @@ impl<'a> Parser<'a> {
             version: Version::V41,
             physical_names: HashMap::new(),
             surface_groups: None,
+            curve_groups: None,
             nodes: HashMap::new(),
             triangles: Vec::new(),
+            line_elements: Vec::new(),
             groups: vec![Vec::new()],
             group_index: HashMap::from([(Vec::new(), 0)]),
         }
@@ -351,6 +372,7 @@ impl<'a> Parser<'a> {
             self.count("the number of volume entities")?,
         ];
         let mut surfaces = HashMap::new();
+        let mut curves = HashMap::new();
         for _ in 0..counts[0] {
             self.int("a point entity tag")?;
             for _ in 0..3 {
@@ -369,12 +391,15 @@ impl<'a> Parser<'a> {
                 for _ in 0..nb {
                     self.int("a bounding entity tag")?;
                 }
-                if dim == 2 {
-                    surfaces.insert(tag, phys);
-                }
+                match dim {
+                    1 => curves.insert(tag, phys),
+                    2 => surfaces.insert(tag, phys),
+                    _ => None,
+                };
             }
         }
         self.surface_groups = Some(surfaces);
+        self.curve_groups = Some(curves);
         self.expect_end("Entities")
     }
 
@@ -471,6 +496,34 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
+    /// Stores a 2-node line record `tag n1 n2` (fields from `first_node`) of a physical group.
+    fn line_element(&mut self, toks: &[&str], first_node: usize, group: usize) -> Res<()> {
+        let tag: u64 = self.field(toks, 0, "an element tag", "a positive integer")?;
+        if toks.len() != first_node + 2 {
+            return Err(self.syntax(
+                "a 2-node line record (exactly two node tags)",
+                &toks.join(" "),
+            ));
+        }
+        let mut nodes = [0u64; 2];
+        for (k, n) in nodes.iter_mut().enumerate() {
+            *n = self.field(toks, first_node + k, "a node tag", "a positive integer")?;
+        }
+        if nodes[0] == nodes[1] {
+            return Err(self.syntax(
+                "a 2-node line record with two different node tags",
+                &toks.join(" "),
+            ));
+        }
+        self.line_elements.push(RawLine {
+            line: self.line,
+            tag,
+            nodes,
+            group,
+        });
+        Ok(())
+    }
+
     fn unsupported(&self, element_type: i64) -> MeshError {
         MeshError::GmshElementType {
             file: self.file.to_string(),
@@ -494,33 +547,23 @@ impl<'a> Parser<'a> {
             let entity = self.int("the entity tag")?;
             let ty = self.int("the element type")?;
             let n = self.count("the number of elements in the block")?;
-            let block_line = self.line;
             let surface = dim == 2;
             if surface && ty != 2 {
                 return Err(self.unsupported(ty));
             }
-            let group = if surface {
-                let tags = match &self.surface_groups {
-                    None => Vec::new(),
-                    Some(map) => match map.get(&entity) {
-                        Some(t) => t.clone(),
-                        None => {
-                            return Err(MeshError::GmshMissingEntity {
-                                file: self.file.to_string(),
-                                line: block_line,
-                                tag: entity,
-                            })
-                        }
-                    },
-                };
-                self.group_of(tags)
-            } else {
-                0
+            // only 2-node lines of physical curves are kept; other lines are skipped
+            let kept_line = dim == 1 && ty == 1;
+            let group = match dim {
+                2 => self.entity_group(entity, "surface")?,
+                1 if kept_line => self.entity_group(entity, "curve")?,
+                _ => 0,
             };
             for _ in 0..n {
                 let toks = self.record("an element record")?;
                 if surface {
                     self.triangle(&toks, 1, group)?;
+                } else if kept_line && group != 0 {
+                    self.line_element(&toks, 1, group)?;
                 }
             }
             read = read.saturating_add(n);
@@ -534,13 +577,37 @@ impl<'a> Parser<'a> {
         self.expect_end("Elements")
     }
 
+    /// Index into `groups` of the physical tags of entity `tag` of dimension `kind`
+    /// ("surface" or "curve"), from `$Entities`; none when the file has no `$Entities`.
+    fn entity_group(&mut self, tag: i64, kind: &'static str) -> Res<usize> {
+        let map = match kind {
+            "surface" => &self.surface_groups,
+            _ => &self.curve_groups,
+        };
+        let tags = match map {
+            None => Vec::new(),
+            Some(map) => match map.get(&tag) {
+                Some(t) => t.clone(),
+                None => {
+                    return Err(MeshError::GmshMissingEntity {
+                        file: self.file.to_string(),
+                        line: self.line,
+                        kind,
+                        tag,
+                    })
+                }
+            },
+        };
+        Ok(self.group_of(tags))
+    }
+
     fn elements_22(&mut self) -> Res<()> {
         let n = self.count("the number of elements")?;
         for _ in 0..n {
             let toks = self.record("an element record")?;
             let ty: i64 = self.field(&toks, 1, "an element type", "an integer")?;
             match (ty, element_name(ty).0) {
-                (2, _) => {
+                (1 | 2, _) => {
                     let ntags: usize =
                         self.field(&toks, 2, "the number of tags", "a non-negative integer")?;
                     let physical: i64 = if ntags > 0 {
@@ -556,7 +623,11 @@ impl<'a> Parser<'a> {
                     let first = ntags.checked_add(3).ok_or_else(|| {
                         self.syntax("a sensible number of tags", &ntags.to_string())
                     })?;
-                    self.triangle(&toks, first, group)?;
+                    if ty == 2 {
+                        self.triangle(&toks, first, group)?;
+                    } else if group != 0 {
+                        self.line_element(&toks, first, group)?;
+                    }
                 }
                 (_, Some(0 | 1 | 3)) => {}
                 _ => return Err(self.unsupported(ty)),
@@ -596,25 +667,77 @@ impl<'a> Parser<'a> {
         let mut triangle_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
         for (e, t) in self.triangles.iter().enumerate() {
             for &p in &self.groups[t.group] {
-                let name = self
-                    .physical_names
-                    .get(&(2, p))
-                    .cloned()
-                    .unwrap_or_else(|| format!("physical-{p}"));
-                let set = triangle_sets.entry(name).or_default();
+                let set = triangle_sets.entry(self.group_name(2, p)).or_default();
                 if set.last() != Some(&e) {
                     set.push(e);
                 }
             }
         }
+        let (edge_sets, node_sets) = self.line_sets(&index)?;
         Ok(Mesh {
             nodes,
             triangles,
+            node_sets,
+            edge_sets,
             triangle_sets,
-            ..Default::default()
         })
     }
+
+    /// The name of physical group `tag` of dimension `dim`.
+    fn group_name(&self, dim: i64, tag: i64) -> String {
+        self.physical_names
+            .get(&(dim, tag))
+            .cloned()
+            .unwrap_or_else(|| format!("physical-{tag}"))
+    }
+
+    /// Edge and node sets of the physical lines, in the compact numbering `index` of the
+    /// triangles' nodes.
+    fn line_sets(&self, index: &HashMap<u64, usize>) -> Res<(SetMap<[usize; 2]>, SetMap<usize>)> {
+        let mut edges: SetMap<[usize; 2]> = BTreeMap::new();
+        let mut nodes: SetMap<usize> = BTreeMap::new();
+        for l in &self.line_elements {
+            for &p in &self.groups[l.group] {
+                let name = self.group_name(1, p);
+                let pair = self.line_nodes(l, &name, index)?;
+                let set = nodes.entry(name.clone()).or_default();
+                for n in pair {
+                    if !set.contains(&n) {
+                        set.push(n);
+                    }
+                }
+                edges.entry(name).or_default().push(pair);
+            }
+        }
+        Ok((edges, nodes))
+    }
+
+    /// The compact indices of a line's nodes, which must exist and lie on triangles.
+    fn line_nodes(&self, l: &RawLine, group: &str, index: &HashMap<u64, usize>) -> Res<[usize; 2]> {
+        let mut out = [0; 2];
+        for (slot, &node) in out.iter_mut().zip(&l.nodes) {
+            if !self.nodes.contains_key(&node) {
+                return Err(MeshError::GmshMissingNode {
+                    file: self.file.to_string(),
+                    line: l.line,
+                    element: l.tag,
+                    node,
+                });
+            }
+            *slot = *index
+                .get(&node)
+                .ok_or_else(|| MeshError::GmshLineOffSurface {
+                    file: self.file.to_string(),
+                    line: l.line,
+                    group: group.to_string(),
+                    node,
+                })?;
+        }
+        Ok(out)
+    }
 }
+
+type SetMap<T> = BTreeMap<String, Vec<T>>;
 
 /// Dimension (when known) and description of a Gmsh element type.
 fn element_name(ty: i64) -> (Option<u8>, &'static str) {
@@ -688,6 +811,34 @@ mod tests {
         assert_eq!(m.nodes[3], Vector3::new(-1.0, 1.0, 0.0));
         assert_eq!(m.boundary_edges().len(), 4);
         assert!(m.region("plate").unwrap().triangles.len() == 2);
+        // the physical curve "edge" holds the line element from tag 10 to tag 20
+        assert_eq!(m.edge_set("edge").unwrap(), &[[0, 1]]);
+        assert_eq!(m.node_set("edge").unwrap(), &[0, 1]);
+    }
+
+    #[test]
+    fn physical_lines_41_become_edge_and_node_sets() {
+        let m = read(fixture!("square_lines_v41.msh")).unwrap();
+        m.check().unwrap();
+        assert_eq!(m.nodes.len(), 9);
+        assert_eq!(
+            m.triangle_set("plate").unwrap(),
+            &(0..8).collect::<Vec<_>>()[..]
+        );
+        // file orientation kept (clamp runs from the top down), nodes by first appearance
+        assert_eq!(m.edge_set("clamp").unwrap(), &[[6, 3], [3, 0]]);
+        assert_eq!(m.node_set("clamp").unwrap(), &[6, 3, 0]);
+        // one curve entity in two physical groups, one of them unnamed
+        for name in ["hinge", "physical-3"] {
+            assert_eq!(m.edge_set(name).unwrap(), &[[1, 4], [4, 7]]);
+            assert_eq!(m.node_set(name).unwrap(), &[1, 4, 7]);
+        }
+        // the bottom curve has no physical group, the point is not a line
+        assert_eq!(m.edge_sets.len(), 3);
+        assert_eq!(m.node_sets.len(), 3);
+        for [a, b] in m.edge_set("hinge").unwrap() {
+            assert!((m.nodes[*a].x - 1.0).abs() < 1e-15 && (m.nodes[*b].x - 1.0).abs() < 1e-15);
+        }
     }
 
     #[test]
@@ -727,6 +878,10 @@ mod tests {
         assert_eq!(m.triangle_set("physical-7").unwrap(), &[1, 2]);
         assert!((m.total_area() - 1.0).abs() < 1e-14);
         assert_eq!(m.euler_characteristic(), 1);
+        // lines of physical 7 (named for dimension 1): tags 1→2 and 2→3
+        assert_eq!(m.edge_set("curve-seven").unwrap(), &[[0, 1], [1, 2]]);
+        assert_eq!(m.node_set("curve-seven").unwrap(), &[0, 1, 2]);
+        assert_eq!(m.edge_sets.len(), 1);
     }
 
     fn err(name: &str) -> (MeshError, String) {
@@ -779,6 +934,15 @@ mod tests {
             ),
             "{msg}"
         );
+        let (e, msg) = err("bad_line_off_surface.msh");
+        assert!(
+            matches!(
+                &e,
+                MeshError::GmshLineOffSurface { node: 9, line: 20, group, .. } if group == "clamp"
+            ),
+            "{msg}"
+        );
+        assert!(msg.contains("'clamp'"), "{msg}");
         let missing = Mesh::read_gmsh(Path::new("/nonexistent/x.msh")).unwrap_err();
         assert!(matches!(missing, MeshError::Io { .. }));
         assert!(missing.to_string().contains("/nonexistent/x.msh"));
@@ -801,6 +965,10 @@ mod tests {
             ("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n1\n2 1 plate\n$EndPhysicalNames\n", 6, "quoted"),
             ("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$EndNodes\n", 4, "no section is open"),
             ("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Entities\n0 0 0 0\n$EndEntities\n$Elements\n1 1 1 1\n2 5 2 1\n1 1 2 3\n$EndElements\n", 9, "surface entity 5"),
+            ("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Entities\n0 0 0 0\n$EndEntities\n$Elements\n1 1 1 1\n1 4 1 1\n1 1 2\n$EndElements\n", 9, "curve entity 4"),
+            ("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Elements\n1\n1 1 2 3 1 1 2 3\n$EndElements\n", 6, "2-node line"),
+            ("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Elements\n1\n1 1 2 3 1 4 4\n$EndElements\n", 6, "two different node tags"),
+            ("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\n1 0 0 0\n2 1 0 0\n3 0 1 0\n$EndNodes\n$Elements\n2\n1 2 0 1 2 3\n2 1 2 3 1 1 8\n$EndElements\n", 13, "node tag 8"),
         ];
         for (text, line, needle) in cases {
             let e = Mesh::from_gmsh_str(text, "case.msh").unwrap_err();
@@ -818,7 +986,12 @@ mod tests {
 
     #[test]
     fn never_panics_on_damaged_input() {
-        for name in ["square_v41.msh", "tetra_v41.msh", "square_v22.msh"] {
+        for name in [
+            "square_v41.msh",
+            "tetra_v41.msh",
+            "square_v22.msh",
+            "square_lines_v41.msh",
+        ] {
             let path = format!("{}/tests/meshes/{name}", env!("CARGO_MANIFEST_DIR"));
             let text = std::fs::read_to_string(path).unwrap();
             // every prefix

@@ -1,5 +1,5 @@
 //! Triangle meshes: nodes, triangles, named node, edge and triangle sets, generators,
-//! topology checks and a Gmsh reader.
+//! topology checks and a Gmsh reader and writer.
 //!
 //! Geometry only: no physics lives here. Lengths in mm.
 //!
@@ -15,12 +15,14 @@
 //! Submodules add the generators and readers, most as further `impl Mesh` blocks:
 //! `sphere` (icosphere, cube sphere, perturbed and graded icospheres), `plate` (graded square
 //! plate), `swimmer` (the paper's foldable two-armed swimmer, [`SwimmerGeometry`]), `gmsh`
-//! (MSH 2.2 / 4.1 ASCII reader) and `topology` (edges, closedness, volume, validity checks).
+//! (MSH 2.2 / 4.1 ASCII reader: triangles, physical surfaces and lines), `gmsh_writer` (MSH
+//! 4.1 ASCII writer, its inverse) and `topology` (edges, closedness, volume, validity checks).
 
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 
 mod gmsh;
+mod gmsh_writer;
 mod plate;
 mod sphere;
 mod swimmer;
@@ -407,9 +409,25 @@ pub enum MeshError {
         node: u64,
     },
     #[error(
-        "{file}:{line}: element block refers to surface entity {tag}, which $Entities does not list"
+        "{file}:{line}: element block refers to {kind} entity {tag}, which $Entities does not list"
     )]
-    GmshMissingEntity { file: String, line: usize, tag: i64 },
+    GmshMissingEntity {
+        file: String,
+        line: usize,
+        /// "surface" or "curve".
+        kind: &'static str,
+        tag: i64,
+    },
+    #[error(
+        "{file}:{line}: physical line '{group}' uses node tag {node}, which no triangle uses; \
+         a physical line must run along the surface mesh (hinge lines, clamped edges)"
+    )]
+    GmshLineOffSurface {
+        file: String,
+        line: usize,
+        group: String,
+        node: u64,
+    },
     #[error("{file}: no 3-node triangles (element type 2) found; expected a surface mesh")]
     GmshNoTriangles { file: String },
 }
