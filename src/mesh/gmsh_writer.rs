@@ -186,3 +186,57 @@ impl SurfaceEntities {
         runs
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{Diagonal, SwimmerGeometry};
+
+    fn round_trip(m: &Mesh) -> Mesh {
+        Mesh::from_gmsh_str(&m.write_gmsh_str(), "written.msh").unwrap()
+    }
+
+    fn assert_same(a: &Mesh, b: &Mesh) {
+        // bit-for-bit coordinates: the writer uses the shortest round-trip form
+        assert_eq!(a.nodes, b.nodes);
+        assert_eq!(a.triangles, b.triangles);
+        assert_eq!(a.triangle_sets, b.triangle_sets);
+        assert_eq!(a.edge_sets, b.edge_sets);
+        assert_eq!(a.node_sets, b.node_sets);
+    }
+
+    #[test]
+    fn rectangle_with_overlapping_sets_round_trips() {
+        let mut m = Mesh::rectangle(-1.0, 0.5, 3.0, 1.0 / 3.0, 4, 3, Diagonal::Alternate);
+        let n = m.triangles.len();
+        m.triangle_sets.insert("all".into(), (0..n).collect());
+        m.triangle_sets
+            .insert("odd".into(), (0..n).filter(|e| e % 2 == 1).collect());
+        m.triangle_sets.insert("first".into(), vec![0, 1, 2]);
+        // a polyline against the grain, sharing edges with "left"
+        let down: Vec<usize> = m.node_set("left").unwrap().iter().rev().copied().collect();
+        m.add_polyline_set("left-down", down);
+        let back = round_trip(&m);
+        back.check().unwrap();
+        assert_same(&m, &back);
+    }
+
+    #[test]
+    fn paper_swimmer_round_trips() {
+        let m = SwimmerGeometry::default().build().unwrap().mesh;
+        assert!(m.edge_sets.contains_key("hinge-plus"));
+        assert_same(&m, &round_trip(&m));
+    }
+
+    #[test]
+    fn awkward_coordinates_and_no_sets_round_trip() {
+        let mut m = Mesh::rectangle(0.0, 0.0, 1.0, 1.0, 1, 1, Diagonal::Right);
+        m.node_sets.clear();
+        m.edge_sets.clear();
+        m.nodes[0] = Vector3::new(1e-300, -0.0, 1.0 / 3.0);
+        m.nodes[3].z = 1e17 + 2.0;
+        let back = round_trip(&m);
+        assert_same(&m, &back);
+        assert!(back.nodes[0].y.is_sign_negative());
+    }
+}
