@@ -5,7 +5,7 @@
 //!
 //! The pipeline, in dependency order:
 //! - [`mesh`]: triangle meshes, generators (strip, spheres, plate, swimmer), Gmsh import and
-//!   selections (geometry only);
+//!   export, selections (geometry only);
 //! - [`shell`]: the geometrically nonlinear MITC3+ shell: material, element, triads, hinges,
 //!   supports and loads, and the assembled shell model;
 //! - [`stokes`]: the boundary element fluid: Stokeslet kernel, regular / singular /
@@ -14,7 +14,7 @@
 //! - [`solver`]: Newton–Raphson load stepping over faer's sparse factorizations, and the
 //!   monolithic fluid–structure time stepping;
 //! - [`study`]: runnable problems (cantilevers, sphere drag and near-wall, magnetized strip,
-//!   swimmer), reference solutions and the validation suite;
+//!   swimmer, shell bodies from Gmsh meshes), reference solutions and the validation suite;
 //! - [`preset`]: TOML presets ↔ problem specifications, with validation;
 //! - [`output`]: CSV, JSON, VTK and PNG writers (atomic);
 //! - [`cli`]: the command-line front end (`magswim run`, `magswim validate`,

@@ -3,6 +3,7 @@
 pub mod cantilever;
 pub mod drag;
 pub mod magnetic_strip;
+pub mod mesh_body;
 pub mod reference;
 pub mod swimmer;
 pub mod validate;
