@@ -11,7 +11,9 @@
 //!   element (6-node triangles, quadrangles, …) is an error asking for linear triangles.
 //! * Physical surfaces (dimension 2) become [`Mesh::triangle_sets`] named by `$PhysicalNames`,
 //!   or `physical-<tag>` when unnamed. In 4.1 files the physical tags of an element are those of
-//!   its entity in `$Entities`; in 2.2 files the first element tag.
+//!   its entity in `$Entities`; in 2.2 files the first element tag, and a triangle that Gmsh
+//!   repeats for each further physical group (same nodes, new tag) is kept once, in all its
+//!   groups.
 //! * Physical lines (dimension 1, 2-node line elements, type 1) become [`Mesh::edge_sets`]
 //!   (node pairs in file order and orientation, compact numbering) and [`Mesh::node_sets`]
 //!   of the same name (their nodes in order of first appearance, so a polyline written in
@@ -90,6 +92,8 @@ struct Parser<'a> {
     curve_groups: Option<HashMap<i64, Vec<i64>>>,
     nodes: HashMap<u64, Vector3<f64>>,
     triangles: Vec<RawTriangle>,
+    /// First triangle with each sorted node-tag triple (2.2 files repeat elements).
+    triangle_index: HashMap<[u64; 3], usize>,
     line_elements: Vec<RawLine>,
     /// Distinct lists of physical tags; index 0 is the empty list.
     groups: Vec<Vec<i64>>,
@@ -112,6 +116,7 @@ impl<'a> Parser<'a> {
             curve_groups: None,
             nodes: HashMap::new(),
             triangles: Vec::new(),
+            triangle_index: HashMap::new(),
             line_elements: Vec::new(),
             groups: vec![Vec::new()],
             group_index: HashMap::from([(Vec::new(), 0)]),
@@ -496,6 +501,31 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
+    /// Gmsh writes a 2.2 element once per physical group it belongs to (under a new tag):
+    /// a triangle with the nodes of an earlier one is that triangle again, and only adds its
+    /// physical tags to it.
+    fn merge_repeated_triangle(&mut self) {
+        let Some(last) = self.triangles.last() else {
+            return;
+        };
+        let mut key = last.nodes;
+        key.sort_unstable();
+        let new = self.triangles.len() - 1;
+        let first = *self.triangle_index.entry(key).or_insert(new);
+        if first == new {
+            return;
+        }
+        let group = last.group;
+        self.triangles.pop();
+        let mut tags = self.groups[self.triangles[first].group].clone();
+        for &p in &self.groups[group] {
+            if !tags.contains(&p) {
+                tags.push(p);
+            }
+        }
+        self.triangles[first].group = self.group_of(tags);
+    }
+
     /// Stores a 2-node line record `tag n1 n2` (fields from `first_node`) of a physical group.
     fn line_element(&mut self, toks: &[&str], first_node: usize, group: usize) -> Res<()> {
         let tag: u64 = self.field(toks, 0, "an element tag", "a positive integer")?;
@@ -625,6 +655,7 @@ impl<'a> Parser<'a> {
                     })?;
                     if ty == 2 {
                         self.triangle(&toks, first, group)?;
+                        self.merge_repeated_triangle();
                     } else if group != 0 {
                         self.line_element(&toks, first, group)?;
                     }
@@ -882,6 +913,19 @@ mod tests {
         assert_eq!(m.edge_set("curve-seven").unwrap(), &[[0, 1], [1, 2]]);
         assert_eq!(m.node_set("curve-seven").unwrap(), &[0, 1, 2]);
         assert_eq!(m.edge_sets.len(), 1);
+    }
+
+    /// Gmsh's 2.2 export writes an element once per physical group (regression: the second
+    /// copy became a second, coincident triangle).
+    #[test]
+    fn legacy_22_repeated_triangle_is_one_triangle_in_both_groups() {
+        let text = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n2\n2 1 \"arm\"\n2 2 \"tip\"\n$EndPhysicalNames\n\
+                    $Nodes\n4\n1 0 0 0\n2 1 0 0\n3 1 1 0\n4 0 1 0\n$EndNodes\n\
+                    $Elements\n3\n1 2 2 1 1 1 2 3\n2 2 2 1 1 1 3 4\n3 2 2 2 1 1 3 4\n$EndElements\n";
+        let m = Mesh::from_gmsh_str(text, "repeat.msh").unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(m.triangle_set("arm").unwrap(), &[0, 1]);
+        assert_eq!(m.triangle_set("tip").unwrap(), &[1]);
     }
 
     fn err(name: &str) -> (MeshError, String) {
