@@ -271,44 +271,26 @@ fn assert_png(path: &Path) {
 /// `∫ t dA` over the frame's surface (N) and the largest nodal force `|M t|_k` (N), from the
 /// points, triangles and `traction` array of a `.vtu` frame (linear tractions, the
 /// consistent P1 mass matrix M^e_kl = A_e (1 + δ_kl) / 12).
-fn frame_forces(path: &Path) -> (f64, f64) {
+/// |Σ_k f_k| and max_k |f_k| of the frame's `fluid_force` array (the nodal forces M t of
+/// Eq. 33 on the surface the tractions act on).
+fn frame_nodal_forces(path: &Path) -> (f64, f64) {
     let grid = parse_vtu(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let traction = grid
+    let forces = grid
         .point_data
         .iter()
-        .find(|a| a.name == "traction")
-        .expect("a traction array");
-    let Values::Float64(t) = &traction.values else {
-        panic!("Float64 tractions");
+        .find(|a| a.name == "fluid_force")
+        .expect("a fluid_force array");
+    let Values::Float64(f) = &forces.values else {
+        panic!("Float64 forces");
     };
-    let p = |k: usize| grid.points[k];
-    let t = |k: usize| [t[3 * k], t[3 * k + 1], t[3 * k + 2]];
+    let norm = |v: &[f64]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     let mut net = [0.0; 3];
-    let mut nodal = vec![[0.0; 3]; grid.points.len()];
-    for tri in &grid.triangles {
-        let [a, b, c] = tri.map(p);
-        let (u, v) = (
-            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-        );
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
-        let area = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        for &k in tri {
-            for &l in tri {
-                let m = area * if k == l { 2.0 } else { 1.0 } / 12.0;
-                for c in 0..3 {
-                    nodal[k][c] += m * t(l)[c];
-                    net[c] += m * t(l)[c];
-                }
-            }
+    for c in f.chunks(3) {
+        for i in 0..3 {
+            net[i] += c[i];
         }
     }
-    let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    (norm(&net), nodal.iter().map(norm).fold(0.0, f64::max))
+    (norm(&net), f.chunks(3).map(norm).fold(0.0, f64::max))
 }
 
 /// Needs the coupled solver. Protocol A cut at 1.6 s (phase I at Δt = 0.15 s, then 0.1 s of
@@ -413,15 +395,17 @@ fn run_swimmer_writes_trace_summary_plots_and_frames() {
     for k in 0..4 {
         let frame = dir.join(format!("frames/frame_{k:04}.vtu"));
         assert!(pvd.contains(&format!("frames/frame_{k:04}.vtu")), "{pvd}");
-        let (net, nodal) = frame_forces(&frame);
+        // the free swimmer feels no net hydrodynamic force: Σ f_f = 0 up to round-off
+        let (net, nodal) = frame_nodal_forces(&frame);
         assert!(nodal > 0.0, "{}: no fluid force", frame.display());
-        // The frame holds x_{n+1}, the tractions act on x_n: the areas differ by the step's
-        // membrane strain (measured up to 3e-5 of the nodal force), not by round-off.
         assert!(
-            net <= 1e-4 * nodal,
+            net <= 1e-8 * nodal,
             "{}: net {net:e} N vs largest nodal {nodal:e} N",
             frame.display()
         );
+        // (the tractions themselves act on the shape H was assembled on, x_n or, for BDF2,
+        // 2x_n − x_{n−1}, not on the frame's x_{n+1}: integrated over x_{n+1} they are off by
+        // the areas' difference, measured up to 8% of the nodal force at Δt = T/32)
     }
 }
 

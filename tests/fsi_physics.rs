@@ -4,6 +4,7 @@
 use magswim::mesh::{Diagonal, Mesh};
 use magswim::shell::loads::{LoadCase, NodalLoad};
 use magswim::shell::{Material, ShellModel};
+use magswim::solver::coupled::TimeScheme;
 use magswim::solver::coupled::{solve_transient, Fluid, TimeOptions};
 use magswim::solver::NewtonOptions;
 use magswim::stokes::{BemOptions, Body, Motion, ResistanceScene};
@@ -61,6 +62,7 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
         t_end: dt,
         min_dt: 1e-6,
         newton: NewtonOptions::default(),
+        scheme: Default::default(),
     };
     solve_transient(
         &mut model,
@@ -87,12 +89,22 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
 /// other (z_A = −z_B). Phase I at Δt = 0.15 s and a few steps of phase II (Δt = T/16).
 #[test]
 fn swimmer_is_force_free_and_protocols_mirror() {
+    for scheme in [TimeScheme::BackwardEuler, TimeScheme::Bdf2] {
+        force_free_and_mirrored(scheme);
+    }
+}
+
+fn force_free_and_mirrored(scheme: TimeScheme) {
     let run = |kind| {
         let mut spec = SwimmerSpec::paper(kind, 0.15, 16);
+        spec.time.scheme = scheme;
         spec.truncate(1.5 + 4.0 * 0.0375 / 16.0);
         swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
     };
     let (a, b) = (run(ProtocolKind::A), run(ProtocolKind::B));
+    if scheme == TimeScheme::Bdf2 {
+        assert!(a.steps.iter().any(|s| s.bdf2), "no step used BDF2");
+    }
     assert_eq!(a.steps.len(), b.steps.len());
     let length = 10.0;
     for (sa, sb) in a.steps.iter().zip(&b.steps) {

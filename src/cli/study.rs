@@ -8,18 +8,23 @@
 //!   tabulated heights, wall refinement under the sphere, wall truncation, and the
 //!   near-singular rule switched off;
 //! - `magswim study swimmer-dt`: the paper's swimmer (protocol A, Table 1, the full 3.0 s)
-//!   at 4, 8, 16, 32 and 64 steps per field period (the ramp step halved alike), with the
-//!   velocity change per halving and the wall times;
-//! - `magswim study swimmer-mesh`: the same at 16 steps per period over the mesh levels of
-//!   `study::swimmer_convergence::MESH_LEVELS`, over the first ten periods of phase II.
+//!   at 8 … 128 steps per field period (the ramp step scaled alike), backward Euler and
+//!   BDF2, with the velocity change per halving and the wall times;
+//! - `magswim study swimmer-mesh`: the same with the recommended time stepping over the
+//!   mesh levels of `study::swimmer_convergence::MESH_LEVELS`, over the first ten periods of
+//!   phase II.
 
 use super::default_output_dir;
 use crate::output::studies::{
     mesh_name, write_drag_study, write_near_wall_study, write_swimmer_study,
 };
+use crate::solver::coupled::TimeScheme;
 use crate::stokes::BemOptions;
 use crate::study::drag::{self, DragResult, NearWallMesh, NearWallResult, SphereMesh};
-use crate::study::swimmer::{ProtocolKind, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1};
+use crate::study::swimmer::{
+    ProtocolKind, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
+    RECOMMENDED_STEPS_PER_PERIOD,
+};
 use crate::study::swimmer_convergence::{self as conv, ConvergenceRow, MESH_LEVELS};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
@@ -209,7 +214,7 @@ fn study_near_wall(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
 /// The Markdown table of one near-wall study.
 pub fn near_wall_table(name: &str, rows: &[NearWallResult]) -> String {
     let mut s = format!(
-        "{name}:\n\n| h/a | sphere level/ratio | wall side/n/ratio | central wall cell (a) | near-singular depth | triangles | F* | GCB | error | assembly (s) | LU (s) | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "{name}:\n\n| h/a | sphere level/ratio | wall side/n/ratio | central wall cell (a) | near-singular depth | triangles | F* | GCB | error | assembly (s) | LU (s) | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for r in rows {
         let NearWallMesh {
@@ -236,10 +241,13 @@ pub fn near_wall_table(name: &str, rows: &[NearWallResult]) -> String {
     s
 }
 
-/// The base of the swimmer studies: Table 1, protocol A, 16 steps per period with a 0.05 s
-/// ramp step; `periods` shortens phase II.
+/// The base of the swimmer studies: Table 1, protocol A, the recommended time stepping;
+/// `periods` shortens phase II.
 fn swimmer_base(periods: Option<usize>) -> SwimmerSpec {
     let mut spec = SwimmerSpec::paper(ProtocolKind::A, 0.05, 16);
+    spec.time.scheme = RECOMMENDED_SCHEME;
+    spec.time.steps_per_period = RECOMMENDED_STEPS_PER_PERIOD;
+    spec.time.ramp_dt = RECOMMENDED_RAMP_DT;
     if let Some(p) = periods {
         spec.truncate(PAPER_T_P1 + p as f64 * PAPER_PERIOD);
     }
@@ -251,7 +259,7 @@ fn swimmer_progress() -> impl FnMut(&SwimmerSpec, usize, f64, f64) {
     let mut count = 0usize;
     move |spec: &SwimmerSpec, planned: usize, t: f64, z: f64| {
         count += 1;
-        if count % (planned / 10).max(1) == 0 {
+        if count.is_multiple_of((planned / 10).max(1)) {
             eprintln!(
                 "    {:>3} steps/period: t = {t:.4} s, z = {z:.4} mm ({count}/{planned} steps)",
                 spec.time.steps_per_period
@@ -276,14 +284,19 @@ fn print_row(r: &ConvergenceRow) {
 }
 
 fn study_swimmer_dt(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
-    let (base, levels): (_, &[usize]) = if quick {
-        (swimmer_base(Some(6)), &[4, 8, 16])
+    let (mut base, levels): (_, &[usize]) = if quick {
+        (swimmer_base(Some(6)), &[8, 16, 32])
     } else {
-        (swimmer_base(None), &[4, 8, 16, 32, 64])
+        (swimmer_base(None), &[8, 16, 32, 64, 128])
     };
-    eprintln!("swimmer, protocol A: steps per period {levels:?}");
-    let rows = conv::dt_convergence(&base, levels, &mut swimmer_progress(), &mut print_row)?;
-    println!("{}", swimmer_table("time step", &rows));
+    let mut rows = Vec::new();
+    for scheme in [TimeScheme::BackwardEuler, TimeScheme::Bdf2] {
+        base.time.scheme = scheme;
+        eprintln!("swimmer, protocol A, {scheme:?}: steps per period {levels:?}");
+        let r = conv::dt_convergence(&base, levels, &mut swimmer_progress(), &mut print_row)?;
+        println!("{}", swimmer_table(&format!("time step, {scheme:?}"), &r));
+        rows.extend(r);
+    }
     Ok(write_swimmer_study(
         dir,
         "dt",
@@ -314,11 +327,12 @@ fn study_swimmer_mesh(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>
 /// The Markdown table of a swimmer study.
 pub fn swimmer_table(name: &str, rows: &[ConvergenceRow]) -> String {
     let mut s = format!(
-        "{name}:\n\n| steps/period | Δt (ms) | arm cells | triangles | DOFs | V (mm/s) | change | steps | Newton its | cuts | wall (s) | s/step |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "{name}:\n\n| scheme | steps/period | Δt (ms) | arm cells | triangles | DOFs | V (mm/s) | change | steps | Newton its | cuts | wall (s) | s/step |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for r in rows {
         s += &format!(
-            "| {} | {:.4} | {} × {} | {} | {} | {:.5} | {} | {} | {} | {} | {:.1} | {:.3} |\n",
+            "| {:?} | {} | {:.4} | {} × {} | {} | {} | {:.5} | {} | {} | {} | {} | {:.1} | {:.3} |\n",
+            r.scheme,
             r.steps_per_period,
             1e3 * PAPER_PERIOD / r.steps_per_period as f64,
             r.arm_divisions_length,

@@ -90,6 +90,8 @@ pub struct StepShapes {
     /// x_n and x_{n+1} (mm).
     pub start: Vec<Vector3<f64>>,
     pub end: Vec<Vector3<f64>>,
+    /// x_{n−1} (mm) when the step used BDF2.
+    pub before: Option<Vec<Vector3<f64>>>,
 }
 
 /// Evenly spaced target times `first·Δ, …, t_end` with Δ = t_end / (count − 1 + first): with
@@ -116,6 +118,7 @@ pub struct Recorder {
     /// The most recent step (the final one once the run is over).
     pub last: Option<StepShapes>,
     previous: Option<Vec<Vector3<f64>>>,
+    before_previous: Option<Vec<Vector3<f64>>>,
 }
 
 /// Moves `next` past every target that step `r` reaches; whether it reached any.
@@ -139,6 +142,7 @@ impl Recorder {
             frames: Vec::new(),
             last: None,
             previous: None,
+            before_previous: None,
         }
     }
 
@@ -168,20 +172,27 @@ impl Recorder {
             step: r.step,
             time: r.time,
             dt: r.dt,
-            start,
+            start: start.clone(),
             end: model.x.clone(),
+            before: if r.bdf2 {
+                self.before_previous.take()
+            } else {
+                None
+            },
         };
         if reach(&self.frame_times, &mut self.next_frame, r) {
             self.frames.push(shapes.clone());
         }
+        self.before_previous = Some(start);
         self.previous = Some(model.x.clone());
         self.last = Some(shapes);
     }
 }
 
-/// The fluid tractions (N/mm²) of a backward Euler step, as the coupled solver saw them: H
-/// (Eq. 29) on the start configuration x_n and `H t = (x_{n+1} − x_n)/Δt` at the nodes
-/// (Eq. 31 with the velocity of Eq. 43).
+/// The fluid tractions (N/mm²) of a step as the coupled solver saw them: backward Euler
+/// assembles H (Eq. 29) on the start configuration x_n and solves
+/// `H t = (x_{n+1} − x_n)/Δt` at the nodes (Eq. 31 with the velocity of Eq. 43); BDF2 on
+/// 2x_n − x_{n−1} with `H t = (3x_{n+1} − 4x_n + x_{n−1})/(2Δt)`.
 pub fn step_tractions(
     shapes: &StepShapes,
     triangles: &[[usize; 3]],
@@ -193,12 +204,13 @@ pub fn step_tractions(
     let n3 = 3 * surface.node_count();
     let mut h = vec![0.0; n3 * n3];
     assemble_h(&surface, &Quadrature::new(bem), viscosity, &mut h, n3);
-    let velocity: Vec<f64> = shapes
-        .start
-        .iter()
-        .zip(&shapes.end)
-        .flat_map(|(a, b)| {
-            let v = (b - a) / shapes.dt;
+    let velocity: Vec<f64> = (0..shapes.start.len())
+        .flat_map(|k| {
+            let (a, b) = (shapes.start[k], shapes.end[k]);
+            let v = match &shapes.before {
+                Some(p) => (3.0 * b - 4.0 * a + p[k]) / (2.0 * shapes.dt),
+                None => (b - a) / shapes.dt,
+            };
             [v.x, v.y, v.z]
         })
         .collect();
@@ -208,9 +220,19 @@ pub fn step_tractions(
         .collect())
 }
 
+/// The configuration H was assembled on: x_n, or 2x_n − x_{n−1} for BDF2.
 fn start_mesh(shapes: &StepShapes, triangles: &[[usize; 3]]) -> Mesh {
+    let nodes = match &shapes.before {
+        Some(p) => shapes
+            .start
+            .iter()
+            .zip(p)
+            .map(|(a, p)| 2.0 * a - p)
+            .collect(),
+        None => shapes.start.clone(),
+    };
     Mesh {
-        nodes: shapes.start.clone(),
+        nodes,
         triangles: triangles.to_vec(),
         ..Default::default()
     }

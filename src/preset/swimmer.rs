@@ -14,11 +14,12 @@ use super::{
 };
 use crate::magnet::protocol::{Phase, Protocol, ProtocolError};
 use crate::mesh::{SwimmerError, SwimmerGeometry};
+use crate::solver::coupled::TimeScheme;
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
 use crate::study::swimmer::{
     SwimmerSpec, TimeStepping, PAPER_ALPHA_ROT, PAPER_FIELD, PAPER_PERIOD, PAPER_T_FINAL,
-    PAPER_T_P1,
+    PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME, RECOMMENDED_STEPS_PER_PERIOD,
 };
 use serde::{Deserialize, Serialize};
 
@@ -164,16 +165,21 @@ pub const SWIMMER_FIELDS: &[FieldDoc] = &[
         "",
         "true or false; default false (oscillation)",
     ),
-    field("time.ramp_dt", "s", "> 0; default 0.05"),
+    field("time.ramp_dt", "s", "> 0; default 0.025"),
     field(
         "time.steps_per_period",
         "",
-        "an integer in 1..=10000; default 16",
+        "an integer in 1..=10000; default 32",
     ),
     field(
         "time.skip_periods",
         "",
         "an integer in 0..=100000; default 2",
+    ),
+    field(
+        "time.scheme",
+        "",
+        "\"backward-euler\" (the paper's) or \"bdf2\"; default \"bdf2\"",
     ),
     field(
         "newton.max_iterations",
@@ -377,22 +383,26 @@ fn protocol_from_table(mut table: toml::Table) -> Result<ProtocolSpec, PresetErr
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimeSpec {
-    /// Step of ramp and hold phases (s, > 0); default 0.05.
+    /// Step of ramp and hold phases (s, > 0); default 0.025.
     pub ramp_dt: f64,
-    /// Steps per field period in oscillation phases (1..=10000); default 16.
+    /// Steps per field period in oscillation phases (1..=10000); default 32.
     pub steps_per_period: usize,
     /// Periods skipped before the velocity fit (the start-up transient); default 2.
     pub skip_periods: usize,
+    /// The structural velocity in the fluid force: "backward-euler" (the paper's, first
+    /// order) or "bdf2" (second order); default "bdf2".
+    pub scheme: TimeScheme,
 }
 
 impl Default for TimeSpec {
     fn default() -> Self {
-        // The time step is chosen by the convergence study; change it here and in the
-        // shipped presets together.
+        // The time stepping chosen by the convergence study (`magswim study swimmer-dt`);
+        // the shipped presets spell the same values out.
         TimeSpec {
-            ramp_dt: 0.05,
-            steps_per_period: 16,
+            ramp_dt: RECOMMENDED_RAMP_DT,
+            steps_per_period: RECOMMENDED_STEPS_PER_PERIOD,
             skip_periods: 2,
+            scheme: RECOMMENDED_SCHEME,
         }
     }
 }
@@ -545,6 +555,7 @@ impl SwimmerPreset {
                 ramp_dt: self.time.ramp_dt,
                 steps_per_period: self.time.steps_per_period,
                 skip_periods: self.time.skip_periods,
+                scheme: self.time.scheme,
             },
             newton: NewtonOptions {
                 max_iterations: n.max_iterations,
@@ -728,7 +739,7 @@ mod tests {
     /// N·s/mm²; b = 2.65e-4 N/(mm·A); m_r = 62.9 A/mm; t_p1 = 1.5 s, t_final = 3.0 s,
     /// T = 0.0375 s, α_rot = π/6 rad).
     fn assert_table_1(spec: &SwimmerSpec, kind: ProtocolKind) {
-        let paper = SwimmerSpec::paper(kind, 0.05, 16);
+        let paper = SwimmerSpec::recommended(kind);
         assert_eq!(spec.geometry(), paper.geometry());
         assert_eq!(spec.geometry(), Some(&SwimmerGeometry::default()));
         let numbers =

@@ -478,6 +478,20 @@ impl ShellModel {
         out
     }
 
+    /// The current magnetization direction m (Eq. 34) of every magnetized element, as
+    /// (element, m) pairs, on the positions at the last director update.
+    pub fn magnetization_directions(&self) -> Vec<(usize, Vector3<f64>)> {
+        self.magnetic
+            .iter()
+            .enumerate()
+            .filter_map(|(e, me)| {
+                let me = me.as_ref()?;
+                let x = self.mesh.triangles[e].map(|k| self.x[k]);
+                Some((e, crate::magnet::couple::magnetization(me, &x)))
+            })
+            .collect()
+    }
+
     /// Sets the external field b (N/(mm·A)).
     pub fn set_field(&mut self, field: Vector3<f64>) {
         self.field = field;

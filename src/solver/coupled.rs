@@ -9,6 +9,10 @@
 //! tangent is `K_s − K_m − K_f` (Eq. 45), dense because K_f is. H carries the minus sign of
 //! Eq. 25, so −K_f is positive: the fluid damps.
 //!
+//! [`TimeScheme::Bdf2`] replaces both first-order parts, the velocity and the lagged
+//! geometry of H, by second-order ones (measured: the swimming velocity at 32 steps per
+//! period is as close to the converged value as backward Euler's at about 256).
+//!
 //! The structure may be free (a swimmer): the fluid then supplies the stiffness against
 //! rigid-body motion. A failed step is cut in half (and grows back after two successes)
 //! down to `min_dt`; progress is reported after every converged step, and a cancellation
@@ -49,6 +53,23 @@ pub struct TimeOptions {
     /// internal, fluid and external force norms), `tol_displacement` (relative to the model
     /// size) and `tol_rotation` (rad); the other fields are not used here.
     pub newton: NewtonOptions,
+    /// How the structural velocity is discretised in the fluid force.
+    pub scheme: TimeScheme,
+}
+
+/// The discretisation of the structural velocity U̇ the fluid sees (appendix, Eq. 43).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimeScheme {
+    /// The paper's backward Euler: U̇ = (U − U_n)/Δt, first order.
+    #[default]
+    BackwardEuler,
+    /// Second-order backward differences: U̇ = (3U − 4U_n + U_{n−1})/(2Δt) after a step of
+    /// the same size (backward Euler on the first step and after a change of step), with H
+    /// and M assembled on the extrapolated end-of-step configuration 2U_n − U_{n−1}. The
+    /// structure has no inertia, so U̇ is the only time derivative of the problem, and the
+    /// lagged geometry of H the other first-order error of backward Euler.
+    Bdf2,
 }
 
 /// One converged time step.
@@ -69,6 +90,9 @@ pub struct TimeStepReport {
     pub net_fluid_force: f64,
     /// max_k |f_f,k| (N).
     pub max_nodal_fluid_force: f64,
+    /// Whether the step used BDF2 (else backward Euler: the first step of a solve, after a
+    /// change of step size, or with `TimeScheme::BackwardEuler`).
+    pub bdf2: bool,
 }
 
 /// Timers of a transient run (s).
@@ -115,12 +139,13 @@ fn single_thread() -> &'static rayon::ThreadPool {
 /// 3N × 3N).
 fn fluid_stiffness(
     model: &ShellModel,
+    geometry: &[Vector3<f64>],
     fluid: &Fluid,
     dt: f64,
     stats: &mut TransientStats,
 ) -> Result<Vec<f64>, TransientError> {
     let current = Mesh {
-        nodes: model.x.clone(),
+        nodes: geometry.to_vec(),
         triangles: model.mesh.triangles.clone(),
         ..Default::default()
     };
@@ -221,6 +246,8 @@ pub fn solve_transient(
     }
     let wall = Instant::now();
     let condenser = Condenser::new(model);
+    // positions at the start of the last converged step and its size (for BDF2)
+    let mut history: Option<(Vec<Vector3<f64>>, f64)> = None;
     let mut stats = TransientStats::default();
     let (mut t, mut dt, mut successes, mut step) = (opts.t_start, opts.dt, 0usize, 0usize);
     let eps_t = 1e-12 * opts.t_end.abs().max(opts.dt);
@@ -231,6 +258,16 @@ pub fn solve_transient(
         let dt_step = dt.min(opts.t_end - t);
         let snapshot = model.snapshot();
         let b = field(t + dt_step);
+        let previous = match (&history, opts.scheme) {
+            (Some((x, dt_prev)), TimeScheme::Bdf2)
+                if (dt_prev - dt_step).abs() <= 1e-9 * dt_step =>
+            {
+                Some(x.as_slice())
+            }
+            _ => None,
+        };
+        let x_n = model.x.clone();
+        let bdf2 = previous.is_some();
         match time_step(
             model,
             loads,
@@ -238,10 +275,12 @@ pub fn solve_transient(
             fluid,
             dt_step,
             &opts.newton,
+            previous,
             &condenser,
             &mut stats,
         ) {
             Ok((iterations, residual, ff)) => {
+                history = Some((x_n, dt_step));
                 t += dt_step;
                 step += 1;
                 stats.steps += 1;
@@ -260,6 +299,7 @@ pub fn solve_transient(
                         field: [b.x, b.y, b.z],
                         net_fluid_force: net.norm(),
                         max_nodal_fluid_force: max_nodal,
+                        bdf2,
                     },
                     model,
                 );
@@ -328,16 +368,39 @@ fn time_step(
     fluid: Option<&Fluid>,
     dt: f64,
     newton: &NewtonOptions,
+    previous: Option<&[Vector3<f64>]>,
     condenser: &Condenser,
     stats: &mut TransientStats,
 ) -> Result<(usize, f64, Vec<Vector3<f64>>), f64> {
     model.set_field(b);
     let nn = model.node_count();
+    // BDF2: f_f = M H⁻¹ (3(x − x_n) − (x_n − x_{n−1}))/(2Δt) = (3/2) K_f (x − x_ref) with
+    // x_ref = x_n + (x_n − x_{n−1})/3; backward Euler: K_f (x − x_n)
+    let (weight, x_start) = match previous {
+        Some(prev) => (
+            1.5,
+            model
+                .x
+                .iter()
+                .zip(prev)
+                .map(|(x, p)| x + (x - p) / 3.0)
+                .collect(),
+        ),
+        None => (1.0, model.x.clone()),
+    };
+    // backward Euler assembles H and M on the configuration at the start of the step (the
+    // paper's choice, a first-order lag); BDF2 on the linear extrapolation to its end,
+    // 2 x_n − x_{n−1}, which is second order like the velocity
+    let geometry: Vec<Vector3<f64>> = match previous {
+        Some(prev) => model.x.iter().zip(prev).map(|(x, p)| 2.0 * x - p).collect(),
+        None => model.x.clone(),
+    };
     let kf = match fluid {
-        Some(f) => Some(fluid_stiffness(model, f, dt, stats).map_err(|_| f64::INFINITY)?),
+        Some(f) => Some(
+            fluid_stiffness(model, &geometry, f, dt / weight, stats).map_err(|_| f64::INFINITY)?,
+        ),
         None => None,
     };
-    let x_start = model.x.clone();
     let external = loads.external(model, 1.0);
     let length = model.length_scale();
     let nfree = model.free_dofs();

@@ -13,7 +13,7 @@ use crate::shell::hinge::HingeLine;
 use crate::shell::loads::LoadCase;
 use crate::shell::{Material, ShellModel};
 use crate::solver::coupled::{
-    solve_transient, Fluid, TimeOptions, TimeStepReport, TransientError, TransientStats,
+    solve_transient, Fluid, TimeOptions, TimeScheme, TimeStepReport, TransientError, TransientStats,
 };
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
@@ -37,6 +37,12 @@ pub const PAPER_T_P1: f64 = 1.5;
 pub const PAPER_T_FINAL: f64 = 3.0;
 pub const PAPER_PERIOD: f64 = 0.0375;
 pub const PAPER_ALPHA_ROT: f64 = FRAC_PI_6;
+
+/// The time stepping the presets use, chosen by `magswim study swimmer-dt` (README,
+/// "Swimmer convergence"): BDF2 with 32 steps per field period and a 0.025 s ramp step.
+pub const RECOMMENDED_SCHEME: TimeScheme = TimeScheme::Bdf2;
+pub const RECOMMENDED_STEPS_PER_PERIOD: usize = 32;
+pub const RECOMMENDED_RAMP_DT: f64 = 0.025;
 
 /// The paper's protocol A or B with Table 1's numbers.
 pub fn paper_protocol(kind: ProtocolKind) -> Protocol {
@@ -62,6 +68,8 @@ pub struct TimeStepping {
     pub steps_per_period: usize,
     /// Periods of each oscillation skipped before the velocity fit (the start-up transient).
     pub skip_periods: usize,
+    /// The structural velocity in the fluid force (backward Euler or BDF2).
+    pub scheme: TimeScheme,
 }
 
 /// A magnetized part of a shell body.
@@ -162,6 +170,7 @@ impl SwimmerSpec {
                 ramp_dt,
                 steps_per_period,
                 skip_periods: 2,
+                scheme: TimeScheme::BackwardEuler,
             },
             newton: NewtonOptions {
                 tol_residual: 1e-10,
@@ -169,6 +178,13 @@ impl SwimmerSpec {
             },
             bem: BemOptions::default(),
         }
+    }
+
+    /// Table 1 with protocol A or B and the recommended time stepping (the presets').
+    pub fn recommended(kind: ProtocolKind) -> SwimmerSpec {
+        let mut spec = SwimmerSpec::paper(kind, RECOMMENDED_RAMP_DT, RECOMMENDED_STEPS_PER_PERIOD);
+        spec.time.scheme = RECOMMENDED_SCHEME;
+        spec
     }
 
     /// The time step of a phase (s).
@@ -358,6 +374,21 @@ fn z_at(steps: &[TimeStepReport], t: f64) -> Option<f64> {
     Some(s0.tracked[2] + w * (s1.tracked[2] - s0.tracked[2]))
 }
 
+/// The largest angle (rad) between a magnetized element's current magnetization m (Eq. 34)
+/// and the field b: 0 when every magnetic segment is aligned with the field; `None` without
+/// a field or magnetic elements.
+pub fn max_misalignment(model: &ShellModel) -> Option<f64> {
+    let b = model.field();
+    if b.norm() == 0.0 {
+        return None;
+    }
+    model
+        .magnetization_directions()
+        .iter()
+        .map(|(_, m)| m.angle(&b))
+        .reduce(f64::max)
+}
+
 /// Builds the model of the body: hinged, magnetized, clamped where asked (a swimmer is
 /// free-floating); and the tracked node and body length.
 pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize, f64), TransientError> {
@@ -426,6 +457,7 @@ pub fn run(
             t_end: t1,
             min_dt: dt * 1e-4,
             newton: spec.newton.clone(),
+            scheme: spec.time.scheme,
         };
         let mut steps = Vec::new();
         let step0 = out.steps.len();

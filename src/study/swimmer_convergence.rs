@@ -4,12 +4,13 @@
 //! along and across the arms), each run to the end of the protocol.
 
 use super::swimmer::{self, swimming_velocity, BodySource, SwimmerSpec};
-use crate::solver::coupled::{TransientError, TransientStats};
+use crate::solver::coupled::{TimeScheme, TransientError, TransientStats};
 use std::sync::atomic::AtomicBool;
 
 /// One run of a study.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ConvergenceRow {
+    pub scheme: TimeScheme,
     pub steps_per_period: usize,
     /// Phase I step (s).
     pub ramp_dt: f64,
@@ -91,6 +92,7 @@ pub fn measure(
         BodySource::Body(_) => (0, 0),
     };
     Ok(ConvergenceRow {
+        scheme: spec.time.scheme,
         steps_per_period: spec.time.steps_per_period,
         ramp_dt: spec.time.ramp_dt,
         arm_divisions_length: ad_l,

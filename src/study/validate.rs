@@ -10,6 +10,7 @@ use super::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
 use super::drag::{self, SphereMesh};
 use super::magnetic_strip;
 use super::reference;
+use super::swimmer::{self, ProtocolKind, SwimmerSpec};
 use crate::preset::{apply_overrides, parse_table, CantileverPreset, PresetError};
 use crate::stokes::BemOptions;
 use std::time::Instant;
@@ -301,6 +302,7 @@ pub fn run(quick: bool) -> Vec<CaseResult> {
     results.extend(drag_cases(SphereMesh::Icosphere, 3, DRAG_TOLERANCE));
     results.extend(near_wall_cases(quick));
     results.extend(magnetic_strip_cases(quick));
+    results.extend(swimmer_cases(quick));
     if !quick {
         results.extend(drag_cases(SphereMesh::Perturbed, 3, DRAG_TOLERANCE));
         results.extend(drag_cases(SphereMesh::Icosphere, 4, DRAG_FINE_TOLERANCE));
@@ -356,6 +358,107 @@ fn magnetic_strip_cases(quick: bool) -> Vec<CaseResult> {
             }
         })
         .collect()
+}
+
+/// Phase I must fold the arms to within this angle of the field by t_p1 (issue 4), deg.
+pub const FOLD_TOLERANCE_DEG: f64 = 5.0;
+/// The net fluid force on the free swimmer relative to its largest nodal fluid force.
+pub const FORCE_FREE_TOLERANCE: f64 = 1e-8;
+/// max_t |z_A + z_B| relative to the arm length L = L_e + L_m.
+pub const MIRROR_TOLERANCE: f64 = 1e-6;
+
+/// The paper's swimmer under protocols A and B (Table 1): phase I with a 0.15 s step, then
+/// (not `quick`) three periods of phase II at 16 steps per period. Checks physics that hold
+/// at any resolution: the arms fold onto the field, the free swimmer is force-free (no
+/// external force: Σ f_f = 0), A and B are mirror images in z, and A swims −z, B +z.
+fn swimmer_cases(quick: bool) -> Vec<CaseResult> {
+    let run = |kind| {
+        let mut spec = SwimmerSpec::paper(kind, 0.15, 16);
+        let periods = if quick { 0.0 } else { 3.0 };
+        spec.truncate(swimmer::PAPER_T_P1 + periods * swimmer::PAPER_PERIOD);
+        spec.time.skip_periods = 0;
+        let mut fold = None;
+        let start = std::time::Instant::now();
+        let out = swimmer::run(
+            &spec,
+            &mut |r, m| {
+                if (r.time - swimmer::PAPER_T_P1).abs() < 1e-9 {
+                    fold = swimmer::max_misalignment(m);
+                }
+            },
+            &std::sync::atomic::AtomicBool::new(false),
+        );
+        out.map(|o| (o, fold, spec, start.elapsed().as_secs_f64()))
+    };
+    let name = "swimmer, Table 1";
+    let (a, b) = match (run(ProtocolKind::A), run(ProtocolKind::B)) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => {
+            return vec![CaseResult::failed(name, "coupled run", 0.0, e.to_string())]
+        }
+    };
+    let wall = a.3 + b.3;
+    let with_wall = |mut c: CaseResult| {
+        c.wall_time_s = wall;
+        c
+    };
+    let mut cases = Vec::new();
+    for (label, (run, fold, _, _)) in [("A", &a), ("B", &b)] {
+        let deg = fold.map_or(f64::NAN, f64::to_degrees);
+        cases.push(with_wall(CaseResult::new(
+            &format!("{name}, protocol {label}, phase I"),
+            "max angle(m, b) at t_p1 (deg)",
+            deg,
+            0.0,
+            deg,
+            FOLD_TOLERANCE_DEG,
+        )));
+        let ratio = run.max_net_fluid_force().1;
+        cases.push(with_wall(CaseResult::new(
+            &format!("{name}, protocol {label}"),
+            "max |sum f_f| / max |f_f,k|",
+            ratio,
+            0.0,
+            ratio,
+            FORCE_FREE_TOLERANCE,
+        )));
+    }
+    let arm = 10.0;
+    let mirror =
+        a.0.steps
+            .iter()
+            .zip(&b.0.steps)
+            .map(|(sa, sb)| (sa.tracked[2] + sb.tracked[2]).abs() / arm)
+            .fold(0.0, f64::max);
+    let mirror = if a.0.steps.len() == b.0.steps.len() {
+        mirror
+    } else {
+        f64::INFINITY
+    };
+    cases.push(with_wall(CaseResult::new(
+        &format!("{name}, protocols A and B"),
+        "max |z_A + z_B| / L",
+        mirror,
+        0.0,
+        mirror,
+        MIRROR_TOLERANCE,
+    )));
+    if !quick {
+        for (label, (run, _, spec, _), sign) in [("A", &a, -1.0), ("B", &b, 1.0)] {
+            let v = swimmer::swimming_velocity(&run.steps, &spec.protocol, 0)
+                .map_or(f64::NAN, |v| v.mm_per_s);
+            let wrong = if v * sign > 0.0 { 0.0 } else { 1.0 };
+            cases.push(with_wall(CaseResult::new(
+                &format!("{name}, protocol {label}, 3 periods"),
+                "V (mm/s): direction (A −z, B +z)",
+                v,
+                sign,
+                wrong,
+                0.0,
+            )));
+        }
+    }
+    cases
 }
 
 fn drag_cases(mesh: SphereMesh, level: usize, tolerance: f64) -> Vec<CaseResult> {
