@@ -142,7 +142,7 @@ fn run_preset(preset: &Preset, source: Option<&Path>, out: Option<&Path>) -> Res
     match preset {
         Preset::Cantilever(p) => run_cantilever(p, &dir),
         Preset::Resistance(p) => run_resistance(p, source, &dir),
-        Preset::Swimmer(p) => swimmer::run_swimmer(p, &dir),
+        Preset::Swimmer(p) => swimmer::run_swimmer(p, source, &dir),
     }
 }
 

@@ -42,6 +42,19 @@ pub struct StudyArgs {
     /// Output directory; default `output/study-<name>/<UTC timestamp>/`.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// `swimmer-dt` only: run just this time scheme (default both).
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeArg>,
+    /// `swimmer-dt` only: the steps per period to run (comma-separated; default 8,16,32,64,128).
+    #[arg(long, value_delimiter = ',')]
+    pub steps: Option<Vec<usize>>,
+}
+
+/// A time scheme on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SchemeArg {
+    BackwardEuler,
+    Bdf2,
 }
 
 /// The studies.
@@ -74,7 +87,7 @@ pub fn command_study(args: &StudyArgs) -> Result<()> {
     let written = match args.study {
         StudyKind::Drag => study_drag(args.quick, &dir)?,
         StudyKind::NearWall => study_near_wall(args.quick, &dir)?,
-        StudyKind::SwimmerDt => study_swimmer_dt(args.quick, &dir)?,
+        StudyKind::SwimmerDt => study_swimmer_dt(args, &dir)?,
         StudyKind::SwimmerMesh => study_swimmer_mesh(args.quick, &dir)?,
     };
     eprintln!("output: {}", dir.display());
@@ -283,14 +296,23 @@ fn print_row(r: &ConvergenceRow) {
     );
 }
 
-fn study_swimmer_dt(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
-    let (mut base, levels): (_, &[usize]) = if quick {
+fn study_swimmer_dt(args: &StudyArgs, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
+    let (mut base, default_levels): (_, &[usize]) = if args.quick {
         (swimmer_base(Some(6)), &[8, 16, 32])
     } else {
         (swimmer_base(None), &[8, 16, 32, 64, 128])
     };
+    let levels = args.steps.as_deref().unwrap_or(default_levels);
+    if levels.contains(&0) {
+        anyhow::bail!("'--steps' must be integers ≥ 1 (steps per field period)");
+    }
+    let schemes = match args.scheme {
+        None => vec![TimeScheme::BackwardEuler, TimeScheme::Bdf2],
+        Some(SchemeArg::BackwardEuler) => vec![TimeScheme::BackwardEuler],
+        Some(SchemeArg::Bdf2) => vec![TimeScheme::Bdf2],
+    };
     let mut rows = Vec::new();
-    for scheme in [TimeScheme::BackwardEuler, TimeScheme::Bdf2] {
+    for scheme in schemes {
         base.time.scheme = scheme;
         eprintln!("swimmer, protocol A, {scheme:?}: steps per period {levels:?}");
         let r = conv::dt_convergence(&base, levels, &mut swimmer_progress(), &mut print_row)?;

@@ -16,9 +16,18 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Solves a swimmer preset, writes its files into `dir` and prints a summary.
-pub(super) fn run_swimmer(preset: &SwimmerPreset, dir: &Path) -> Result<()> {
+pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &Path) -> Result<()> {
     let start = Instant::now();
-    let spec = preset.to_swimmer_spec();
+    // a Gmsh body's file is relative to the preset's directory
+    let base = source
+        .and_then(Path::parent)
+        .map_or_else(|| Path::new(".").to_path_buf(), Path::to_path_buf);
+    let spec = preset
+        .to_swimmer_spec_in(&base)
+        .with_context(|| match source {
+            Some(p) => format!("in preset '{}'", p.display()),
+            None => format!("in preset '{}'", preset.name),
+        })?;
     let body = spec
         .shell_body()
         .with_context(|| format!("building the swimmer of preset '{}'", preset.name))?;

@@ -64,7 +64,7 @@ pub fn fields(scene: Scene) -> &'static [FieldDoc] {
     match scene {
         Scene::Cantilever => CANTILEVER_FIELDS,
         Scene::Resistance => RESISTANCE_FIELDS,
-        Scene::Swimmer => SWIMMER_FIELDS,
+        Scene::Swimmer => swimmer::swimmer_fields(),
     }
 }
 
@@ -326,7 +326,7 @@ fn all_fields() -> Vec<FieldDoc> {
     for doc in CANTILEVER_FIELDS
         .iter()
         .chain(RESISTANCE_FIELDS)
-        .chain(SWIMMER_FIELDS)
+        .chain(swimmer::swimmer_fields())
     {
         if !out.iter().any(|d| d.key == doc.key) {
             out.push(*doc);

@@ -17,11 +17,14 @@ use crate::mesh::{SwimmerError, SwimmerGeometry};
 use crate::solver::coupled::TimeScheme;
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
+use crate::study::mesh_body::MeshBodySpec;
+use crate::study::swimmer::BodySource;
 use crate::study::swimmer::{
     SwimmerSpec, TimeStepping, PAPER_ALPHA_ROT, PAPER_FIELD, PAPER_PERIOD, PAPER_T_FINAL,
     PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME, RECOMMENDED_STEPS_PER_PERIOD,
 };
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// Largest number of steps a run may plan (ramp and hold steps plus oscillation steps).
 pub const MAX_SWIMMER_STEPS: usize = 1_000_000;
@@ -476,6 +479,10 @@ pub struct SwimmerPreset {
     /// Always [`Scene::Swimmer`].
     pub scene: Scene,
     pub geometry: SwimmerGeometry,
+    /// A shell body from a Gmsh mesh instead of the generator's swimmer (`[body] kind =
+    /// "gmsh"`, see `study::mesh_body`); `[geometry]` is then not used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body: Option<Box<BodySpec>>,
     pub material: SwimmerMaterial,
     pub fluid: SwimmerFluid,
     pub protocol: ProtocolSpec,
@@ -483,6 +490,27 @@ pub struct SwimmerPreset {
     pub newton: SwimmerNewton,
     pub bem: BemOptions,
     pub output: SwimmerOutput,
+}
+
+/// Every key of the swimmer scene: [`SWIMMER_FIELDS`] and the Gmsh body's
+/// (`study::mesh_body::MESH_BODY_FIELDS`).
+pub fn swimmer_fields() -> &'static [FieldDoc] {
+    static ALL: std::sync::OnceLock<Vec<FieldDoc>> = std::sync::OnceLock::new();
+    ALL.get_or_init(|| {
+        SWIMMER_FIELDS
+            .iter()
+            .chain(crate::study::mesh_body::MESH_BODY_FIELDS)
+            .copied()
+            .collect()
+    })
+}
+
+/// Where the shell body of a swimmer preset comes from, when not the generator.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum BodySpec {
+    /// Physical groups of a Gmsh mesh name the magnetic regions, hinges and clamps.
+    Gmsh(MeshBodySpec),
 }
 
 /// The top level as written, the protocol still raw.
@@ -495,6 +523,8 @@ struct SwimmerFile {
     scene: Scene,
     #[serde(default)]
     geometry: SwimmerGeometry,
+    #[serde(default)]
+    body: Option<Box<BodySpec>>,
     #[serde(default)]
     material: SwimmerMaterial,
     #[serde(default)]
@@ -518,12 +548,13 @@ impl SwimmerPreset {
 
     /// Deserializes (unknown keys rejected) and validates a swimmer preset table.
     pub fn from_table(table: toml::Table) -> Result<SwimmerPreset, PresetError> {
-        let file: SwimmerFile = deserialize_at(table, "", SWIMMER_FIELDS)?;
+        let file: SwimmerFile = deserialize_at(table, "", swimmer_fields())?;
         let preset = SwimmerPreset {
             name: file.name,
             description: file.description,
             scene: file.scene,
             geometry: file.geometry,
+            body: file.body,
             material: file.material,
             fluid: file.fluid,
             protocol: protocol_from_table(file.protocol)?,
@@ -541,11 +572,22 @@ impl SwimmerPreset {
         super::to_toml(self)
     }
 
-    /// The swimmer run this preset describes.
+    /// The swimmer run this preset describes, its body read (for a Gmsh body) relative to
+    /// `base_dir`, the preset's directory.
+    pub fn to_swimmer_spec_in(&self, base_dir: &Path) -> Result<SwimmerSpec, PresetError> {
+        let mut spec = self.to_swimmer_spec();
+        if let Some(BodySpec::Gmsh(b)) = self.body.as_deref() {
+            spec.body = BodySource::Body(Box::new(b.build(base_dir)?));
+        }
+        Ok(spec)
+    }
+
+    /// The swimmer run this preset describes (the generator's body; see
+    /// [`Self::to_swimmer_spec_in`] for Gmsh bodies).
     pub fn to_swimmer_spec(&self) -> SwimmerSpec {
         let n = &self.newton;
         SwimmerSpec {
-            body: crate::study::swimmer::BodySource::Generator(self.geometry.clone()),
+            body: BodySource::Generator(self.geometry.clone()),
             youngs_modulus: self.material.youngs_modulus,
             poisson_ratio: self.material.poisson_ratio,
             viscosity: self.fluid.viscosity,
@@ -577,7 +619,10 @@ impl SwimmerPreset {
             "\"swimmer\" for a swimmer preset",
             format!("\"{}\"", self.scene.as_str()),
         )?;
-        self.geometry.validate().map_err(geometry_error)?;
+        match self.body.as_deref() {
+            Some(BodySpec::Gmsh(b)) => b.validate()?,
+            None => self.geometry.validate().map_err(geometry_error)?,
+        }
         validate_material(&self.material)?;
         positive("fluid.viscosity", "N·s/mm²", self.fluid.viscosity)?;
         validate_protocol(&self.protocol)?;
