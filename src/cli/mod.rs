@@ -312,26 +312,25 @@ fn print_resistance_summary(s: &ResistanceSummary) {
 
 /// The progress line on stderr: rewritten in place on a terminal, otherwise one line per
 /// tenth of the steps.
-struct Progress {
+/// A progress line on stderr: redrawn in place on a terminal, else one line per tenth of the
+/// run (and the last), so logs of long runs stay short.
+pub(crate) struct ProgressLine {
     tty: bool,
     last_decile: usize,
     drawn: bool,
 }
 
-impl Progress {
-    fn new(tty: bool) -> Progress {
-        Progress {
+impl ProgressLine {
+    pub(crate) fn new(tty: bool) -> ProgressLine {
+        ProgressLine {
             tty,
             last_decile: 0,
             drawn: false,
         }
     }
 
-    fn report(&mut self, r: &StepReport) {
-        let line = format!(
-            "step {}/{}  load factor {:.4}  {} Newton iterations  residual {:.2e}",
-            r.step, r.steps, r.load_factor, r.iterations, r.residual
-        );
+    /// Shows `line`, which is `decile` tenths into the run; `last` for the final one.
+    pub(crate) fn show(&mut self, line: &str, decile: usize, last: bool) {
         let mut err = std::io::stderr().lock();
         if self.tty {
             let _ = write!(err, "\r{line}\x1b[K");
@@ -339,17 +338,39 @@ impl Progress {
             self.drawn = true;
             return;
         }
-        let decile = r.step * 10 / r.steps.max(1);
-        if decile > self.last_decile || r.step == r.steps {
+        if decile > self.last_decile || last {
             self.last_decile = decile;
             let _ = writeln!(err, "{line}");
         }
     }
 
-    fn finish(&mut self) {
+    /// Ends a redrawn line.
+    pub(crate) fn finish(&mut self) {
         if self.tty && self.drawn {
             eprintln!();
         }
+    }
+}
+
+/// The static solver's progress: step, load factor, iterations, residual.
+struct Progress(ProgressLine);
+
+impl Progress {
+    fn new(tty: bool) -> Progress {
+        Progress(ProgressLine::new(tty))
+    }
+
+    fn report(&mut self, r: &StepReport) {
+        let line = format!(
+            "step {}/{}  load factor {:.4}  {} Newton iterations  residual {:.2e}",
+            r.step, r.steps, r.load_factor, r.iterations, r.residual
+        );
+        self.0
+            .show(&line, r.step * 10 / r.steps.max(1), r.step == r.steps);
+    }
+
+    fn finish(&mut self) {
+        self.0.finish();
     }
 }
 

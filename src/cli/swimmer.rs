@@ -1,6 +1,7 @@
 //! `magswim run` for swimmer presets: the coupled solve with a progress line, then the
 //! post-processing (tractions of the VTK frames, the flow slice) and the output files.
 
+use super::ProgressLine;
 use crate::output::swimmer::{
     flow_slice, step_tractions, write_run, FlowSlice, Recorder, RunOutput, StepShapes,
     SwimmerSummary, Timings,
@@ -10,7 +11,7 @@ use crate::solver::coupled::TimeStepReport;
 use crate::study::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
 use anyhow::{Context, Result};
 use nalgebra::Vector3;
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -217,12 +218,10 @@ fn print_summary(s: &SwimmerSummary, velocity: Option<&SwimVelocity>) {
 /// The progress line on stderr: step, t (s), z (mm), Newton iterations, elapsed and ETA;
 /// rewritten in place on a terminal, otherwise one line per tenth of the protocol's time.
 struct Progress {
-    tty: bool,
+    line: ProgressLine,
     /// Each phase's (start, end, step) in s, to count the steps still to come.
     phases: Vec<(f64, f64, f64)>,
     start: Instant,
-    last_decile: usize,
-    drawn: bool,
 }
 
 impl Progress {
@@ -240,11 +239,9 @@ impl Progress {
             })
             .collect();
         Progress {
-            tty,
+            line: ProgressLine::new(tty),
             phases,
             start: Instant::now(),
-            last_decile: 0,
-            drawn: false,
         }
     }
 
@@ -270,23 +267,11 @@ impl Progress {
             r.tracked[2],
             r.iterations
         );
-        let mut err = std::io::stderr().lock();
-        if self.tty {
-            let _ = write!(err, "\r{line}\x1b[K");
-            let _ = err.flush();
-            self.drawn = true;
-            return;
-        }
         let decile = (10.0 * r.time / t_end.max(f64::MIN_POSITIVE)) as usize;
-        if decile > self.last_decile || left == 0 {
-            self.last_decile = decile;
-            let _ = writeln!(err, "{line}");
-        }
+        self.line.show(&line, decile, left == 0);
     }
 
     fn finish(&mut self) {
-        if self.tty && self.drawn {
-            eprintln!();
-        }
+        self.line.finish();
     }
 }

@@ -241,11 +241,12 @@ impl Protocol {
         }
     }
 
-    /// The periodic times of the oscillation phases, start + kT for k = 0, 1, … up to the
-    /// phase's end (within a relative 1e-9 of a period, so a whole number of periods ends on
-    /// a point): the points through which the swimming velocity is fitted (paper Fig. 7).
+    /// The periodic times of the oscillation phases, start + kT for k = `skip`, `skip` + 1,
+    /// … up to the phase's end (within a relative 1e-9 of a period, so a whole number of
+    /// periods ends on a point): the points through which the swimming velocity is fitted
+    /// (paper Fig. 7), the first `skip` periods of each phase (its start-up) left out.
     /// Several oscillation phases contribute in order.
-    pub fn periodic_times(&self) -> Vec<f64> {
+    pub fn periodic_times(&self, skip: usize) -> Vec<f64> {
         let mut times = Vec::new();
         let mut start = 0.0;
         for phase in &self.phases {
@@ -255,7 +256,7 @@ impl Protocol {
             {
                 let periods = (duration / period + 1e-9).floor();
                 if periods.is_finite() && periods >= 0.0 {
-                    times.extend((0..=periods as usize).map(|k| start + k as f64 * period));
+                    times.extend((skip..=periods as usize).map(|k| start + k as f64 * period));
                 }
             }
             start += phase.duration();
@@ -463,7 +464,7 @@ mod tests {
 
     #[test]
     fn table1_periodic_times() {
-        let times = a().periodic_times();
+        let times = a().periodic_times(0);
         // (3.0 − 1.5)/0.0375 = 40 periods → 41 points
         assert_eq!(
             times.len(),
@@ -475,10 +476,10 @@ mod tests {
         for w in times.windows(2) {
             assert!((w[1] - w[0] - T).abs() < 1e-12);
         }
-        assert_eq!(b().periodic_times(), times);
+        assert_eq!(b().periodic_times(0), times);
         // a partial period at the end adds no point
         let p = Protocol::paper_protocol_a(B, T_P1, T_FINAL + 0.5 * T, T, ALPHA);
-        assert_eq!(p.periodic_times().len(), 41);
+        assert_eq!(p.periodic_times(0).len(), 41);
     }
 
     fn message(p: &Protocol) -> String {

@@ -189,6 +189,17 @@ impl Mesh {
         out
     }
 
+    /// The diagonal of the nodes' bounding box (mm): the mesh's size, for tolerances.
+    pub fn bounding_box_diagonal(&self) -> f64 {
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for p in &self.nodes {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        (hi - lo).norm()
+    }
+
     /// Area of triangle `e` in the mesh's coordinates (mm²).
     pub fn triangle_area(&self, e: usize) -> f64 {
         0.5 * self.triangle_area_vector(e).norm()

@@ -148,7 +148,7 @@ impl ShellModel {
             return Err(ModelError::Thickness(thickness));
         }
         let nn = mesh.nodes.len();
-        let scale = mesh_scale(&mesh);
+        let scale = mesh.bounding_box_diagonal();
         let hinges = hinge_lines
             .iter()
             .map(|l| Hinge::resolve(&mesh, l, 1e-9 * scale.max(1e-300)))
@@ -735,18 +735,8 @@ impl ShellModel {
 
     /// Size of the model: the diagonal of its reference bounding box (mm).
     pub fn length_scale(&self) -> f64 {
-        mesh_scale(&self.mesh)
+        self.mesh.bounding_box_diagonal()
     }
-}
-
-fn mesh_scale(mesh: &Mesh) -> f64 {
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for p in &mesh.nodes {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    (hi - lo).norm()
 }
 
 /// Static condensation of the bubble rotations (DOFs 15, 16) of an element:

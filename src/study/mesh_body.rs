@@ -278,7 +278,9 @@ impl MeshBodySpec {
             .collect::<Res<Vec<_>>>()?;
         let clamped_nodes = self.clamped_nodes(&mesh)?;
         let tracked_node = nearest_node(&mesh, Vector3::from(self.tracked_point));
-        let body_length = self.body_length.unwrap_or_else(|| mesh_size(&mesh));
+        let body_length = self
+            .body_length
+            .unwrap_or_else(|| mesh.bounding_box_diagonal());
         Ok(ShellBody {
             mesh,
             hinges,
@@ -371,7 +373,7 @@ fn hinge_line(mesh: &Mesh, i: usize, name: &str) -> Res<HingeLine> {
     let nodes = line_nodes(mesh, &key, name)?;
     let (a, b) = end_nodes(mesh, nodes);
     let (pa, pb) = (mesh.nodes[a], mesh.nodes[b]);
-    let tolerance = HINGE_STRAIGHT_TOL * mesh_size(mesh);
+    let tolerance = HINGE_STRAIGHT_TOL * mesh.bounding_box_diagonal();
     if (pb - pa).norm() <= tolerance {
         return Err(invalid(
             key,
@@ -436,17 +438,6 @@ fn segment_distance(p: Vector3<f64>, a: Vector3<f64>, b: Vector3<f64>) -> f64 {
 fn nearest_node(mesh: &Mesh, p: Vector3<f64>) -> usize {
     let dist = |n: usize| (mesh.nodes[n] - p).norm_squared();
     (0..mesh.nodes.len()).fold(0, |best, n| if dist(n) < dist(best) { n } else { best })
-}
-
-/// The mesh's bounding-box diagonal (mm).
-fn mesh_size(mesh: &Mesh) -> f64 {
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for p in &mesh.nodes {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    (hi - lo).norm()
 }
 
 #[cfg(test)]

@@ -329,19 +329,8 @@ pub fn swimming_velocity(
     protocol: &Protocol,
     skip_periods: usize,
 ) -> Option<SwimVelocity> {
-    let mut times = Vec::new();
-    let mut start = 0.0;
-    for phase in &protocol.phases {
-        if let Phase::Oscillation {
-            duration, period, ..
-        } = *phase
-        {
-            let periods = (duration / period + 1e-9).floor() as usize;
-            times.extend((skip_periods..=periods).map(|k| start + k as f64 * period));
-        }
-        start += phase.duration();
-    }
-    let points: Vec<[f64; 2]> = times
+    let points: Vec<[f64; 2]> = protocol
+        .periodic_times(skip_periods)
         .iter()
         .filter_map(|&t| z_at(steps, t).map(|z| [t, z]))
         .collect();

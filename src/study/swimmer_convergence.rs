@@ -152,15 +152,28 @@ pub fn mesh_convergence(
             "the mesh study needs a generator body".into(),
         ));
     };
-    let mut rows = Vec::new();
-    for level in levels {
-        let mut spec = base.clone();
+    let specs = levels.iter().map(|level| {
         let mut g = geometry.clone();
         g.arm_divisions_length = level.arm_length;
         g.arm_divisions_width = level.arm_width;
         g.middle_divisions_width = level.middle_width;
         g.middle_divisions_length = level.middle_length;
-        spec.body = BodySource::Generator(g);
+        SwimmerSpec {
+            body: BodySource::Generator(g),
+            ..base.clone()
+        }
+    });
+    measure_all(specs, progress, done)
+}
+
+/// Runs each spec in turn (coarse to fine) and fills in the changes between rows.
+fn measure_all(
+    specs: impl Iterator<Item = SwimmerSpec>,
+    progress: &mut dyn FnMut(&SwimmerSpec, usize, f64, f64),
+    done: &mut dyn FnMut(&ConvergenceRow),
+) -> Result<Vec<ConvergenceRow>, TransientError> {
+    let mut rows = Vec::new();
+    for spec in specs {
         let row = measure(&spec, &mut |p, t, z| progress(&spec, p, t, z))?;
         done(&row);
         rows.push(row);
