@@ -63,6 +63,7 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
         min_dt: 1e-6,
         newton: NewtonOptions::default(),
         scheme: Default::default(),
+        predictor: Default::default(),
     };
     solve_transient(
         &mut model,

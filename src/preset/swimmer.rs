@@ -189,13 +189,13 @@ pub const SWIMMER_FIELDS: &[FieldDoc] = &[
         "",
         "an integer in 1..=1000; default 20",
     ),
-    field("newton.tol_residual", "", "> 0 and finite; default 1e-10"),
+    field("newton.tol_residual", "", "> 0 and finite; default 1e-5"),
     field(
         "newton.tol_displacement",
         "",
-        "> 0 and finite; default 1e-7",
+        "> 0 and finite; default 1e-5",
     ),
-    field("newton.tol_rotation", "rad", "> 0 and finite; default 1e-7"),
+    field("newton.tol_rotation", "rad", "> 0 and finite; default 1e-4"),
     field("bem.far_ratio", "", "> 1 and finite; default 4"),
     field("bem.max_depth", "", "an integer in 0..=20; default 10"),
     field(
@@ -416,20 +416,17 @@ impl Default for TimeSpec {
 pub struct SwimmerNewton {
     /// Iterations per step before it is cut (1..=1000); default 20.
     pub max_iterations: usize,
-    /// Relative residual tolerance; default 1e-10.
+    /// Relative residual tolerance; default 1e-5.
     pub tol_residual: f64,
-    /// Translation correction tolerance relative to the model size; default 1e-7.
+    /// Translation correction tolerance relative to the model size; default 1e-5.
     pub tol_displacement: f64,
-    /// Rotation correction tolerance (rad); default 1e-7.
+    /// Rotation correction tolerance (rad); default 1e-4.
     pub tol_rotation: f64,
 }
 
 impl Default for SwimmerNewton {
     fn default() -> Self {
-        let paper = NewtonOptions {
-            tol_residual: 1e-10,
-            ..NewtonOptions::default()
-        };
+        let paper = crate::study::swimmer::swimmer_newton();
         SwimmerNewton {
             max_iterations: paper.max_iterations,
             tol_residual: paper.tol_residual,

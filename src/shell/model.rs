@@ -16,7 +16,7 @@ use super::triad::Triad;
 use crate::magnet::couple::{magnetic_force, MagneticElement};
 use crate::mesh::Mesh;
 use crate::solver::linalg::{LinalgError, SparseFactor, SparsePattern};
-use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
 use rayon::prelude::*;
 
 /// Sentinel for a fixed DOF in the free numbering.
@@ -132,6 +132,13 @@ pub struct Snapshot {
     bubbles: Vec<Triad>,
     q: Vec<f64>,
     qb: Vec<[f64; 2]>,
+}
+
+impl Snapshot {
+    /// Node positions (mm).
+    pub fn positions(&self) -> &[Vector3<f64>] {
+        &self.x
+    }
 }
 
 impl ShellModel {
@@ -518,26 +525,24 @@ impl ShellModel {
         self.scatter(per_elem)
     }
 
-    /// As [`Self::assemble`], plus the condensed tangent as a dense matrix over the free DOFs
-    /// (row-major, `free_dofs()²`), for solvers that add a dense block (the fluid stiffness
-    /// of the coupled problem, Eq. 45).
-    pub fn assemble_dense(&self) -> (Assembled, Vec<f64>) {
-        let per_elem: Vec<(CVec, CMat, Condensation)> = (0..self.element_count())
-            .into_par_iter()
-            .map(|e| condense(&self.element_force(e, true)))
-            .collect();
+    /// The assembled condensed tangent as a dense matrix over the free DOFs (row-major,
+    /// `free_dofs()²`), for solvers that add a dense block (the fluid stiffness of the
+    /// coupled problem, Eq. 45).
+    pub fn dense_tangent(&self, asm: &Assembled) -> Vec<f64> {
         let n = self.nfree;
         let mut dense = vec![0.0; n * n];
-        for (e, (_, kc, _)) in per_elem.iter().enumerate() {
+        let mut values = asm.tangent.iter();
+        for (e, local) in self.elem_free_local.iter().enumerate() {
             let d = &self.elem_dofs[e];
-            for &a in &self.elem_free_local[e] {
-                let row = self.free[d[a as usize]];
-                for &b in &self.elem_free_local[e] {
-                    dense[row * n + self.free[d[b as usize]]] += kc[(a as usize, b as usize)];
+            for &a in local {
+                let row = self.free[d[a as usize]] * n;
+                for &b in local {
+                    dense[row + self.free[d[b as usize]]] +=
+                        values.next().expect("a tangent value per pattern entry");
                 }
             }
         }
-        (self.scatter(per_elem), dense)
+        dense
     }
 
     /// The internal force alone (about a third of the cost of [`Self::assemble`]), not
@@ -701,6 +706,43 @@ impl ShellModel {
             bubbles: self.bubbles.clone(),
             q: self.q.clone(),
             qb: self.qb.clone(),
+        }
+    }
+
+    /// Moves the state (at a director update, no pending increment) as the state moved from
+    /// `a` to `b`: each position by `b.x − a.x`, each slot and bubble triad (but those on
+    /// hinges) by the rotation that took `a`'s triad to `b`'s. Nearly exact when the motion from `a` to `b` repeats
+    /// (a periodic state, possibly drifting rigidly): the periodic predictor of the
+    /// coupled solver.
+    pub fn advance_like(&mut self, a: &Snapshot, b: &Snapshot) {
+        fn turn(t: &Triad, from: &Triad, to: &Triad) -> Triad {
+            let f = Matrix3::from_columns(&[from.v1, from.v2, from.vn]);
+            let g = Matrix3::from_columns(&[to.v1, to.v2, to.vn]);
+            let r = g * f.transpose();
+            Triad {
+                v1: r * t.v1,
+                v2: r * t.v2,
+                vn: r * t.vn,
+            }
+        }
+        for (k, x) in self.x.iter_mut().enumerate() {
+            *x += b.x[k] - a.x[k];
+        }
+        for (s, slot) in self.slots.iter_mut().enumerate() {
+            slot.triad = match slot.hinge {
+                // the two sides of a hinge are tied only through the shared α (Eq. 18), and
+                // that tie depends on the path the rotations took: turning a side by its own
+                // rotation moved the converged states (by up to 0.1 mm sideways, measured),
+                // so a hinge director is left to the Newton iterations, its triad rebuilt on
+                // the moved axis
+                Some((h, i)) => {
+                    Triad::from_hinge_axis(slot.triad.vn, self.hinges[h].axis_at(i, &self.x))
+                }
+                None => turn(&slot.triad, &a.slots[s].triad, &b.slots[s].triad),
+            };
+        }
+        for (e, t) in self.bubbles.iter_mut().enumerate() {
+            *t = turn(t, &a.bubbles[e], &b.bubbles[e]);
         }
     }
 

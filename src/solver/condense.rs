@@ -14,7 +14,11 @@
 
 use crate::shell::ShellModel;
 use faer::linalg::solvers::Solve;
+use rayon::prelude::*;
 use std::collections::VecDeque;
+
+/// Column blocks of Y solved in parallel.
+const Y_BLOCKS: usize = 2;
 
 /// The block structure of a model's tangent, analysed once.
 pub struct Condenser {
@@ -28,10 +32,27 @@ pub struct Condenser {
     rot: Vec<usize>,
     /// Half bandwidth of D in that order.
     band: usize,
-    /// Per translation position, the rotation positions its row of B touches.
-    b_cols: Vec<Vec<usize>>,
-    /// Per rotation position, the translation positions its row of C touches.
-    c_cols: Vec<Vec<usize>>,
+    /// Column ranges of Y, one block per thread: Y is stored block after block, each
+    /// row-major, so that the blocks' band solves run in parallel.
+    y_blocks: Vec<(usize, usize)>,
+    /// Rows of B (one per translation position) as CSR over rotation positions.
+    b_start: Vec<usize>,
+    b_cols: Vec<usize>,
+    /// Where each value of the assembled tangent (the model's pattern order) goes.
+    dest: Vec<Dest>,
+}
+
+/// The block an entry of the tangent belongs to, with its index there.
+#[derive(Clone, Copy)]
+enum Dest {
+    /// A, into S (row-major over translation positions).
+    S(u32),
+    /// B, into the CSR values.
+    B(u32),
+    /// C, into Y (row-major, rotation rows × translation columns): Y starts as C.
+    Y(u32),
+    /// D, into the band storage.
+    D(u32),
 }
 
 impl Condenser {
@@ -67,23 +88,62 @@ impl Condenser {
             trans_pos[i] = p;
         }
         let mut band = 0;
-        let mut b_cols = vec![Vec::new(); trans.len()];
-        let mut c_cols = vec![Vec::new(); rot.len()];
+        let mut b_rows = vec![Vec::new(); trans.len()];
         for dofs in &elements {
             for &a in dofs {
                 for &b in dofs {
                     match (is_rot[a], is_rot[b]) {
                         (true, true) => band = band.max(rot_pos[a].abs_diff(rot_pos[b])),
-                        (false, true) => b_cols[trans_pos[a]].push(rot_pos[b]),
-                        (true, false) => c_cols[rot_pos[a]].push(trans_pos[b]),
-                        (false, false) => {}
+                        (false, true) => b_rows[trans_pos[a]].push(rot_pos[b]),
+                        _ => {}
                     }
                 }
             }
         }
-        for cols in b_cols.iter_mut().chain(c_cols.iter_mut()) {
+        let mut b_start = vec![0];
+        let mut b_cols = Vec::new();
+        for mut cols in b_rows {
             cols.sort_unstable();
             cols.dedup();
+            b_cols.extend(cols);
+            b_start.push(b_cols.len());
+        }
+        let (nt, w) = (trans.len(), band);
+        let b_index = |i: usize, p: usize| {
+            let row = &b_cols[b_start[i]..b_start[i + 1]];
+            b_start[i] + row.binary_search(&p).expect("a B column of the pattern")
+        };
+        // a fixed count (not the thread count), so that the sums, and so the results, do not
+        // depend on the machine
+        let parts = Y_BLOCKS.clamp(1, nt.max(1));
+        let y_blocks: Vec<(usize, usize)> = (0..parts)
+            .map(|b| (b * nt / parts, (b + 1) * nt / parts))
+            .collect();
+        let nr = rot.len();
+        let y_index = |p: usize, q: usize| {
+            let &(c0, c1) = y_blocks
+                .iter()
+                .find(|(c0, c1)| (*c0..*c1).contains(&q))
+                .expect("a column block");
+            nr * c0 + p * (c1 - c0) + q - c0
+        };
+        // the assembled tangent lists, element by element, every pair of its free DOFs
+        let mut dest = Vec::new();
+        for dofs in &elements {
+            for &a in dofs {
+                for &b in dofs {
+                    let to = match (is_rot[a], is_rot[b]) {
+                        (false, false) => Dest::S((trans_pos[a] * nt + trans_pos[b]) as u32),
+                        (false, true) => Dest::B(b_index(trans_pos[a], rot_pos[b]) as u32),
+                        (true, false) => Dest::Y(y_index(rot_pos[a], trans_pos[b]) as u32),
+                        (true, true) => {
+                            let (p, q) = (rot_pos[a], rot_pos[b]);
+                            Dest::D((p * (2 * w + 1) + q + w - p) as u32)
+                        }
+                    };
+                    dest.push(to);
+                }
+            }
         }
         Condenser {
             trans,
@@ -91,8 +151,10 @@ impl Condenser {
             fluid_dim: 3 * model.node_count(),
             rot,
             band,
+            y_blocks,
+            b_start,
             b_cols,
-            c_cols,
+            dest,
         }
     }
 
@@ -101,96 +163,150 @@ impl Condenser {
         self.band
     }
 
-    /// Solves `(K − K_f) x = r`: `k` the dense structural tangent over the free DOFs
-    /// (row-major, n × n), `kf` the fluid operator over all translations (row-major,
-    /// 3N × 3N) if any. `None` when D has a pivot too small to eliminate without pivoting
-    /// or S is singular; the caller then solves the full system.
-    pub fn solve(&self, k: &[f64], n: usize, kf: Option<&[f64]>, r: &[f64]) -> Option<Vec<f64>> {
-        let (nt, nr) = (self.trans.len(), self.rot.len());
-        let d = self.factor_rotations(k, n)?;
-        // Y = D⁻¹ C (rotation rows × translation columns) and z = D⁻¹ r_r
-        let mut y = vec![0.0; nr * nt];
-        for (p, cols) in self.c_cols.iter().enumerate() {
-            let row = &k[self.rot[p] * n..(self.rot[p] + 1) * n];
-            for &q in cols {
-                y[p * nt + q] = row[self.trans[q]];
-            }
-        }
-        d.solve_rows(&mut y, nt);
-        let mut z: Vec<f64> = self.rot.iter().map(|&i| r[i]).collect();
-        d.solve_rows(&mut z, 1);
-        // S = A − K_f − B Y (row-major) and g = r_t − B z
-        let mut s = vec![0.0; nt * nt];
-        let mut g = vec![0.0; nt];
-        for (i, srow) in s.chunks_exact_mut(nt).enumerate() {
-            let krow = &k[self.trans[i] * n..(self.trans[i] + 1) * n];
-            for (v, &j) in srow.iter_mut().zip(&self.trans) {
-                *v = krow[j];
-            }
-            if let Some(kf) = kf {
-                let m = self.fluid_dim;
-                let frow = &kf[self.trans_fluid[i] * m..(self.trans_fluid[i] + 1) * m];
-                for (v, &j) in srow.iter_mut().zip(&self.trans_fluid) {
-                    *v -= frow[j];
-                }
-            }
-            g[i] = r[self.trans[i]];
-            for &p in &self.b_cols[i] {
-                let b = krow[self.rot[p]];
-                for (v, w) in srow.iter_mut().zip(&y[p * nt..(p + 1) * nt]) {
-                    *v -= b * w;
-                }
-                g[i] -= b * z[p];
-            }
-        }
-        // row-major S read column-major is Sᵀ: factor that and solve transposed
-        let mut xt = faer::Mat::from_fn(nt, 1, |i, _| g[i]);
-        let lu = faer::MatRef::from_column_major_slice(&s, nt, nt).partial_piv_lu();
-        lu.solve_transpose_in_place(xt.as_mut());
-        let mut x = vec![0.0; n];
-        for (i, &t) in self.trans.iter().enumerate() {
-            x[t] = xt[(i, 0)];
-        }
-        for (p, &ri) in self.rot.iter().enumerate() {
-            let yrow = &y[p * nt..(p + 1) * nt];
-            x[ri] = z[p] - (0..nt).map(|j| yrow[j] * xt[(j, 0)]).sum::<f64>();
-        }
-        x.iter().all(|v| v.is_finite()).then_some(x)
+    /// Solves `(K − K_f) x = r` over the free DOFs: `tangent` the structural tangent's values
+    /// in the model's pattern order (`Assembled::tangent`), `kf` the fluid operator over all
+    /// translations (row-major, 3N × 3N) if any. `None` when D has a pivot too small to
+    /// eliminate without pivoting or S is singular; the caller then solves the full system.
+    pub fn solve(&self, tangent: &[f64], kf: Option<&[f64]>, r: &[f64]) -> Option<Vec<f64>> {
+        self.factor(tangent, kf)?.apply(self, r)
     }
 
-    /// D in band storage, LU-factored without pivoting; `None` on a tiny pivot.
-    fn factor_rotations(&self, k: &[f64], n: usize) -> Option<BandLu> {
-        let nr = self.rot.len();
-        let w = self.band;
-        let mut lu = BandLu {
+    /// The condensed factorization of `K − K_f` (arguments as in [`Self::solve`]); `None`
+    /// on a tiny pivot of D. The blocks are scattered straight from the element values: the
+    /// dense n × n tangent is never formed.
+    pub fn factor(&self, tangent: &[f64], kf: Option<&[f64]>) -> Option<CondensedFactor> {
+        let (nt, nr, w) = (self.trans.len(), self.rot.len(), self.band);
+        // S starts as −K_f over the free translations (zero without fluid), Y as C
+        let mut s = vec![0.0; nt * nt];
+        if let Some(kf) = kf {
+            let m = self.fluid_dim;
+            s.par_chunks_mut(nt.max(1))
+                .enumerate()
+                .for_each(|(i, srow)| {
+                    let fi = self.trans_fluid[i];
+                    let frow = &kf[fi * m..(fi + 1) * m];
+                    for (v, &j) in srow.iter_mut().zip(&self.trans_fluid) {
+                        *v = -frow[j];
+                    }
+                });
+        }
+        let mut y = vec![0.0; nr * nt];
+        let mut b = vec![0.0; self.b_cols.len()];
+        let mut d = BandLu {
             n: nr,
             w,
             a: vec![0.0; nr * (2 * w + 1)],
         };
-        for (p, &i) in self.rot.iter().enumerate() {
-            for q in p.saturating_sub(w)..(p + w + 1).min(nr) {
-                *lu.at(p, q) = k[i * n + self.rot[q]];
+        for (to, &v) in self.dest.iter().zip(tangent) {
+            match *to {
+                Dest::S(i) => s[i as usize] += v,
+                Dest::B(i) => b[i as usize] += v,
+                Dest::Y(i) => y[i as usize] += v,
+                Dest::D(i) => d.a[i as usize] += v,
             }
         }
-        let scale = (0..nr).map(|p| lu.get(p, p).abs()).fold(0.0, f64::max);
-        for c in 0..nr {
-            let pivot = lu.get(c, c);
-            if pivot.is_nan() || pivot.abs() <= 1e-12 * scale {
-                return None;
-            }
-            let end = (c + w + 1).min(nr);
-            for i in c + 1..end {
-                let l = lu.get(i, c) / pivot;
-                *lu.at(i, c) = l;
-                if l != 0.0 {
-                    for j in c + 1..end {
-                        let u = lu.get(c, j);
-                        *lu.at(i, j) -= l * u;
+        d.factor()?;
+        // Y = D⁻¹ C, block by block in parallel
+        let mut blocks = Vec::with_capacity(self.y_blocks.len());
+        let mut rest = y.as_mut_slice();
+        for &(c0, c1) in &self.y_blocks {
+            let (block, tail) = rest.split_at_mut(nr * (c1 - c0));
+            blocks.push((block, c1 - c0));
+            rest = tail;
+        }
+        blocks
+            .into_par_iter()
+            .for_each(|(block, width)| d.solve_rows(block, width));
+        // S = A − K_f − B Y, rows in parallel
+        s.par_chunks_mut(nt.max(1))
+            .enumerate()
+            .for_each(|(i, srow)| {
+                let row = self.b_start[i]..self.b_start[i + 1];
+                for (&p, &bv) in self.b_cols[row.clone()].iter().zip(&b[row]) {
+                    for &(c0, c1) in &self.y_blocks {
+                        let width = c1 - c0;
+                        let yrow = &y[nr * c0 + p * width..nr * c0 + (p + 1) * width];
+                        for (v, yv) in srow[c0..c1].iter_mut().zip(yrow) {
+                            *v -= bv * yv;
+                        }
                     }
                 }
-            }
+            });
+        // row-major S read column-major is Sᵀ: factor that and solve transposed (one
+        // thread: faer's two-thread LU of this size was measured twice as slow)
+        let lu = single_thread()
+            .install(|| faer::MatRef::from_column_major_slice(&s, nt, nt).partial_piv_lu());
+        Some(CondensedFactor { d, y, b, lu })
+    }
+}
+
+/// A one-thread rayon pool for dense factorizations of a few hundred unknowns, which faer
+/// runs faster on one thread than on two here (built once).
+pub fn single_thread() -> &'static rayon::ThreadPool {
+    &solo_pools()[0]
+}
+
+/// One one-thread pool per core (built once): independent dense solves run side by side,
+/// each on one thread.
+pub fn solo_pools() -> &'static [rayon::ThreadPool] {
+    static POOLS: std::sync::OnceLock<Vec<rayon::ThreadPool>> = std::sync::OnceLock::new();
+    POOLS.get_or_init(|| {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        (0..cores.clamp(1, 8))
+            .map(|_| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .expect("a one-thread pool")
+            })
+            .collect()
+    })
+}
+
+/// `K − K_f` factored by condensing the rotations (see the module notes).
+pub struct CondensedFactor {
+    d: BandLu,
+    /// D⁻¹ C, rotation rows × translation columns, in the condenser's column blocks.
+    y: Vec<f64>,
+    /// The values of B, in the condenser's CSR order.
+    b: Vec<f64>,
+    /// LU of Sᵀ (S row-major read column-major).
+    lu: faer::linalg::solvers::PartialPivLu<f64>,
+}
+
+impl CondensedFactor {
+    /// x = (K − K_f)⁻¹ r of the factored tangent: `S x_t = r_t − B D⁻¹ r_r`, then
+    /// `x_r = D⁻¹ r_r − Y x_t`; `None` if S was singular (a non-finite solution).
+    pub fn apply(&self, c: &Condenser, r: &[f64]) -> Option<Vec<f64>> {
+        let nt = c.trans.len();
+        let mut z: Vec<f64> = c.rot.iter().map(|&i| r[i]).collect();
+        self.d.solve_rows(&mut z, 1);
+        let mut xt = faer::Mat::from_fn(nt, 1, |i, _| {
+            let bz: f64 = (c.b_start[i]..c.b_start[i + 1])
+                .map(|k| self.b[k] * z[c.b_cols[k]])
+                .sum();
+            r[c.trans[i]] - bz
+        });
+        single_thread().install(|| self.lu.solve_transpose_in_place(xt.as_mut()));
+        let mut x = vec![0.0; r.len()];
+        for (i, &t) in c.trans.iter().enumerate() {
+            x[t] = xt[(i, 0)];
         }
-        Some(lu)
+        let nr = c.rot.len();
+        for (p, &ri) in c.rot.iter().enumerate() {
+            let mut yx = 0.0;
+            for &(c0, c1) in &c.y_blocks {
+                let width = c1 - c0;
+                let yrow = &self.y[nr * c0 + p * width..nr * c0 + (p + 1) * width];
+                yx += yrow
+                    .iter()
+                    .enumerate()
+                    .map(|(j, v)| v * xt[(c0 + j, 0)])
+                    .sum::<f64>();
+            }
+            x[ri] = z[p] - yx;
+        }
+        x.iter().all(|v| v.is_finite()).then_some(x)
     }
 }
 
@@ -208,6 +324,31 @@ impl BandLu {
 
     fn at(&mut self, i: usize, j: usize) -> &mut f64 {
         &mut self.a[i * (2 * self.w + 1) + j + self.w - i]
+    }
+
+    /// LU without pivoting in place; `None` on a pivot below 1e-12 of the largest diagonal
+    /// entry (or NaN).
+    fn factor(&mut self) -> Option<()> {
+        let (n, w) = (self.n, self.w);
+        let scale = (0..n).map(|p| self.get(p, p).abs()).fold(0.0, f64::max);
+        for c in 0..n {
+            let pivot = self.get(c, c);
+            if pivot.is_nan() || pivot.abs() <= 1e-12 * scale {
+                return None;
+            }
+            let end = (c + w + 1).min(n);
+            for i in c + 1..end {
+                let l = self.get(i, c) / pivot;
+                *self.at(i, c) = l;
+                if l != 0.0 {
+                    for j in c + 1..end {
+                        let u = self.get(c, j);
+                        *self.at(i, j) -= l * u;
+                    }
+                }
+            }
+        }
+        Some(())
     }
 
     /// Overwrites the `n × m` row-major block `b` with D⁻¹ b; rows are combined whole, so
@@ -368,7 +509,8 @@ mod tests {
             .add_magnetic_region(&sw.magnetic_plus, sw.m0_plus, 62.9)
             .unwrap();
         model.set_field(Vector3::new(0.0, 1e-4, -2e-4));
-        let (_, k) = model.assemble_dense();
+        let asm = model.assemble();
+        let k = model.dense_tangent(&asm);
         let n = model.free_dofs();
         let m = 3 * model.node_count();
         // K_f stand-in: −(c I + small symmetric coupling), negative definite like Eq. 44's
@@ -384,7 +526,7 @@ mod tests {
             .collect();
         let cond = Condenser::new(&model);
         assert!(cond.bandwidth() < 60, "bandwidth {}", cond.bandwidth());
-        let x = cond.solve(&k, n, Some(&kf), &r).unwrap();
+        let x = cond.solve(&asm.tangent, Some(&kf), &r).unwrap();
         // the full matrix K − K_f and its residual at x
         let mut full = k.clone();
         for d in 0..model.full_dofs() {

@@ -18,16 +18,19 @@
 //! down to `min_dt`; progress is reported after every converged step, and a cancellation
 //! flag is checked between steps.
 
-use super::condense::Condenser;
+use super::condense::{single_thread, solo_pools, Condenser};
 use super::static_::NewtonOptions;
 use crate::mesh::Mesh;
 use crate::shell::loads::LoadCase;
+use crate::shell::model::Snapshot;
 use crate::shell::ShellModel;
 use crate::stokes::assembly::{assemble_h, Surface};
 use crate::stokes::quadrature::Quadrature;
 use crate::stokes::BemOptions;
 use faer::linalg::solvers::Solve;
 use nalgebra::Vector3;
+use rayon::prelude::*;
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -55,6 +58,25 @@ pub struct TimeOptions {
     pub newton: NewtonOptions,
     /// How the structural velocity is discretised in the fluid force.
     pub scheme: TimeScheme,
+    /// Where each step's Newton iterations start.
+    pub predictor: Predictor,
+}
+
+/// The starting guess of a step's Newton iterations. It changes how many iterations a step
+/// takes, never what it converges to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Predictor {
+    /// The state at the start of the step.
+    #[default]
+    Previous,
+    /// Under a field of period `steps` steps: the start state moved as the state moved over
+    /// the same step one period earlier (positions by that step's increments, triads by its
+    /// rotations), once a whole period of equal steps has been taken; the previous state
+    /// before that, and again if Newton fails from the prediction. In a periodic regime this
+    /// guesses the arms' large rotation of each step without the stretch that a linearised
+    /// rotation makes, which the first Newton iterations from the previous state spend
+    /// undoing.
+    Periodic { steps: usize },
 }
 
 /// The discretisation of the structural velocity U̇ the fluid sees (appendix, Eq. 43).
@@ -107,6 +129,9 @@ pub struct TransientStats {
     pub steps: usize,
     pub newton_iterations: usize,
     pub step_cuts: usize,
+    /// Steps whose Newton iterations failed from the periodic prediction (each then redone
+    /// from the previous state).
+    pub predictor_failures: usize,
 }
 
 /// Why a transient solve stopped.
@@ -122,17 +147,6 @@ pub enum TransientError {
     },
     #[error("cancelled at t = {time:.6} s")]
     Cancelled { time: f64 },
-}
-
-/// A one-thread rayon pool for the dense Newton solves (built once).
-fn single_thread() -> &'static rayon::ThreadPool {
-    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
-    POOL.get_or_init(|| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .expect("a one-thread pool")
-    })
 }
 
 /// The fluid operator of one step: `K_f = M H⁻¹ / Δt` over the translations (row-major,
@@ -164,9 +178,24 @@ fn fluid_stiffness(
     let start = Instant::now();
     // row-major H read column-major is Hᵀ: solving with its LU gives X = H⁻ᵀ column-major,
     // which is H⁻¹ row-major, so the rows of H⁻¹ that K_f combines are contiguous
-    let lu = faer::MatRef::from_column_major_slice(&h, n3, n3).partial_piv_lu();
+    // one thread for the LU (faer's two-thread LU of this size was measured twice as slow),
+    // then the columns of the identity split among the cores, each block on one thread
+    let lu = single_thread()
+        .install(|| faer::MatRef::from_column_major_slice(&h, n3, n3).partial_piv_lu());
     let mut x = faer::Mat::<f64>::identity(n3, n3);
-    lu.solve_in_place(x.as_mut());
+    let pools = solo_pools();
+    let mut blocks = Vec::with_capacity(pools.len());
+    let mut rest = x.as_mut();
+    for b in 0..pools.len() {
+        let width = (b + 1) * n3 / pools.len() - b * n3 / pools.len();
+        let (block, tail) = rest.split_at_col_mut(width);
+        blocks.push(block);
+        rest = tail;
+    }
+    blocks
+        .into_par_iter()
+        .zip(pools.par_iter())
+        .for_each(|(block, pool)| pool.install(|| lu.solve_in_place(block)));
     if !(0..n3).all(|i| x[(i, i)].is_finite()) {
         return Err(TransientError::Setup(
             "the BEM matrix H is singular (overlapping surfaces?)".into(),
@@ -246,8 +275,18 @@ pub fn solve_transient(
     }
     let wall = Instant::now();
     let condenser = Condenser::new(model);
+
     // positions at the start of the last converged step and its size (for BDF2)
     let mut history: Option<(Vec<Vector3<f64>>, f64)> = None;
+    // end states of the last converged steps of equal size, oldest first (for the periodic
+    // predictor), with the start state of the first of them
+    let period = match opts.predictor {
+        Predictor::Periodic { steps } if steps > 0 => steps,
+        _ => 0,
+    };
+    let mut states: VecDeque<Snapshot> = VecDeque::new();
+    let mut states_dt = 0.0;
+    let mut predict = true;
     let mut stats = TransientStats::default();
     let (mut t, mut dt, mut successes, mut step) = (opts.t_start, opts.dt, 0usize, 0usize);
     let eps_t = 1e-12 * opts.t_end.abs().max(opts.dt);
@@ -268,6 +307,17 @@ pub fn solve_transient(
         };
         let x_n = model.x.clone();
         let bdf2 = previous.is_some();
+        if (states_dt - dt_step).abs() > 1e-9 * dt_step {
+            states.clear();
+            states_dt = dt_step;
+        }
+        if states.is_empty() {
+            states.push_back(snapshot.clone());
+        }
+        // the step one period back runs from states[1] to states[2]
+        let guess = (predict && period > 0 && states.len() == period + 2 && periodic(&states))
+            .then(|| (&states[1], &states[2]));
+        let predicted = guess.is_some();
         match time_step(
             model,
             loads,
@@ -276,10 +326,18 @@ pub fn solve_transient(
             dt_step,
             &opts.newton,
             previous,
+            guess,
             &condenser,
             &mut stats,
         ) {
             Ok((iterations, residual, ff)) => {
+                predict = true;
+                if period > 0 {
+                    states.push_back(model.snapshot());
+                    if states.len() > period + 2 {
+                        states.pop_front();
+                    }
+                }
                 history = Some((x_n, dt_step));
                 t += dt_step;
                 step += 1;
@@ -309,6 +367,12 @@ pub fn solve_transient(
                     successes = 0;
                 }
             }
+            Err(_) if predicted => {
+                // the same step again from the previous state
+                model.restore(&snapshot);
+                stats.predictor_failures += 1;
+                predict = false;
+            }
             Err(residual) => {
                 model.restore(&snapshot);
                 stats.step_cuts += 1;
@@ -326,6 +390,28 @@ pub fn solve_transient(
     }
     stats.wall_time_s = wall.elapsed().as_secs_f64();
     Ok(stats)
+}
+
+/// Whether the motion has become periodic enough to predict from: the last step's
+/// increments differ from those of the step one period before it (`states` holds the end
+/// states of period + 1 steps and the start state of the first) by at most a tenth. Before
+/// that (the start-up of an oscillation) a prediction can be worse than none, and Newton
+/// from far away wanders.
+fn periodic(states: &VecDeque<Snapshot>) -> bool {
+    let m = states.len();
+    let increments = |i: usize| {
+        states[i + 1]
+            .positions()
+            .iter()
+            .zip(states[i].positions())
+            .map(|(b, a)| b - a)
+    };
+    let (mut change, mut size) = (0.0, 0.0);
+    for (now, then) in increments(m - 2).zip(increments(0)) {
+        change += (now - then).norm_squared();
+        size += now.norm_squared();
+    }
+    change <= 0.01 * size
 }
 
 /// The tangent system `(K_s − K_m − K_f) x = rhs` solved whole by dense LU: the fallback
@@ -369,6 +455,7 @@ fn time_step(
     dt: f64,
     newton: &NewtonOptions,
     previous: Option<&[Vector3<f64>]>,
+    guess: Option<(&Snapshot, &Snapshot)>,
     condenser: &Condenser,
     stats: &mut TransientStats,
 ) -> Result<(usize, f64, Vec<Vector3<f64>>), f64> {
@@ -401,6 +488,9 @@ fn time_step(
         ),
         None => None,
     };
+    if let Some((a, b)) = guess {
+        model.advance_like(a, b);
+    }
     let external = loads.external(model, 1.0);
     let length = model.length_scale();
     let nfree = model.free_dofs();
@@ -409,7 +499,7 @@ fn time_step(
     let mut last_dr = f64::INFINITY;
     for it in 0..=newton.max_iterations {
         let start = Instant::now();
-        let (asm, mut k) = model.assemble_dense();
+        let asm = model.assemble();
         stats.structure_assembly_s += start.elapsed().as_secs_f64();
         // fluid force f_f = K_f (x − x_n) on the translations
         let mut ff = vec![Vector3::zeros(); nn];
@@ -487,11 +577,13 @@ fn time_step(
         }
         let start = Instant::now();
         let rhs: Vec<f64> = r.iter().map(|v| -v).collect();
-        let du = single_thread().install(|| {
-            condenser
-                .solve(&k, nfree, kf.as_deref(), &rhs)
-                .unwrap_or_else(|| solve_full(model, &mut k, kf.as_deref(), &rhs))
-        });
+        let du = condenser
+            .solve(&asm.tangent, kf.as_deref(), &rhs)
+            .unwrap_or_else(|| {
+                single_thread().install(|| {
+                    solve_full(model, &mut model.dense_tangent(&asm), kf.as_deref(), &rhs)
+                })
+            });
         stats.newton_solve_s += start.elapsed().as_secs_f64();
         if du.iter().any(|v| !v.is_finite()) {
             break;

@@ -13,7 +13,8 @@ use crate::shell::hinge::HingeLine;
 use crate::shell::loads::LoadCase;
 use crate::shell::{Material, ShellModel};
 use crate::solver::coupled::{
-    solve_transient, Fluid, TimeOptions, TimeScheme, TimeStepReport, TransientError, TransientStats,
+    solve_transient, Fluid, Predictor, TimeOptions, TimeScheme, TimeStepReport, TransientError,
+    TransientStats,
 };
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
@@ -155,6 +156,21 @@ pub struct SwimmerSpec {
     pub bem: BemOptions,
 }
 
+/// Newton tolerances of the swimmer runs: relative residual 1e-5, translation correction
+/// 1e-5 of the model size, rotation correction 1e-4 rad. Each criterion is met by the last
+/// correction, and Newton converges quadratically here, so the state is left about as far
+/// from the solution as the next correction would move it (measured: 3e-9 mm, 6e-9 rad).
+/// Against 1e-10, 1e-7, 1e-7 over six periods of protocol A: the same velocity to seven
+/// digits, positions within 7e-8 mm, and 3.0 instead of 4.0 iterations a step.
+pub fn swimmer_newton() -> NewtonOptions {
+    NewtonOptions {
+        tol_residual: 1e-5,
+        tol_displacement: 1e-5,
+        tol_rotation: 1e-4,
+        ..NewtonOptions::default()
+    }
+}
+
 impl SwimmerSpec {
     /// Table 1 with protocol A or B, the ramp step (s) and the steps per period.
     pub fn paper(kind: ProtocolKind, ramp_dt: f64, steps_per_period: usize) -> SwimmerSpec {
@@ -172,10 +188,7 @@ impl SwimmerSpec {
                 skip_periods: 2,
                 scheme: TimeScheme::BackwardEuler,
             },
-            newton: NewtonOptions {
-                tol_residual: 1e-10,
-                ..NewtonOptions::default()
-            },
+            newton: swimmer_newton(),
             bem: BemOptions::default(),
         }
     }
@@ -447,6 +460,12 @@ pub fn run(
             min_dt: dt * 1e-4,
             newton: spec.newton.clone(),
             scheme: spec.time.scheme,
+            predictor: match phase {
+                Phase::Oscillation { .. } => Predictor::Periodic {
+                    steps: spec.time.steps_per_period,
+                },
+                _ => Predictor::Previous,
+            },
         };
         let mut steps = Vec::new();
         let step0 = out.steps.len();
