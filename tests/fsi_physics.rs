@@ -129,3 +129,48 @@ fn force_free_and_mirrored(scheme: TimeScheme) {
     // protocol A folds the arms down (−z field): the middle piece rises while they fold
     assert!(a.steps[9].tracked[2] > 0.0);
 }
+
+/// The periodic predictor changes where Newton starts, not where it ends: on a swimmer
+/// without hinges (whose state does not depend on the path of the iterations; the hinge
+/// update of Eq. 18 does, at second order in each iteration's rotations) z(t) is the same
+/// with and without it, to the Newton tolerance, and the periodic steps take fewer
+/// iterations (measured: a fifth fewer over the last two periods). A coarse arm (10 cells),
+/// six periods at T/32.
+#[test]
+fn periodic_predictor_keeps_the_solution_and_saves_iterations() {
+    let run = |predict: bool| {
+        let mut spec = SwimmerSpec::paper(ProtocolKind::A, 0.15, 32);
+        if let swimmer::BodySource::Generator(g) = &mut spec.body {
+            g.arm_divisions_length = 10;
+            g.hinge_plus = false;
+            g.hinge_minus = false;
+        }
+        spec.time.scheme = TimeScheme::Bdf2;
+        spec.time.periodic_predictor = predict;
+        spec.truncate(1.5 + 6.0 * 0.0375);
+        swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
+    };
+    let (with, without) = (run(true), run(false));
+    assert_eq!(with.steps.len(), without.steps.len());
+    let worst = with
+        .steps
+        .iter()
+        .zip(&without.steps)
+        .map(|(a, b)| {
+            (0..3)
+                .map(|c| (a.tracked[c] - b.tracked[c]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    // Newton stops within about the next correction, ≤ 1e-5 of the 22 mm model
+    assert!(worst <= 1e-6, "tracked point differs by {worst:e} mm");
+    let iterations = |r: &swimmer::SwimmerRun| -> usize {
+        r.steps.iter().rev().take(32).map(|s| s.iterations).sum()
+    };
+    assert!(
+        100 * iterations(&with) <= 85 * iterations(&without),
+        "last two periods: {} iterations with the predictor, {} without",
+        iterations(&with),
+        iterations(&without)
+    );
+}

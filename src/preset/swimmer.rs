@@ -184,6 +184,7 @@ pub const SWIMMER_FIELDS: &[FieldDoc] = &[
         "",
         "\"backward-euler\" (the paper's) or \"bdf2\"; default \"bdf2\"",
     ),
+    field("time.periodic_predictor", "", "true or false; default true"),
     field(
         "newton.max_iterations",
         "",
@@ -395,6 +396,8 @@ pub struct TimeSpec {
     /// The structural velocity in the fluid force: "backward-euler" (the paper's, first
     /// order) or "bdf2" (second order); default "bdf2".
     pub scheme: TimeScheme,
+    /// Whether oscillation steps start Newton from the periodic prediction; default true.
+    pub periodic_predictor: bool,
 }
 
 impl Default for TimeSpec {
@@ -406,6 +409,7 @@ impl Default for TimeSpec {
             steps_per_period: RECOMMENDED_STEPS_PER_PERIOD,
             skip_periods: 2,
             scheme: RECOMMENDED_SCHEME,
+            periodic_predictor: true,
         }
     }
 }
@@ -595,6 +599,7 @@ impl SwimmerPreset {
                 steps_per_period: self.time.steps_per_period,
                 skip_periods: self.time.skip_periods,
                 scheme: self.time.scheme,
+                periodic_predictor: self.time.periodic_predictor,
             },
             newton: NewtonOptions {
                 max_iterations: n.max_iterations,

@@ -71,6 +71,9 @@ pub struct TimeStepping {
     pub skip_periods: usize,
     /// The structural velocity in the fluid force (backward Euler or BDF2).
     pub scheme: TimeScheme,
+    /// Whether oscillation steps start Newton from the periodic prediction
+    /// ([`Predictor::Periodic`]) rather than from the previous state.
+    pub periodic_predictor: bool,
 }
 
 /// A magnetized part of a shell body.
@@ -187,6 +190,7 @@ impl SwimmerSpec {
                 steps_per_period,
                 skip_periods: 2,
                 scheme: TimeScheme::BackwardEuler,
+                periodic_predictor: true,
             },
             newton: swimmer_newton(),
             bem: BemOptions::default(),
@@ -461,7 +465,7 @@ pub fn run(
             newton: spec.newton.clone(),
             scheme: spec.time.scheme,
             predictor: match phase {
-                Phase::Oscillation { .. } => Predictor::Periodic {
+                Phase::Oscillation { .. } if spec.time.periodic_predictor => Predictor::Periodic {
                     steps: spec.time.steps_per_period,
                 },
                 _ => Predictor::Previous,
