@@ -207,14 +207,17 @@ fn fluid_stiffness(
     // by node first so that each row of K_f is a few passes over rows of H⁻¹
     let mass = node_mass(&current, dt);
     let mut kf = vec![0.0; n3 * n3];
-    kf.par_chunks_mut(n3).enumerate().for_each(|(i, row)| {
-        let (k, c) = (i / 3, i % 3);
-        for &(l, m) in &mass[k] {
-            for (v, h) in row.iter_mut().zip(x.col(3 * l + c).iter()) {
-                *v += m * h;
+    for (k, neighbours) in mass.iter().enumerate() {
+        for c in 0..3 {
+            let row = &mut kf[(3 * k + c) * n3..(3 * k + c + 1) * n3];
+            for &(l, m) in neighbours {
+                let hinv_row = x.col(3 * l + c);
+                for (v, h) in row.iter_mut().zip(hinv_row.iter()) {
+                    *v += m * h;
+                }
             }
         }
-    });
+    }
     stats.fluid_stiffness_s += start.elapsed().as_secs_f64();
     Ok(kf)
 }
@@ -508,12 +511,12 @@ fn time_step(
                     v[3 * k + c] = model.x[k][c] + model.q[4 * k + c] - x_start[k][c];
                 }
             }
-            ff.par_iter_mut().enumerate().for_each(|(i, f)| {
+            for (i, f) in ff.iter_mut().enumerate() {
                 for c in 0..3 {
                     let row = &kf[(3 * i + c) * 3 * nn..(3 * i + c + 1) * 3 * nn];
                     f[c] = row.iter().zip(&v).map(|(a, b)| a * b).sum();
                 }
-            });
+            }
         }
         // the magnetic couples are inside `asm.internal` (which tends to zero at equilibrium
         // when they are the only load), so they are measured on their own for the reference
