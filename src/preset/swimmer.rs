@@ -430,12 +430,12 @@ pub struct SwimmerNewton {
 
 impl Default for SwimmerNewton {
     fn default() -> Self {
-        let paper = crate::study::swimmer::swimmer_newton();
+        let swimmer = crate::study::swimmer::swimmer_newton();
         SwimmerNewton {
-            max_iterations: paper.max_iterations,
-            tol_residual: paper.tol_residual,
-            tol_displacement: paper.tol_displacement,
-            tol_rotation: paper.tol_rotation,
+            max_iterations: swimmer.max_iterations,
+            tol_residual: swimmer.tol_residual,
+            tol_displacement: swimmer.tol_displacement,
+            tol_rotation: swimmer.tol_rotation,
         }
     }
 }

@@ -711,9 +711,9 @@ impl ShellModel {
 
     /// Moves the state (at a director update, no pending increment) as the state moved from
     /// `a` to `b`: each position by `b.x − a.x`, each slot and bubble triad (but those on
-    /// hinges) by the rotation that took `a`'s triad to `b`'s. Nearly exact when the motion from `a` to `b` repeats
-    /// (a periodic state, possibly drifting rigidly): the periodic predictor of the
-    /// coupled solver.
+    /// hinges) by the rotation that took `a`'s triad to `b`'s. Nearly exact when the motion
+    /// from `a` to `b` repeats (a periodic state, possibly drifting rigidly): the periodic
+    /// predictor of the coupled solver.
     pub fn advance_like(&mut self, a: &Snapshot, b: &Snapshot) {
         fn turn(t: &Triad, from: &Triad, to: &Triad) -> Triad {
             let f = Matrix3::from_columns(&[from.v1, from.v2, from.vn]);

@@ -10,14 +10,17 @@
 //! `S x_t = r_t − B D⁻¹ r_r`,  `S = A − B D⁻¹ C`,  `x_r = D⁻¹ (r_r − C x_t)`,
 //!
 //! which for the paper's swimmer is 507 unknowns instead of 849: the dense LU costs a
-//! fifth, and D⁻¹ C costs little with D banded after a reverse Cuthill–McKee ordering.
+//! fifth, and D⁻¹ C costs little with D banded after a reverse Cuthill–McKee ordering. The
+//! blocks are scattered straight from the element values, so the n × n tangent is never
+//! formed.
 
 use crate::shell::ShellModel;
 use faer::linalg::solvers::Solve;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
-/// Column blocks of Y solved in parallel.
+/// Column blocks of Y, solved in parallel: a fixed count (not the thread count), so that
+/// the sums, and so the results, do not depend on the machine.
 const Y_BLOCKS: usize = 2;
 
 /// The block structure of a model's tangent, analysed once.
@@ -32,8 +35,8 @@ pub struct Condenser {
     rot: Vec<usize>,
     /// Half bandwidth of D in that order.
     band: usize,
-    /// Column ranges of Y, one block per thread: Y is stored block after block, each
-    /// row-major, so that the blocks' band solves run in parallel.
+    /// Column ranges of Y ([`Y_BLOCKS`] of them): Y is stored block after block, each
+    /// row-major, so that the blocks' band solves run in parallel (see [`Condenser::y_row`]).
     y_blocks: Vec<(usize, usize)>,
     /// Rows of B (one per translation position) as CSR over rotation positions.
     b_start: Vec<usize>,
@@ -113,19 +116,17 @@ impl Condenser {
             let row = &b_cols[b_start[i]..b_start[i + 1]];
             b_start[i] + row.binary_search(&p).expect("a B column of the pattern")
         };
-        // a fixed count (not the thread count), so that the sums, and so the results, do not
-        // depend on the machine
         let parts = Y_BLOCKS.clamp(1, nt.max(1));
         let y_blocks: Vec<(usize, usize)> = (0..parts)
             .map(|b| (b * nt / parts, (b + 1) * nt / parts))
             .collect();
         let nr = rot.len();
         let y_index = |p: usize, q: usize| {
-            let &(c0, c1) = y_blocks
+            let &block = y_blocks
                 .iter()
                 .find(|(c0, c1)| (*c0..*c1).contains(&q))
                 .expect("a column block");
-            nr * c0 + p * (c1 - c0) + q - c0
+            y_row_start(nr, block, p) + q - block.0
         };
         // the assembled tangent lists, element by element, every pair of its free DOFs
         let mut dest = Vec::new();
@@ -174,7 +175,7 @@ impl Condenser {
     /// The condensed factorization of `K − K_f` (arguments as in [`Self::solve`]); `None`
     /// on a tiny pivot of D. The blocks are scattered straight from the element values: the
     /// dense n × n tangent is never formed.
-    pub fn factor(&self, tangent: &[f64], kf: Option<&[f64]>) -> Option<CondensedFactor> {
+    fn factor(&self, tangent: &[f64], kf: Option<&[f64]>) -> Option<CondensedFactor> {
         let (nt, nr, w) = (self.trans.len(), self.rot.len(), self.band);
         // S starts as −K_f over the free translations (zero without fluid), Y as C
         let mut s = vec![0.0; nt * nt];
@@ -223,10 +224,9 @@ impl Condenser {
             .for_each(|(i, srow)| {
                 let row = self.b_start[i]..self.b_start[i + 1];
                 for (&p, &bv) in self.b_cols[row.clone()].iter().zip(&b[row]) {
-                    for &(c0, c1) in &self.y_blocks {
-                        let width = c1 - c0;
-                        let yrow = &y[nr * c0 + p * width..nr * c0 + (p + 1) * width];
-                        for (v, yv) in srow[c0..c1].iter_mut().zip(yrow) {
+                    for &block in &self.y_blocks {
+                        let yrow = self.y_row(&y, block, p);
+                        for (v, yv) in srow[block.0..block.1].iter_mut().zip(yrow) {
                             *v -= bv * yv;
                         }
                     }
@@ -263,8 +263,21 @@ pub fn solo_pools() -> &'static [rayon::ThreadPool] {
     })
 }
 
+/// Where row `p` of the Y block `(c0, c1)` starts in the blocked storage.
+fn y_row_start(nr: usize, (c0, c1): (usize, usize), p: usize) -> usize {
+    nr * c0 + p * (c1 - c0)
+}
+
+impl Condenser {
+    /// Row `p` of Y restricted to the columns of `block`.
+    fn y_row<'a>(&self, y: &'a [f64], block: (usize, usize), p: usize) -> &'a [f64] {
+        let start = y_row_start(self.rot.len(), block, p);
+        &y[start..start + block.1 - block.0]
+    }
+}
+
 /// `K − K_f` factored by condensing the rotations (see the module notes).
-pub struct CondensedFactor {
+struct CondensedFactor {
     d: BandLu,
     /// D⁻¹ C, rotation rows × translation columns, in the condenser's column blocks.
     y: Vec<f64>,
@@ -277,7 +290,7 @@ pub struct CondensedFactor {
 impl CondensedFactor {
     /// x = (K − K_f)⁻¹ r of the factored tangent: `S x_t = r_t − B D⁻¹ r_r`, then
     /// `x_r = D⁻¹ r_r − Y x_t`; `None` if S was singular (a non-finite solution).
-    pub fn apply(&self, c: &Condenser, r: &[f64]) -> Option<Vec<f64>> {
+    fn apply(&self, c: &Condenser, r: &[f64]) -> Option<Vec<f64>> {
         let nt = c.trans.len();
         let mut z: Vec<f64> = c.rot.iter().map(|&i| r[i]).collect();
         self.d.solve_rows(&mut z, 1);
@@ -292,16 +305,14 @@ impl CondensedFactor {
         for (i, &t) in c.trans.iter().enumerate() {
             x[t] = xt[(i, 0)];
         }
-        let nr = c.rot.len();
         for (p, &ri) in c.rot.iter().enumerate() {
             let mut yx = 0.0;
-            for &(c0, c1) in &c.y_blocks {
-                let width = c1 - c0;
-                let yrow = &self.y[nr * c0 + p * width..nr * c0 + (p + 1) * width];
-                yx += yrow
+            for &block in &c.y_blocks {
+                yx += c
+                    .y_row(&self.y, block, p)
                     .iter()
                     .enumerate()
-                    .map(|(j, v)| v * xt[(c0 + j, 0)])
+                    .map(|(j, v)| v * xt[(block.0 + j, 0)])
                     .sum::<f64>();
             }
             x[ri] = z[p] - yx;

@@ -63,7 +63,10 @@ pub struct TimeOptions {
 }
 
 /// The starting guess of a step's Newton iterations. It changes how many iterations a step
-/// takes, never what it converges to.
+/// takes, and what it converges to only through the hinges: their update (Eq. 18) depends on
+/// the path of the iterations at second order in their rotations (measured on the paper's
+/// swimmer: V by 5e-5, the tracked point by up to 5e-3 mm sideways; without hinges the same
+/// z(t) to 1e-6 mm).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Predictor {
     /// The state at the start of the step.
@@ -275,7 +278,6 @@ pub fn solve_transient(
     }
     let wall = Instant::now();
     let condenser = Condenser::new(model);
-
     // positions at the start of the last converged step and its size (for BDF2)
     let mut history: Option<(Vec<Vector3<f64>>, f64)> = None;
     // end states of the last converged steps of equal size, oldest first (for the periodic
@@ -307,11 +309,11 @@ pub fn solve_transient(
         };
         let x_n = model.x.clone();
         let bdf2 = previous.is_some();
-        if (states_dt - dt_step).abs() > 1e-9 * dt_step {
+        if period > 0 && (states_dt - dt_step).abs() > 1e-9 * dt_step {
             states.clear();
             states_dt = dt_step;
         }
-        if states.is_empty() {
+        if period > 0 && states.is_empty() {
             states.push_back(snapshot.clone());
         }
         // the step one period back runs from states[1] to states[2]
