@@ -133,7 +133,7 @@ fn force_free_and_mirrored(scheme: TimeScheme) {
 /// The periodic predictor changes where Newton starts, not where it ends: on a swimmer
 /// without hinges (whose state does not depend on the path of the iterations; the hinge
 /// update of Eq. 18 does, at second order in each iteration's rotations) z(t) is the same
-/// with and without it, to the Newton tolerance, and the periodic steps take fewer
+/// with and without it, within the Newton tolerance, and the periodic steps take fewer
 /// iterations (measured: a fifth fewer over the last two periods). A coarse arm (10 cells),
 /// six periods at T/32.
 #[test]
@@ -162,8 +162,13 @@ fn periodic_predictor_keeps_the_solution_and_saves_iterations() {
                 .fold(0.0, f64::max)
         })
         .fold(0.0, f64::max);
-    // Newton stops within about the next correction, ≤ 1e-5 of the 22 mm model
-    assert!(worst <= 1e-6, "tracked point differs by {worst:e} mm");
+    // Newton stops once its last correction is ≤ 1e-5 of the 22 mm model (2.2e-4 mm); with
+    // quadratic convergence either run ends well within a tenth of that of the solution
+    let tolerance = swimmer::swimmer_newton().tol_displacement * 22.0;
+    assert!(
+        worst <= 0.1 * tolerance,
+        "tracked point differs by {worst:e} mm"
+    );
     let iterations = |r: &swimmer::SwimmerRun| -> usize {
         r.steps.iter().rev().take(32).map(|s| s.iterations).sum()
     };

@@ -190,14 +190,14 @@ pub const SWIMMER_FIELDS: &[FieldDoc] = &[
         "",
         "an integer in 1..=1000; default 20",
     ),
-    field("newton.tol_residual", "", "> 0 and finite; default 1e-5"),
+    field("newton.tol_residual", "", "> 0 and finite; default 1e-3"),
     field(
         "newton.tol_displacement",
         "",
         "> 0 and finite; default 1e-5",
     ),
     field("newton.tol_rotation", "rad", "> 0 and finite; default 1e-4"),
-    field("bem.far_ratio", "", "> 1 and finite; default 4"),
+    field("bem.far_ratio", "", "> 1 and finite; default 3"),
     field("bem.max_depth", "", "an integer in 0..=20; default 10"),
     field(
         "bem.singular_points",
@@ -420,7 +420,7 @@ impl Default for TimeSpec {
 pub struct SwimmerNewton {
     /// Iterations per step before it is cut (1..=1000); default 20.
     pub max_iterations: usize,
-    /// Relative residual tolerance; default 1e-5.
+    /// Relative residual tolerance; default 1e-3.
     pub tol_residual: f64,
     /// Translation correction tolerance relative to the model size; default 1e-5.
     pub tol_displacement: f64,
@@ -436,6 +436,41 @@ impl Default for SwimmerNewton {
             tol_residual: swimmer.tol_residual,
             tol_displacement: swimmer.tol_displacement,
             tol_rotation: swimmer.tol_rotation,
+        }
+    }
+}
+
+/// The boundary element quadrature of a swimmer run: [`BemOptions`] with the defaults of
+/// [`crate::study::swimmer::swimmer_bem`] (a far ratio of 3, where the resistance scenes
+/// keep 4).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwimmerBem {
+    /// See [`BemOptions::far_ratio`]; default 3.
+    pub far_ratio: f64,
+    /// See [`BemOptions::max_depth`]; default 10.
+    pub max_depth: usize,
+    /// See [`BemOptions::singular_points`]; default 16.
+    pub singular_points: usize,
+}
+
+impl Default for SwimmerBem {
+    fn default() -> Self {
+        let b = crate::study::swimmer::swimmer_bem();
+        SwimmerBem {
+            far_ratio: b.far_ratio,
+            max_depth: b.max_depth,
+            singular_points: b.singular_points,
+        }
+    }
+}
+
+impl SwimmerBem {
+    pub fn options(&self) -> BemOptions {
+        BemOptions {
+            far_ratio: self.far_ratio,
+            max_depth: self.max_depth,
+            singular_points: self.singular_points,
         }
     }
 }
@@ -489,7 +524,7 @@ pub struct SwimmerPreset {
     pub protocol: ProtocolSpec,
     pub time: TimeSpec,
     pub newton: SwimmerNewton,
-    pub bem: BemOptions,
+    pub bem: SwimmerBem,
     pub output: SwimmerOutput,
 }
 
@@ -536,7 +571,7 @@ struct SwimmerFile {
     #[serde(default)]
     newton: SwimmerNewton,
     #[serde(default)]
-    bem: BemOptions,
+    bem: SwimmerBem,
     #[serde(default)]
     output: SwimmerOutput,
 }
@@ -608,7 +643,7 @@ impl SwimmerPreset {
                 tol_rotation: n.tol_rotation,
                 ..NewtonOptions::default()
             },
-            bem: self.bem,
+            bem: self.bem.options(),
         }
     }
 
@@ -630,7 +665,7 @@ impl SwimmerPreset {
         validate_protocol(&self.protocol)?;
         self.validate_time()?;
         validate_newton(&self.newton)?;
-        validate_bem(&self.bem)?;
+        validate_bem(&self.bem.options())?;
         validate_output(&self.output)
     }
 

@@ -710,10 +710,11 @@ impl ShellModel {
     }
 
     /// Moves the state (at a director update, no pending increment) as the state moved from
-    /// `a` to `b`: each position by `b.x − a.x`, each slot and bubble triad (but those on
-    /// hinges) by the rotation that took `a`'s triad to `b`'s. Nearly exact when the motion
-    /// from `a` to `b` repeats (a periodic state, possibly drifting rigidly): the periodic
-    /// predictor of the coupled solver.
+    /// `a` to `b`: each position by `b.x − a.x`, each slot and bubble triad by the rotation
+    /// that took `a`'s triad to `b`'s; a hinge slot's triad is then rebuilt from its turned
+    /// director on the moved hinge axis (Eq. 18). Nearly exact when the motion from `a` to
+    /// `b` repeats (a periodic state, possibly drifting rigidly): the periodic predictor of
+    /// the coupled solver.
     pub fn advance_like(&mut self, a: &Snapshot, b: &Snapshot) {
         fn turn(t: &Triad, from: &Triad, to: &Triad) -> Triad {
             let f = Matrix3::from_columns(&[from.v1, from.v2, from.vn]);
@@ -729,16 +730,13 @@ impl ShellModel {
             *x += b.x[k] - a.x[k];
         }
         for (s, slot) in self.slots.iter_mut().enumerate() {
+            let turned = turn(&slot.triad, &a.slots[s].triad, &b.slots[s].triad);
             slot.triad = match slot.hinge {
-                // the two sides of a hinge are tied only through the shared α (Eq. 18), and
-                // that tie depends on the path the rotations took: turning a side by its own
-                // rotation moved the converged states (by up to 0.1 mm sideways, measured),
-                // so a hinge director is left to the Newton iterations, its triad rebuilt on
-                // the moved axis
+                // each side of a hinge folds about the hinge axis, which the positions carry
                 Some((h, i)) => {
-                    Triad::from_hinge_axis(slot.triad.vn, self.hinges[h].axis_at(i, &self.x))
+                    Triad::from_hinge_axis(turned.vn, self.hinges[h].axis_at(i, &self.x))
                 }
-                None => turn(&slot.triad, &a.slots[s].triad, &b.slots[s].triad),
+                None => turned,
             };
         }
         for (e, t) in self.bubbles.iter_mut().enumerate() {

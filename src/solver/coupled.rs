@@ -65,8 +65,8 @@ pub struct TimeOptions {
 /// The starting guess of a step's Newton iterations. It changes how many iterations a step
 /// takes, and what it converges to only through the hinges: their update (Eq. 18) depends on
 /// the path of the iterations at second order in their rotations (measured on the paper's
-/// swimmer: V by 5e-5, the tracked point by up to 5e-3 mm sideways; without hinges the same
-/// z(t) to 1e-6 mm).
+/// preset over 3.0 s: V by 1.0e-3, z(t) by up to 0.011 mm; without hinges the same z(t) to
+/// 1e-6 mm).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Predictor {
     /// The state at the start of the step.
@@ -74,7 +74,8 @@ pub enum Predictor {
     Previous,
     /// Under a field of period `steps` steps: the start state moved as the state moved over
     /// the same step one period earlier (positions by that step's increments, triads by its
-    /// rotations), once a whole period of equal steps has been taken; the previous state
+    /// rotations, hinge triads rebuilt on the moved axes), once a whole period of equal
+    /// steps has been taken; the previous state
     /// before that, and again if Newton fails from the prediction. In a periodic regime this
     /// guesses the arms' large rotation of each step without the stretch that a linearised
     /// rotation makes, which the first Newton iterations from the previous state spend
@@ -125,7 +126,10 @@ pub struct TimeStepReport {
 pub struct TransientStats {
     pub wall_time_s: f64,
     pub h_assembly_s: f64,
+    /// The LU of H and its solve with M / Δt, which gives K_f; the first structural
+    /// assembly of each step with fluid runs beside the LU and is counted here.
     pub h_factor_s: f64,
+    /// Building M / Δt, the right-hand sides of that solve.
     pub fluid_stiffness_s: f64,
     pub structure_assembly_s: f64,
     pub newton_solve_s: f64,
@@ -153,17 +157,19 @@ pub enum TransientError {
 }
 
 /// The fluid operator of one step: `K_f = M H⁻¹ / Δt` over the translations (row-major,
-/// 3N × 3N).
-fn fluid_stiffness(
-    model: &ShellModel,
+/// 3N × 3N), and the result of `beside`, which runs on one core while the other factors H
+/// (the LU runs on one thread, see below).
+fn fluid_stiffness<R: Send>(
+    triangles: &[[usize; 3]],
     geometry: &[Vector3<f64>],
     fluid: &Fluid,
     dt: f64,
     stats: &mut TransientStats,
-) -> Result<Vec<f64>, TransientError> {
+    beside: impl FnOnce() -> R + Send,
+) -> Result<(Vec<f64>, R), TransientError> {
     let current = Mesh {
         nodes: geometry.to_vec(),
-        triangles: model.mesh.triangles.clone(),
+        triangles: triangles.to_vec(),
         ..Default::default()
     };
     let surface = Surface::new([&current]);
@@ -179,16 +185,30 @@ fn fluid_stiffness(
     );
     stats.h_assembly_s += start.elapsed().as_secs_f64();
     let start = Instant::now();
-    // row-major H read column-major is Hᵀ: solving with its LU gives X = H⁻ᵀ column-major,
-    // which is H⁻¹ row-major, so the rows of H⁻¹ that K_f combines are contiguous
-    // one thread for the LU (faer's two-thread LU of this size was measured twice as slow),
-    // then the columns of the identity split among the cores, each block on one thread
-    let lu = single_thread()
-        .install(|| faer::MatRef::from_column_major_slice(&h, n3, n3).partial_piv_lu());
-    let mut x = faer::Mat::<f64>::identity(n3, n3);
+    // the right-hand sides: M / Δt with the consistent M_kl = A (1 + δ_kl)/12 (Eq. 33) per
+    // component, column 3l + c holding M_kl / Δt in rows 3k + c (column-major)
+    let mut kf = vec![0.0; n3 * n3];
+    for (l, neighbours) in node_mass(&current, dt).iter().enumerate() {
+        for c in 0..3 {
+            for &(k, m) in neighbours {
+                kf[(3 * l + c) * n3 + 3 * k + c] = m;
+            }
+        }
+    }
+    stats.fluid_stiffness_s += start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    // row-major H read column-major is Hᵀ, so solving with its LU in place gives the
+    // column-major X = H⁻ᵀ M / Δt, and (M symmetric) X read row-major is Xᵀ = M H⁻¹ / Δt =
+    // K_f: the product with M is done by the solve. One thread for the LU (faer's
+    // two-thread LU of this size was measured twice as slow), then the columns split among
+    // the cores, each block on one thread.
     let pools = solo_pools();
+    let (lu, beside) = rayon::join(
+        || pools[0].install(|| faer::MatRef::from_column_major_slice(&h, n3, n3).partial_piv_lu()),
+        || pools[1 % pools.len()].install(beside),
+    );
     let mut blocks = Vec::with_capacity(pools.len());
-    let mut rest = x.as_mut();
+    let mut rest = faer::MatMut::from_column_major_slice_mut(&mut kf, n3, n3);
     for b in 0..pools.len() {
         let width = (b + 1) * n3 / pools.len() - b * n3 / pools.len();
         let (block, tail) = rest.split_at_col_mut(width);
@@ -199,30 +219,13 @@ fn fluid_stiffness(
         .into_par_iter()
         .zip(pools.par_iter())
         .for_each(|(block, pool)| pool.install(|| lu.solve_in_place(block)));
-    if !(0..n3).all(|i| x[(i, i)].is_finite()) {
+    if !kf.iter().all(|v| v.is_finite()) {
         return Err(TransientError::Setup(
             "the BEM matrix H is singular (overlapping surfaces?)".into(),
         ));
     }
     stats.h_factor_s += start.elapsed().as_secs_f64();
-    let start = Instant::now();
-    // K_f = M H⁻¹ / Δt with the consistent M_kl = A (1 + δ_kl)/12 (Eq. 33), M summed node
-    // by node first so that each row of K_f is a few passes over rows of H⁻¹
-    let mass = node_mass(&current, dt);
-    let mut kf = vec![0.0; n3 * n3];
-    for (k, neighbours) in mass.iter().enumerate() {
-        for c in 0..3 {
-            let row = &mut kf[(3 * k + c) * n3..(3 * k + c + 1) * n3];
-            for &(l, m) in neighbours {
-                let hinv_row = x.col(3 * l + c);
-                for (v, h) in row.iter_mut().zip(hinv_row.iter()) {
-                    *v += m * h;
-                }
-            }
-        }
-    }
-    stats.fluid_stiffness_s += start.elapsed().as_secs_f64();
-    Ok(kf)
+    Ok((kf, beside))
 }
 
 /// The consistent surface mass matrix of Eq. 33 divided by Δt, as per-node lists of
@@ -484,15 +487,30 @@ fn time_step(
         Some(prev) => model.x.iter().zip(prev).map(|(x, p)| 2.0 * x - p).collect(),
         None => model.x.clone(),
     };
-    let kf = match fluid {
-        Some(f) => Some(
-            fluid_stiffness(model, &geometry, f, dt / weight, stats).map_err(|_| f64::INFINITY)?,
-        ),
-        None => None,
+    // the Newton iterations start from the prediction, whose assembly runs beside the LU of H
+    let start_iterations = |model: &mut ShellModel| {
+        if let Some((a, b)) = guess {
+            model.advance_like(a, b);
+        }
+        model.assemble()
     };
-    if let Some((a, b)) = guess {
-        model.advance_like(a, b);
-    }
+    let (kf, first) = match fluid {
+        Some(f) => {
+            let triangles = model.mesh.triangles.clone();
+            let (kf, first) = fluid_stiffness(&triangles, &geometry, f, dt / weight, stats, || {
+                start_iterations(model)
+            })
+            .map_err(|_| f64::INFINITY)?;
+            (Some(kf), first)
+        }
+        None => {
+            let start = Instant::now();
+            let first = start_iterations(model);
+            stats.structure_assembly_s += start.elapsed().as_secs_f64();
+            (None, first)
+        }
+    };
+    let mut first = Some(first);
     let external = loads.external(model, 1.0);
     let length = model.length_scale();
     let nfree = model.free_dofs();
@@ -500,9 +518,12 @@ fn time_step(
     let mut last_du = f64::INFINITY;
     let mut last_dr = f64::INFINITY;
     for it in 0..=newton.max_iterations {
-        let start = Instant::now();
-        let asm = model.assemble();
-        stats.structure_assembly_s += start.elapsed().as_secs_f64();
+        let asm = first.take().unwrap_or_else(|| {
+            let start = Instant::now();
+            let asm = model.assemble();
+            stats.structure_assembly_s += start.elapsed().as_secs_f64();
+            asm
+        });
         // fluid force f_f = K_f (x − x_n) on the translations
         let mut ff = vec![Vector3::zeros(); nn];
         if let Some(kf) = &kf {

@@ -2,8 +2,10 @@
 //! the monolithic fluid–structure time stepping.
 //!
 //! `static_` holds the load stepping with step cutting; `coupled` the backward-Euler FSI
-//! steps (Eqs. 43–45); `linalg` is the thin facade over faer.
+//! steps (Eqs. 43–45); `linalg` is the thin facade over faer; `allocator` the heap settings
+//! that keep their large dense blocks from being faulted in afresh every step.
 
+pub mod allocator;
 pub mod condense;
 pub mod coupled;
 pub mod linalg;

@@ -159,18 +159,30 @@ pub struct SwimmerSpec {
     pub bem: BemOptions,
 }
 
-/// Newton tolerances of the swimmer runs: relative residual 1e-5, translation correction
-/// 1e-5 of the model size, rotation correction 1e-4 rad. Each criterion is met by the last
-/// correction, and Newton converges quadratically here, so the state is left about as far
-/// from the solution as the next correction would move it (measured: 3e-9 mm, 6e-9 rad).
-/// Against 1e-10, 1e-7, 1e-7 over six periods of protocol A: the same velocity to seven
-/// digits, positions within 7e-8 mm, and 3.0 instead of 4.0 iterations a step.
+/// Newton tolerances of the swimmer runs: relative residual 1e-3, translation correction
+/// 1e-5 of the model size, rotation correction 1e-4 rad, each met by the last correction.
+/// The corrections bind: once they are this small the relative residual is 2e-5 to 5e-4
+/// (the membrane stiffness turns 1e-8 L into that), and a residual tolerance of 1e-5 only
+/// bought a third solve of periodic steps. Against 1e-5 (and so against the 1e-10, 1e-7,
+/// 1e-7 before it, which gave the same velocity to seven digits) on protocol A: V the same
+/// to 2e-7 over the full 3.0 s, the positions within 2e-5 mm (1e-6 L) over six periods.
 pub fn swimmer_newton() -> NewtonOptions {
     NewtonOptions {
-        tol_residual: 1e-5,
+        tol_residual: 1e-3,
         tol_displacement: 1e-5,
         tol_rotation: 1e-4,
         ..NewtonOptions::default()
+    }
+}
+
+/// Boundary element quadrature of the swimmer runs: [`BemOptions`]' defaults but a far
+/// ratio of 3 (the regular rule from 3 triangle radii, not 4). Over six periods of protocol
+/// A it moves V by 5e-7 (relative) and z(t) by 3e-6 mm, and the H assembly takes about a
+/// fifth less time.
+pub fn swimmer_bem() -> BemOptions {
+    BemOptions {
+        far_ratio: 3.0,
+        ..BemOptions::default()
     }
 }
 
@@ -193,7 +205,7 @@ impl SwimmerSpec {
                 periodic_predictor: true,
             },
             newton: swimmer_newton(),
-            bem: BemOptions::default(),
+            bem: swimmer_bem(),
         }
     }
 
