@@ -14,6 +14,7 @@
 //! blocks are scattered straight from the element values, so the n × n tangent is never
 //! formed.
 
+use super::linalg::dot;
 use crate::shell::ShellModel;
 use faer::linalg::solvers::Solve;
 use rayon::prelude::*;
@@ -181,13 +182,21 @@ impl Condenser {
         let mut s = vec![0.0; nt * nt];
         if let Some(kf) = kf {
             let m = self.fluid_dim;
+            let all_free = nt == m;
             s.par_chunks_mut(nt.max(1))
                 .enumerate()
                 .for_each(|(i, srow)| {
                     let fi = self.trans_fluid[i];
                     let frow = &kf[fi * m..(fi + 1) * m];
-                    for (v, &j) in srow.iter_mut().zip(&self.trans_fluid) {
-                        *v = -frow[j];
+                    if all_free {
+                        // every translation free: the fluid numbering is S's
+                        for (v, f) in srow.iter_mut().zip(frow) {
+                            *v = -f;
+                        }
+                    } else {
+                        for (v, &j) in srow.iter_mut().zip(&self.trans_fluid) {
+                            *v = -frow[j];
+                        }
                     }
                 });
         }
@@ -301,19 +310,15 @@ impl CondensedFactor {
             r[c.trans[i]] - bz
         });
         single_thread().install(|| self.lu.solve_transpose_in_place(xt.as_mut()));
+        let xt: Vec<f64> = (0..nt).map(|i| xt[(i, 0)]).collect();
         let mut x = vec![0.0; r.len()];
-        for (i, &t) in c.trans.iter().enumerate() {
-            x[t] = xt[(i, 0)];
+        for (&t, &v) in c.trans.iter().zip(&xt) {
+            x[t] = v;
         }
         for (p, &ri) in c.rot.iter().enumerate() {
             let mut yx = 0.0;
             for &block in &c.y_blocks {
-                yx += c
-                    .y_row(&self.y, block, p)
-                    .iter()
-                    .enumerate()
-                    .map(|(j, v)| v * xt[(block.0 + j, 0)])
-                    .sum::<f64>();
+                yx += dot(c.y_row(&self.y, block, p), &xt[block.0..block.1]);
             }
             x[ri] = z[p] - yx;
         }

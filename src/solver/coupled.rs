@@ -19,6 +19,7 @@
 //! flag is checked between steps.
 
 use super::condense::{single_thread, solo_pools, Condenser};
+use super::linalg::dot;
 use super::static_::NewtonOptions;
 use crate::mesh::Mesh;
 use crate::shell::loads::LoadCase;
@@ -517,13 +518,10 @@ fn time_step(
     let mut last_residual = f64::INFINITY;
     let mut last_du = f64::INFINITY;
     let mut last_dr = f64::INFINITY;
-    for it in 0..=newton.max_iterations {
-        let asm = first.take().unwrap_or_else(|| {
-            let start = Instant::now();
-            let asm = model.assemble();
-            stats.structure_assembly_s += start.elapsed().as_secs_f64();
-            asm
-        });
+    // the residual of an internal force (full numbering): the free components, their norm
+    // relative to the largest of the internal, fluid and external force norms (moments
+    // divided by the model size), and the nodal fluid forces
+    let residual = |model: &ShellModel, internal: &[f64]| {
         // fluid force f_f = K_f (x − x_n) on the translations
         let mut ff = vec![Vector3::zeros(); nn];
         if let Some(kf) = &kf {
@@ -537,15 +535,16 @@ fn time_step(
             for (i, f) in ff.iter_mut().enumerate() {
                 for c in 0..3 {
                     let row = &kf[(3 * i + c) * 3 * nn..(3 * i + c + 1) * 3 * nn];
-                    f[c] = row.iter().zip(&v).map(|(a, b)| a * b).sum();
+                    f[c] = dot(row, &v);
                 }
             }
         }
-        // the magnetic couples are inside `asm.internal` (which tends to zero at equilibrium
+        // the magnetic couples are inside `internal` (which tends to zero at equilibrium
         // when they are the only load), so they are measured on their own for the reference
         let magnetic = model.magnetic_load();
         let mut r = vec![0.0; nfree];
         let (mut scale_int, mut scale_f, mut scale_ext) = (0.0f64, 0.0f64, 0.0f64);
+        let mut norm = 0.0f64;
         for d in 0..model.full_dofs() {
             let Some(i) = model.free_index(d) else {
                 continue;
@@ -560,8 +559,9 @@ fn time_step(
             } else {
                 0.0
             };
-            r[i] = asm.internal[d] - external[d] - fluid_part;
-            scale_int += (asm.internal[d] * s).powi(2);
+            r[i] = internal[d] - external[d] - fluid_part;
+            norm += (r[i] * s).powi(2);
+            scale_int += (internal[d] * s).powi(2);
             scale_f += fluid_part.powi(2);
             scale_ext += (external[d] * s).powi(2) + (magnetic[d] * s).powi(2);
         }
@@ -570,24 +570,43 @@ fn time_step(
             .max(scale_f.sqrt())
             .max(scale_ext.sqrt())
             .max(1e-300);
-        let norm: f64 = (0..model.full_dofs())
-            .filter_map(|d| model.free_index(d).map(|i| (d, i)))
-            .map(|(d, i)| {
-                (r[i]
-                    * if model.is_rotation(d) {
-                        1.0 / length
-                    } else {
-                        1.0
-                    })
-                .powi(2)
-            })
-            .sum::<f64>()
-            .sqrt();
-        last_residual = norm / reference;
-        // positions carry round-off ε·L, which the stiffness turns into residual forces
-        // (the floor of the static solver, `static_::residual_norms`)
-        let floor =
-            10.0 * f64::EPSILON * length * asm.stiffness * (nfree as f64).sqrt() / reference;
+        (r, norm.sqrt() / reference, reference, ff)
+    };
+    // positions carry round-off ε·L, which the stiffness turns into residual forces (the
+    // floor of the static solver, `static_::residual_norms`)
+    let floor = |stiffness: f64, reference: f64| {
+        10.0 * f64::EPSILON * length * stiffness * (nfree as f64).sqrt() / reference
+    };
+    let mut stiffness = 0.0f64;
+    for it in 0..=newton.max_iterations {
+        // once the corrections are within their tolerances convergence is likely: check it
+        // on the force alone first, which costs a third of an assembly with the tangent (the
+        // static solver's check); the bubble residual, which that force leaves out, is held
+        // to the same tolerance
+        if it > 0
+            && first.is_none()
+            && last_du <= newton.tol_displacement * length
+            && last_dr <= newton.tol_rotation
+        {
+            let start = Instant::now();
+            let forces = model.assemble_force();
+            stats.structure_assembly_s += start.elapsed().as_secs_f64();
+            let (_, rel, reference, ff) = residual(model, &forces.internal);
+            let rel = rel.max(forces.bubble_residual / length / reference);
+            if rel <= newton.tol_residual.max(floor(stiffness, reference)) {
+                return Ok((it, rel, ff));
+            }
+        }
+        let asm = first.take().unwrap_or_else(|| {
+            let start = Instant::now();
+            let asm = model.assemble();
+            stats.structure_assembly_s += start.elapsed().as_secs_f64();
+            asm
+        });
+        stiffness = asm.stiffness;
+        let (r, rel, reference, ff) = residual(model, &asm.internal);
+        last_residual = rel;
+        let floor = floor(stiffness, reference);
         if it > 0
             && last_residual <= newton.tol_residual.max(floor)
             && last_du <= newton.tol_displacement * length

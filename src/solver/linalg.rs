@@ -184,6 +184,25 @@ fn residual_ratio(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64]) -> f64 {
     num / den
 }
 
+/// Σ a_i b_i with four partial sums, so that the loop vectorizes (a fixed order: the
+/// result does not depend on the machine).
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
