@@ -14,9 +14,8 @@
 //! blocks are scattered straight from the element values, so the n × n tangent is never
 //! formed.
 
-use super::linalg::dot;
+use super::linalg::{dot, DenseLu};
 use crate::shell::ShellModel;
-use faer::linalg::solvers::Solve;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
@@ -243,8 +242,7 @@ impl Condenser {
             });
         // row-major S read column-major is Sᵀ: factor that and solve transposed (one
         // thread: faer's two-thread LU of this size was measured twice as slow)
-        let lu = single_thread()
-            .install(|| faer::MatRef::from_column_major_slice(&s, nt, nt).partial_piv_lu());
+        let lu = DenseLu::new(s, nt);
         Some(CondensedFactor { d, y, b, lu })
     }
 }
@@ -293,7 +291,7 @@ struct CondensedFactor {
     /// The values of B, in the condenser's CSR order.
     b: Vec<f64>,
     /// LU of Sᵀ (S row-major read column-major).
-    lu: faer::linalg::solvers::PartialPivLu<f64>,
+    lu: DenseLu,
 }
 
 impl CondensedFactor {
@@ -309,7 +307,7 @@ impl CondensedFactor {
                 .sum();
             r[c.trans[i]] - bz
         });
-        single_thread().install(|| self.lu.solve_transpose_in_place(xt.as_mut()));
+        self.lu.solve_transpose_in_place(xt.as_mut());
         let xt: Vec<f64> = (0..nt).map(|i| xt[(i, 0)]).collect();
         let mut x = vec![0.0; r.len()];
         for (&t, &v) in c.trans.iter().zip(&xt) {

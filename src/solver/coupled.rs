@@ -19,7 +19,7 @@
 //! flag is checked between steps.
 
 use super::condense::{single_thread, solo_pools, Condenser};
-use super::linalg::dot;
+use super::linalg::{dot, DenseLu};
 use super::static_::NewtonOptions;
 use crate::mesh::Mesh;
 use crate::shell::loads::LoadCase;
@@ -205,7 +205,7 @@ fn fluid_stiffness<R: Send>(
     // the cores, each block on one thread.
     let pools = solo_pools();
     let (lu, beside) = rayon::join(
-        || pools[0].install(|| faer::MatRef::from_column_major_slice(&h, n3, n3).partial_piv_lu()),
+        || pools[0].install(|| DenseLu::new(h, n3)),
         || pools[1 % pools.len()].install(beside),
     );
     let mut blocks = Vec::with_capacity(pools.len());

@@ -184,6 +184,77 @@ fn residual_ratio(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64]) -> f64 {
     num / den
 }
 
+/// A dense LU with partial pivoting, factored in place on one thread and kept in the one
+/// buffer: faer's `PartialPivLu` copies the matrix in and splits it into separate, zeroed
+/// L and U, 6 MB written for each of the coupled solver's 507 × 507 factorizations.
+pub(crate) struct DenseLu {
+    n: usize,
+    /// L (strictly below the diagonal, unit diagonal implied) and U, column-major.
+    lu: Vec<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+}
+
+impl DenseLu {
+    /// Factors the column-major `n × n` matrix `a` (taking its buffer).
+    pub(crate) fn new(mut a: Vec<f64>, n: usize) -> DenseLu {
+        use faer::linalg::lu::partial_pivoting::factor;
+        let (mut perm, mut perm_inv) = (vec![0usize; n], vec![0usize; n]);
+        let params = Default::default();
+        let mut mem = MemBuffer::new(factor::lu_in_place_scratch::<usize, f64>(
+            n,
+            n,
+            Par::Seq,
+            params,
+        ));
+        factor::lu_in_place(
+            faer::MatMut::from_column_major_slice_mut(&mut a, n, n),
+            &mut perm,
+            &mut perm_inv,
+            Par::Seq,
+            MemStack::new(&mut mem),
+            params,
+        );
+        DenseLu {
+            n,
+            lu: a,
+            perm,
+            perm_inv,
+        }
+    }
+
+    fn parts(&self) -> (faer::MatRef<'_, f64>, faer::perm::PermRef<'_, usize>) {
+        (
+            faer::MatRef::from_column_major_slice(&self.lu, self.n, self.n),
+            faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, self.n),
+        )
+    }
+
+    /// Overwrites `rhs` with A⁻¹ rhs (one thread).
+    pub(crate) fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
+        use faer::linalg::lu::partial_pivoting::solve;
+        let (lu, perm) = self.parts();
+        let mut mem = MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(
+            self.n,
+            rhs.ncols(),
+            Par::Seq,
+        ));
+        solve::solve_in_place(lu, lu, perm, rhs, Par::Seq, MemStack::new(&mut mem));
+    }
+
+    /// Overwrites `rhs` with A⁻ᵀ rhs (one thread).
+    pub(crate) fn solve_transpose_in_place(&self, rhs: faer::MatMut<'_, f64>) {
+        use faer::linalg::lu::partial_pivoting::solve;
+        let (lu, perm) = self.parts();
+        let mut mem = MemBuffer::new(solve::solve_transpose_in_place_scratch::<usize, f64>(
+            self.n,
+            rhs.ncols(),
+            Par::Seq,
+        ));
+        solve::solve_transpose_in_place(lu, lu, perm, rhs, Par::Seq, MemStack::new(&mut mem));
+    }
+}
+
 /// Σ a_i b_i with four partial sums, so that the loop vectorizes (a fixed order: the
 /// result does not depend on the machine).
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
