@@ -161,7 +161,7 @@ pub enum TransientError {
 /// 3N × 3N), and the result of `beside`, which runs on one core while the other factors H
 /// (the LU runs on one thread, see below).
 fn fluid_stiffness<R: Send>(
-    triangles: &[[usize; 3]],
+    triangles: Vec<[usize; 3]>,
     geometry: &[Vector3<f64>],
     fluid: &Fluid,
     dt: f64,
@@ -170,7 +170,7 @@ fn fluid_stiffness<R: Send>(
 ) -> Result<(Vec<f64>, R), TransientError> {
     let current = Mesh {
         nodes: geometry.to_vec(),
-        triangles: triangles.to_vec(),
+        triangles,
         ..Default::default()
     };
     let surface = Surface::new([&current]);
@@ -497,8 +497,9 @@ fn time_step(
     };
     let (kf, first) = match fluid {
         Some(f) => {
+            // the triangles are copied out: the model is lent to the assembly beside the LU
             let triangles = model.mesh.triangles.clone();
-            let (kf, first) = fluid_stiffness(&triangles, &geometry, f, dt / weight, stats, || {
+            let (kf, first) = fluid_stiffness(triangles, &geometry, f, dt / weight, stats, || {
                 start_iterations(model)
             })
             .map_err(|_| f64::INFINITY)?;
@@ -583,11 +584,7 @@ fn time_step(
         // on the force alone first, which costs a third of an assembly with the tangent (the
         // static solver's check); the bubble residual, which that force leaves out, is held
         // to the same tolerance
-        if it > 0
-            && first.is_none()
-            && last_du <= newton.tol_displacement * length
-            && last_dr <= newton.tol_rotation
-        {
+        if it > 0 && last_du <= newton.tol_displacement * length && last_dr <= newton.tol_rotation {
             let start = Instant::now();
             let forces = model.assemble_force();
             stats.structure_assembly_s += start.elapsed().as_secs_f64();

@@ -223,35 +223,34 @@ impl DenseLu {
         }
     }
 
-    fn parts(&self) -> (faer::MatRef<'_, f64>, faer::perm::PermRef<'_, usize>) {
-        (
-            faer::MatRef::from_column_major_slice(&self.lu, self.n, self.n),
-            faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, self.n),
-        )
-    }
-
     /// Overwrites `rhs` with A⁻¹ rhs (one thread).
     pub(crate) fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
+        self.solve(rhs, false);
+    }
+
+    /// Overwrites `rhs` with A⁻ᵀ rhs (one thread).
+    pub(crate) fn solve_transpose_in_place(&self, rhs: faer::MatMut<'_, f64>) {
+        self.solve(rhs, true);
+    }
+
+    /// The triangular solves read L and U from the one buffer: the unit lower solve uses
+    /// only its strict lower part, the upper solve only its upper part.
+    fn solve(&self, rhs: faer::MatMut<'_, f64>, transpose: bool) {
         use faer::linalg::lu::partial_pivoting::solve;
-        let (lu, perm) = self.parts();
+        let lu = faer::MatRef::from_column_major_slice(&self.lu, self.n, self.n);
+        let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, self.n);
+        // both directions permute the rows once, so they need the same scratch
         let mut mem = MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(
             self.n,
             rhs.ncols(),
             Par::Seq,
         ));
-        solve::solve_in_place(lu, lu, perm, rhs, Par::Seq, MemStack::new(&mut mem));
-    }
-
-    /// Overwrites `rhs` with A⁻ᵀ rhs (one thread).
-    pub(crate) fn solve_transpose_in_place(&self, rhs: faer::MatMut<'_, f64>) {
-        use faer::linalg::lu::partial_pivoting::solve;
-        let (lu, perm) = self.parts();
-        let mut mem = MemBuffer::new(solve::solve_transpose_in_place_scratch::<usize, f64>(
-            self.n,
-            rhs.ncols(),
-            Par::Seq,
-        ));
-        solve::solve_transpose_in_place(lu, lu, perm, rhs, Par::Seq, MemStack::new(&mut mem));
+        let stack = MemStack::new(&mut mem);
+        if transpose {
+            solve::solve_transpose_in_place(lu, lu, perm, rhs, Par::Seq, stack);
+        } else {
+            solve::solve_in_place(lu, lu, perm, rhs, Par::Seq, stack);
+        }
     }
 }
 
