@@ -20,7 +20,9 @@
 //! - [`output`]: CSV, JSON, VTK (`.vtu`, `.pvd`) and PNG writers (atomic), and the files of
 //!   each scene's run;
 //! - [`cli`]: the command-line front end (`magswim run`, `magswim validate`,
-//!   `magswim study`).
+//!   `magswim study`, `magswim tui`);
+//! - [`tui`]: the interactive design explorer (ratatui + crossterm), a thin client of the
+//!   library like the CLI.
 
 pub mod cli;
 pub mod magnet;
@@ -31,3 +33,4 @@ pub mod shell;
 pub mod solver;
 pub mod stokes;
 pub mod study;
+pub mod tui;

@@ -1,5 +1,6 @@
 //! The command-line front end: `magswim run` (cantilever, resistance and swimmer presets),
-//! `magswim validate`, `magswim study`, and the default headless run.
+//! `magswim validate`, `magswim study`, and `magswim tui` (also the command-less default),
+//! which opens the explorer ([`crate::tui`]).
 //!
 //! Exit codes: 0 success; 1 a run, a write or a validation case failed; 2 a bad preset,
 //! a bad `--set` override or bad command-line usage.
@@ -9,12 +10,10 @@ mod swimmer;
 
 use crate::output::cantilever::{summary, write_run, CantileverSummary};
 use crate::output::stokes::{self as stokes_output, evaluate_field, ResistanceSummary, Timings};
-use crate::preset::{
-    in_file, parse_table, CantileverPreset, Preset, PresetError, ResistancePreset,
-};
+use crate::preset::{in_file, CantileverPreset, Preset, PresetError, ResistancePreset};
 use crate::solver::StepReport;
 use crate::study::cantilever;
-use crate::study::validate::{self, CaseResult, END_MOMENT_PRESET};
+use crate::study::validate::{self, CaseResult};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::io::{IsTerminal, Write};
@@ -24,7 +23,7 @@ use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 /// Magnetically driven foldable shell swimmers at Stokes flow (units mm, N, s).
 ///
-/// Without a command, runs the default preset (cantilever-end-moment) headless.
+/// Without a command, opens the explorer on the default preset (protocol A).
 #[derive(Debug, Parser)]
 #[command(name = "magswim", version, about, long_about = None)]
 pub struct Cli {
@@ -46,6 +45,16 @@ pub enum Command {
     /// families; near-wall: the sphere near a wall against Goldman–Cox–Brenner) and write its
     /// tables (CSV, JSON) and plots (PNG).
     Study(study::StudyArgs),
+    /// Open the interactive explorer (the default without a command) on a swimmer preset,
+    /// by default protocol A (presets/paper-protocol-a.toml).
+    Tui(TuiArgs),
+}
+
+/// Arguments of `magswim tui`.
+#[derive(Debug, Args)]
+pub struct TuiArgs {
+    /// The swimmer preset to open (TOML); default the paper's protocol A.
+    pub preset: Option<PathBuf>,
 }
 
 /// Arguments of `magswim run`.
@@ -99,7 +108,8 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
         Some(Command::Run(args)) => command_run(&args).map(|()| ExitCode::SUCCESS),
         Some(Command::Validate(args)) => command_validate(&args),
         Some(Command::Study(args)) => study::command_study(&args).map(|()| ExitCode::SUCCESS),
-        None => command_default().map(|()| ExitCode::SUCCESS),
+        Some(Command::Tui(args)) => command_tui(args.preset.as_deref()),
+        None => command_tui(None),
     }
 }
 
@@ -125,11 +135,17 @@ fn command_run(args: &RunArgs) -> Result<()> {
     run_preset(&preset, Some(&args.preset), args.out.as_deref())
 }
 
-fn command_default() -> Result<()> {
-    eprintln!("no command given: running the default preset headless (see `magswim --help`)");
-    let preset = parse_table(END_MOMENT_PRESET).and_then(Preset::from_table);
-    let preset = preset.context("the embedded default preset is invalid")?;
-    run_preset(&preset, None, None)
+/// Opens the explorer; a terminal that is not interactive or a preset that cannot be opened
+/// is an input error (exit code 2).
+fn command_tui(preset: Option<&Path>) -> Result<ExitCode> {
+    match crate::tui::run(preset) {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e @ (crate::tui::TuiError::NotATerminal | crate::tui::TuiError::Preset(_))) => {
+            eprintln!("error: {e}");
+            Ok(ExitCode::from(2))
+        }
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// Runs `preset` (read from the file `source`, if any, which errors then name) and writes its

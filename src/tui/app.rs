@@ -1,0 +1,645 @@
+//! The explorer's state and how keys and worker messages change it. Nothing here touches
+//! the terminal or a thread: what the app wants done outside (start a job, write an
+//! export) it queues as [`Effect`]s for the event loop, so the logic is tested as is.
+
+use super::files::{self, PresetEntry, TraceExport};
+use super::form::{Form, Kind};
+use super::worker::{Job, JobKind, RunTotals, WorkerMsg};
+use crate::magnet::protocol::Protocol;
+use crate::preset::swimmer::SwimmerPreset;
+use crate::solver::coupled::TimeStepReport;
+use crate::study::swimmer::swimming_velocity;
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Steps over which the status line measures steps per second.
+const RATE_WINDOW: usize = 20;
+
+/// Something the event loop does for the app.
+#[derive(Clone, Debug)]
+pub enum Effect {
+    /// Send the job to the worker.
+    Submit(Job),
+    /// Write a z(t) export (off the UI thread); the result comes back as
+    /// [`super::Event::Exported`].
+    ExportTrace(Box<TraceExport>),
+}
+
+/// What the keyboard is talking to.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Mode {
+    /// Moving through the parameters.
+    Normal,
+    /// Typing into the selected row; `backup` is its text before, for Esc.
+    Editing { backup: String },
+    /// The key map.
+    Help,
+    /// Choosing a preset to load.
+    Picker {
+        entries: Vec<PresetEntry>,
+        selected: usize,
+    },
+    /// Typing the name to save the design under.
+    Save { name: String },
+    /// A yes/no question.
+    Confirm(Question),
+}
+
+/// The questions the app asks before doing something it cannot undo.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Question {
+    /// Quit while a job is running?
+    Quit,
+    /// Cancel the running job and start a new run?
+    Restart,
+    /// Overwrite the preset file of this name?
+    Overwrite { name: String },
+}
+
+impl Question {
+    /// The question as shown.
+    pub fn text(&self, presets_dir: &Path) -> String {
+        match self {
+            Question::Quit => "A run is active. Cancel it and quit?".into(),
+            Question::Restart => "A run is active. Cancel it and start the new one?".into(),
+            Question::Overwrite { name } => format!(
+                "'{}' exists. Overwrite it?",
+                files::preset_path(presets_dir, name).display()
+            ),
+        }
+    }
+}
+
+/// Where a run is.
+#[derive(Clone, Debug)]
+pub enum RunState {
+    /// Submitted; the model is being built.
+    Starting,
+    Running,
+    Finished(RunTotals),
+    Cancelled {
+        time: f64,
+    },
+    Failed(String),
+}
+
+/// One run as the explorer shows it.
+#[derive(Clone, Debug)]
+pub struct RunView {
+    pub id: u64,
+    pub cancel: Arc<AtomicBool>,
+    /// The preset it runs.
+    pub preset: SwimmerPreset,
+    pub protocol: Protocol,
+    pub state: RunState,
+    pub planned_steps: usize,
+    pub t_end: f64,
+    pub body_length: f64,
+    pub edges: Vec<[usize; 2]>,
+    /// (y, z) of every node after the last step (mm).
+    pub yz: Vec<[f64; 2]>,
+    pub steps: Vec<TimeStepReport>,
+    /// Wall time since the run started at each step (s), for steps/s and the ETA.
+    pub wall: Vec<f64>,
+    /// The swimming velocity fit so far (mm/s), once phase II has two periodic points.
+    pub velocity: Option<f64>,
+}
+
+impl RunView {
+    /// Whether the worker is still on it.
+    pub fn is_active(&self) -> bool {
+        matches!(self.state, RunState::Starting | RunState::Running)
+    }
+
+    /// Steps per second over the last few steps.
+    pub fn steps_per_s(&self) -> Option<f64> {
+        let n = self.wall.len();
+        if n < 2 {
+            return None;
+        }
+        let k = (n - 1).min(RATE_WINDOW);
+        let dt = self.wall[n - 1] - self.wall[n - 1 - k];
+        (dt > 0.0).then(|| k as f64 / dt)
+    }
+
+    /// Seconds left at the current rate.
+    pub fn eta_s(&self) -> Option<f64> {
+        let left = self.planned_steps.saturating_sub(self.steps.len());
+        self.steps_per_s().map(|r| left as f64 / r)
+    }
+
+    /// The tracked point's (t, z) (s, mm), from the flat start.
+    pub fn trace(&self) -> Vec<(f64, f64)> {
+        std::iter::once((0.0, 0.0))
+            .chain(self.steps.iter().map(|s| (s.time, s.tracked[2])))
+            .collect()
+    }
+}
+
+/// A line of feedback under the panels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Message {
+    pub text: String,
+    pub error: bool,
+}
+
+/// The whole explorer.
+#[derive(Clone, Debug)]
+pub struct App {
+    pub form: Form,
+    /// The selected row of the panel.
+    pub selected: usize,
+    pub mode: Mode,
+    pub run: Option<RunView>,
+    /// The (t, z) of the run before, drawn faintly under the current one.
+    pub previous: Option<Vec<(f64, f64)>>,
+    pub message: Option<Message>,
+    pub presets_dir: PathBuf,
+    pub output_dir: PathBuf,
+    /// Work for the event loop.
+    pub effects: Vec<Effect>,
+    pub quit: bool,
+    next_id: u64,
+}
+
+impl App {
+    /// The explorer on `form`, reading presets from `presets_dir` and exporting to
+    /// `output_dir`.
+    pub fn new(form: Form, presets_dir: PathBuf, output_dir: PathBuf) -> App {
+        App {
+            form,
+            selected: 0,
+            mode: Mode::Normal,
+            run: None,
+            previous: None,
+            message: None,
+            presets_dir,
+            output_dir,
+            effects: Vec::new(),
+            quit: false,
+            next_id: 1,
+        }
+    }
+
+    /// Whether a job is running.
+    pub fn is_busy(&self) -> bool {
+        self.run.as_ref().is_some_and(RunView::is_active)
+    }
+
+    fn info(&mut self, text: impl Into<String>) {
+        self.message = Some(Message {
+            text: text.into(),
+            error: false,
+        });
+    }
+
+    fn error(&mut self, text: impl Into<String>) {
+        self.message = Some(Message {
+            text: text.into(),
+            error: true,
+        });
+    }
+
+    /// Handles one key press.
+    pub fn on_key(&mut self, key: KeyEvent) {
+        if key.kind == KeyEventKind::Release {
+            return;
+        }
+        let ctrl_c =
+            key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c');
+        match self.mode.clone() {
+            _ if ctrl_c => self.ask_quit(),
+            Mode::Normal => self.key_normal(key.code),
+            Mode::Editing { backup } => self.key_editing(key.code, backup),
+            Mode::Help => self.mode = Mode::Normal,
+            Mode::Picker { entries, selected } => self.key_picker(key.code, entries, selected),
+            Mode::Save { name } => self.key_save(key.code, name),
+            Mode::Confirm(q) => self.key_confirm(key.code, q),
+        }
+    }
+
+    fn key_normal(&mut self, code: KeyCode) {
+        let rows = self.form.rows.len();
+        match code {
+            KeyCode::Up | KeyCode::Char('k') => self.selected = self.selected.saturating_sub(1),
+            KeyCode::Down | KeyCode::Char('j') => self.selected = (self.selected + 1).min(rows - 1),
+            KeyCode::PageUp => self.selected = self.selected.saturating_sub(10),
+            KeyCode::PageDown => self.selected = (self.selected + 10).min(rows - 1),
+            KeyCode::Home => self.selected = 0,
+            KeyCode::End => self.selected = rows - 1,
+            KeyCode::Enter | KeyCode::Char(' ') | KeyCode::Left | KeyCode::Right => {
+                self.activate_row(code == KeyCode::Enter)
+            }
+            KeyCode::Backspace => self.begin_edit(None, true),
+            KeyCode::Char(c) if c.is_ascii_digit() || matches!(c, '.' | '-' | '+') => {
+                self.begin_edit(Some(c), false)
+            }
+            KeyCode::Char('u') => {
+                self.form.revert(self.selected);
+                self.info("reverted to the loaded value");
+            }
+            KeyCode::Char('r') => self.request_run(),
+            KeyCode::Esc | KeyCode::Char('c') => self.cancel_run(),
+            KeyCode::Char('e') => self.export_trace(),
+            KeyCode::Char('o') | KeyCode::Char('l') => self.open_picker(),
+            KeyCode::Char('s') => {
+                self.mode = Mode::Save {
+                    name: self.form.base.name.clone(),
+                }
+            }
+            KeyCode::Char('?') | KeyCode::F(1) => self.mode = Mode::Help,
+            KeyCode::Char('q') => self.ask_quit(),
+            _ => {}
+        }
+    }
+
+    /// Enter / Space on a row: toggle a switch, or start editing a number.
+    fn activate_row(&mut self, enter: bool) {
+        let Some(row) = self.form.rows.get(self.selected) else {
+            return;
+        };
+        if !row.enabled {
+            self.error(format!(
+                "{} is not used by this preset (its body comes from a mesh file or its protocol is custom)",
+                row.def.label
+            ));
+            return;
+        }
+        if self.form.cycle(self.selected) {
+            return;
+        }
+        if enter {
+            self.begin_edit(None, false);
+        }
+    }
+
+    /// Starts typing into the selected row: appending, or replacing it by `first`.
+    fn begin_edit(&mut self, first: Option<char>, backspace: bool) {
+        let Some(row) = self.form.rows.get(self.selected) else {
+            return;
+        };
+        if !row.enabled || matches!(row.def.kind, Kind::Bool | Kind::Choice(_)) {
+            return;
+        }
+        let backup = row.text.clone();
+        let mut text = match first {
+            Some(c) => c.to_string(),
+            None => backup.clone(),
+        };
+        if backspace {
+            text.pop();
+        }
+        self.form.set_text(self.selected, text);
+        self.mode = Mode::Editing { backup };
+    }
+
+    fn key_editing(&mut self, code: KeyCode, backup: String) {
+        let i = self.selected;
+        let mut text = self.form.rows[i].text.clone();
+        match code {
+            KeyCode::Char(c) => {
+                text.push(c);
+                self.form.set_text(i, text);
+            }
+            KeyCode::Backspace => {
+                text.pop();
+                self.form.set_text(i, text);
+            }
+            KeyCode::Enter => self.mode = Mode::Normal,
+            KeyCode::Esc => {
+                self.form.set_text(i, backup);
+                self.mode = Mode::Normal;
+            }
+            KeyCode::Up | KeyCode::Down => {
+                self.mode = Mode::Normal;
+                self.key_normal(code);
+            }
+            _ => {}
+        }
+    }
+
+    fn key_picker(&mut self, code: KeyCode, entries: Vec<PresetEntry>, selected: usize) {
+        let last = entries.len().saturating_sub(1);
+        match code {
+            KeyCode::Up | KeyCode::Char('k') => {
+                self.mode = Mode::Picker {
+                    entries,
+                    selected: selected.saturating_sub(1),
+                }
+            }
+            KeyCode::Down | KeyCode::Char('j') => {
+                self.mode = Mode::Picker {
+                    entries,
+                    selected: (selected + 1).min(last),
+                }
+            }
+            KeyCode::Enter => {
+                self.mode = Mode::Normal;
+                if let Some(e) = entries.get(selected) {
+                    self.load_preset(&e.path.clone());
+                }
+            }
+            KeyCode::Esc | KeyCode::Char('q') => self.mode = Mode::Normal,
+            _ => self.mode = Mode::Picker { entries, selected },
+        }
+    }
+
+    fn key_save(&mut self, code: KeyCode, mut name: String) {
+        match code {
+            KeyCode::Char(c) => {
+                name.push(c);
+                self.mode = Mode::Save { name };
+            }
+            KeyCode::Backspace => {
+                name.pop();
+                self.mode = Mode::Save { name };
+            }
+            KeyCode::Enter => self.save(&name, false),
+            KeyCode::Esc => self.mode = Mode::Normal,
+            _ => self.mode = Mode::Save { name },
+        }
+    }
+
+    fn key_confirm(&mut self, code: KeyCode, q: Question) {
+        let yes = matches!(
+            code,
+            KeyCode::Char('y') | KeyCode::Char('Y') | KeyCode::Enter
+        );
+        let no = matches!(code, KeyCode::Char('n') | KeyCode::Char('N') | KeyCode::Esc);
+        if !(yes || no) {
+            return;
+        }
+        self.mode = Mode::Normal;
+        if no {
+            return;
+        }
+        match q {
+            Question::Quit => {
+                self.cancel_run();
+                self.quit = true;
+            }
+            Question::Restart => {
+                self.cancel_run();
+                self.start_run();
+            }
+            Question::Overwrite { name } => self.save(&name, true),
+        }
+    }
+
+    fn ask_quit(&mut self) {
+        if self.is_busy() {
+            self.mode = Mode::Confirm(Question::Quit);
+        } else {
+            self.quit = true;
+        }
+    }
+
+    /// `r`: runs the design, asking first when a run is active.
+    pub fn request_run(&mut self) {
+        if let Err(e) = &self.form.candidate {
+            let e = e.clone();
+            self.error(format!("cannot run: {e}"));
+            return;
+        }
+        if self.is_busy() {
+            self.mode = Mode::Confirm(Question::Restart);
+            return;
+        }
+        self.start_run();
+    }
+
+    fn start_run(&mut self) {
+        let Ok(preset) = self.form.candidate.clone() else {
+            return;
+        };
+        if let Some(old) = &self.run {
+            if old.steps.len() > 1 {
+                self.previous = Some(old.trace());
+            }
+        }
+        let id = self.next_id;
+        self.next_id += 1;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let base = self
+            .form
+            .source
+            .as_deref()
+            .and_then(Path::parent)
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        let spec = preset.to_swimmer_spec();
+        self.run = Some(RunView {
+            id,
+            cancel: cancel.clone(),
+            protocol: spec.protocol.clone(),
+            preset: preset.clone(),
+            state: RunState::Starting,
+            planned_steps: spec.planned_steps(),
+            t_end: spec.protocol.duration(),
+            body_length: 0.0,
+            edges: Vec::new(),
+            yz: Vec::new(),
+            steps: Vec::new(),
+            wall: Vec::new(),
+            velocity: None,
+        });
+        self.effects.push(Effect::Submit(Job {
+            id,
+            cancel,
+            kind: JobKind::Run {
+                preset: Box::new(preset),
+                base,
+            },
+        }));
+        self.info("run started (Esc or c cancels)");
+    }
+
+    /// `Esc` / `c`: asks the running job to stop (it stops within one time step).
+    pub fn cancel_run(&mut self) {
+        match &self.run {
+            Some(run) if run.is_active() => {
+                run.cancel.store(true, Ordering::Relaxed);
+                self.info("cancelling…");
+            }
+            _ => self.message = None,
+        }
+    }
+
+    /// Handles a message from the worker; messages of a replaced job are dropped.
+    pub fn on_worker(&mut self, msg: WorkerMsg) {
+        let Some(run) = self.run.as_mut().filter(|r| r.id == msg.id()) else {
+            return;
+        };
+        match msg {
+            WorkerMsg::Started {
+                edges,
+                planned_steps,
+                t_end,
+                body_length,
+                ..
+            } => {
+                run.edges = edges;
+                run.planned_steps = planned_steps;
+                run.t_end = t_end;
+                run.body_length = body_length;
+                run.state = RunState::Running;
+            }
+            WorkerMsg::Step {
+                report, yz, wall, ..
+            } => {
+                run.steps.push(report);
+                run.wall.push(wall);
+                run.yz = yz;
+                let skip = run.preset.time.skip_periods;
+                run.velocity =
+                    swimming_velocity(&run.steps, &run.protocol, skip).map(|v| v.mm_per_s);
+            }
+            WorkerMsg::Finished { totals, .. } => {
+                let text = match &totals.velocity {
+                    Some(v) => format!(
+                        "finished: V = {:.4} mm/s over {} steps ({:.1} s)",
+                        v.mm_per_s, totals.steps, totals.wall_time_s
+                    ),
+                    None => format!(
+                        "finished: {} steps ({:.1} s); too few periods for a velocity",
+                        totals.steps, totals.wall_time_s
+                    ),
+                };
+                run.velocity = totals.velocity.as_ref().map(|v| v.mm_per_s);
+                run.state = RunState::Finished(totals);
+                self.info(text);
+            }
+            WorkerMsg::Cancelled { time, .. } => {
+                run.state = RunState::Cancelled { time };
+                self.info(format!("cancelled at t = {time:.4} s"));
+            }
+            WorkerMsg::Failed { message, .. } => {
+                run.state = RunState::Failed(message.clone());
+                self.error(format!("run failed: {message}"));
+            }
+        }
+    }
+
+    /// `e`: writes the current run's z(t) as PNG and CSV under the output directory.
+    pub fn export_trace(&mut self) {
+        let Some(run) = self.run.as_ref().filter(|r| !r.steps.is_empty()) else {
+            self.error("nothing to export yet: run the design first (r)");
+            return;
+        };
+        let velocity = match &run.state {
+            RunState::Finished(t) => t.velocity.clone(),
+            _ => swimming_velocity(&run.steps, &run.protocol, run.preset.time.skip_periods),
+        };
+        let per_period = match (&velocity, run.preset.to_swimmer_spec().oscillation()) {
+            (Some(v), Some((_, period, _))) if run.body_length > 0.0 => {
+                Some(v.mm_per_s * period / run.body_length)
+            }
+            _ => None,
+        };
+        let stamp = crate::cli::utc_timestamp(std::time::SystemTime::now());
+        let name = run.preset.name.clone();
+        let export = TraceExport {
+            dir: unique_dir(
+                &self
+                    .output_dir
+                    .join(&name)
+                    .join(format!("explorer-{stamp}")),
+            ),
+            name,
+            steps: run.steps.clone(),
+            previous: self.previous.clone(),
+            velocity,
+            boundaries: run.preset.protocol.phase_boundaries(),
+            body_lengths_per_period: per_period,
+        };
+        self.info(format!("exporting to {} …", export.dir.display()));
+        self.effects.push(Effect::ExportTrace(Box::new(export)));
+    }
+
+    /// The result of an export.
+    pub fn on_exported(&mut self, result: Result<Vec<PathBuf>, String>) {
+        match result {
+            Ok(paths) => {
+                let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+                self.info(format!("exported: {}", list.join(", ")));
+            }
+            Err(e) => self.error(format!("export failed: {e}")),
+        }
+    }
+
+    fn open_picker(&mut self) {
+        match files::list_presets(&self.presets_dir) {
+            Ok(entries) if entries.is_empty() => {
+                self.error(format!("no presets in '{}'", self.presets_dir.display()))
+            }
+            Ok(entries) => {
+                let selected = entries
+                    .iter()
+                    .position(|e| e.name == self.form.base.name)
+                    .unwrap_or(0);
+                self.mode = Mode::Picker { entries, selected };
+            }
+            Err(e) => self.error(e),
+        }
+    }
+
+    /// Replaces the design by the preset at `path` (an error keeps the current one).
+    pub fn load_preset(&mut self, path: &Path) {
+        match files::load_swimmer(path) {
+            Ok(p) => {
+                let name = p.name.clone();
+                self.form = Form::new(p, Some(path.to_path_buf()));
+                self.selected = self.selected.min(self.form.rows.len() - 1);
+                self.info(format!("loaded '{name}' from {}", path.display()));
+            }
+            Err(e) => self.error(format!("cannot load: {e}")),
+        }
+    }
+
+    /// Saves the design as `name` (asking before overwriting unless `overwrite`).
+    pub fn save(&mut self, name: &str, overwrite: bool) {
+        let preset = match &self.form.candidate {
+            Ok(p) => p.clone(),
+            Err(e) => {
+                let e = e.clone();
+                self.mode = Mode::Normal;
+                self.error(format!("cannot save: {e}"));
+                return;
+            }
+        };
+        if let Err(e) = files::check_name(name) {
+            self.mode = Mode::Save { name: name.into() };
+            self.error(e);
+            return;
+        }
+        let path = files::preset_path(&self.presets_dir, name);
+        if path.exists() && !overwrite {
+            self.mode = Mode::Confirm(Question::Overwrite { name: name.into() });
+            return;
+        }
+        self.mode = Mode::Normal;
+        match files::save_preset(&self.presets_dir, name, &preset, overwrite) {
+            Ok((path, saved)) => {
+                self.form = Form::new(saved, Some(path.clone()));
+                self.info(format!(
+                    "saved {} (run it headless: magswim run {})",
+                    path.display(),
+                    path.display()
+                ));
+            }
+            Err(e) => self.error(format!("cannot save: {e}")),
+        }
+    }
+}
+
+/// `dir`, or `dir-2`, `dir-3`, … if it exists.
+fn unique_dir(dir: &Path) -> PathBuf {
+    let mut out = dir.to_path_buf();
+    let mut n = 2;
+    while out.exists() {
+        out = PathBuf::from(format!("{}-{n}", dir.display()));
+        n += 1;
+    }
+    out
+}

@@ -1,0 +1,771 @@
+//! The explorer's parameter panel: one row per editable preset field, each holding the text
+//! the user typed, validated as a whole against the swimmer preset's rules
+//! ([`SwimmerPreset::validate`]), so the explorer accepts exactly what `magswim run` accepts.
+//!
+//! A row left as loaded is not written back: the preset keeps its exact value (the panel
+//! shows six significant digits), so loading and running a preset runs it unchanged.
+
+use crate::mesh::Dimensionless;
+use crate::preset::swimmer::{swimmer_fields, BodySpec, ProtocolSpec, SwimmerPreset};
+use crate::preset::{describe, field_doc, PresetError};
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+/// The panel's groups, in display order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    Geometry,
+    Material,
+    Fluid,
+    Field,
+    Numerics,
+}
+
+impl Group {
+    /// The heading shown above the group's rows.
+    pub fn title(self) -> &'static str {
+        match self {
+            Group::Geometry => "Geometry",
+            Group::Material => "Material",
+            Group::Fluid => "Fluid",
+            Group::Field => "Field",
+            Group::Numerics => "Numerics",
+        }
+    }
+}
+
+/// How a row's text becomes a TOML value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A real number.
+    Float,
+    /// A real number, or empty for the preset's default (the key left out).
+    OptionalFloat,
+    /// A non-negative integer.
+    Integer,
+    /// `true` / `false`, toggled.
+    Bool,
+    /// One of the listed strings, cycled.
+    Choice(&'static [&'static str]),
+    /// ω = 2π/T (rad/s): shown and editable, but stored as the period row.
+    Omega,
+}
+
+/// One editable field of a swimmer preset.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FieldDef {
+    pub group: Group,
+    /// The symbol shown in the panel (the paper's notation).
+    pub label: &'static str,
+    /// The preset key (as `--set` takes it).
+    pub key: &'static str,
+    pub unit: &'static str,
+    pub kind: Kind,
+    /// What the field is, in a few words.
+    pub what: &'static str,
+}
+
+const fn def(
+    group: Group,
+    label: &'static str,
+    key: &'static str,
+    unit: &'static str,
+    kind: Kind,
+    what: &'static str,
+) -> FieldDef {
+    FieldDef {
+        group,
+        label,
+        key,
+        unit,
+        kind,
+        what,
+    }
+}
+
+/// The key of the period row, which the ω row writes.
+const PERIOD_KEY: &str = "protocol.period";
+/// The pseudo-key of the ω row (not a preset field).
+pub const OMEGA_KEY: &str = "protocol.omega";
+
+use Group::{Field as Fld, Fluid as Flu, Geometry as Geo, Material as Mat, Numerics as Num};
+use Kind::{Bool, Choice, Float, Integer, Omega, OptionalFloat};
+
+/// Every row of the panel, in display order (paper Fig. 1 and Table 1 symbols).
+pub const FIELDS: &[FieldDef] = &[
+    def(
+        Geo,
+        "L_e",
+        "geometry.arm_elastic_length",
+        "mm",
+        Float,
+        "elastic length of each arm",
+    ),
+    def(
+        Geo,
+        "L_m",
+        "geometry.arm_magnetic_length",
+        "mm",
+        Float,
+        "magnetic length of each arm",
+    ),
+    def(
+        Geo,
+        "W",
+        "geometry.arm_width",
+        "mm",
+        Float,
+        "arm width (along x)",
+    ),
+    def(
+        Geo,
+        "B",
+        "geometry.middle_length",
+        "mm",
+        Float,
+        "middle-piece length: the arm spacing",
+    ),
+    def(
+        Geo,
+        "S",
+        "geometry.middle_width",
+        "mm",
+        Float,
+        "middle-piece width: the hinge length",
+    ),
+    def(
+        Geo,
+        "t0",
+        "geometry.thickness",
+        "mm",
+        Float,
+        "shell thickness",
+    ),
+    def(
+        Geo,
+        "hinge at",
+        "geometry.hinge_offset",
+        "mm",
+        Float,
+        "hinge lines' distance from the junction into the arms",
+    ),
+    def(
+        Geo,
+        "hinge +",
+        "geometry.hinge_plus",
+        "",
+        Bool,
+        "arm + hinged (false: rigidly joined)",
+    ),
+    def(
+        Geo,
+        "hinge −",
+        "geometry.hinge_minus",
+        "",
+        Bool,
+        "arm − hinged (false: rigidly joined)",
+    ),
+    def(
+        Geo,
+        "mag. at",
+        "geometry.magnetic_start",
+        "mm",
+        OptionalFloat,
+        "start of the magnetic segment from the arm root (empty: the tip, L_e)",
+    ),
+    def(
+        Geo,
+        "arm nx",
+        "geometry.arm_divisions_width",
+        "",
+        Integer,
+        "cells across each arm",
+    ),
+    def(
+        Geo,
+        "arm ny",
+        "geometry.arm_divisions_length",
+        "",
+        Integer,
+        "cells along each arm",
+    ),
+    def(
+        Geo,
+        "mid nx",
+        "geometry.middle_divisions_width",
+        "",
+        Integer,
+        "cells across the middle piece",
+    ),
+    def(
+        Geo,
+        "mid ny",
+        "geometry.middle_divisions_length",
+        "",
+        Integer,
+        "cells along the middle piece",
+    ),
+    def(
+        Mat,
+        "E",
+        "material.youngs_modulus",
+        "N/mm²",
+        Float,
+        "Young's modulus",
+    ),
+    def(
+        Mat,
+        "ν",
+        "material.poisson_ratio",
+        "",
+        Float,
+        "Poisson's ratio",
+    ),
+    def(
+        Flu,
+        "μ",
+        "fluid.viscosity",
+        "N·s/mm²",
+        Float,
+        "dynamic viscosity (1 mPa·s = 1e-9)",
+    ),
+    def(
+        Fld,
+        "protocol",
+        "protocol.kind",
+        "",
+        Choice(&["paper-a", "paper-b"]),
+        "loading protocol: A swims −z, B (mirrored) swims +z",
+    ),
+    def(
+        Fld,
+        "b",
+        "protocol.field",
+        "N/(mm·A)",
+        Float,
+        "field intensity (1 T = 1e-3 N/(mm·A))",
+    ),
+    def(
+        Fld,
+        "m_r",
+        "material.remanence",
+        "A/mm",
+        Float,
+        "remanent magnetization of the magnetic segments",
+    ),
+    def(Fld, "T", PERIOD_KEY, "s", Float, "oscillation period"),
+    def(
+        Fld,
+        "ω",
+        OMEGA_KEY,
+        "rad/s",
+        Omega,
+        "oscillation frequency 2π/T (edits T)",
+    ),
+    def(
+        Fld,
+        "α_rot",
+        "protocol.alpha_rot",
+        "rad",
+        Float,
+        "oscillation amplitude (π/6 = 0.5236)",
+    ),
+    def(
+        Fld,
+        "t_p1",
+        "protocol.t_p1",
+        "s",
+        Float,
+        "end of phase I, the ramp",
+    ),
+    def(
+        Fld,
+        "t_final",
+        "protocol.t_final",
+        "s",
+        Float,
+        "end of phase II, the oscillation",
+    ),
+    def(
+        Num,
+        "Δt ramp",
+        "time.ramp_dt",
+        "s",
+        Float,
+        "time step of phase I",
+    ),
+    def(
+        Num,
+        "steps/T",
+        "time.steps_per_period",
+        "",
+        Integer,
+        "time steps per period in phase II: Δt = T/steps",
+    ),
+    def(
+        Num,
+        "skip T",
+        "time.skip_periods",
+        "",
+        Integer,
+        "periods skipped before the velocity fit",
+    ),
+    def(
+        Num,
+        "scheme",
+        "time.scheme",
+        "",
+        Choice(&["bdf2", "backward-euler"]),
+        "fluid-force velocity: bdf2 (2nd order) or backward-euler (the paper's)",
+    ),
+];
+
+/// One row: its definition and the text it holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    pub def: &'static FieldDef,
+    /// What the panel shows and the user edits.
+    pub text: String,
+    /// The text as loaded: a row still equal to it is not written back.
+    pub loaded: String,
+    /// False when the preset does not take this field (a Gmsh body has no generator
+    /// geometry; a custom protocol has no paper numbers).
+    pub enabled: bool,
+    /// Why the current text is not acceptable, naming the allowed range.
+    pub error: Option<String>,
+}
+
+impl Row {
+    /// Whether the text differs from the loaded one.
+    pub fn is_edited(&self) -> bool {
+        self.text != self.loaded
+    }
+}
+
+/// The panel: the loaded preset, one row per field, and the validated result of the rows.
+#[derive(Clone, Debug)]
+pub struct Form {
+    /// The preset as loaded (or last saved).
+    pub base: SwimmerPreset,
+    /// Where it was loaded from (a Gmsh body's mesh path is relative to its directory).
+    pub source: Option<PathBuf>,
+    pub rows: Vec<Row>,
+    /// The preset the rows describe, or the first reason they do not describe one.
+    pub candidate: Result<SwimmerPreset, String>,
+}
+
+impl Form {
+    /// The panel of `preset`, every row as loaded.
+    pub fn new(preset: SwimmerPreset, source: Option<PathBuf>) -> Form {
+        let table = preset_table(&preset);
+        let custom = matches!(preset.protocol, ProtocolSpec::Custom { .. });
+        let gmsh = matches!(preset.body.as_deref(), Some(BodySpec::Gmsh(_)));
+        let rows = FIELDS
+            .iter()
+            .map(|d| {
+                let text = initial_text(d, &table);
+                let enabled = match d.group {
+                    Group::Geometry => !gmsh,
+                    Group::Field if d.key != "material.remanence" => !custom,
+                    _ => true,
+                };
+                Row {
+                    def: d,
+                    loaded: text.clone(),
+                    text,
+                    enabled,
+                    error: None,
+                }
+            })
+            .collect();
+        let mut form = Form {
+            candidate: Ok(preset.clone()),
+            base: preset,
+            source,
+            rows,
+        };
+        form.validate();
+        form
+    }
+
+    /// Sets row `i`'s text (keeping T and ω consistent) and validates the panel.
+    pub fn set_text(&mut self, i: usize, text: String) {
+        let Some(row) = self.rows.get_mut(i) else {
+            return;
+        };
+        let key = row.def.key;
+        row.text = text;
+        let value = row.text.trim().parse::<f64>().ok();
+        let other = match key {
+            OMEGA_KEY => Some(PERIOD_KEY),
+            PERIOD_KEY => Some(OMEGA_KEY),
+            _ => None,
+        };
+        if let (Some(other), Some(v)) = (other, value) {
+            if v.is_finite() && v > 0.0 {
+                if let Some(j) = self.index_of(other) {
+                    self.rows[j].text = short(2.0 * PI / v);
+                }
+            }
+        }
+        self.validate();
+    }
+
+    /// Cycles a Bool or Choice row to its next value; false for other rows.
+    pub fn cycle(&mut self, i: usize) -> bool {
+        let Some(row) = self.rows.get(i) else {
+            return false;
+        };
+        let next = match row.def.kind {
+            Kind::Bool => if row.text == "true" { "false" } else { "true" }.to_string(),
+            Kind::Choice(options) => {
+                let at = options.iter().position(|o| *o == row.text).unwrap_or(0);
+                options[(at + 1) % options.len()].to_string()
+            }
+            _ => return false,
+        };
+        self.set_text(i, next);
+        true
+    }
+
+    /// Row `i` back to its loaded text.
+    pub fn revert(&mut self, i: usize) {
+        if let Some(row) = self.rows.get(i) {
+            let loaded = row.loaded.clone();
+            self.set_text(i, loaded);
+        }
+    }
+
+    /// The index of the row of `key`.
+    pub fn index_of(&self, key: &str) -> Option<usize> {
+        self.rows.iter().position(|r| r.def.key == key)
+    }
+
+    /// Re-reads every row into the preset and validates it: row errors for text that is not
+    /// a value, then the preset's own rules (whose first error names its key, and so a row).
+    pub fn validate(&mut self) {
+        let mut table = preset_table(&self.base);
+        for row in &mut self.rows {
+            row.error = None;
+            if !row.enabled || !row.is_edited() || row.def.kind == Kind::Omega {
+                continue;
+            }
+            match parse_row(row) {
+                Ok(value) => set_value(&mut table, row.def.key, value),
+                Err(message) => row.error = Some(message),
+            }
+        }
+        if let Some(row) = self.rows.iter().find(|r| r.error.is_some()) {
+            self.candidate = Err(row.error.clone().unwrap_or_default());
+            return;
+        }
+        self.candidate = SwimmerPreset::from_table(table).map_err(|e| self.blame(&e));
+    }
+
+    /// Puts a preset error on the row of the key it names; the message.
+    fn blame(&mut self, e: &PresetError) -> String {
+        let message = e.to_string();
+        let key = match e {
+            PresetError::Invalid { key, .. } => Some(key.clone()),
+            _ => None,
+        };
+        let row = self.rows.iter_mut().find(|r| {
+            key.as_deref() == Some(r.def.key) || message.contains(&format!("'{}'", r.def.key))
+        });
+        if let Some(row) = row {
+            row.error = Some(message.clone());
+        }
+        message
+    }
+
+    /// Whether the rows describe a runnable preset.
+    pub fn is_valid(&self) -> bool {
+        self.candidate.is_ok()
+    }
+
+    /// Whether any row differs from the loaded preset.
+    pub fn is_edited(&self) -> bool {
+        self.rows.iter().any(Row::is_edited)
+    }
+
+    /// L*, M_n and F_n (Eq. 42) of the current rows, when they are valid.
+    pub fn dimensionless(&self) -> Option<Dimensionless> {
+        self.candidate
+            .as_ref()
+            .ok()?
+            .to_swimmer_spec()
+            .dimensionless()
+    }
+
+    /// The phase-II time step T / steps (s) of the current rows, when they are valid.
+    pub fn oscillation_dt(&self) -> Option<f64> {
+        let p = self.candidate.as_ref().ok()?;
+        let (_, period, _) = p.to_swimmer_spec().oscillation()?;
+        Some(period / p.time.steps_per_period as f64)
+    }
+
+    /// The number of time steps the current rows plan.
+    pub fn planned_steps(&self) -> Option<usize> {
+        Some(
+            self.candidate
+                .as_ref()
+                .ok()?
+                .to_swimmer_spec()
+                .planned_steps(),
+        )
+    }
+
+    /// The preset's allowed values of row `i` (from the preset's field list).
+    pub fn allowed(&self, i: usize) -> String {
+        let Some(row) = self.rows.get(i) else {
+            return String::new();
+        };
+        if row.def.kind == Kind::Omega {
+            return "> 0 rad/s; sets T = 2π/ω".into();
+        }
+        field_doc(swimmer_fields(), row.def.key)
+            .map(describe)
+            .unwrap_or_default()
+    }
+}
+
+/// The preset as a TOML table (the form of a preset file).
+fn preset_table(preset: &SwimmerPreset) -> toml::Table {
+    preset
+        .to_toml_string()
+        .ok()
+        .and_then(|s| s.parse::<toml::Table>().ok())
+        .unwrap_or_default()
+}
+
+/// The loaded text of a row.
+fn initial_text(d: &FieldDef, table: &toml::Table) -> String {
+    if d.kind == Kind::Omega {
+        return match get_value(table, PERIOD_KEY).and_then(toml::Value::as_float) {
+            Some(t) if t > 0.0 => short(2.0 * PI / t),
+            _ => String::new(),
+        };
+    }
+    match get_value(table, d.key) {
+        Some(toml::Value::Float(x)) => short(*x),
+        Some(toml::Value::Integer(n)) => n.to_string(),
+        Some(toml::Value::Boolean(b)) => b.to_string(),
+        Some(toml::Value::String(s)) => s.clone(),
+        _ => String::new(),
+    }
+}
+
+/// A number in at most six significant digits, the shortest way (`0.666667`, `2.65e-4`).
+pub fn short(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let exact = format!("{x}");
+    if exact.len() <= 8 {
+        return exact;
+    }
+    let magnitude = x.abs().log10().floor() as i32;
+    if (-3..6).contains(&magnitude) {
+        let decimals = (5 - magnitude).max(0) as usize;
+        let s = format!("{x:.decimals$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        return s;
+    }
+    let s = format!("{x:.5e}");
+    match s.split_once('e') {
+        Some((m, e)) => {
+            let m = m.trim_end_matches('0').trim_end_matches('.');
+            format!("{m}e{e}")
+        }
+        None => s,
+    }
+}
+
+/// The TOML value of a row's text; `None` leaves the key out (an empty optional number).
+fn parse_row(row: &Row) -> Result<Option<toml::Value>, String> {
+    let d = row.def;
+    let text = row.text.trim();
+    let unit = if d.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", d.unit)
+    };
+    match d.kind {
+        Kind::Float | Kind::OptionalFloat | Kind::Omega => {
+            if text.is_empty() && d.kind == Kind::OptionalFloat {
+                return Ok(None);
+            }
+            match text.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(Some(toml::Value::Float(x))),
+                _ => Err(format!(
+                    "'{}' must be a finite number{unit}, got '{text}'",
+                    d.key
+                )),
+            }
+        }
+        Kind::Integer => match text.parse::<i64>() {
+            Ok(n) if n >= 0 => Ok(Some(toml::Value::Integer(n))),
+            _ => Err(format!(
+                "'{}' must be a whole number ≥ 0, got '{text}'",
+                d.key
+            )),
+        },
+        Kind::Bool => Ok(Some(toml::Value::Boolean(text == "true"))),
+        Kind::Choice(_) => Ok(Some(toml::Value::String(text.to_string()))),
+    }
+}
+
+fn get_value<'a>(table: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
+    let (section, name) = key.split_once('.')?;
+    table.get(section)?.as_table()?.get(name)
+}
+
+/// Sets (or with `None` removes) a `section.name` key, creating the section.
+fn set_value(table: &mut toml::Table, key: &str, value: Option<toml::Value>) {
+    let Some((section, name)) = key.split_once('.') else {
+        return;
+    };
+    let entry = table
+        .entry(section)
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let toml::Value::Table(t) = entry {
+        match value {
+            Some(v) => {
+                t.insert(name.to_string(), v);
+            }
+            None => {
+                t.remove(name);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER_A: &str = include_str!("../../presets/paper-protocol-a.toml");
+
+    fn form() -> Form {
+        Form::new(SwimmerPreset::from_toml_str(PAPER_A).unwrap(), None)
+    }
+
+    fn row(f: &Form, key: &str) -> usize {
+        f.index_of(key).unwrap()
+    }
+
+    #[test]
+    fn an_unedited_form_is_the_loaded_preset_exactly() {
+        let f = form();
+        assert!(f.is_valid());
+        // S = 2/3 is shown in six digits but kept exact
+        assert_eq!(f.rows[row(&f, "geometry.middle_width")].text, "0.666667");
+        assert_eq!(f.candidate.as_ref().unwrap(), &f.base);
+    }
+
+    #[test]
+    fn the_dimensionless_numbers_follow_the_rows() {
+        let mut f = form();
+        // Eq. 42 with Table 1: L* = L_m/L = 1/10
+        let d = f.dimensionless().unwrap();
+        assert!((d.l_star - 0.1).abs() < 1e-12);
+        let i = row(&f, "geometry.arm_magnetic_length");
+        f.set_text(i, "3".into());
+        let d = f.dimensionless().unwrap();
+        assert!((d.l_star - 0.25).abs() < 1e-12, "L* = 3/12");
+    }
+
+    #[test]
+    fn an_out_of_range_value_is_flagged_on_its_row_with_the_allowed_range() {
+        let mut f = form();
+        let i = row(&f, "geometry.thickness");
+        f.set_text(i, "-0.1".into());
+        assert!(!f.is_valid());
+        let e = f.rows[i].error.clone().unwrap();
+        assert!(
+            e.contains("'geometry.thickness'") && e.contains("> 0"),
+            "{e}"
+        );
+        f.revert(i);
+        assert!(f.is_valid() && f.rows[i].error.is_none());
+    }
+
+    #[test]
+    fn text_that_is_not_a_number_is_flagged() {
+        let mut f = form();
+        let i = row(&f, "material.youngs_modulus");
+        f.set_text(i, "0.5x".into());
+        let e = f.rows[i].error.clone().unwrap();
+        assert!(
+            e.contains("finite number N/mm²") && e.contains("'0.5x'"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_magnetic_length_beyond_the_hinge_rules_is_refused_by_the_preset_rules() {
+        // hinge_offset must lie in [0, L) outside the magnetic segment: L_e = 0.5 with the
+        // hinge at 1 mm puts the hinge inside the magnetic segment
+        let mut f = form();
+        f.set_text(row(&f, "geometry.arm_elastic_length"), "0.5".into());
+        f.set_text(row(&f, "geometry.hinge_offset"), "1".into());
+        assert!(!f.is_valid());
+        assert!(f.rows.iter().any(|r| r.error.is_some()));
+    }
+
+    #[test]
+    fn omega_and_the_period_stay_consistent() {
+        let mut f = form();
+        let w = row(&f, OMEGA_KEY);
+        let t = row(&f, PERIOD_KEY);
+        // T = 0.0375 s: ω = 2π/T = 167.552 rad/s
+        assert_eq!(f.rows[w].text, "167.552");
+        f.set_text(w, "100".into());
+        assert_eq!(f.rows[t].text, short(2.0 * PI / 100.0));
+        let p = f.candidate.clone().unwrap();
+        let (_, period, _) = p.to_swimmer_spec().oscillation().unwrap();
+        assert!((period - 2.0 * PI / 100.0).abs() < 1e-7);
+        f.set_text(t, "0.05".into());
+        assert_eq!(f.rows[w].text, short(2.0 * PI / 0.05));
+    }
+
+    #[test]
+    fn cycling_the_protocol_gives_protocol_b() {
+        let mut f = form();
+        let i = row(&f, "protocol.kind");
+        assert!(f.cycle(i));
+        assert!(matches!(
+            f.candidate.as_ref().unwrap().protocol,
+            ProtocolSpec::PaperB(_)
+        ));
+        assert!(!f.cycle(row(&f, "geometry.thickness")));
+    }
+
+    #[test]
+    fn an_emptied_magnetic_start_is_the_tip() {
+        let mut f = form();
+        let i = row(&f, "geometry.magnetic_start");
+        f.set_text(i, "4".into());
+        assert_eq!(
+            f.candidate.as_ref().unwrap().geometry.magnetic_start,
+            Some(4.0)
+        );
+        f.set_text(i, String::new());
+        assert_eq!(f.candidate.as_ref().unwrap().geometry.magnetic_start, None);
+    }
+
+    #[test]
+    fn short_numbers() {
+        assert_eq!(short(0.0375), "0.0375");
+        assert_eq!(short(2.0 / 3.0), "0.666667");
+        assert_eq!(short(1e-9), "1e-9");
+        assert_eq!(short(2.65e-4), "0.000265");
+        assert_eq!(short(std::f64::consts::FRAC_PI_6), "0.523599");
+        assert_eq!(short(62.9), "62.9");
+        assert_eq!(short(1.234_567_8e-7), "1.23457e-7");
+    }
+}

@@ -1,0 +1,493 @@
+//! Drawing the explorer: a pure function of [`App`] onto a ratatui frame.
+//!
+//! Colours stay legible on dark and light terminals: text uses the terminal's own
+//! foreground, selection is reverse video, the previous run is dark grey, and only errors
+//! (red) and finished runs (green) are coloured.
+
+use super::app::{App, Mode, RunState, RunView};
+use super::form::{Group, Kind, Row};
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::symbols::Marker;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::canvas::{Canvas, Line as CanvasLine};
+use ratatui::widgets::{Axis, Block, Chart, Clear, Dataset, GraphType, Paragraph, Wrap};
+use ratatui::Frame;
+
+/// The key map, as the help overlay lists it.
+pub const KEYS: &[(&str, &str)] = &[
+    ("↑ ↓  j k  PgUp PgDn", "select a parameter"),
+    ("0-9 . - (type)", "edit the selected number (replaces it)"),
+    ("Enter", "edit the number / toggle a switch"),
+    ("Space ← →", "toggle a switch or choice"),
+    ("Backspace", "edit, deleting the last character"),
+    ("Enter / Esc (editing)", "keep / restore the value"),
+    ("u", "revert the parameter to the loaded preset"),
+    ("r", "run the design (asks if a run is active)"),
+    ("Esc  c", "cancel the run (within one time step)"),
+    ("e", "export z(t) as PNG + CSV to output/"),
+    ("o  l", "open a preset from presets/"),
+    ("s", "save the design as a preset"),
+    ("?  F1", "this help"),
+    ("q  Ctrl-C", "quit (asks if a run is active)"),
+];
+
+const ERROR: Style = Style::new().fg(Color::Red);
+const FAINT: Style = Style::new().fg(Color::DarkGray);
+const BOLD: Style = Style::new().add_modifier(Modifier::BOLD);
+
+/// Draws the whole screen.
+pub fn render(frame: &mut Frame, app: &App) {
+    let [header, body, status, message, hint] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Min(8),
+        Constraint::Length(1),
+        Constraint::Length(1),
+        Constraint::Length(1),
+    ])
+    .areas(frame.area());
+    render_header(frame, header, app);
+    let panel_width = if body.width >= 100 { 40 } else { 34 };
+    let [left, right] =
+        Layout::horizontal([Constraint::Length(panel_width), Constraint::Min(20)]).areas(body);
+    render_panel(frame, left, app);
+    let bottom = if right.height >= 24 { 12 } else { 8 };
+    let [top, lower] =
+        Layout::vertical([Constraint::Min(6), Constraint::Length(bottom)]).areas(right);
+    render_chart(frame, top, app);
+    let [view, numbers] =
+        Layout::horizontal([Constraint::Min(16), Constraint::Length(22)]).areas(lower);
+    render_shape(frame, view, app);
+    render_numbers(frame, numbers, app);
+    frame.render_widget(Paragraph::new(status_line(app)), status);
+    frame.render_widget(Paragraph::new(message_line(app)), message);
+    frame.render_widget(Paragraph::new(hint_line(app)), hint);
+    render_overlay(frame, app);
+}
+
+fn render_header(frame: &mut Frame, area: Rect, app: &App) {
+    let form = &app.form;
+    let mut spans = vec![
+        Span::styled(" magswim explorer ", BOLD.add_modifier(Modifier::REVERSED)),
+        Span::raw(format!(" {} ", form.base.name)),
+    ];
+    if form.is_edited() {
+        spans.push(Span::styled("(edited) ", FAINT));
+    }
+    let right = "? help  q quit ";
+    let used: usize = spans.iter().map(|s| s.content.chars().count()).sum();
+    let pad = (area.width as usize).saturating_sub(used + right.chars().count());
+    spans.push(Span::raw(" ".repeat(pad)));
+    spans.push(Span::raw(right));
+    frame.render_widget(Paragraph::new(Line::from(spans)), area);
+}
+
+/// The parameter panel: group headings and rows, scrolled to keep the selection in view.
+fn render_panel(frame: &mut Frame, area: Rect, app: &App) {
+    let editing = matches!(app.mode, Mode::Editing { .. });
+    let mut lines = Vec::new();
+    let mut selected_line = 0;
+    let mut group: Option<Group> = None;
+    let value_width = if area.width >= 40 { 14 } else { 10 };
+    for (i, row) in app.form.rows.iter().enumerate() {
+        if group != Some(row.def.group) {
+            group = Some(row.def.group);
+            lines.push(Line::from(Span::styled(row.def.group.title(), BOLD)));
+        }
+        if i == app.selected {
+            selected_line = lines.len();
+        }
+        lines.push(row_line(row, i == app.selected, editing, value_width));
+    }
+    let inner = area.height.saturating_sub(2) as usize;
+    let offset = selected_line
+        .saturating_sub(inner.saturating_sub(2))
+        .min(lines.len().saturating_sub(inner));
+    let title = if app.form.is_valid() {
+        Line::from(" Parameters ")
+    } else {
+        Line::from(Span::styled(" Parameters (invalid) ", ERROR))
+    };
+    let panel = Paragraph::new(lines)
+        .block(Block::bordered().title(title))
+        .scroll((offset as u16, 0));
+    frame.render_widget(panel, area);
+}
+
+fn row_line(row: &Row, selected: bool, editing: bool, width: usize) -> Line<'static> {
+    let mark = match (&row.error, row.is_edited()) {
+        (Some(_), _) => "!",
+        (None, true) => "*",
+        _ => " ",
+    };
+    let shown = if !row.enabled {
+        "—".to_string()
+    } else if row.text.is_empty() && row.def.kind == Kind::OptionalFloat {
+        "tip".to_string()
+    } else {
+        row.text.clone()
+    };
+    let mut value = if selected && editing {
+        format!("{shown}▏")
+    } else {
+        shown
+    };
+    if value.chars().count() > width {
+        value = value.chars().take(width - 1).collect::<String>() + "…";
+    }
+    let text = format!(
+        "{mark}{:<8} {value:>width$} {}",
+        row.def.label, row.def.unit
+    );
+    let mut style = Style::new();
+    if !row.enabled {
+        style = style.add_modifier(Modifier::DIM);
+    }
+    if row.error.is_some() {
+        style = style.fg(Color::Red);
+    }
+    if selected {
+        style = style.add_modifier(Modifier::REVERSED);
+        if editing {
+            style = style.add_modifier(Modifier::BOLD);
+        }
+    }
+    Line::from(Span::styled(text, style))
+}
+
+/// z(t) of the tracked point: the current run over the previous one.
+fn render_chart(frame: &mut Frame, area: Rect, app: &App) {
+    let current = app.run.as_ref().map(RunView::trace).unwrap_or_default();
+    let previous = app.previous.clone().unwrap_or_default();
+    let t_end = app
+        .run
+        .as_ref()
+        .map(|r| r.t_end)
+        .or_else(|| {
+            let p = app.form.candidate.as_ref().ok()?;
+            Some(p.to_swimmer_spec().protocol.duration())
+        })
+        .unwrap_or(1.0);
+    let (lo, hi) = current
+        .iter()
+        .chain(&previous)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+    let (lo, hi) = padded(lo, hi);
+    let mut datasets = Vec::new();
+    if previous.len() > 1 {
+        datasets.push(
+            Dataset::default()
+                .name("previous")
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(FAINT)
+                .data(&previous),
+        );
+    }
+    if current.len() > 1 {
+        datasets.push(
+            Dataset::default()
+                .name("z(t)")
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(BOLD)
+                .data(&current),
+        );
+    }
+    let chart = Chart::new(datasets)
+        .block(Block::bordered().title(" z(t) of the middle piece "))
+        .x_axis(
+            Axis::default()
+                .title("t (s)")
+                .bounds([0.0, t_end])
+                .labels(["0".to_string(), format!("{t_end:.3}")]),
+        )
+        .y_axis(
+            Axis::default()
+                .title("z (mm)")
+                .bounds([lo, hi])
+                .labels([format!("{lo:.2}"), format!("{hi:.2}")]),
+        );
+    frame.render_widget(chart, area);
+}
+
+/// Bounds around `[lo, hi]` with a margin; ±1 mm when there is no data.
+fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (-1.0, 1.0);
+    }
+    let m = ((hi - lo) * 0.08).max(0.05);
+    (lo - m, hi + m)
+}
+
+/// The swimmer: its y–z side view while and after it runs.
+fn render_shape(frame: &mut Frame, area: Rect, app: &App) {
+    let Some(run) = app.run.as_ref().filter(|r| !r.yz.is_empty()) else {
+        let text = Paragraph::new("the deforming swimmer appears here during a run (r)")
+            .style(FAINT)
+            .wrap(Wrap { trim: true })
+            .block(Block::bordered().title(" side view y–z "));
+        frame.render_widget(text, area);
+        return;
+    };
+    let (ymin, ymax, zmin, zmax) = run.yz.iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, d), p| (a.min(p[0]), b.max(p[0]), c.min(p[1]), d.max(p[1])),
+    );
+    // Braille dots are about square (a cell is 2 × 4 dots and about twice as tall as
+    // wide), so equal spans per dot keep the shape's proportions
+    let cols = area.width.saturating_sub(2).max(1) as f64 * 2.0;
+    let rows = area.height.saturating_sub(2).max(1) as f64 * 4.0;
+    let per_dot = (1.1 * (ymax - ymin) / cols)
+        .max(1.1 * (zmax - zmin) / rows)
+        .max(1e-6);
+    let (yc, zc) = (0.5 * (ymin + ymax), 0.5 * (zmin + zmax));
+    let (half_y, half_z) = (0.5 * per_dot * cols, 0.5 * per_dot * rows);
+    let title = match run.steps.last() {
+        Some(s) => format!(" y–z (mm), t={:.3} s ", s.time),
+        None => " side view y–z (mm) ".to_string(),
+    };
+    let canvas = Canvas::default()
+        .block(Block::bordered().title(title))
+        .marker(Marker::Braille)
+        .x_bounds([yc - half_y, yc + half_y])
+        .y_bounds([zc - half_z, zc + half_z])
+        .paint(|ctx| {
+            for [a, b] in &run.edges {
+                if let (Some(p), Some(q)) = (run.yz.get(*a), run.yz.get(*b)) {
+                    ctx.draw(&CanvasLine::new(p[0], p[1], q[0], q[1], Color::Reset));
+                }
+            }
+        });
+    frame.render_widget(canvas, area);
+}
+
+/// L*, M_n, F_n (Eq. 42) and the time stepping of the current rows.
+fn render_numbers(frame: &mut Frame, area: Rect, app: &App) {
+    let f = &app.form;
+    let dash = || "—".to_string();
+    let d = f.dimensionless();
+    let lines = vec![
+        Line::from(format!(
+            "L*  = {}",
+            d.as_ref().map_or_else(dash, |d| format!("{:.4}", d.l_star))
+        )),
+        Line::from(format!(
+            "M_n = {}",
+            d.as_ref().map_or_else(dash, |d| sci(d.m_n))
+        )),
+        Line::from(format!(
+            "F_n = {}",
+            d.as_ref().map_or_else(dash, |d| sci(d.f_n))
+        )),
+        Line::from(format!(
+            "Δt  = {}",
+            f.oscillation_dt()
+                .map_or_else(dash, |dt| format!("{} s", sci(dt)))
+        )),
+        Line::from(format!(
+            "steps {}",
+            f.planned_steps().map_or_else(dash, |n| n.to_string())
+        )),
+    ];
+    let block = Block::bordered().title(" Eq. 42 ");
+    frame.render_widget(Paragraph::new(lines).block(block), area);
+}
+
+/// Four significant digits, in exponent form outside [0.01, 1e4).
+fn sci(x: f64) -> String {
+    if x != 0.0 && !(0.01..1e4).contains(&x.abs()) {
+        format!("{x:.3e}")
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+/// `m:ss` of a duration in seconds.
+fn clock(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    format!("{}:{:02}", s / 60, s % 60)
+}
+
+fn status_line(app: &App) -> Line<'static> {
+    let Some(run) = &app.run else {
+        return Line::from(Span::styled(
+            "idle · r runs the design · ? lists the keys",
+            FAINT,
+        ));
+    };
+    let velocity = run
+        .velocity
+        .map_or_else(String::new, |v| format!(" V={v:.4} mm/s"));
+    match &run.state {
+        RunState::Starting => Line::from("building the model…"),
+        RunState::Running => {
+            let Some(s) = run.steps.last() else {
+                return Line::from("running: the first step…");
+            };
+            let rate = run
+                .steps_per_s()
+                .map_or_else(String::new, |r| format!(" {r:.1} st/s"));
+            let eta = run
+                .eta_s()
+                .map_or_else(String::new, |e| format!(" ETA {}", clock(e)));
+            Line::from(Span::styled(
+                format!(
+                    "▶ step {}/{} t={:.4} s its {} res {:.1e}{rate}{eta}{velocity}",
+                    run.steps.len(),
+                    run.planned_steps,
+                    s.time,
+                    s.iterations,
+                    s.residual
+                ),
+                BOLD,
+            ))
+        }
+        RunState::Finished(t) => {
+            let per_period = t
+                .body_lengths_per_period
+                .map_or_else(String::new, |b| format!(" ({b:.4} L/T)"));
+            Line::from(Span::styled(
+                format!(
+                    "✓ done: {} steps, {} its, {:.1} s{velocity}{per_period}",
+                    t.steps, t.newton_iterations, t.wall_time_s
+                ),
+                Style::new().fg(Color::Green),
+            ))
+        }
+        RunState::Cancelled { time } => Line::from(format!(
+            "■ cancelled at t = {time:.4} s after {} steps",
+            run.steps.len()
+        )),
+        RunState::Failed(_) => Line::from(Span::styled("✗ the run failed (see below)", ERROR)),
+    }
+}
+
+fn message_line(app: &App) -> Line<'static> {
+    match &app.message {
+        Some(m) if m.error => Line::from(Span::styled(m.text.clone(), ERROR)),
+        Some(m) => Line::from(m.text.clone()),
+        None => Line::from(""),
+    }
+}
+
+/// What the selected row is and what it allows, or why its value is refused.
+fn hint_line(app: &App) -> Line<'static> {
+    let Some(row) = app.form.rows.get(app.selected) else {
+        return Line::from("");
+    };
+    if let Some(e) = &row.error {
+        return Line::from(Span::styled(format!("✗ {e}"), ERROR));
+    }
+    let allowed = app.form.allowed(app.selected);
+    let text = match app.mode {
+        Mode::Editing { .. } => format!(
+            "editing {} ({}): Enter keeps, Esc restores; allowed: {allowed}",
+            row.def.label, row.def.key
+        ),
+        _ => format!("{}: {}; {allowed}", row.def.label, row.def.what),
+    };
+    Line::from(Span::styled(text, FAINT))
+}
+
+/// A centred rectangle of at most `w` × `h` cells.
+fn centered(area: Rect, w: u16, h: u16) -> Rect {
+    let w = w.min(area.width);
+    let h = h.min(area.height);
+    Rect {
+        x: area.x + (area.width - w) / 2,
+        y: area.y + (area.height - h) / 2,
+        width: w,
+        height: h,
+    }
+}
+
+fn render_overlay(frame: &mut Frame, app: &App) {
+    let area = frame.area();
+    match &app.mode {
+        Mode::Help => {
+            let lines: Vec<Line> = KEYS
+                .iter()
+                .map(|(k, what)| Line::from(format!("{k:<22} {what}")))
+                .collect();
+            let h = lines.len() as u16 + 2;
+            popup(
+                frame,
+                centered(area, 76, h),
+                " Keys (any key closes) ",
+                lines,
+            );
+        }
+        Mode::Picker { entries, selected } => {
+            let lines: Vec<Line> = entries
+                .iter()
+                .enumerate()
+                .map(|(i, e)| {
+                    let text = format!("{:<24} {}", e.name, e.description);
+                    let mut style = match e.problem {
+                        Some(_) => FAINT,
+                        None => Style::new(),
+                    };
+                    if i == *selected {
+                        style = style.add_modifier(Modifier::REVERSED);
+                    }
+                    Line::from(Span::styled(text, style))
+                })
+                .collect();
+            let note = entries
+                .get(*selected)
+                .and_then(|e| e.problem.clone())
+                .unwrap_or_else(|| "Enter loads, Esc closes".into());
+            let mut lines = lines;
+            lines.push(Line::from(""));
+            lines.push(Line::from(Span::styled(note, FAINT)));
+            let h = lines.len() as u16 + 2;
+            popup(
+                frame,
+                centered(area, 78, h),
+                " Open a preset (presets/) ",
+                lines,
+            );
+        }
+        Mode::Save { name } => {
+            let path = super::files::preset_path(&app.presets_dir, name);
+            let lines = vec![
+                Line::from(format!("name: {name}▏")),
+                Line::from(Span::styled(format!("file: {}", path.display()), FAINT)),
+                Line::from(Span::styled(
+                    "letters, digits, _ and -; Enter saves, Esc closes",
+                    FAINT,
+                )),
+            ];
+            popup(
+                frame,
+                centered(area, 64, 5),
+                " Save the design as a preset ",
+                lines,
+            );
+        }
+        Mode::Confirm(q) => {
+            let lines = vec![
+                Line::from(q.text(&app.presets_dir)),
+                Line::from(Span::styled("y / Enter: yes    n / Esc: no", FAINT)),
+            ];
+            popup(frame, centered(area, 70, 4), " Confirm ", lines);
+        }
+        Mode::Normal | Mode::Editing { .. } => {}
+    }
+}
+
+fn popup(frame: &mut Frame, area: Rect, title: &str, lines: Vec<Line>) {
+    frame.render_widget(Clear, area);
+    let p = Paragraph::new(lines)
+        .wrap(Wrap { trim: false })
+        .block(Block::bordered().title(title.to_string()));
+    frame.render_widget(p, area);
+}

@@ -1,0 +1,241 @@
+//! The explorer's solver thread: it takes one job at a time from a channel, runs it on its
+//! own rayon pool and streams what happens back as [`Event::Worker`] messages, tagged with
+//! the job's id so that the UI can ignore a job it has replaced.
+//!
+//! A job is cancelled through its own flag, which the solver reads before every time step
+//! ([`crate::solver::coupled`]), so a cancel takes effect within one step. A panic inside
+//! the solver is caught and reported as a failed job: the explorer keeps running.
+
+use super::Event;
+use crate::preset::swimmer::SwimmerPreset;
+use crate::solver::coupled::{TimeStepReport, TransientError};
+use crate::study::swimmer::{self, SwimVelocity};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// What the explorer asks the worker to do.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// Increases with every job; messages carry it.
+    pub id: u64,
+    /// Set to stop the job (read before each time step).
+    pub cancel: Arc<AtomicBool>,
+    pub kind: JobKind,
+}
+
+/// The kinds of job.
+#[derive(Clone, Debug)]
+pub enum JobKind {
+    /// One coupled run of the preset. `base` is the directory a Gmsh body's path is
+    /// relative to.
+    Run {
+        preset: Box<SwimmerPreset>,
+        base: PathBuf,
+    },
+}
+
+/// How a finished run went.
+#[derive(Clone, Debug)]
+pub struct RunTotals {
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub step_cuts: usize,
+    /// Wall time of the solve (s).
+    pub wall_time_s: f64,
+    /// The average swimming velocity (mm/s), when phase II had enough periods.
+    pub velocity: Option<SwimVelocity>,
+    /// V in body lengths per period, when there is a velocity and an oscillation.
+    pub body_lengths_per_period: Option<f64>,
+}
+
+/// A message from the worker about job `id`.
+#[derive(Clone, Debug)]
+pub enum WorkerMsg {
+    /// The model is built: the mesh edges (node pairs) for the side view, the planned step
+    /// count and the protocol's end time (s).
+    Started {
+        id: u64,
+        edges: Vec<[usize; 2]>,
+        planned_steps: usize,
+        t_end: f64,
+        body_length: f64,
+    },
+    /// A converged time step, with the (y, z) of every node at its end (mm) and the wall
+    /// time since the solve started (s).
+    Step {
+        id: u64,
+        report: TimeStepReport,
+        yz: Vec<[f64; 2]>,
+        wall: f64,
+    },
+    /// The run reached the protocol's end.
+    Finished { id: u64, totals: RunTotals },
+    /// The run was cancelled at time `time` (s).
+    Cancelled { id: u64, time: f64 },
+    /// The run failed (bad input, Newton divergence, a solver panic): the message.
+    Failed { id: u64, message: String },
+}
+
+impl WorkerMsg {
+    /// The job the message is about.
+    pub fn id(&self) -> u64 {
+        match self {
+            WorkerMsg::Started { id, .. }
+            | WorkerMsg::Step { id, .. }
+            | WorkerMsg::Finished { id, .. }
+            | WorkerMsg::Cancelled { id, .. }
+            | WorkerMsg::Failed { id, .. } => *id,
+        }
+    }
+}
+
+/// Starts the worker thread with a rayon pool of `threads` threads; the sender takes jobs.
+/// The thread ends when the sender is dropped.
+pub fn spawn(events: Sender<Event>, threads: usize) -> std::io::Result<Sender<Job>> {
+    let (tx, rx) = mpsc::channel::<Job>();
+    std::thread::Builder::new()
+        .name("magswim-worker".into())
+        .spawn(move || work(&rx, &events, threads))?;
+    Ok(tx)
+}
+
+fn work(jobs: &Receiver<Job>, events: &Sender<Event>, threads: usize) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .thread_name(|i| format!("magswim-solver-{i}"))
+        .build();
+    while let Ok(job) = jobs.recv() {
+        let id = job.id;
+        let send = |m: WorkerMsg| {
+            let _ = events.send(Event::Worker(m));
+        };
+        let outcome = catch_unwind(AssertUnwindSafe(|| match &pool {
+            Ok(pool) => pool.install(|| execute(&job, &send)),
+            Err(_) => execute(&job, &send),
+        }));
+        if let Err(payload) = outcome {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown cause".into());
+            send(WorkerMsg::Failed {
+                id,
+                message: format!("internal error: the solver panicked ({what})"),
+            });
+        }
+    }
+}
+
+/// Runs one job, sending its messages.
+pub fn execute(job: &Job, send: &dyn Fn(WorkerMsg)) {
+    match &job.kind {
+        JobKind::Run { preset, base } => run_swimmer(job, preset, base, send),
+    }
+}
+
+fn run_swimmer(
+    job: &Job,
+    preset: &SwimmerPreset,
+    base: &std::path::Path,
+    send: &dyn Fn(WorkerMsg),
+) {
+    let id = job.id;
+    let fail = |message: String| send(WorkerMsg::Failed { id, message });
+    let spec = match preset.to_swimmer_spec_in(base) {
+        Ok(s) => s,
+        Err(e) => return fail(error_chain(&e)),
+    };
+    let body = match spec.shell_body() {
+        Ok(b) => b,
+        Err(e) => return fail(format!("building the swimmer: {}", error_chain(&e))),
+    };
+    send(WorkerMsg::Started {
+        id,
+        edges: edges(&body.mesh.triangles),
+        planned_steps: spec.planned_steps(),
+        t_end: spec.protocol.duration(),
+        body_length: body.body_length,
+    });
+    drop(body);
+    let start = Instant::now();
+    let result = swimmer::run(
+        &spec,
+        &mut |r, m| {
+            send(WorkerMsg::Step {
+                id,
+                report: r.clone(),
+                yz: m.x.iter().map(|p| [p.y, p.z]).collect(),
+                wall: start.elapsed().as_secs_f64(),
+            });
+        },
+        &job.cancel,
+    );
+    match result {
+        Ok(run) => {
+            let totals = run.totals();
+            let velocity =
+                swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods);
+            let per_period = match (&velocity, spec.oscillation()) {
+                (Some(v), Some((_, period, _))) if run.body_length > 0.0 => {
+                    Some(v.mm_per_s * period / run.body_length)
+                }
+                _ => None,
+            };
+            send(WorkerMsg::Finished {
+                id,
+                totals: RunTotals {
+                    steps: totals.steps,
+                    newton_iterations: totals.newton_iterations,
+                    step_cuts: totals.step_cuts,
+                    wall_time_s: start.elapsed().as_secs_f64(),
+                    velocity,
+                    body_lengths_per_period: per_period,
+                },
+            });
+        }
+        Err(TransientError::Cancelled { time }) => send(WorkerMsg::Cancelled { id, time }),
+        Err(e) => fail(error_chain(&e)),
+    }
+}
+
+/// The message of `e` and of each of its causes, joined by ": ".
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        out.push_str(": ");
+        out.push_str(&c.to_string());
+        cause = c.source();
+    }
+    out
+}
+
+/// The distinct edges of a triangle mesh, each as (smaller, larger) node index.
+pub fn edges(triangles: &[[usize; 3]]) -> Vec<[usize; 2]> {
+    let mut out: Vec<[usize; 2]> = triangles
+        .iter()
+        .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
+        .map(|[a, b]| [a.min(b), a.max(b)])
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_square_of_two_triangles_has_five_edges() {
+        assert_eq!(
+            edges(&[[0, 1, 2], [0, 2, 3]]),
+            vec![[0, 1], [0, 2], [0, 3], [1, 2], [2, 3]]
+        );
+    }
+}

@@ -1,0 +1,478 @@
+//! The explorer without a terminal: its update logic (edit, validate, run, cancel, load and
+//! save presets) driven by key events and worker messages, and whole screens drawn on
+//! ratatui's `TestBackend` and compared with the committed snapshots in
+//! `tests/snapshots/` (`INSTA_UPDATE=always cargo test --release --test tui` accepts new ones
+//! after a deliberate change of the screen).
+
+use magswim::mesh::SwimmerGeometry;
+use magswim::preset::swimmer::SwimmerPreset;
+use magswim::preset::Preset;
+use magswim::solver::coupled::TimeStepReport;
+use magswim::study::swimmer::{ShellBody, SwimVelocity};
+use magswim::tui::app::{App, Effect, Mode, Question, RunState};
+use magswim::tui::form::Form;
+use magswim::tui::worker::{self, edges, Job, JobKind, RunTotals, WorkerMsg};
+use magswim::tui::{apply, view, Event};
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::{Event as TermEvent, KeyCode, KeyEvent, KeyModifiers};
+use ratatui::Terminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+
+const PAPER_A: &str = include_str!("../presets/paper-protocol-a.toml");
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("magswim-tui-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn app_in(presets: &Path) -> App {
+    let preset = SwimmerPreset::from_toml_str(PAPER_A).unwrap();
+    App::new(
+        Form::new(preset, None),
+        presets.to_path_buf(),
+        scratch("output"),
+    )
+}
+
+fn app() -> App {
+    app_in(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("presets")
+            .as_path(),
+    )
+}
+
+fn press(app: &mut App, code: KeyCode) {
+    apply(
+        app,
+        Event::Terminal(TermEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))),
+    );
+}
+
+fn typ(app: &mut App, text: &str) {
+    for c in text.chars() {
+        press(app, KeyCode::Char(c));
+    }
+}
+
+fn select(app: &mut App, key: &str) {
+    let i = app.form.index_of(key).unwrap();
+    while app.selected > i {
+        press(app, KeyCode::Up);
+    }
+    while app.selected < i {
+        press(app, KeyCode::Down);
+    }
+}
+
+/// The jobs the app asked the worker for since the last call.
+fn submitted(app: &mut App) -> Vec<Job> {
+    app.effects
+        .drain(..)
+        .filter_map(|e| match e {
+            Effect::Submit(job) => Some(job),
+            Effect::ExportTrace(_) => None,
+        })
+        .collect()
+}
+
+fn worker(app: &mut App, msg: WorkerMsg) {
+    apply(app, Event::Worker(msg));
+}
+
+#[test]
+fn typing_a_number_edits_the_design_and_the_dimensionless_numbers() {
+    let mut a = app();
+    select(&mut a, "geometry.arm_magnetic_length");
+    typ(&mut a, "3");
+    assert!(matches!(a.mode, Mode::Editing { .. }));
+    press(&mut a, KeyCode::Enter);
+    assert_eq!(a.mode, Mode::Normal);
+    let p = a.form.candidate.clone().unwrap();
+    assert_eq!(p.geometry.arm_magnetic_length, 3.0);
+    // Eq. 42: L* = L_m / (L_e + L_m) = 3 / 12
+    assert!((a.form.dimensionless().unwrap().l_star - 0.25).abs() < 1e-12);
+}
+
+#[test]
+fn escape_while_editing_restores_the_value() {
+    let mut a = app();
+    select(&mut a, "geometry.thickness");
+    press(&mut a, KeyCode::Enter);
+    typ(&mut a, "55");
+    assert_eq!(a.form.rows[a.selected].text, "0.155");
+    press(&mut a, KeyCode::Esc);
+    assert_eq!(a.form.rows[a.selected].text, "0.1");
+    assert!(!a.form.is_edited());
+}
+
+#[test]
+fn an_invalid_value_is_flagged_and_cannot_be_run() {
+    let mut a = app();
+    select(&mut a, "geometry.thickness");
+    typ(&mut a, "-0.1");
+    press(&mut a, KeyCode::Enter);
+    let e = a.form.rows[a.selected].error.clone().unwrap();
+    assert!(
+        e.contains("'geometry.thickness' must be finite and > 0"),
+        "{e}"
+    );
+    press(&mut a, KeyCode::Char('r'));
+    assert!(submitted(&mut a).is_empty(), "an invalid design is not run");
+    let m = a.message.clone().unwrap();
+    assert!(m.error && m.text.starts_with("cannot run"), "{m:?}");
+    // the edit is kept for the user to fix
+    assert_eq!(a.form.rows[a.selected].text, "-0.1");
+}
+
+#[test]
+fn a_run_submits_the_edited_design_and_escape_cancels_it() {
+    let mut a = app();
+    select(&mut a, "protocol.period");
+    typ(&mut a, "0.05");
+    press(&mut a, KeyCode::Enter);
+    press(&mut a, KeyCode::Char('r'));
+    let jobs = submitted(&mut a);
+    assert_eq!(jobs.len(), 1);
+    let JobKind::Run { preset, .. } = &jobs[0].kind;
+    assert_eq!(**preset, a.form.candidate.clone().unwrap());
+    assert!(a.is_busy());
+    press(&mut a, KeyCode::Esc);
+    assert!(
+        jobs[0].cancel.load(Ordering::Relaxed),
+        "Esc sets the job's cancel flag"
+    );
+    worker(
+        &mut a,
+        WorkerMsg::Cancelled {
+            id: jobs[0].id,
+            time: 0.1,
+        },
+    );
+    assert!(matches!(
+        a.run.as_ref().unwrap().state,
+        RunState::Cancelled { .. }
+    ));
+    assert!(!a.is_busy());
+}
+
+#[test]
+fn a_new_run_while_one_is_active_asks_then_cancels_the_old_one() {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('r'));
+    let first = submitted(&mut a).remove(0);
+    press(&mut a, KeyCode::Char('r'));
+    assert_eq!(a.mode, Mode::Confirm(Question::Restart));
+    assert!(submitted(&mut a).is_empty());
+    press(&mut a, KeyCode::Char('y'));
+    assert!(first.cancel.load(Ordering::Relaxed));
+    let second = submitted(&mut a).remove(0);
+    assert!(second.id > first.id);
+    // the replaced run's late messages are ignored
+    worker(
+        &mut a,
+        WorkerMsg::Cancelled {
+            id: first.id,
+            time: 0.2,
+        },
+    );
+    assert!(a.is_busy());
+    assert_eq!(a.run.as_ref().unwrap().id, second.id);
+}
+
+#[test]
+fn quitting_asks_while_a_run_is_active() {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('q'));
+    assert!(a.quit, "nothing running: quits at once");
+    let mut a = app();
+    press(&mut a, KeyCode::Char('r'));
+    let job = submitted(&mut a).remove(0);
+    press(&mut a, KeyCode::Char('q'));
+    assert_eq!(a.mode, Mode::Confirm(Question::Quit));
+    press(&mut a, KeyCode::Char('n'));
+    assert!(!a.quit && a.is_busy());
+    press(&mut a, KeyCode::Char('q'));
+    press(&mut a, KeyCode::Char('y'));
+    assert!(a.quit && job.cancel.load(Ordering::Relaxed));
+}
+
+#[test]
+fn a_failed_run_shows_the_error_and_keeps_the_edits() {
+    let mut a = app();
+    select(&mut a, "geometry.arm_magnetic_length");
+    typ(&mut a, "2");
+    press(&mut a, KeyCode::Enter);
+    press(&mut a, KeyCode::Char('r'));
+    let job = submitted(&mut a).remove(0);
+    let message = "Newton did not converge at t = 1.6 s".to_string();
+    worker(
+        &mut a,
+        WorkerMsg::Failed {
+            id: job.id,
+            message: message.clone(),
+        },
+    );
+    let m = a.message.clone().unwrap();
+    assert!(m.error && m.text.contains(&message), "{m:?}");
+    assert_eq!(a.form.rows[a.selected].text, "2");
+    assert!(!a.is_busy());
+    press(&mut a, KeyCode::Char('r'));
+    assert_eq!(submitted(&mut a).len(), 1, "the app keeps working");
+}
+
+#[test]
+fn a_saved_preset_is_valid_input_to_magswim_run_and_is_not_overwritten_unasked() {
+    let dir = scratch("presets");
+    std::fs::write(dir.join("paper-protocol-a.toml"), PAPER_A).unwrap();
+    let mut a = app_in(&dir);
+    select(&mut a, "geometry.arm_magnetic_length");
+    typ(&mut a, "2");
+    press(&mut a, KeyCode::Enter);
+    press(&mut a, KeyCode::Char('s'));
+    for _ in 0.."paper-protocol-a".len() {
+        press(&mut a, KeyCode::Backspace);
+    }
+    typ(&mut a, "longer-magnet");
+    press(&mut a, KeyCode::Enter);
+    let path = dir.join("longer-magnet.toml");
+    let Preset::Swimmer(saved) = Preset::load(&path).unwrap() else {
+        panic!("not a swimmer preset");
+    };
+    assert_eq!(saved.geometry.arm_magnetic_length, 2.0);
+    assert_eq!(saved.name, "longer-magnet");
+    let before = std::fs::read_to_string(&path).unwrap();
+    // saving again under the same name asks; "no" leaves the file alone
+    select(&mut a, "geometry.arm_magnetic_length");
+    typ(&mut a, "3");
+    press(&mut a, KeyCode::Enter);
+    press(&mut a, KeyCode::Char('s'));
+    press(&mut a, KeyCode::Enter);
+    assert!(matches!(a.mode, Mode::Confirm(Question::Overwrite { .. })));
+    press(&mut a, KeyCode::Char('n'));
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), before);
+    // loading the original back replaces the design
+    a.load_preset(&dir.join("paper-protocol-a.toml"));
+    assert_eq!(
+        a.form
+            .candidate
+            .clone()
+            .unwrap()
+            .geometry
+            .arm_magnetic_length,
+        1.0
+    );
+    // the picker lists both
+    press(&mut a, KeyCode::Char('o'));
+    let Mode::Picker { entries, .. } = &a.mode else {
+        panic!("the picker is open");
+    };
+    let names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["longer-magnet", "paper-protocol-a"]);
+}
+
+#[test]
+fn a_bad_preset_file_is_refused_with_its_message_and_the_design_kept() {
+    let dir = scratch("bad-presets");
+    std::fs::write(
+        dir.join("bad.toml"),
+        PAPER_A.replace("thickness = 0.1", "thickness = -0.1"),
+    )
+    .unwrap();
+    let mut a = app_in(&dir);
+    a.load_preset(&dir.join("bad.toml"));
+    let m = a.message.clone().unwrap();
+    assert!(m.error && m.text.contains("geometry.thickness"), "{m:?}");
+    assert_eq!(a.form.base.name, "paper-protocol-a");
+}
+
+/// A real, short run through the worker: it streams steps, and a cancel set after the
+/// first step stops it before the next one.
+#[test]
+fn the_worker_streams_steps_and_stops_within_one_step_of_a_cancel() {
+    let mut p = SwimmerPreset::from_toml_str(PAPER_A).unwrap();
+    if let magswim::preset::swimmer::ProtocolSpec::PaperA(pp) = &mut p.protocol {
+        pp.t_p1 = 0.05;
+        pp.t_final = 0.05 + 2.0 * pp.period;
+    }
+    let job = Job {
+        id: 7,
+        cancel: Default::default(),
+        kind: JobKind::Run {
+            preset: Box::new(p),
+            base: PathBuf::from("."),
+        },
+    };
+    let msgs = std::sync::Mutex::new(Vec::new());
+    worker::execute(&job, &|m: WorkerMsg| {
+        if matches!(m, WorkerMsg::Step { .. }) {
+            job.cancel.store(true, Ordering::Relaxed);
+        }
+        msgs.lock().unwrap().push(m);
+    });
+    let msgs = msgs.into_inner().unwrap();
+    assert!(matches!(msgs[0], WorkerMsg::Started { id: 7, .. }));
+    let steps = msgs
+        .iter()
+        .filter(|m| matches!(m, WorkerMsg::Step { .. }))
+        .count();
+    assert_eq!(steps, 1, "one step, then the cancel");
+    assert!(matches!(
+        msgs.last(),
+        Some(WorkerMsg::Cancelled { id: 7, .. })
+    ));
+}
+
+// ---- whole screens ----
+
+/// A synthetic run history shaped like protocol A (rise in phase I, then swimming at about
+/// −5.8 mm/s), for drawing; not a solver result.
+fn fake_steps(n: usize) -> Vec<(TimeStepReport, f64)> {
+    let period = 0.0375;
+    (1..=n)
+        .map(|k| {
+            let (t, dt) = if k <= 60 {
+                (0.025 * k as f64, 0.025)
+            } else {
+                (1.5 + (k - 60) as f64 * period / 32.0, period / 32.0)
+            };
+            let z = if t <= 1.5 {
+                6.8 * (t / 1.5).sqrt()
+            } else {
+                6.8 - 5.8 * (t - 1.5) + 0.3 * (2.0 * std::f64::consts::PI * t / period).sin()
+            };
+            let report = TimeStepReport {
+                step: k,
+                time: t,
+                dt,
+                iterations: if k <= 60 { 4 } else { 2 },
+                residual: 2.5e-4,
+                tracked: [0.0, 0.0, z],
+                field: [0.0, 0.0, -2.65e-4],
+                net_fluid_force: 0.0,
+                max_nodal_fluid_force: 0.0,
+                bdf2: true,
+            };
+            (report, 0.04 * k as f64)
+        })
+        .collect()
+}
+
+/// Table 1's mesh folded into a U (arms down by a parabola), lifted to `z0`.
+fn folded_shape(z0: f64) -> (Vec<[usize; 2]>, Vec<[f64; 2]>) {
+    let body = ShellBody::from_geometry(&SwimmerGeometry::default()).unwrap();
+    let yz = body
+        .mesh
+        .nodes
+        .iter()
+        .map(|p| [0.6 * p.y, z0 - 0.04 * p.y * p.y])
+        .collect();
+    (edges(&body.mesh.triangles), yz)
+}
+
+fn running(steps: usize) -> App {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('r'));
+    let id = submitted(&mut a)[0].id;
+    let (edges, yz) = folded_shape(6.0);
+    worker(
+        &mut a,
+        WorkerMsg::Started {
+            id,
+            edges,
+            planned_steps: 1340,
+            t_end: 3.0,
+            body_length: 22.0,
+        },
+    );
+    for (report, wall) in fake_steps(steps) {
+        worker(
+            &mut a,
+            WorkerMsg::Step {
+                id,
+                report,
+                yz: yz.clone(),
+                wall,
+            },
+        );
+    }
+    a
+}
+
+fn finished() -> App {
+    let mut a = running(1340);
+    let id = a.run.as_ref().unwrap().id;
+    worker(
+        &mut a,
+        WorkerMsg::Finished {
+            id,
+            totals: RunTotals {
+                steps: 1340,
+                newton_iterations: 3131,
+                step_cuts: 0,
+                wall_time_s: 52.3,
+                velocity: Some(SwimVelocity {
+                    mm_per_s: -5.8,
+                    points: vec![[1.575, 6.365], [3.0, -1.9]],
+                }),
+                body_lengths_per_period: Some(-5.8 * 0.0375 / 22.0),
+            },
+        },
+    );
+    a
+}
+
+fn invalid() -> App {
+    let mut a = app();
+    select(&mut a, "geometry.thickness");
+    typ(&mut a, "-0.1");
+    press(&mut a, KeyCode::Enter);
+    press(&mut a, KeyCode::Char('r'));
+    a
+}
+
+fn failed() -> App {
+    let mut a = running(300);
+    let id = a.run.as_ref().unwrap().id;
+    worker(
+        &mut a,
+        WorkerMsg::Failed {
+            id,
+            message: "Newton did not converge at t = 1.725000 s: the time step was cut below \
+                      min_dt = 1.17e-7 s (last relative residual 3.2e-1)"
+                .into(),
+        },
+    );
+    a
+}
+
+fn screen(app: &App, w: u16, h: u16) -> TestBackend {
+    let mut terminal = Terminal::new(TestBackend::new(w, h)).unwrap();
+    terminal.draw(|f| view::render(f, app)).unwrap();
+    terminal.backend().clone()
+}
+
+macro_rules! snapshot {
+    ($name:ident, $app:expr) => {
+        #[test]
+        fn $name() {
+            let app = $app;
+            insta::assert_snapshot!(concat!(stringify!($name), "_80x24"), screen(&app, 80, 24));
+            insta::assert_snapshot!(concat!(stringify!($name), "_120x40"), screen(&app, 120, 40));
+        }
+    };
+}
+
+snapshot!(screen_idle, app());
+snapshot!(screen_running, running(400));
+snapshot!(screen_finished, finished());
+snapshot!(screen_error_invalid_input, invalid());
+snapshot!(screen_error_failed_run, failed());
+snapshot!(screen_help, {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('?'));
+    a
+});
