@@ -330,7 +330,7 @@ fn the_worker_streams_steps_and_stops_within_one_step_of_a_cancel() {
 
 /// A synthetic run history shaped like protocol A (rise in phase I, then swimming at about
 /// −5.8 mm/s), for drawing; not a solver result.
-fn fake_steps(n: usize) -> Vec<(TimeStepReport, f64)> {
+fn fake_steps(n: usize, scale: f64) -> Vec<(TimeStepReport, f64)> {
     let period = 0.0375;
     (1..=n)
         .map(|k| {
@@ -339,11 +339,12 @@ fn fake_steps(n: usize) -> Vec<(TimeStepReport, f64)> {
             } else {
                 (1.5 + (k - 60) as f64 * period / 32.0, period / 32.0)
             };
-            let z = if t <= 1.5 {
-                6.8 * (t / 1.5).sqrt()
-            } else {
-                6.8 - 5.8 * (t - 1.5) + 0.3 * (2.0 * std::f64::consts::PI * t / period).sin()
-            };
+            let z = scale
+                * if t <= 1.5 {
+                    6.8 * (t / 1.5).sqrt()
+                } else {
+                    6.8 - 5.8 * (t - 1.5) + 0.3 * (2.0 * std::f64::consts::PI * t / period).sin()
+                };
             let report = TimeStepReport {
                 step: k,
                 time: t,
@@ -375,11 +376,17 @@ fn folded_shape(z0: f64) -> (Vec<[usize; 2]>, Vec<[f64; 2]>) {
 
 fn running(steps: usize) -> App {
     let mut a = app();
-    press(&mut a, KeyCode::Char('r'));
-    let id = submitted(&mut a)[0].id;
+    run_fake(&mut a, steps, 1.0);
+    a
+}
+
+/// Feeds a fake run of `steps` steps to `a` as if the worker ran it.
+fn run_fake(a: &mut App, steps: usize, scale: f64) {
+    press(a, KeyCode::Char('r'));
+    let id = submitted(a)[0].id;
     let (edges, yz) = folded_shape(6.0);
     worker(
-        &mut a,
+        a,
         WorkerMsg::Started {
             id,
             edges,
@@ -388,9 +395,9 @@ fn running(steps: usize) -> App {
             body_length: 22.0,
         },
     );
-    for (report, wall) in fake_steps(steps) {
+    for (report, wall) in fake_steps(steps, scale) {
         worker(
-            &mut a,
+            a,
             WorkerMsg::Step {
                 id,
                 report,
@@ -399,6 +406,17 @@ fn running(steps: usize) -> App {
             },
         );
     }
+}
+
+/// A second run under way, the first (cancelled) one kept as the faint overlay.
+fn rerun() -> App {
+    let mut a = app();
+    run_fake(&mut a, 900, 0.7);
+    press(&mut a, KeyCode::Char('c'));
+    let id = a.run.as_ref().unwrap().id;
+    worker(&mut a, WorkerMsg::Cancelled { id, time: 2.2 });
+    run_fake(&mut a, 400, 1.0);
+    assert_eq!(a.previous.as_ref().map(Vec::len), Some(901));
     a
 }
 
@@ -467,7 +485,7 @@ macro_rules! snapshot {
 }
 
 snapshot!(screen_idle, app());
-snapshot!(screen_running, running(400));
+snapshot!(screen_running, rerun());
 snapshot!(screen_finished, finished());
 snapshot!(screen_error_invalid_input, invalid());
 snapshot!(screen_error_failed_run, failed());

@@ -137,7 +137,7 @@ pub fn export_trace(e: &TraceExport) -> Result<Vec<PathBuf>, String> {
     );
     if let Some(prev) = &e.previous {
         plot.series
-            .push(Series::line("previous run, z(t)", prev.clone(), 5));
+            .push(Series::line("previous run, z(t)", prev.clone(), 3));
     }
     let png = e.dir.join("z_trace.png");
     let csv = e.dir.join("z_trace.csv");

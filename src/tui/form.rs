@@ -5,9 +5,11 @@
 //! A row left as loaded is not written back: the preset keeps its exact value (the panel
 //! shows six significant digits), so loading and running a preset runs it unchanged.
 
-use crate::mesh::Dimensionless;
+use super::worker::edges;
+use crate::mesh::{Dimensionless, SwimmerGeometry};
 use crate::preset::swimmer::{swimmer_fields, BodySpec, ProtocolSpec, SwimmerPreset};
 use crate::preset::{describe, field_doc, PresetError};
+use crate::study::swimmer::ShellBody;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -352,6 +354,44 @@ pub struct Form {
     pub rows: Vec<Row>,
     /// The preset the rows describe, or the first reason they do not describe one.
     pub candidate: Result<SwimmerPreset, String>,
+    /// The mesh of the candidate's geometry, for the plan view (generator bodies only).
+    pub preview: Option<Preview>,
+}
+
+/// The flat swimmer of the current rows, as the plan view draws it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Preview {
+    pub geometry: SwimmerGeometry,
+    /// (x, y) of every node (mm).
+    pub xy: Vec<[f64; 2]>,
+    /// Mesh edges (node pairs); `magnetic` those of the magnetic segments' triangles.
+    pub edges: Vec<[usize; 2]>,
+    pub magnetic: Vec<[usize; 2]>,
+    /// The hinge lines' end points (x, y) (mm).
+    pub hinges: Vec<[[f64; 2]; 2]>,
+}
+
+impl Preview {
+    /// The mesh of `geometry`; `None` when it cannot be meshed.
+    pub fn of(geometry: &SwimmerGeometry) -> Option<Preview> {
+        let body = ShellBody::from_geometry(geometry).ok()?;
+        let magnetic: Vec<[usize; 3]> = body
+            .magnetic
+            .iter()
+            .flat_map(|r| r.elements.iter().map(|&e| body.mesh.triangles[e]))
+            .collect();
+        Some(Preview {
+            geometry: geometry.clone(),
+            xy: body.mesh.nodes.iter().map(|p| [p.x, p.y]).collect(),
+            edges: edges(&body.mesh.triangles),
+            magnetic: edges(&magnetic),
+            hinges: body
+                .hinges
+                .iter()
+                .map(|h| [[h.a.x, h.a.y], [h.b.x, h.b.y]])
+                .collect(),
+        })
+    }
 }
 
 impl Form {
@@ -380,6 +420,7 @@ impl Form {
             .collect();
         let mut form = Form {
             candidate: Ok(preset.clone()),
+            preview: None,
             base: preset,
             source,
             rows,
@@ -460,6 +501,21 @@ impl Form {
             return;
         }
         self.candidate = SwimmerPreset::from_table(table).map_err(|e| self.blame(&e));
+        self.refresh_preview();
+    }
+
+    /// Re-meshes the plan view when the candidate's geometry changed.
+    fn refresh_preview(&mut self) {
+        let Ok(p) = &self.candidate else {
+            return;
+        };
+        if p.body.is_some() {
+            self.preview = None;
+            return;
+        }
+        if self.preview.as_ref().map(|v| &v.geometry) != Some(&p.geometry) {
+            self.preview = Preview::of(&p.geometry);
+        }
     }
 
     /// Puts a preset error on the row of the key it names; the message.

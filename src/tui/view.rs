@@ -225,31 +225,10 @@ fn padded(lo: f64, hi: f64) -> (f64, f64) {
 /// The swimmer: its y–z side view while and after it runs.
 fn render_shape(frame: &mut Frame, area: Rect, app: &App) {
     let Some(run) = app.run.as_ref().filter(|r| !r.yz.is_empty()) else {
-        let text = Paragraph::new("the deforming swimmer appears here during a run (r)")
-            .style(FAINT)
-            .wrap(Wrap { trim: true })
-            .block(Block::bordered().title(" side view y–z "));
-        frame.render_widget(text, area);
+        render_plan(frame, area, app);
         return;
     };
-    let (ymin, ymax, zmin, zmax) = run.yz.iter().fold(
-        (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ),
-        |(a, b, c, d), p| (a.min(p[0]), b.max(p[0]), c.min(p[1]), d.max(p[1])),
-    );
-    // Braille dots are about square (a cell is 2 × 4 dots and about twice as tall as
-    // wide), so equal spans per dot keep the shape's proportions
-    let cols = area.width.saturating_sub(2).max(1) as f64 * 2.0;
-    let rows = area.height.saturating_sub(2).max(1) as f64 * 4.0;
-    let per_dot = (1.1 * (ymax - ymin) / cols)
-        .max(1.1 * (zmax - zmin) / rows)
-        .max(1e-6);
-    let (yc, zc) = (0.5 * (ymin + ymax), 0.5 * (zmin + zmax));
-    let (half_y, half_z) = (0.5 * per_dot * cols, 0.5 * per_dot * rows);
+    let ([yc, zc], [half_y, half_z]) = fit(&run.yz, area);
     let title = match run.steps.last() {
         Some(s) => format!(" y–z (mm), t={:.3} s ", s.time),
         None => " side view y–z (mm) ".to_string(),
@@ -267,6 +246,70 @@ fn render_shape(frame: &mut Frame, area: Rect, app: &App) {
             }
         });
     frame.render_widget(canvas, area);
+}
+
+/// The design before any run: the flat swimmer seen from +z, y across and x up, with the
+/// magnetic segments in red and the hinge lines in green.
+fn render_plan(frame: &mut Frame, area: Rect, app: &App) {
+    let Some(p) = &app.form.preview else {
+        let text = Paragraph::new("no plan view: the design is invalid or comes from a mesh file")
+            .style(FAINT)
+            .wrap(Wrap { trim: true })
+            .block(Block::bordered().title(" plan view "));
+        frame.render_widget(text, area);
+        return;
+    };
+    let points: Vec<[f64; 2]> = p.xy.iter().map(|q| [q[1], q[0]]).collect();
+    let ([yc, xc], [half_y, half_x]) = fit(&points, area);
+    let canvas = Canvas::default()
+        .block(Block::bordered().title(if area.width >= 46 {
+            " plan y–x (mm): magnet red, hinges green "
+        } else {
+            " plan y–x (mm) "
+        }))
+        .marker(Marker::Braille)
+        .x_bounds([yc - half_y, yc + half_y])
+        .y_bounds([xc - half_x, xc + half_x])
+        .paint(|ctx| {
+            let draw = |ctx: &mut ratatui::widgets::canvas::Context, e: &[usize; 2], c| {
+                let (a, b) = (points[e[0]], points[e[1]]);
+                ctx.draw(&CanvasLine::new(a[0], a[1], b[0], b[1], c));
+            };
+            for e in &p.edges {
+                draw(ctx, e, Color::Reset);
+            }
+            ctx.layer();
+            for e in &p.magnetic {
+                draw(ctx, e, Color::Red);
+            }
+            for [a, b] in &p.hinges {
+                ctx.draw(&CanvasLine::new(a[1], a[0], b[1], b[0], Color::Green));
+            }
+        });
+    frame.render_widget(canvas, area);
+}
+
+/// The centre and half-spans of canvas bounds that show `points` whole with equal scales
+/// (Braille dots are about square: a cell is 2 × 4 dots and about twice as tall as wide).
+fn fit(points: &[[f64; 2]], area: Rect) -> ([f64; 2], [f64; 2]) {
+    let (amin, amax, bmin, bmax) = points.iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, d), p| (a.min(p[0]), b.max(p[0]), c.min(p[1]), d.max(p[1])),
+    );
+    let cols = area.width.saturating_sub(2).max(1) as f64 * 2.0;
+    let rows = area.height.saturating_sub(2).max(1) as f64 * 4.0;
+    let per_dot = (1.1 * (amax - amin) / cols)
+        .max(1.1 * (bmax - bmin) / rows)
+        .max(1e-6);
+    (
+        [0.5 * (amin + amax), 0.5 * (bmin + bmax)],
+        [0.5 * per_dot * cols, 0.5 * per_dot * rows],
+    )
 }
 
 /// L*, M_n, F_n (Eq. 42) and the time stepping of the current rows.
