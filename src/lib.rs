@@ -14,7 +14,8 @@
 //! - [`solver`]: Newton–Raphson load stepping over faer's sparse factorizations, and the
 //!   monolithic fluid–structure time stepping;
 //! - [`study`]: runnable problems (cantilevers, sphere drag and near-wall, magnetized strip,
-//!   swimmer, shell bodies from Gmsh meshes), reference solutions and the validation suite;
+//!   swimmer, its frequency sweep, shell bodies from Gmsh meshes), reference solutions and
+//!   the validation suite;
 //! - [`preset`]: TOML presets ↔ problem specifications (cantilever, resistance, swimmer),
 //!   with validation;
 //! - [`output`]: CSV, JSON, VTK (`.vtu`, `.pvd`) and PNG writers (atomic), and the files of

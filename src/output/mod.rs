@@ -14,7 +14,8 @@
 //! - [`swimmer`]: the files of a swimmer run (`preset.toml`, `trace.csv`, `summary.json`,
 //!   `z_trace.png`, `snapshots.png`, `flow_vz.png`, `swimmer.pvd` + `frames/*.vtu`);
 //! - [`studies`]: the tables and plots of `magswim study` (sphere drag convergence, sphere
-//!   near a wall).
+//!   near a wall);
+//! - [`sweep`]: the files of a swimmer frequency sweep (`sweep.csv`, `sweep.png`).
 
 pub mod atomic;
 pub mod cantilever;
@@ -25,6 +26,7 @@ pub mod plot;
 pub mod shapes;
 pub mod stokes;
 pub mod studies;
+pub mod sweep;
 pub mod swimmer;
 pub mod vtk;
 

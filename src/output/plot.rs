@@ -1,10 +1,12 @@
-//! PNG plots: several series (lines or markers) over one pair of axes, with a legend.
+//! PNG plots: several series (lines or markers) over one pair of axes (linear, or a
+//! logarithmic x axis), with a legend.
 //!
 //! Text is drawn with the DejaVu Sans font embedded in the binary (registered once as
 //! "sans-serif"), so plots render on a machine without any font packages.
 
 use super::atomic::write_atomic_with;
 use super::OutputError;
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -73,6 +75,8 @@ pub struct Plot {
     pub legend: LegendCorner,
     /// Image size in pixels. Default 900 × 600.
     pub size: (u32, u32),
+    /// A logarithmic x axis (points with x ≤ 0 are then skipped). Default false.
+    pub log_x: bool,
 }
 
 impl Plot {
@@ -89,6 +93,7 @@ impl Plot {
             series: Vec::new(),
             legend: LegendCorner::UpperLeft,
             size: (900, 600),
+            log_x: false,
         }
     }
 }
@@ -127,43 +132,64 @@ pub fn write_png(plot: &Plot, path: &Path) -> Result<(), OutputError> {
     write_atomic_with(path, |tmp| render(plot, tmp).map_err(std::io::Error::other))
 }
 
-type Chart<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// The chart of a plot: a linear y axis and a linear or logarithmic x axis `X`.
+type Chart<'a, 'b, X> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X, RangedCoordf64>>;
 
 fn render(plot: &Plot, file: &Path) -> Result<(), String> {
     let root = BitMapBackend::new(file, plot.size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (xs, ys) = data_bounds(plot);
-    let mut chart = ChartBuilder::on(&root)
+    let mut builder = ChartBuilder::on(&root);
+    builder
         .caption(&plot.title, ("sans-serif", 24))
         .margin(20)
         .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d(xs, ys)
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc(&plot.x_label)
-        .y_desc(&plot.y_label)
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    for series in &plot.series {
-        draw_series(&mut chart, series)?;
+        .y_label_area_size(70);
+    if plot.log_x {
+        let chart = builder.build_cartesian_2d(xs.log_scale(), ys);
+        draw_chart(plot, chart.map_err(|e| e.to_string())?)?;
+    } else {
+        let chart = builder.build_cartesian_2d(xs, ys);
+        draw_chart(plot, chart.map_err(|e| e.to_string())?)?;
     }
-    draw_legend(&mut chart, plot.legend)?;
     root.present().map_err(|e| e.to_string())
 }
 
-fn draw_series<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, series: &Series) -> Result<(), String> {
+/// Grid, axis labels, series and legend on a chart with either kind of x axis.
+fn draw_chart<'a, 'b: 'a, X>(plot: &Plot, mut chart: Chart<'a, 'b, X>) -> Result<(), String>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&plot.x_label)
+        .y_desc(&plot.y_label)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235));
+    if plot.log_x {
+        mesh.x_label_formatter(&log_label);
+    }
+    mesh.draw().map_err(|e| e.to_string())?;
+    for series in &plot.series {
+        draw_series(&mut chart, series, plot.log_x)?;
+    }
+    draw_legend(&mut chart, plot.legend)
+}
+
+fn draw_series<'a, 'b: 'a, X>(
+    chart: &mut Chart<'a, 'b, X>,
+    series: &Series,
+    log_x: bool,
+) -> Result<(), String>
+where
+    X: Ranged<ValueType = f64>,
+{
     let color = palette(series.color);
     let points = series
         .points
         .iter()
         .copied()
-        .filter(|(x, y)| x.is_finite() && y.is_finite());
+        .filter(|&p| drawable(p, log_x));
     let annotation = match series.style {
         Style::Line => chart.draw_series(LineSeries::new(points, color.stroke_width(2))),
         Style::Markers => {
@@ -183,7 +209,13 @@ fn draw_series<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, series: &Series) -> Result
     Ok(())
 }
 
-fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, corner: LegendCorner) -> Result<(), String> {
+fn draw_legend<'a, 'b: 'a, X>(
+    chart: &mut Chart<'a, 'b, X>,
+    corner: LegendCorner,
+) -> Result<(), String>
+where
+    X: Ranged<ValueType = f64>,
+{
     let position = match corner {
         LegendCorner::UpperLeft => SeriesLabelPosition::UpperLeft,
         LegendCorner::UpperRight => SeriesLabelPosition::UpperRight,
@@ -201,16 +233,50 @@ fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, corner: LegendCorner) -> R
         .map_err(|e| e.to_string())
 }
 
-/// Axis ranges covering every finite point, padded by 5% (a flat range gets ±1 or ±10%).
+/// A logarithmic axis' tick label: the value at 1, 2 and 5 × 10^k, no label between (the
+/// ticks at 3, 4, 6, … × 10^k crowd together).
+fn log_label(value: &f64) -> String {
+    let mantissa = value / 10f64.powf(value.log10().floor());
+    let shown = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|m| (mantissa - m).abs() < 1e-6 * m);
+    if shown {
+        format!("{}", (value * 1e9).round() / 1e9)
+    } else {
+        String::new()
+    }
+}
+
+/// Whether a point can be drawn: finite, and x > 0 on a logarithmic x axis.
+fn drawable((x, y): (f64, f64), log_x: bool) -> bool {
+    x.is_finite() && y.is_finite() && (!log_x || x > 0.0)
+}
+
+/// Axis ranges covering every drawable point, padded by 5% (a flat range gets ±1 or ±10%;
+/// a logarithmic x range 5% of its decades).
 fn data_bounds(plot: &Plot) -> (Range<f64>, Range<f64>) {
     let points = plot.series.iter().flat_map(|s| s.points.iter());
     let finite: Vec<(f64, f64)> = points
         .copied()
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .filter(|&p| drawable(p, plot.log_x))
         .collect();
-    let xs = padded(finite.iter().map(|p| p.0));
+    let xs = if plot.log_x {
+        padded_log(finite.iter().map(|p| p.0))
+    } else {
+        padded(finite.iter().map(|p| p.0))
+    };
     let ys = padded(finite.iter().map(|p| p.1));
     (xs, ys)
+}
+
+/// [`padded`] in log10 of positive values, back in the values (1..10 when there are none).
+fn padded_log(values: impl Iterator<Item = f64>) -> Range<f64> {
+    let mut values = values.peekable();
+    if values.peek().is_none() {
+        return 1.0..10.0;
+    }
+    let logs = padded(values.map(f64::log10));
+    10f64.powf(logs.start)..10f64.powf(logs.end)
 }
 
 fn padded(values: impl Iterator<Item = f64>) -> Range<f64> {
@@ -238,6 +304,35 @@ mod tests {
         assert_eq!(padded([0.0, 10.0].into_iter()), -0.5..10.5);
         assert_eq!(padded([2.0].into_iter()), 1.0..3.0);
         assert_eq!(padded(std::iter::empty()), 0.0..1.0);
+        let r = padded_log([10.0, 1000.0].into_iter());
+        assert!((r.start.log10() - 0.9).abs() < 1e-12 && (r.end.log10() - 3.1).abs() < 1e-12);
+        assert_eq!(padded_log(std::iter::empty()), 1.0..10.0);
+    }
+
+    #[test]
+    fn log_axis_labels_only_one_two_and_five() {
+        let labels: Vec<String> = [100.0, 200.0, 300.0, 500.0, 700.0, 1000.0, 0.05, 2000.0]
+            .iter()
+            .map(log_label)
+            .collect();
+        assert_eq!(
+            labels,
+            ["100", "200", "", "500", "", "1000", "0.05", "2000"]
+        );
+    }
+
+    #[test]
+    fn a_log_x_plot_skips_points_at_or_below_zero() {
+        let mut plot = Plot::new("log", "x", "y");
+        plot.log_x = true;
+        let points = vec![(-1.0, 5.0), (0.0, 7.0), (10.0, 1.0), (100.0, 2.0)];
+        plot.series.push(Series::markers("data", points, 0));
+        let (xs, ys) = data_bounds(&plot);
+        assert!(
+            xs.start > 0.0 && xs.start < 10.0 && xs.end > 100.0,
+            "{xs:?}"
+        );
+        assert_eq!(ys, 0.95..2.05);
     }
 
     #[test]

@@ -5,6 +5,7 @@ pub mod drag;
 pub mod magnetic_strip;
 pub mod mesh_body;
 pub mod reference;
+pub mod sweep;
 pub mod swimmer;
 pub mod swimmer_convergence;
 pub mod validate;

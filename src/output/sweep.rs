@@ -1,0 +1,329 @@
+//! The files of a frequency sweep ([`crate::study::sweep`]): `sweep.csv` (one row per ω,
+//! units in the header) and `sweep.png` (V against ω on a logarithmic ω axis, the step-out
+//! estimate marked).
+
+use super::atomic::{create_dir, write_atomic};
+use super::plot::{write_png, LegendCorner, Plot, Series};
+use super::OutputError;
+use crate::study::sweep::{StepOut, SweepPoint};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Header of `sweep.csv`: ω (rad/s), T (s), V (mm/s), Eq. 42's M_n and F_n, the run's
+/// steps, Newton iterations and wall time (s), and `ok` or the point's error.
+pub const SWEEP_HEADER: [&str; 9] = [
+    "omega_rad_s",
+    "period_s",
+    "velocity_mm_s",
+    "m_n",
+    "f_n",
+    "steps",
+    "newton_iterations",
+    "wall_time_s",
+    "status",
+];
+
+/// Paths of the files [`write_sweep`] wrote.
+#[derive(Clone, Debug)]
+pub struct SweepFiles {
+    pub csv: PathBuf,
+    pub png: PathBuf,
+}
+
+/// A text cell: as is when plain, else in double quotes with inner quotes doubled (RFC
+/// 4180), line breaks turned into spaces.
+fn text_cell(text: &str) -> String {
+    let text = text.replace(['\r', '\n'], " ");
+    if text.contains([',', '"']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text
+    }
+}
+
+/// A number in shortest round-trip form (as [`super::csv`] writes it), empty for `None`.
+fn number_cell(value: Option<f64>) -> String {
+    value.map(|v| format!("{v:?}")).unwrap_or_default()
+}
+
+/// The CSV text of `sweep.csv`: [`SWEEP_HEADER`], then one row per point in the given order.
+pub fn sweep_csv(points: &[SweepPoint]) -> String {
+    let mut text = SWEEP_HEADER.join(",");
+    text.push('\n');
+    for p in points {
+        let status = p.error.as_deref().map_or("ok".to_string(), text_cell);
+        let cells = [
+            number_cell(Some(p.omega)),
+            number_cell(Some(p.period)),
+            number_cell(p.velocity),
+            number_cell(p.m_n),
+            number_cell(p.f_n),
+            p.steps.to_string(),
+            p.newton_iterations.to_string(),
+            number_cell(Some(p.wall_time_s)),
+            status,
+        ];
+        let _ = writeln!(text, "{}", cells.join(","));
+    }
+    text
+}
+
+/// Whether a logarithmic ω axis gets at least two tick labels: plotters' log axis ticks
+/// start at the first power of ten P above the range's start and [`Plot::log_x`] labels
+/// 1, 2 and 5 × 10^k, so the range must reach 2P.
+fn log_axis_readable(omegas: impl Iterator<Item = f64>) -> bool {
+    let (lo, hi) = omegas
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), w| {
+            (lo.min(w), hi.max(w))
+        });
+    lo.is_finite() && hi >= 2.0 * 10f64.powf(lo.log10().ceil())
+}
+
+/// V (mm/s) against ω (rad/s): the sampled points joined by straight lines, failed points as
+/// markers on V = 0, and the step-out estimate as a vertical line (labelled as lying outside
+/// the range when the peak is at its edge). The ω axis is logarithmic when that gives at
+/// least two labelled ticks (from 50 to 2000 rad/s: 100, 200, 500, 1000, 2000), else linear.
+pub fn sweep_plot(name: &str, points: &[SweepPoint], step_out: Option<&StepOut>) -> Plot {
+    let mut good: Vec<(f64, f64)> = points
+        .iter()
+        .filter_map(|p| Some((p.omega, p.velocity?)))
+        .filter(|(_, v)| v.is_finite())
+        .collect();
+    good.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let failed: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| !p.velocity.is_some_and(f64::is_finite))
+        .map(|p| (p.omega, 0.0))
+        .collect();
+    let log_x = log_axis_readable(points.iter().map(|p| p.omega));
+    let mut plot = Plot::new(
+        format!("{name}: swimming velocity against field frequency"),
+        if log_x {
+            "field frequency ω = 2π/T (rad/s, log scale)"
+        } else {
+            "field frequency ω = 2π/T (rad/s)"
+        },
+        "swimming velocity V = dz/dt (mm/s)",
+    );
+    plot.size = (1100, 620);
+    plot.log_x = log_x;
+    plot.series.push(Series::line(
+        "V(ω), straight between points",
+        good.clone(),
+        0,
+    ));
+    plot.series
+        .push(Series::markers("V at each sampled ω", good.clone(), 0));
+    if !failed.is_empty() {
+        plot.series.push(Series::markers(
+            "failed point (no velocity), drawn at V = 0",
+            failed.clone(),
+            3,
+        ));
+    }
+    if let Some(s) = step_out {
+        let label = if s.interior {
+            format!(
+                "step-out ≈ {:.0} rad/s (fastest sampled point, V = {:.4} mm/s)",
+                s.omega, s.velocity
+            )
+        } else if good.len() < 2 {
+            format!(
+                "only one point with a velocity (ω = {:.0} rad/s): no step-out estimate",
+                s.omega
+            )
+        } else {
+            let top = good.last().is_some_and(|p| s.omega >= p.0);
+            format!(
+                "peak at range edge ω = {:.0} rad/s: step-out {} the range",
+                s.omega,
+                if top { "above" } else { "below" }
+            )
+        };
+        let ys = good.iter().chain(&failed).map(|p| p.1);
+        let (lo, hi) = ys.fold((s.velocity, s.velocity), |(lo, hi), y| {
+            (lo.min(y), hi.max(y))
+        });
+        plot.series
+            .push(Series::line(label, vec![(s.omega, lo), (s.omega, hi)], 1));
+    }
+    let all: Vec<(f64, f64)> = good.iter().chain(&failed).copied().collect();
+    plot.legend = emptiest_corner(&all);
+    plot
+}
+
+/// The corner of the data's box (log x, linear y) with the fewest points in its quarter;
+/// ties go to the upper right, then upper left, lower right, lower left.
+fn emptiest_corner(points: &[(f64, f64)]) -> LegendCorner {
+    let bounds = |v: &mut dyn Iterator<Item = f64>| {
+        v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        })
+    };
+    let (x0, x1) = bounds(&mut points.iter().map(|p| p.0.log10()));
+    let (y0, y1) = bounds(&mut points.iter().map(|p| p.1));
+    let (xm, ym) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let count = |right: bool, upper: bool| {
+        points
+            .iter()
+            .filter(|p| (p.0.log10() >= xm) == right && (p.1 >= ym) == upper)
+            .count()
+    };
+    [
+        (LegendCorner::UpperRight, count(true, true)),
+        (LegendCorner::UpperLeft, count(false, true)),
+        (LegendCorner::LowerRight, count(true, false)),
+        (LegendCorner::LowerLeft, count(false, false)),
+    ]
+    .into_iter()
+    .reduce(|best, c| if c.1 < best.1 { c } else { best })
+    .map_or(LegendCorner::UpperRight, |c| c.0)
+}
+
+/// Writes `<dir>/sweep.csv` and `<dir>/sweep.png` (each atomically; `dir` created).
+pub fn write_sweep(
+    dir: &Path,
+    name: &str,
+    points: &[SweepPoint],
+    step_out: Option<&StepOut>,
+) -> Result<SweepFiles, OutputError> {
+    create_dir(dir)?;
+    let files = SweepFiles {
+        csv: dir.join("sweep.csv"),
+        png: dir.join("sweep.png"),
+    };
+    write_atomic(&files.csv, sweep_csv(points).as_bytes())?;
+    write_png(&sweep_plot(name, points, step_out), &files.png)?;
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::sweep::step_out;
+    use std::f64::consts::TAU;
+
+    /// A peaked curve V = −ω / (1 + (ω/300)²) on 50 … 2000 rad/s, the fourth point failed.
+    fn synthetic() -> Vec<SweepPoint> {
+        let count = 8;
+        (0..count)
+            .map(|i| {
+                let omega = 50.0 * 40f64.powf(i as f64 / (count - 1) as f64);
+                let failed = i == 3;
+                SweepPoint {
+                    index: i,
+                    omega,
+                    period: TAU / omega,
+                    velocity: (!failed).then(|| -omega / (1.0 + (omega / 300.0).powi(2)) * 0.03),
+                    m_n: Some(2.5),
+                    f_n: Some(0.01 * omega),
+                    steps: 200 + i,
+                    newton_iterations: 450 + i,
+                    wall_time_s: 3.5,
+                    error: failed.then(|| {
+                        "Newton did not converge at t = 0.1 s, \"cut\" below min_dt".to_string()
+                    }),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn sweep_csv_has_units_in_the_header_and_one_row_per_point() {
+        let points = synthetic();
+        let text = sweep_csv(&points[..1]);
+        let mut lines = text.lines();
+        assert_eq!(
+            lines.next(),
+            Some(
+                "omega_rad_s,period_s,velocity_mm_s,m_n,f_n,steps,newton_iterations,\
+                 wall_time_s,status"
+            )
+        );
+        let p = &points[0];
+        let row = format!(
+            "50.0,{:?},{:?},2.5,0.5,200,450,3.5,ok",
+            p.period,
+            p.velocity.unwrap()
+        );
+        assert_eq!(lines.next(), Some(row.as_str()));
+        assert_eq!(lines.next(), None);
+    }
+
+    #[test]
+    fn sweep_csv_quotes_errors_and_leaves_missing_values_empty() {
+        let mut p = synthetic()[3].clone();
+        p.m_n = None;
+        p.f_n = None;
+        let text = sweep_csv(&[p.clone()]);
+        let row = text.lines().nth(1).unwrap();
+        let expected = format!(
+            "{:?},{:?},,,,203,453,3.5,\"Newton did not converge at t = 0.1 s, \"\"cut\"\" \
+             below min_dt\"",
+            p.omega, p.period
+        );
+        assert_eq!(row, expected);
+        p.error = Some("plain\nmessage".into());
+        assert!(sweep_csv(&[p]).ends_with(",plain message\n"));
+    }
+
+    #[test]
+    fn sweep_plot_marks_the_step_out() {
+        let points = synthetic();
+        let s = step_out(&points).unwrap();
+        assert!(s.interior);
+        let plot = sweep_plot("paper-protocol-a", &points, Some(&s));
+        assert!(plot.log_x);
+        assert!(plot.title.starts_with("paper-protocol-a: "));
+        assert!(plot.x_label.contains("(rad/s"));
+        assert!(plot.y_label.contains("(mm/s)"));
+        let marker = plot.series.last().unwrap();
+        assert!(marker.label.starts_with("step-out ≈ "), "{}", marker.label);
+        assert!(marker.points.iter().all(|p| p.0 == s.omega));
+        assert_eq!(plot.series[0].points.len(), 7, "the failed point is no V");
+        assert_eq!(plot.series[2].points, vec![(points[3].omega, 0.0)]);
+        let edge = StepOut {
+            interior: false,
+            ..s
+        };
+        let plot = sweep_plot("x", &points, Some(&edge));
+        let label = &plot.series.last().unwrap().label;
+        assert!(label.starts_with("peak at range edge"), "{label}");
+        assert!(label.ends_with("step-out below the range"), "{label}");
+        assert_eq!(sweep_plot("x", &[], None).series.len(), 2);
+    }
+
+    #[test]
+    fn sweep_plot_uses_a_log_axis_only_with_two_labelled_ticks() {
+        let range = |lo: f64, hi: f64| log_axis_readable([lo, hi].into_iter());
+        assert!(range(50.0, 2000.0));
+        assert!(range(100.0, 200.0));
+        assert!(!range(50.0, 150.0), "100 alone");
+        assert!(!range(300.0, 1500.0), "1000 alone");
+        assert!(!range(100.0, 100.0));
+        assert!(!log_axis_readable(std::iter::empty()));
+        let points = synthetic();
+        assert!(sweep_plot("x", &points, None).log_x);
+        let plot = sweep_plot("x", &points[..3], step_out(&points[..3]).as_ref());
+        assert!(!plot.log_x);
+        assert!(!plot.x_label.contains("log"));
+        let label = &plot.series.last().unwrap().label;
+        assert!(label.ends_with("step-out above the range"), "{label}");
+    }
+
+    #[test]
+    fn sweep_files_are_written() {
+        let dir = std::env::temp_dir().join(format!("magswim-sweep-{}", std::process::id()));
+        let points = synthetic();
+        let files = write_sweep(&dir, "synthetic", &points, step_out(&points).as_ref()).unwrap();
+        assert_eq!(files.csv, dir.join("sweep.csv"));
+        let csv = std::fs::read_to_string(&files.csv).unwrap();
+        assert_eq!(csv, sweep_csv(&points));
+        let png = std::fs::read(&files.png).unwrap();
+        assert!(png.len() > 1000);
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2, "no temp files");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
