@@ -8,8 +8,9 @@ use magswim::mesh::SwimmerGeometry;
 use magswim::preset::swimmer::SwimmerPreset;
 use magswim::preset::Preset;
 use magswim::solver::coupled::TimeStepReport;
+use magswim::study::sweep::SweepPoint;
 use magswim::study::swimmer::{ShellBody, SwimVelocity};
-use magswim::tui::app::{App, Effect, Mode, Question, RunState};
+use magswim::tui::app::{App, ChartKind, Effect, Mode, Question, RunState, Start, SweepState};
 use magswim::tui::form::Form;
 use magswim::tui::worker::{self, edges, Job, JobKind, RunTotals, WorkerMsg};
 use magswim::tui::{apply, view, Event};
@@ -74,7 +75,7 @@ fn submitted(app: &mut App) -> Vec<Job> {
         .drain(..)
         .filter_map(|e| match e {
             Effect::Submit(job) => Some(job),
-            Effect::ExportTrace(_) => None,
+            Effect::ExportTrace(_) | Effect::ExportSweep { .. } => None,
         })
         .collect()
 }
@@ -137,7 +138,9 @@ fn a_run_submits_the_edited_design_and_escape_cancels_it() {
     press(&mut a, KeyCode::Char('r'));
     let jobs = submitted(&mut a);
     assert_eq!(jobs.len(), 1);
-    let JobKind::Run { preset, .. } = &jobs[0].kind;
+    let JobKind::Run { preset, .. } = &jobs[0].kind else {
+        panic!("a run job");
+    };
     assert_eq!(**preset, a.form.candidate.clone().unwrap());
     assert!(a.is_busy());
     press(&mut a, KeyCode::Esc);
@@ -165,7 +168,7 @@ fn a_new_run_while_one_is_active_asks_then_cancels_the_old_one() {
     press(&mut a, KeyCode::Char('r'));
     let first = submitted(&mut a).remove(0);
     press(&mut a, KeyCode::Char('r'));
-    assert_eq!(a.mode, Mode::Confirm(Question::Restart));
+    assert_eq!(a.mode, Mode::Confirm(Question::Restart(Start::Run)));
     assert!(submitted(&mut a).is_empty());
     press(&mut a, KeyCode::Char('y'));
     assert!(first.cancel.load(Ordering::Relaxed));
@@ -324,6 +327,101 @@ fn the_worker_streams_steps_and_stops_within_one_step_of_a_cancel() {
         msgs.last(),
         Some(WorkerMsg::Cancelled { id: 7, .. })
     ));
+}
+
+#[test]
+fn the_sweep_dialog_names_a_bad_field_then_starts_a_sweep_job() {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('w'));
+    assert_eq!(a.mode, Mode::Sweep);
+    press(&mut a, KeyCode::Down);
+    press(&mut a, KeyCode::Down);
+    typ(&mut a, "0");
+    press(&mut a, KeyCode::Enter);
+    let m = a.message.clone().unwrap();
+    assert!(
+        m.error && m.text.contains("'sweep.count' must be in 1..=200, got 0"),
+        "{m:?}"
+    );
+    assert_eq!(a.mode, Mode::Sweep, "the dialog stays open to fix it");
+    assert!(submitted(&mut a).is_empty());
+    press(&mut a, KeyCode::Backspace);
+    typ(&mut a, "3");
+    press(&mut a, KeyCode::Enter);
+    let job = submitted(&mut a).remove(0);
+    let JobKind::Sweep { sweep, .. } = &job.kind else {
+        panic!("a sweep job");
+    };
+    assert_eq!(
+        (sweep.omega_min, sweep.omega_max, sweep.count),
+        (50.0, 2000.0, 3)
+    );
+    assert_eq!(a.chart, ChartKind::Sweep);
+    assert!(a.is_busy());
+    // points arrive in completion order and are kept sorted by ω
+    for (i, omega) in [(2, 2000.0), (0, 50.0)] {
+        worker(
+            &mut a,
+            WorkerMsg::SweepPoint {
+                id: job.id,
+                point: point(i, omega, -1.0),
+            },
+        );
+    }
+    let sw = a.sweep.as_ref().unwrap();
+    assert_eq!(
+        sw.points.iter().map(|p| p.omega).collect::<Vec<_>>(),
+        [50.0, 2000.0]
+    );
+    press(&mut a, KeyCode::Char('c'));
+    assert!(job.cancel.load(Ordering::Relaxed));
+    worker(
+        &mut a,
+        WorkerMsg::Cancelled {
+            id: job.id,
+            time: 0.0,
+        },
+    );
+    assert!(matches!(
+        a.sweep.as_ref().unwrap().state,
+        SweepState::Cancelled
+    ));
+    assert!(!a.is_busy());
+}
+
+fn point(index: usize, omega: f64, velocity: f64) -> SweepPoint {
+    SweepPoint {
+        index,
+        omega,
+        period: 2.0 * std::f64::consts::PI / omega,
+        velocity: Some(velocity),
+        m_n: Some(100.0),
+        f_n: Some(20.1 * omega / 167.55),
+        steps: 252,
+        newton_iterations: 700,
+        wall_time_s: 10.0,
+        error: None,
+    }
+}
+
+/// A sweep under way: five of eight points, peaked inside the range (synthetic numbers).
+fn sweeping() -> App {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('w'));
+    press(&mut a, KeyCode::Enter);
+    let id = submitted(&mut a)[0].id;
+    let omegas = magswim::study::sweep::FrequencySweep::default().omegas();
+    for (i, &w) in omegas.iter().enumerate().take(5) {
+        let v = -8.0 * (w / 400.0) / (1.0 + (w / 400.0).powi(2));
+        worker(
+            &mut a,
+            WorkerMsg::SweepPoint {
+                id,
+                point: point(i, w, v),
+            },
+        );
+    }
+    a
 }
 
 // ---- whole screens ----
@@ -489,6 +587,7 @@ snapshot!(screen_running, rerun());
 snapshot!(screen_finished, finished());
 snapshot!(screen_error_invalid_input, invalid());
 snapshot!(screen_error_failed_run, failed());
+snapshot!(screen_sweep_running, sweeping());
 snapshot!(screen_help, {
     let mut a = app();
     press(&mut a, KeyCode::Char('?'));

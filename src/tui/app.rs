@@ -6,8 +6,10 @@ use super::files::{self, PresetEntry, TraceExport};
 use super::form::{Form, Kind};
 use super::worker::{Job, JobKind, RunTotals, WorkerMsg};
 use crate::magnet::protocol::Protocol;
+use crate::output::sweep::SweepFiles;
 use crate::preset::swimmer::SwimmerPreset;
 use crate::solver::coupled::TimeStepReport;
+use crate::study::sweep::{FrequencySweep, SweepPoint};
 use crate::study::swimmer::swimming_velocity;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 use std::path::{Path, PathBuf};
@@ -25,6 +27,112 @@ pub enum Effect {
     /// Write a z(t) export (off the UI thread); the result comes back as
     /// [`super::Event::Exported`].
     ExportTrace(Box<TraceExport>),
+    /// Write a sweep's table and plot into `dir` (off the UI thread), likewise.
+    ExportSweep {
+        dir: PathBuf,
+        name: String,
+        points: Vec<SweepPoint>,
+    },
+}
+
+/// The sweep dialog's rows: label, unit, the key its errors name.
+pub const SWEEP_FIELDS: [(&str, &str, &str); 4] = [
+    ("ω from", "rad/s", "sweep.omega_min"),
+    ("ω to", "rad/s", "sweep.omega_max"),
+    ("points", "", "sweep.count"),
+    ("periods", "per point", "sweep.periods"),
+];
+
+/// The sweep dialog as typed: one text per [`SWEEP_FIELDS`] row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepSetup {
+    pub texts: [String; 4],
+    pub selected: usize,
+    /// Whether the next character typed replaces the selected text (just selected).
+    pub fresh: bool,
+}
+
+impl Default for SweepSetup {
+    fn default() -> SweepSetup {
+        let d = FrequencySweep::default();
+        SweepSetup {
+            texts: [
+                d.omega_min.to_string(),
+                d.omega_max.to_string(),
+                d.count.to_string(),
+                d.periods.to_string(),
+            ],
+            selected: 0,
+            fresh: true,
+        }
+    }
+}
+
+impl SweepSetup {
+    /// The sweep the texts describe, checked against the rules of
+    /// [`FrequencySweep::validate`] (`skip_periods` from the design).
+    pub fn parse(&self, skip_periods: usize) -> Result<FrequencySweep, String> {
+        let number = |i: usize| {
+            let (_, unit, key) = SWEEP_FIELDS[i];
+            self.texts[i]
+                .trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{key}' must be a number {unit}, got '{}'", self.texts[i]))
+        };
+        let whole = |i: usize| {
+            let (_, _, key) = SWEEP_FIELDS[i];
+            self.texts[i]
+                .trim()
+                .parse::<usize>()
+                .map_err(|_| format!("'{key}' must be a whole number, got '{}'", self.texts[i]))
+        };
+        let sweep = FrequencySweep {
+            omega_min: number(0)?,
+            omega_max: number(1)?,
+            count: whole(2)?,
+            periods: whole(3)?,
+        };
+        sweep.validate(skip_periods).map_err(|e| e.to_string())?;
+        Ok(sweep)
+    }
+}
+
+/// Which chart the right-hand panel shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChartKind {
+    /// z(t) of the tracked point.
+    Trace,
+    /// Velocity against frequency, from the last sweep.
+    Sweep,
+}
+
+/// Where a sweep is.
+#[derive(Clone, Debug)]
+pub enum SweepState {
+    Running,
+    /// Ended; its files (or why they were not written).
+    Done(Result<SweepFiles, String>),
+    Cancelled,
+    Failed(String),
+}
+
+/// A frequency sweep as the explorer shows it.
+#[derive(Clone, Debug)]
+pub struct SweepView {
+    pub id: u64,
+    pub cancel: Arc<AtomicBool>,
+    pub name: String,
+    pub sweep: FrequencySweep,
+    /// The points finished so far, sorted by ω.
+    pub points: Vec<SweepPoint>,
+    pub state: SweepState,
+}
+
+impl SweepView {
+    /// Whether the worker is still on it.
+    pub fn is_active(&self) -> bool {
+        matches!(self.state, SweepState::Running)
+    }
 }
 
 /// What the keyboard is talking to.
@@ -43,6 +151,8 @@ pub enum Mode {
     },
     /// Typing the name to save the design under.
     Save { name: String },
+    /// The frequency sweep dialog (its texts are [`App::sweep_setup`]).
+    Sweep,
     /// A yes/no question.
     Confirm(Question),
 }
@@ -52,8 +162,8 @@ pub enum Mode {
 pub enum Question {
     /// Quit while a job is running?
     Quit,
-    /// Cancel the running job and start a new run?
-    Restart,
+    /// Cancel the running job and start a new one?
+    Restart(Start),
     /// Overwrite the preset file of this name?
     Overwrite { name: String },
 }
@@ -63,13 +173,25 @@ impl Question {
     pub fn text(&self, presets_dir: &Path) -> String {
         match self {
             Question::Quit => "A run is active. Cancel it and quit?".into(),
-            Question::Restart => "A run is active. Cancel it and start the new one?".into(),
+            Question::Restart(Start::Run) => {
+                "A job is running. Cancel it and start the new run?".into()
+            }
+            Question::Restart(Start::Sweep) => {
+                "A job is running. Cancel it and start the sweep?".into()
+            }
             Question::Overwrite { name } => format!(
                 "'{}' exists. Overwrite it?",
                 files::preset_path(presets_dir, name).display()
             ),
         }
     }
+}
+
+/// What a confirmed restart starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    Run,
+    Sweep,
 }
 
 /// Where a run is.
@@ -155,6 +277,9 @@ pub struct App {
     pub run: Option<RunView>,
     /// The (t, z) of the run before, drawn faintly under the current one.
     pub previous: Option<Vec<(f64, f64)>>,
+    pub sweep: Option<SweepView>,
+    pub sweep_setup: SweepSetup,
+    pub chart: ChartKind,
     pub message: Option<Message>,
     pub presets_dir: PathBuf,
     pub output_dir: PathBuf,
@@ -174,6 +299,9 @@ impl App {
             mode: Mode::Normal,
             run: None,
             previous: None,
+            sweep: None,
+            sweep_setup: SweepSetup::default(),
+            chart: ChartKind::Trace,
             message: None,
             presets_dir,
             output_dir,
@@ -186,6 +314,7 @@ impl App {
     /// Whether a job is running.
     pub fn is_busy(&self) -> bool {
         self.run.as_ref().is_some_and(RunView::is_active)
+            || self.sweep.as_ref().is_some_and(SweepView::is_active)
     }
 
     fn info(&mut self, text: impl Into<String>) {
@@ -216,6 +345,7 @@ impl App {
             Mode::Help => self.mode = Mode::Normal,
             Mode::Picker { entries, selected } => self.key_picker(key.code, entries, selected),
             Mode::Save { name } => self.key_save(key.code, name),
+            Mode::Sweep => self.key_sweep(key.code),
             Mode::Confirm(q) => self.key_confirm(key.code, q),
         }
     }
@@ -242,7 +372,20 @@ impl App {
             }
             KeyCode::Char('r') => self.request_run(),
             KeyCode::Esc | KeyCode::Char('c') => self.cancel_run(),
-            KeyCode::Char('e') => self.export_trace(),
+            KeyCode::Char('e') => match self.chart {
+                ChartKind::Trace => self.export_trace(),
+                ChartKind::Sweep => self.export_sweep(),
+            },
+            KeyCode::Char('w') => {
+                self.sweep_setup.fresh = true;
+                self.mode = Mode::Sweep;
+            }
+            KeyCode::Char('v') => {
+                self.chart = match self.chart {
+                    ChartKind::Trace => ChartKind::Sweep,
+                    ChartKind::Sweep => ChartKind::Trace,
+                }
+            }
             KeyCode::Char('o') | KeyCode::Char('l') => self.open_picker(),
             KeyCode::Char('s') => {
                 self.mode = Mode::Save {
@@ -380,9 +523,12 @@ impl App {
                 self.cancel_run();
                 self.quit = true;
             }
-            Question::Restart => {
+            Question::Restart(start) => {
                 self.cancel_run();
-                self.start_run();
+                match start {
+                    Start::Run => self.start_run(),
+                    Start::Sweep => self.start_sweep(),
+                }
             }
             Question::Overwrite { name } => self.save(&name, true),
         }
@@ -404,10 +550,134 @@ impl App {
             return;
         }
         if self.is_busy() {
-            self.mode = Mode::Confirm(Question::Restart);
+            self.mode = Mode::Confirm(Question::Restart(Start::Run));
             return;
         }
         self.start_run();
+    }
+
+    fn key_sweep(&mut self, code: KeyCode) {
+        let setup = &mut self.sweep_setup;
+        let i = setup.selected;
+        match code {
+            KeyCode::Up => {
+                setup.selected = i.saturating_sub(1);
+                setup.fresh = true;
+            }
+            KeyCode::Down | KeyCode::Tab => {
+                setup.selected = (i + 1) % SWEEP_FIELDS.len();
+                setup.fresh = true;
+            }
+            KeyCode::Char(c) => {
+                if setup.fresh {
+                    setup.texts[i].clear();
+                }
+                setup.fresh = false;
+                setup.texts[i].push(c);
+            }
+            KeyCode::Backspace => {
+                setup.fresh = false;
+                setup.texts[i].pop();
+            }
+            KeyCode::Enter => self.request_sweep(),
+            KeyCode::Esc => self.mode = Mode::Normal,
+            _ => {}
+        }
+    }
+
+    /// Enter in the sweep dialog: starts the sweep (asking when a job is running).
+    pub fn request_sweep(&mut self) {
+        let design = match &self.form.candidate {
+            Ok(p) => p,
+            Err(e) => {
+                let e = e.clone();
+                self.error(format!("cannot sweep: {e}"));
+                return;
+            }
+        };
+        if let Err(e) = self.sweep_setup.parse(design.time.skip_periods) {
+            self.error(e);
+            return;
+        }
+        self.mode = Mode::Normal;
+        if self.is_busy() {
+            self.mode = Mode::Confirm(Question::Restart(Start::Sweep));
+            return;
+        }
+        self.start_sweep();
+    }
+
+    fn start_sweep(&mut self) {
+        let Ok(preset) = self.form.candidate.clone() else {
+            return;
+        };
+        let Ok(sweep) = self.sweep_setup.parse(preset.time.skip_periods) else {
+            return;
+        };
+        let id = self.next_id;
+        self.next_id += 1;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let stamp = crate::cli::utc_timestamp(std::time::SystemTime::now());
+        let out = unique_dir(
+            &self
+                .output_dir
+                .join(&preset.name)
+                .join(format!("sweep-{stamp}")),
+        );
+        self.sweep = Some(SweepView {
+            id,
+            cancel: cancel.clone(),
+            name: preset.name.clone(),
+            sweep: sweep.clone(),
+            points: Vec::new(),
+            state: SweepState::Running,
+        });
+        self.chart = ChartKind::Sweep;
+        self.info(format!(
+            "sweep of {} frequencies started (Esc or c cancels; v switches the chart)",
+            sweep.count
+        ));
+        self.effects.push(Effect::Submit(Job {
+            id,
+            cancel,
+            kind: JobKind::Sweep {
+                preset: Box::new(preset),
+                base: self.base_dir(),
+                sweep,
+                out,
+            },
+        }));
+    }
+
+    /// The directory a Gmsh body's mesh path is relative to.
+    fn base_dir(&self) -> PathBuf {
+        self.form
+            .source
+            .as_deref()
+            .and_then(Path::parent)
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+    }
+
+    /// `e` on the sweep chart: writes the sweep's points so far.
+    pub fn export_sweep(&mut self) {
+        let Some(sw) = self.sweep.as_ref().filter(|s| !s.points.is_empty()) else {
+            self.error("no sweep points yet: start a sweep (w)");
+            return;
+        };
+        let stamp = crate::cli::utc_timestamp(std::time::SystemTime::now());
+        let dir = unique_dir(
+            &self
+                .output_dir
+                .join(&sw.name)
+                .join(format!("sweep-{stamp}")),
+        );
+        let effect = Effect::ExportSweep {
+            dir: dir.clone(),
+            name: sw.name.clone(),
+            points: sw.points.clone(),
+        };
+        self.info(format!("exporting to {} …", dir.display()));
+        self.effects.push(effect);
     }
 
     fn start_run(&mut self) {
@@ -422,12 +692,7 @@ impl App {
         let id = self.next_id;
         self.next_id += 1;
         let cancel = Arc::new(AtomicBool::new(false));
-        let base = self
-            .form
-            .source
-            .as_deref()
-            .and_then(Path::parent)
-            .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        let base = self.base_dir();
         let spec = preset.to_swimmer_spec();
         self.run = Some(RunView {
             id,
@@ -452,22 +717,34 @@ impl App {
                 base,
             },
         }));
+        self.chart = ChartKind::Trace;
         self.info("run started (Esc or c cancels)");
     }
 
     /// `Esc` / `c`: asks the running job to stop (it stops within one time step).
     pub fn cancel_run(&mut self) {
-        match &self.run {
-            Some(run) if run.is_active() => {
-                run.cancel.store(true, Ordering::Relaxed);
-                self.info("cancelling…");
-            }
-            _ => self.message = None,
+        let mut any = false;
+        if let Some(run) = self.run.as_ref().filter(|r| r.is_active()) {
+            run.cancel.store(true, Ordering::Relaxed);
+            any = true;
+        }
+        if let Some(sweep) = self.sweep.as_ref().filter(|s| s.is_active()) {
+            sweep.cancel.store(true, Ordering::Relaxed);
+            any = true;
+        }
+        if any {
+            self.info("cancelling…");
+        } else {
+            self.message = None;
         }
     }
 
     /// Handles a message from the worker; messages of a replaced job are dropped.
     pub fn on_worker(&mut self, msg: WorkerMsg) {
+        if self.sweep.as_ref().is_some_and(|s| s.id == msg.id()) {
+            self.on_sweep(msg);
+            return;
+        }
         let Some(run) = self.run.as_mut().filter(|r| r.id == msg.id()) else {
             return;
         };
@@ -518,6 +795,43 @@ impl App {
                 run.state = RunState::Failed(message.clone());
                 self.error(format!("run failed: {message}"));
             }
+            WorkerMsg::SweepPoint { .. } | WorkerMsg::SweepDone { .. } => {}
+        }
+    }
+
+    fn on_sweep(&mut self, msg: WorkerMsg) {
+        let Some(sw) = self.sweep.as_mut() else {
+            return;
+        };
+        match msg {
+            WorkerMsg::SweepPoint { point, .. } => {
+                let at = sw.points.partition_point(|p| p.omega < point.omega);
+                sw.points.insert(at, point);
+            }
+            WorkerMsg::SweepDone { points, files, .. } => {
+                sw.points = points;
+                let text = match &files {
+                    Ok(f) => format!("sweep done: {}, {}", f.png.display(), f.csv.display()),
+                    Err(e) => format!("sweep done, but its files were not written: {e}"),
+                };
+                let failed = files.is_err();
+                sw.state = SweepState::Done(files);
+                if failed {
+                    self.error(text);
+                } else {
+                    self.info(text);
+                }
+            }
+            WorkerMsg::Cancelled { .. } => {
+                let n = sw.points.len();
+                sw.state = SweepState::Cancelled;
+                self.info(format!("sweep cancelled after {n} points (e exports them)"));
+            }
+            WorkerMsg::Failed { message, .. } => {
+                sw.state = SweepState::Failed(message.clone());
+                self.error(format!("sweep failed: {message}"));
+            }
+            _ => {}
         }
     }
 

@@ -5,10 +5,12 @@ use super::worker::error_chain;
 use crate::output::atomic::write_atomic;
 use crate::output::csv::write_csv;
 use crate::output::plot::{write_png, Series};
+use crate::output::sweep::write_sweep;
 use crate::output::swimmer::{z_plot, TRACE_HEADER};
 use crate::preset::swimmer::SwimmerPreset;
 use crate::preset::{validate_name, Preset};
 use crate::solver::coupled::TimeStepReport;
+use crate::study::sweep::{step_out, SweepPoint};
 use crate::study::swimmer::SwimVelocity;
 use std::path::{Path, PathBuf};
 
@@ -145,6 +147,13 @@ pub fn export_trace(e: &TraceExport) -> Result<Vec<PathBuf>, String> {
     write_csv(&csv, &TRACE_HEADER, &rows).map_err(|err| error_chain(&err))?;
     write_png(&plot, &png).map_err(|err| error_chain(&err))?;
     Ok(vec![png, csv])
+}
+
+/// Writes a sweep's `sweep.csv` and `sweep.png` into `dir`; their paths.
+pub fn export_sweep(dir: &Path, name: &str, points: &[SweepPoint]) -> Result<Vec<PathBuf>, String> {
+    let files =
+        write_sweep(dir, name, points, step_out(points).as_ref()).map_err(|e| error_chain(&e))?;
+    Ok(vec![files.png, files.csv])
 }
 
 #[cfg(test)]

@@ -168,6 +168,12 @@ fn perform(effect: Effect, jobs: &Sender<worker::Job>, events: &Sender<Event>) {
                 let _ = tx.send(Event::Exported(files::export_trace(&export)));
             });
         }
+        Effect::ExportSweep { dir, name, points } => {
+            let tx = events.clone();
+            std::thread::spawn(move || {
+                let _ = tx.send(Event::Exported(files::export_sweep(&dir, &name, &points)));
+            });
+        }
     }
 }
 

@@ -4,8 +4,9 @@
 //! foreground, selection is reverse video, the previous run is dark grey, and only errors
 //! (red) and finished runs (green) are coloured.
 
-use super::app::{App, Mode, RunState, RunView};
+use super::app::{App, ChartKind, Mode, RunState, RunView, SweepState, SweepView, SWEEP_FIELDS};
 use super::form::{Group, Kind, Row};
+use crate::study::sweep::step_out;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;
@@ -24,8 +25,10 @@ pub const KEYS: &[(&str, &str)] = &[
     ("Enter / Esc (editing)", "keep / restore the value"),
     ("u", "revert the parameter to the loaded preset"),
     ("r", "run the design (asks if a run is active)"),
-    ("Esc  c", "cancel the run (within one time step)"),
-    ("e", "export z(t) as PNG + CSV to output/"),
+    ("Esc  c", "cancel the run or sweep (within one step)"),
+    ("e", "export the chart shown, z(t) or V(ω): PNG + CSV"),
+    ("w", "frequency sweep (ω range, points, periods)"),
+    ("v", "switch the chart: z(t) / velocity against ω"),
     ("o  l", "open a preset from presets/"),
     ("s", "save the design as a preset"),
     ("?  F1", "this help"),
@@ -155,8 +158,94 @@ fn row_line(row: &Row, selected: bool, editing: bool, width: usize) -> Line<'sta
     Line::from(Span::styled(text, style))
 }
 
-/// z(t) of the tracked point: the current run over the previous one.
+/// z(t) of the tracked point (the current run over the previous one), or the sweep.
 fn render_chart(frame: &mut Frame, area: Rect, app: &App) {
+    match (app.chart, &app.sweep) {
+        (ChartKind::Sweep, Some(sweep)) => render_sweep(frame, area, sweep),
+        (ChartKind::Sweep, None) => {
+            let text = Paragraph::new("no sweep yet: w sets one up; v shows z(t) again")
+                .style(FAINT)
+                .block(Block::bordered().title(" velocity against ω "));
+            frame.render_widget(text, area);
+        }
+        (ChartKind::Trace, _) => render_trace(frame, area, app),
+    }
+}
+
+/// V against log ω as the points finish, the step-out estimate (the peak |V|) in red.
+fn render_sweep(frame: &mut Frame, area: Rect, sw: &SweepView) {
+    let data: Vec<(f64, f64)> = sw
+        .points
+        .iter()
+        .filter_map(|p| Some((p.omega.log10(), p.velocity?)))
+        .collect();
+    let (lo, hi) = data
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+    let (lo, hi) = padded(lo.min(0.0), hi.max(0.0));
+    let (w0, w1) = (
+        sw.sweep.omega_min,
+        sw.sweep.omega_max.max(sw.sweep.omega_min * 1.01),
+    );
+    let peak = step_out(&sw.points);
+    let marker: Vec<(f64, f64)> = peak
+        .iter()
+        .flat_map(|s| [(s.omega.log10(), lo), (s.omega.log10(), hi)])
+        .collect();
+    let mut datasets = vec![
+        Dataset::default()
+            .marker(Marker::Braille)
+            .graph_type(GraphType::Line)
+            .style(FAINT)
+            .data(&data),
+        Dataset::default()
+            .name("V")
+            .marker(Marker::Dot)
+            .graph_type(GraphType::Scatter)
+            .style(BOLD)
+            .data(&data),
+    ];
+    if let Some(s) = &peak {
+        let name = if s.interior {
+            format!("step-out ≈ {:.0} rad/s", s.omega)
+        } else {
+            format!("peak at the range edge ({:.0} rad/s)", s.omega)
+        };
+        datasets.push(
+            Dataset::default()
+                .name(name)
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(ERROR)
+                .data(&marker),
+        );
+    }
+    let mid = (w0 * w1).sqrt();
+    let chart = Chart::new(datasets)
+        .block(Block::bordered().title(format!(
+            " velocity against ω: {}/{} points ",
+            sw.points.len(),
+            sw.sweep.count
+        )))
+        .x_axis(
+            Axis::default()
+                .title("ω (rad/s, log)")
+                .bounds([w0.log10(), w1.log10()])
+                .labels([format!("{w0:.0}"), format!("{mid:.0}"), format!("{w1:.0}")]),
+        )
+        .y_axis(
+            Axis::default()
+                .title("V (mm/s)")
+                .bounds([lo, hi])
+                .labels([format!("{lo:.2}"), format!("{hi:.2}")]),
+        );
+    frame.render_widget(chart, area);
+}
+
+/// z(t) of the tracked point: the current run over the previous one.
+fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
     let current = app.run.as_ref().map(RunView::trace).unwrap_or_default();
     let previous = app.previous.clone().unwrap_or_default();
     let t_end = app
@@ -360,6 +449,9 @@ fn clock(s: f64) -> String {
 }
 
 fn status_line(app: &App) -> Line<'static> {
+    if let (ChartKind::Sweep, Some(sw)) = (app.chart, &app.sweep) {
+        return sweep_status(sw);
+    }
     let Some(run) = &app.run else {
         return Line::from(Span::styled(
             "idle · r runs the design · ? lists the keys",
@@ -410,6 +502,37 @@ fn status_line(app: &App) -> Line<'static> {
             run.steps.len()
         )),
         RunState::Failed(_) => Line::from(Span::styled("✗ the run failed (see below)", ERROR)),
+    }
+}
+
+fn sweep_status(sw: &SweepView) -> Line<'static> {
+    let done = sw.points.len();
+    let total = sw.sweep.count;
+    let failed = sw.points.iter().filter(|p| p.error.is_some()).count();
+    let failed = if failed > 0 {
+        format!(", {failed} failed")
+    } else {
+        String::new()
+    };
+    let peak = step_out(&sw.points).map_or_else(String::new, |s| {
+        format!(
+            " · peak |V| at ω={:.0} rad/s: V={:.3} mm/s",
+            s.omega, s.velocity
+        )
+    });
+    match &sw.state {
+        SweepState::Running => Line::from(Span::styled(
+            format!("▶ sweep {done}/{total} points{failed}{peak}"),
+            BOLD,
+        )),
+        SweepState::Done(_) => Line::from(Span::styled(
+            format!("✓ sweep done: {done} points{failed}{peak}"),
+            Style::new().fg(Color::Green),
+        )),
+        SweepState::Cancelled => Line::from(format!(
+            "■ sweep cancelled after {done}/{total} points{peak}"
+        )),
+        SweepState::Failed(_) => Line::from(Span::styled("✗ the sweep failed (see below)", ERROR)),
     }
 }
 
@@ -515,6 +638,35 @@ fn render_overlay(frame: &mut Frame, app: &App) {
                 " Save the design as a preset ",
                 lines,
             );
+        }
+        Mode::Sweep => {
+            let setup = &app.sweep_setup;
+            let mut lines: Vec<Line> = SWEEP_FIELDS
+                .iter()
+                .zip(&setup.texts)
+                .enumerate()
+                .map(|(i, ((label, unit, _), text))| {
+                    let style = if i == setup.selected {
+                        Style::new().add_modifier(Modifier::REVERSED)
+                    } else {
+                        Style::new()
+                    };
+                    let cursor = if i == setup.selected { "▏" } else { "" };
+                    Line::from(Span::styled(
+                        format!("{label:<8} {text}{cursor} {unit}"),
+                        style,
+                    ))
+                })
+                .collect();
+            lines.push(Line::from(Span::styled(
+                "log-spaced ω; each point runs phase I, then the periods; in parallel",
+                FAINT,
+            )));
+            lines.push(Line::from(Span::styled(
+                "↑ ↓ select, type to edit, Enter starts, Esc closes",
+                FAINT,
+            )));
+            popup(frame, centered(area, 72, 8), " Frequency sweep ", lines);
         }
         Mode::Confirm(q) => {
             let lines = vec![

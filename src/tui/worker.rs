@@ -7,8 +7,10 @@
 //! the solver is caught and reported as a failed job: the explorer keeps running.
 
 use super::Event;
+use crate::output::sweep::{write_sweep, SweepFiles};
 use crate::preset::swimmer::SwimmerPreset;
 use crate::solver::coupled::{TimeStepReport, TransientError};
+use crate::study::sweep::{run_frequency_sweep, step_out, FrequencySweep, SweepError, SweepPoint};
 use crate::study::swimmer::{self, SwimVelocity};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -35,6 +37,14 @@ pub enum JobKind {
     Run {
         preset: Box<SwimmerPreset>,
         base: PathBuf,
+    },
+    /// A frequency sweep of the preset, its points in parallel; the table and plot are
+    /// written into `out` when it ends.
+    Sweep {
+        preset: Box<SwimmerPreset>,
+        base: PathBuf,
+        sweep: FrequencySweep,
+        out: PathBuf,
     },
 }
 
@@ -78,6 +88,14 @@ pub enum WorkerMsg {
     Cancelled { id: u64, time: f64 },
     /// The run failed (bad input, Newton divergence, a solver panic): the message.
     Failed { id: u64, message: String },
+    /// A frequency of the sweep finished (successfully or with its error).
+    SweepPoint { id: u64, point: SweepPoint },
+    /// The sweep ended: every point, sorted by ω, and the files written (or why not).
+    SweepDone {
+        id: u64,
+        points: Vec<SweepPoint>,
+        files: Result<SweepFiles, String>,
+    },
 }
 
 impl WorkerMsg {
@@ -88,7 +106,9 @@ impl WorkerMsg {
             | WorkerMsg::Step { id, .. }
             | WorkerMsg::Finished { id, .. }
             | WorkerMsg::Cancelled { id, .. }
-            | WorkerMsg::Failed { id, .. } => *id,
+            | WorkerMsg::Failed { id, .. }
+            | WorkerMsg::SweepPoint { id, .. }
+            | WorkerMsg::SweepDone { id, .. } => *id,
         }
     }
 }
@@ -132,9 +152,53 @@ fn work(jobs: &Receiver<Job>, events: &Sender<Event>, threads: usize) {
 }
 
 /// Runs one job, sending its messages.
-pub fn execute(job: &Job, send: &dyn Fn(WorkerMsg)) {
+pub fn execute(job: &Job, send: &(dyn Fn(WorkerMsg) + Sync)) {
     match &job.kind {
         JobKind::Run { preset, base } => run_swimmer(job, preset, base, send),
+        JobKind::Sweep {
+            preset,
+            base,
+            sweep,
+            out,
+        } => run_sweep(job, preset, base, sweep, out, send),
+    }
+}
+
+fn run_sweep(
+    job: &Job,
+    preset: &SwimmerPreset,
+    base: &std::path::Path,
+    sweep: &FrequencySweep,
+    out: &std::path::Path,
+    send: &(dyn Fn(WorkerMsg) + Sync),
+) {
+    let id = job.id;
+    let spec = match preset.to_swimmer_spec_in(base) {
+        Ok(s) => s,
+        Err(e) => {
+            return send(WorkerMsg::Failed {
+                id,
+                message: error_chain(&e),
+            })
+        }
+    };
+    let on_point = |p: &SweepPoint| {
+        send(WorkerMsg::SweepPoint {
+            id,
+            point: p.clone(),
+        })
+    };
+    match run_frequency_sweep(&spec, sweep, &on_point, &job.cancel) {
+        Ok(points) => {
+            let files = write_sweep(out, &preset.name, &points, step_out(&points).as_ref())
+                .map_err(|e| error_chain(&e));
+            send(WorkerMsg::SweepDone { id, points, files });
+        }
+        Err(SweepError::Cancelled) => send(WorkerMsg::Cancelled { id, time: 0.0 }),
+        Err(e) => send(WorkerMsg::Failed {
+            id,
+            message: e.to_string(),
+        }),
     }
 }
 
@@ -142,7 +206,7 @@ fn run_swimmer(
     job: &Job,
     preset: &SwimmerPreset,
     base: &std::path::Path,
-    send: &dyn Fn(WorkerMsg),
+    send: &(dyn Fn(WorkerMsg) + Sync),
 ) {
     let id = job.id;
     let fail = |message: String| send(WorkerMsg::Failed { id, message });
