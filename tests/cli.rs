@@ -505,6 +505,32 @@ fn each_bad_preset_gives_its_message() {
     assert!(!Path::new(ROOT).join("target/never-written").exists());
 }
 
+/// `magswim` alone opens the explorer; without a terminal (as here) it says so and exits 2.
+#[test]
+fn the_explorer_needs_a_terminal_and_names_a_missing_preset() {
+    let out = magswim(&[]);
+    assert_eq!(out.status.code(), Some(2), "stderr:\n{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("needs an interactive terminal"),
+        "{}",
+        stderr(&out)
+    );
+    let out = magswim(&["tui", "presets/no-such.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("presets/no-such.toml"),
+        "{}",
+        stderr(&out)
+    );
+    let out = magswim(&["tui", "presets/sphere-drag.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("resistance preset"),
+        "{}",
+        stderr(&out)
+    );
+}
+
 #[test]
 fn help_lists_the_commands() {
     let out = magswim(&["--help"]);

@@ -571,6 +571,15 @@ fn screen(app: &App, w: u16, h: u16) -> TestBackend {
     terminal.backend().clone()
 }
 
+#[test]
+fn tiny_and_odd_terminal_sizes_draw_without_panicking() {
+    for app in [app(), rerun(), sweeping(), failed()] {
+        for (w, h) in [(1, 1), (20, 5), (40, 12), (80, 10), (200, 60)] {
+            let _ = screen(&app, w, h);
+        }
+    }
+}
+
 macro_rules! snapshot {
     ($name:ident, $app:expr) => {
         #[test]

@@ -64,14 +64,21 @@ pub struct LoopStats {
 impl LoopStats {
     /// `count, mean, max` of the key latencies in ms, and the frame count, as one line.
     pub fn summary(&self, wall_s: f64, cpu_s: Option<f64>) -> String {
-        let n = self.key_latency_s.len();
-        let max = self.key_latency_s.iter().copied().fold(0.0, f64::max);
-        let mean = self.key_latency_s.iter().sum::<f64>() / n.max(1) as f64;
+        let mut sorted = self.key_latency_s.clone();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        let max = sorted.last().copied().unwrap_or(0.0);
+        let p99 = sorted
+            .get((n * 99 / 100).min(n.saturating_sub(1)))
+            .copied()
+            .unwrap_or(0.0);
+        let mean = sorted.iter().sum::<f64>() / n.max(1) as f64;
         let cpu = cpu_s.map_or_else(|| "unknown".into(), |c| format!("{c:.2} s"));
         format!(
-            "keys {n}, key-to-frame latency mean {:.1} ms max {:.1} ms; frames {} in {wall_s:.1} s \
-             ({:.1}/s); events {}; UI thread CPU {cpu}",
+            "keys {n}, key-to-frame latency mean {:.1} ms p99 {:.1} ms max {:.1} ms; frames {} \
+             in {wall_s:.1} s ({:.1}/s); events {}; UI thread CPU {cpu}",
             mean * 1e3,
+            p99 * 1e3,
             max * 1e3,
             self.frames,
             self.frames as f64 / wall_s.max(1e-9),
@@ -83,10 +90,10 @@ impl LoopStats {
 /// Opens the explorer on the preset at `path` (default: protocol A) in this terminal.
 pub fn run(path: Option<&Path>) -> Result<(), TuiError> {
     use std::io::IsTerminal;
+    let form = initial_form(path)?;
     if !(std::io::stdin().is_terminal() && std::io::stdout().is_terminal()) {
         return Err(TuiError::NotATerminal);
     }
-    let form = initial_form(path)?;
     let (tx, rx) = mpsc::channel();
     spawn_input(tx.clone())?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -209,7 +216,9 @@ where
     let mut last_draw = Instant::now() - FRAME;
     let mut pending_keys: Vec<Instant> = Vec::new();
     loop {
-        if dirty && last_draw.elapsed() >= FRAME {
+        // a key is drawn at once; a flood of solver steps at most every FRAME
+        let urgent = !pending_keys.is_empty();
+        if dirty && (urgent || last_draw.elapsed() >= FRAME) {
             terminal
                 .draw(|f| view::render(f, app))
                 .map_err(|e| TuiError::Io(e.into()))?;

@@ -124,9 +124,11 @@ pub fn spawn(events: Sender<Event>, threads: usize) -> std::io::Result<Sender<Jo
 }
 
 fn work(jobs: &Receiver<Job>, events: &Sender<Event>, threads: usize) {
+    lower_priority();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .thread_name(|i| format!("magswim-solver-{i}"))
+        .start_handler(|_| lower_priority())
         .build();
     while let Ok(job) = jobs.recv() {
         let id = job.id;
@@ -148,6 +150,18 @@ fn work(jobs: &Receiver<Job>, events: &Sender<Event>, threads: usize) {
                 message: format!("internal error: the solver panicked ({what})"),
             });
         }
+    }
+}
+
+/// Lowers the calling thread's scheduling priority (nice 10; Linux only), so that on a
+/// machine whose cores the solver fills, the UI thread still gets a core as soon as a key
+/// arrives. Threads inherit it, the solver's own one-thread pools included.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority on the calling thread's id only changes its nice value.
+    unsafe {
+        let tid = libc::gettid();
+        libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, 10);
     }
 }
 
