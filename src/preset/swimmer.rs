@@ -28,6 +28,10 @@ use std::path::Path;
 
 /// Largest number of steps a run may plan (ramp and hold steps plus oscillation steps).
 pub const MAX_SWIMMER_STEPS: usize = 1_000_000;
+/// Most nodes a generated swimmer may have: the coupled solve holds dense 3N × 3N fluid
+/// matrices and a dense tangent, about 0.4 kB·N² in all (3.6 GB at 3000; Table 1's mesh
+/// has 169 nodes).
+pub const MAX_SWIMMER_NODES: usize = 3000;
 /// Largest `time.steps_per_period`.
 pub const MAX_STEPS_PER_PERIOD: usize = 10_000;
 /// Largest `time.skip_periods`.
@@ -76,7 +80,7 @@ pub const SWIMMER_FIELDS: &[FieldDoc] = &[
     field(
         "geometry.arm_divisions_length",
         "",
-        "an integer in 1..=1000; default 20",
+        "an integer in 1..=1000, with the other divisions at most 3000 nodes; default 20",
     ),
     field(
         "geometry.middle_divisions_width",
@@ -658,7 +662,10 @@ impl SwimmerPreset {
         )?;
         match self.body.as_deref() {
             Some(BodySpec::Gmsh(b)) => b.validate()?,
-            None => self.geometry.validate().map_err(geometry_error)?,
+            None => {
+                self.geometry.validate().map_err(geometry_error)?;
+                validate_mesh_size(&self.geometry)?;
+            }
         }
         validate_material(&self.material)?;
         positive("fluid.viscosity", "N·s/mm²", self.fluid.viscosity)?;
@@ -705,6 +712,25 @@ fn geometry_error(e: SwimmerError) -> PresetError {
         allowed,
         got,
     }
+}
+
+/// At most [`MAX_SWIMMER_NODES`] nodes, bounded from the divisions (the arms' and the middle
+/// piece's grids; merging the junctions only removes nodes), so that a mistyped division
+/// count is refused before any mesh or matrix is built.
+fn validate_mesh_size(g: &SwimmerGeometry) -> Result<(), PresetError> {
+    let grid = |nx: usize, ny: usize| (nx + 1) * (ny + 1);
+    let nodes = 2 * grid(g.arm_divisions_width, g.arm_divisions_length)
+        + grid(g.middle_divisions_width, g.middle_divisions_length);
+    check(
+        nodes <= MAX_SWIMMER_NODES,
+        "geometry.arm_divisions_length",
+        format!(
+            "small enough, with the other divisions, for at most {MAX_SWIMMER_NODES} nodes (the \
+             coupled solve holds dense matrices of about 0.4 kB·N²: 3.6 GB at \
+             {MAX_SWIMMER_NODES})"
+        ),
+        format!("{} (about {nodes} nodes)", g.arm_divisions_length),
+    )
 }
 
 fn validate_material(m: &SwimmerMaterial) -> Result<(), PresetError> {

@@ -774,6 +774,22 @@ mod tests {
     }
 
     #[test]
+    fn a_mesh_too_large_for_the_dense_solve_is_refused_before_it_is_built() {
+        let mut f = form();
+        let i = row(&f, "geometry.arm_divisions_length");
+        f.set_text(i, "1000".into());
+        let e = f.rows[i].error.clone().unwrap();
+        assert!(
+            e.contains("at most 3000 nodes") && e.contains("about 8014 nodes"),
+            "{e}"
+        );
+        assert!(
+            f.preview.as_ref().unwrap().xy.len() < 3000,
+            "the preview keeps the last mesh"
+        );
+    }
+
+    #[test]
     fn omega_and_the_period_stay_consistent() {
         let mut f = form();
         let w = row(&f, OMEGA_KEY);
