@@ -531,6 +531,147 @@ fn the_explorer_needs_a_terminal_and_names_a_missing_preset() {
     );
 }
 
+/// A two-point sweep of the period on a coarse, short run (about 5 s of solving).
+const SWEEP: &[&str] = &[
+    "sweep",
+    "presets/paper-protocol-a.toml",
+    "--param",
+    "protocol.period",
+    "--values",
+    "0.03,0.05",
+    "--set",
+    "protocol.t_p1=0.1",
+    "--set",
+    "protocol.t_final=0.25",
+    "--set",
+    "geometry.arm_divisions_length=10",
+    "--jobs",
+    "1",
+];
+
+fn sweep_into(dir: &Path, extra: &[&str]) -> Output {
+    let mut args = SWEEP.to_vec();
+    args.extend(extra);
+    args.extend(["--out", dir.to_str().unwrap()]);
+    let out = magswim(&args);
+    assert!(out.status.success(), "stderr:\n{}", stderr(&out));
+    out
+}
+
+/// `sweep.csv` without its wall-time column (the one thing a rerun changes).
+fn sweep_table(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let wall = header.iter().position(|h| *h == "wall_time_s").unwrap();
+    text.lines()
+        .map(|l| {
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells.remove(wall);
+            cells.join(",")
+        })
+        .collect()
+}
+
+/// Needs the solver. A sweep writes one file per point and its table; a resumed sweep runs
+/// only the missing point and gives the same table; two shards merged give it too.
+#[test]
+fn a_sweep_resumes_and_its_shards_merge_into_the_same_table() {
+    let root = scratch_dir("sweep");
+    let full = root.join("full");
+    sweep_into(&full, &[]);
+    let table = sweep_table(&full);
+    assert_eq!(table.len(), 3, "{table:?}");
+    assert!(
+        table[0].starts_with("index,protocol.period,velocity_mm_s,l_star,m_n,f_n"),
+        "{table:?}"
+    );
+    for row in &table[1..] {
+        assert!(row.ends_with(",ok"), "{row}");
+        // protocol A swims towards −z (paper Fig. 7)
+        let v: f64 = row.split(',').nth(2).unwrap().parse().unwrap();
+        assert!(v < 0.0, "{row}");
+    }
+    assert_png(&full.join("sweep.png"));
+
+    // an interrupted sweep: its last point never written
+    std::fs::remove_file(full.join("points/point-00001.json")).unwrap();
+    std::fs::remove_file(full.join("sweep.csv")).unwrap();
+    let out = sweep_into(&full, &[]);
+    assert!(
+        stderr(&out).contains("1 to run (1 already in"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(sweep_table(&full), table);
+
+    // two shards, merged
+    let (a, b) = (root.join("shard1"), root.join("shard2"));
+    sweep_into(&a, &["--shard", "1/2"]);
+    sweep_into(&b, &["--shard", "2/2"]);
+    let merged = root.join("merged");
+    let out = magswim(&[
+        "sweep-merge",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "stderr:\n{}", stderr(&out));
+    assert_eq!(sweep_table(&merged), table);
+
+    // the same directory cannot take another sweep
+    let mut other = SWEEP.to_vec();
+    other[5] = "0.03,0.04";
+    other.extend(["--out", full.to_str().unwrap()]);
+    let out = magswim(&other);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("holds another sweep"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn bad_sweep_arguments_name_the_argument() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--param", "protocol.period"],
+            "'--param protocol.period' must be followed by --values or --range, got neither",
+        ),
+        (
+            &["--param", "protocol.nope", "--values", "1"],
+            "'--param' must be a swimmer preset field",
+        ),
+        (
+            &["--param", "protocol.period", "--range", "0:1:3", "--log"],
+            "must be > 0 at both ends with --log",
+        ),
+        (
+            &["--param", "protocol.period", "--values", "0.03,x"],
+            "comma-separated finite numbers, got '0.03,x'",
+        ),
+        (
+            &[
+                "--param",
+                "protocol.period",
+                "--values",
+                "0.03",
+                "--shard",
+                "3/2",
+            ],
+            "'--shard' must be K/N with 1 ≤ K ≤ N, got '3/2'",
+        ),
+    ];
+    for (extra, message) in cases {
+        let mut args = vec!["sweep", "presets/paper-protocol-a.toml"];
+        args.extend(*extra);
+        let out = magswim(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(message), "{args:?}: {}", stderr(&out));
+    }
+}
+
 #[test]
 fn help_lists_the_commands() {
     let out = magswim(&["--help"]);

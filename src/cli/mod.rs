@@ -6,6 +6,7 @@
 //! a bad `--set` override or bad command-line usage.
 
 mod study;
+mod sweep;
 mod swimmer;
 
 use crate::output::cantilever::{summary, write_run, CantileverSummary};
@@ -45,6 +46,12 @@ pub enum Command {
     /// families; near-wall: the sphere near a wall against Goldman–Cox–Brenner) and write its
     /// tables (CSV, JSON) and plots (PNG).
     Study(study::StudyArgs),
+    /// Sweep swimmer preset fields over a grid of values, points in parallel; each point is
+    /// written as it finishes (an interrupted sweep resumes with the same --out), then
+    /// sweep.csv and sweep.png.
+    Sweep(sweep::SweepArgs),
+    /// Merge the directories of one sweep's shards (--shard K/N) into one.
+    SweepMerge(sweep::SweepMergeArgs),
     /// Open the interactive explorer (the default without a command) on a swimmer preset,
     /// by default protocol A (presets/paper-protocol-a.toml).
     Tui(TuiArgs),
@@ -92,8 +99,12 @@ pub struct ValidateArgs {
 
 /// Parses the command line, runs it and reports errors; the process exit code.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match execute(cli) {
+    let matches = <Cli as clap::CommandFactory>::command().get_matches();
+    let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    match execute(cli, Some(&matches)) {
         Ok(code) => code,
         Err(err) => {
             report_error(&err);
@@ -102,12 +113,20 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// Runs one parsed command line.
-pub fn execute(cli: Cli) -> Result<ExitCode> {
+/// Runs one parsed command line; `matches` (when parsed from arguments) gives the order of
+/// `magswim sweep`'s --param, --values and --range.
+pub fn execute(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<ExitCode> {
     match cli.command {
         Some(Command::Run(args)) => command_run(&args).map(|()| ExitCode::SUCCESS),
         Some(Command::Validate(args)) => command_validate(&args),
         Some(Command::Study(args)) => study::command_study(&args).map(|()| ExitCode::SUCCESS),
+        Some(Command::Sweep(args)) => {
+            let m = matches.and_then(|m| m.subcommand_matches("sweep"));
+            sweep::command_sweep(&args, m).map(|()| ExitCode::SUCCESS)
+        }
+        Some(Command::SweepMerge(args)) => {
+            sweep::command_sweep_merge(&args).map(|()| ExitCode::SUCCESS)
+        }
         Some(Command::Tui(args)) => command_tui(args.preset.as_deref()),
         None => command_tui(None),
     }
@@ -123,7 +142,10 @@ pub fn report_error(err: &anyhow::Error) {
 
 /// 2 for preset and override errors (the input is wrong), 1 otherwise.
 pub fn exit_code(err: &anyhow::Error) -> ExitCode {
-    if err.chain().any(|c| c.is::<PresetError>()) {
+    let input = |c: &(dyn std::error::Error + 'static)| {
+        c.is::<PresetError>() || c.is::<crate::study::param_sweep::GridError>()
+    };
+    if err.chain().any(input) {
         ExitCode::from(2)
     } else {
         ExitCode::FAILURE

@@ -197,6 +197,11 @@ where
         }
     }
     .map_err(|e| e.to_string())?;
+    // an unlabelled series (a second phase boundary, the markers of a labelled line) has
+    // no legend row
+    if series.label.is_empty() {
+        return Ok(());
+    }
     let style = series.style;
     annotation
         .label(series.label.as_str())

@@ -32,7 +32,7 @@ pub struct SweepFiles {
 
 /// A text cell: as is when plain, else in double quotes with inner quotes doubled (RFC
 /// 4180), line breaks turned into spaces.
-fn text_cell(text: &str) -> String {
+pub(crate) fn text_cell(text: &str) -> String {
     let text = text.replace(['\r', '\n'], " ");
     if text.contains([',', '"']) {
         format!("\"{}\"", text.replace('"', "\"\""))
@@ -42,7 +42,7 @@ fn text_cell(text: &str) -> String {
 }
 
 /// A number in shortest round-trip form (as [`super::csv`] writes it), empty for `None`.
-fn number_cell(value: Option<f64>) -> String {
+pub(crate) fn number_cell(value: Option<f64>) -> String {
     value.map(|v| format!("{v:?}")).unwrap_or_default()
 }
 
@@ -155,7 +155,7 @@ pub fn sweep_plot(name: &str, points: &[SweepPoint], step_out: Option<&StepOut>)
 
 /// The corner of the data's box (log x, linear y) with the fewest points in its quarter;
 /// ties go to the upper right, then upper left, lower right, lower left.
-fn emptiest_corner(points: &[(f64, f64)]) -> LegendCorner {
+pub(crate) fn emptiest_corner(points: &[(f64, f64)]) -> LegendCorner {
     let bounds = |v: &mut dyn Iterator<Item = f64>| {
         v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
             (lo.min(x), hi.max(x))

@@ -253,13 +253,21 @@ pub fn single_thread() -> &'static rayon::ThreadPool {
     &solo_pools()[0]
 }
 
-/// One one-thread pool per core (built once): independent dense solves run side by side,
-/// each on one thread.
+/// One one-thread pool per core, for the calling thread's lane (built once per lane):
+/// independent dense solves run side by side, each on one thread. A lane is the calling
+/// thread's index in its rayon pool (modulo the core count; 0 outside a pool), so runs side
+/// by side on different threads of a pool, as the points of a sweep are, get pools of
+/// their own instead of queueing on one set.
 pub fn solo_pools() -> &'static [rayon::ThreadPool] {
-    static POOLS: std::sync::OnceLock<Vec<rayon::ThreadPool>> = std::sync::OnceLock::new();
-    POOLS.get_or_init(|| {
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        (0..cores.clamp(1, 8))
+    type Lane = std::sync::OnceLock<Vec<rayon::ThreadPool>>;
+    static LANES: std::sync::OnceLock<Vec<Lane>> = std::sync::OnceLock::new();
+    let cores = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, 8);
+    let lanes = LANES.get_or_init(|| (0..cores).map(|_| Lane::new()).collect());
+    let lane = rayon::current_thread_index().unwrap_or(0) % lanes.len();
+    lanes[lane].get_or_init(|| {
+        (0..cores)
             .map(|_| {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(1)

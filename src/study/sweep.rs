@@ -246,13 +246,21 @@ fn run_points(
     Ok(points)
 }
 
-/// Runs the swimmer at one frequency and fits its velocity.
-fn measure_point(
-    index: usize,
-    omega: f64,
-    spec: &SwimmerSpec,
-    cancel: &AtomicBool,
-) -> Option<SweepPoint> {
+/// What one swimmer run of a sweep measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measured {
+    /// The swimming velocity (mm/s), `None` when the run failed or had too few periods.
+    pub velocity: Option<f64>,
+    /// Why there is no velocity.
+    pub error: Option<String>,
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub wall_time_s: f64,
+}
+
+/// Runs `spec` and fits its swimming velocity after its `skip_periods`; `None` when
+/// cancelled. A failed run is a [`Measured`] with its error (and the counts up to it).
+pub fn measure_swimmer(spec: &SwimmerSpec, cancel: &AtomicBool) -> Option<Measured> {
     let start = Instant::now();
     let (mut steps, mut iterations) = (0, 0);
     let result = swimmer::run(
@@ -280,18 +288,35 @@ fn measure_point(
             }
         }
     };
+    Some(Measured {
+        velocity,
+        error,
+        steps,
+        newton_iterations: iterations,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Runs the swimmer at one frequency and fits its velocity.
+fn measure_point(
+    index: usize,
+    omega: f64,
+    spec: &SwimmerSpec,
+    cancel: &AtomicBool,
+) -> Option<SweepPoint> {
+    let m = measure_swimmer(spec, cancel)?;
     let numbers = spec.dimensionless();
     Some(SweepPoint {
         index,
         omega,
         period: TAU / omega,
-        velocity,
+        velocity: m.velocity,
         m_n: numbers.map(|d| d.m_n),
         f_n: numbers.map(|d| d.f_n),
-        steps,
-        newton_iterations: iterations,
-        wall_time_s: start.elapsed().as_secs_f64(),
-        error,
+        steps: m.steps,
+        newton_iterations: m.newton_iterations,
+        wall_time_s: m.wall_time_s,
+        error: m.error,
     })
 }
 

@@ -1,0 +1,467 @@
+//! `magswim sweep` and `magswim sweep-merge`: parameter sweeps of a swimmer preset, points
+//! in parallel, each point's result written as it finishes (so an interrupted sweep resumes),
+//! optionally one shard of the points (for job arrays), and the merge of shards.
+
+use super::{default_output_dir, utc_timestamp};
+use crate::output::param_sweep::{
+    read_manifest, read_points, write_manifest, write_point, write_tables, Manifest,
+};
+use crate::preset::{apply_overrides, in_file, read_table, Preset, PresetError};
+use crate::study::param_sweep::{run_points, Axis, Grid, GridError, PointRecord};
+use anyhow::{bail, Context, Result};
+use clap::{ArgAction, ArgMatches, Args};
+use std::collections::BTreeMap;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Mutex;
+use std::time::{Instant, SystemTime};
+
+/// Arguments of `magswim sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The swimmer preset (TOML).
+    pub preset: PathBuf,
+    /// A preset field to sweep (dotted key, as --set takes it), followed by its --values or
+    /// --range; repeat for a grid (the product of the axes).
+    #[arg(long, value_name = "KEY", required = true)]
+    pub param: Vec<String>,
+    /// The values of the --param before it, comma-separated, e.g. --values 0.02,0.0375,0.05.
+    #[arg(long, value_name = "A,B,C")]
+    pub values: Vec<String>,
+    /// The values of the --param before it as FROM:TO:N (N values, both ends included).
+    #[arg(long, value_name = "FROM:TO:N")]
+    pub range: Vec<String>,
+    /// Log-spaced values for the --range before it (both ends > 0).
+    #[arg(long, action = ArgAction::Count)]
+    pub log: u8,
+    /// Override a preset field for every point (repeatable), e.g. --set protocol.t_final=2.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Points run at once (default: the number of cores).
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Run only the K-th of N disjoint slices of the points (index mod N = K − 1), e.g. for
+    /// a SLURM job array; merge the slices with `magswim sweep-merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Output directory; default `output/<preset name>/sweep-<UTC timestamp>/`. Give the
+    /// directory of an interrupted sweep to resume it.
+    #[arg(
+        long,
+        value_name = "DIR",
+        help = "Output directory [default: output/<preset name>/sweep-<UTC timestamp>/]; an \
+                interrupted sweep's directory resumes it"
+    )]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `magswim sweep-merge`.
+#[derive(Debug, Args)]
+pub struct SweepMergeArgs {
+    /// The sweep directories to merge (the shards of one sweep).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Output directory; default `output/<preset name>/sweep-merged-<UTC timestamp>/`.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// A --param being read: its key, and its --values, or --range (FROM, TO, N) and --log.
+struct Pending {
+    key: String,
+    values: Option<Axis>,
+    range: Option<(f64, f64, usize)>,
+    log: bool,
+}
+
+/// How a value list was given on the command line.
+enum Spec {
+    Param(String),
+    Values(String),
+    Range(String),
+    Log,
+}
+
+/// Pairs each --param with the --values or --range (and --log) that follow it, in command
+/// line order.
+fn axes(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<Vec<Axis>, GridError> {
+    let mut specs: Vec<(usize, Spec)> = Vec::new();
+    let positions = |id: &str| -> Vec<usize> {
+        // a flag's default counts as present without a position on the line
+        matches
+            .filter(|m| m.value_source(id) == Some(clap::parser::ValueSource::CommandLine))
+            .and_then(|m| m.indices_of(id))
+            .map(|i| i.collect())
+            .unwrap_or_default()
+    };
+    let (p, v, r, l) = (
+        positions("param"),
+        positions("values"),
+        positions("range"),
+        positions("log"),
+    );
+    let or_order = |pos: Vec<usize>, n: usize, base: usize| {
+        if pos.len() == n {
+            pos
+        } else {
+            (0..n).map(|i| base + 2 * i + 1).collect()
+        }
+    };
+    for (i, key) in or_order(p, args.param.len(), 0)
+        .into_iter()
+        .zip(&args.param)
+    {
+        specs.push((i, Spec::Param(key.clone())));
+    }
+    for (i, s) in or_order(v, args.values.len(), 1)
+        .into_iter()
+        .zip(&args.values)
+    {
+        specs.push((i, Spec::Values(s.clone())));
+    }
+    for (i, s) in or_order(r, args.range.len(), 1)
+        .into_iter()
+        .zip(&args.range)
+    {
+        specs.push((i, Spec::Range(s.clone())));
+    }
+    for i in l {
+        specs.push((i, Spec::Log));
+    }
+    specs.sort_by_key(|(i, _)| *i);
+    let err = |arg: &str, allowed: &str, got: String| GridError {
+        arg: arg.into(),
+        allowed: allowed.into(),
+        got,
+    };
+    let mut out: Vec<Pending> = Vec::new();
+    for (_, spec) in specs {
+        match spec {
+            Spec::Param(key) => out.push(Pending {
+                key,
+                values: None,
+                range: None,
+                log: false,
+            }),
+            Spec::Values(text) => {
+                let Some(last) = out
+                    .last_mut()
+                    .filter(|a| a.values.is_none() && a.range.is_none())
+                else {
+                    return Err(err("--values", "after its --param", format!("'{text}'")));
+                };
+                let values = text
+                    .split(',')
+                    .map(|s| s.trim().parse::<f64>().ok().filter(|x| x.is_finite()))
+                    .collect::<Option<Vec<f64>>>()
+                    .ok_or_else(|| {
+                        err(
+                            &format!("--values of {}", last.key),
+                            "comma-separated finite numbers",
+                            format!("'{text}'"),
+                        )
+                    })?;
+                last.values = Some(Axis {
+                    key: last.key.clone(),
+                    values,
+                    log: false,
+                });
+            }
+            Spec::Range(text) => {
+                let Some(last) = out
+                    .last_mut()
+                    .filter(|a| a.values.is_none() && a.range.is_none())
+                else {
+                    return Err(err("--range", "after its --param", format!("'{text}'")));
+                };
+                last.range = Some(parse_range(&last.key, &text)?);
+            }
+            Spec::Log => match out.last_mut() {
+                Some(last) if last.values.is_none() => last.log = true,
+                _ => {
+                    return Err(err(
+                        "--log",
+                        "after a --param swept by --range",
+                        "--values".into(),
+                    ))
+                }
+            },
+        }
+    }
+    out.into_iter()
+        .map(|p| match (p.values, p.range) {
+            (Some(a), _) => Ok(a),
+            (None, Some((from, to, n))) => Axis::range(&p.key, from, to, n, p.log),
+            (None, None) => Err(err(
+                &format!("--param {}", p.key),
+                "followed by --values or --range",
+                "neither".into(),
+            )),
+        })
+        .collect()
+}
+
+fn parse_range(key: &str, text: &str) -> Result<(f64, f64, usize), GridError> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let bad = || GridError {
+        arg: format!("--range of {key}"),
+        allowed: "FROM:TO:N with numbers FROM, TO and a count N ≥ 1".into(),
+        got: format!("'{text}'"),
+    };
+    let [from, to, n] = parts[..] else {
+        return Err(bad());
+    };
+    match (from.trim().parse(), to.trim().parse(), n.trim().parse()) {
+        (Ok(a), Ok(b), Ok(n)) => Ok((a, b, n)),
+        _ => Err(bad()),
+    }
+}
+
+/// `K/N` with 1 ≤ K ≤ N.
+fn parse_shard(text: &str) -> Result<(usize, usize), GridError> {
+    let bad = || GridError {
+        arg: "--shard".into(),
+        allowed: "K/N with 1 ≤ K ≤ N".into(),
+        got: format!("'{text}'"),
+    };
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    match (k.trim().parse::<usize>(), n.trim().parse::<usize>()) {
+        (Ok(k), Ok(n)) if 1 <= k && k <= n => Ok((k, n)),
+        _ => Err(bad()),
+    }
+}
+
+/// Runs `magswim sweep`.
+pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<()> {
+    let grid = Grid {
+        axes: axes(args, matches)?,
+    };
+    grid.validate()?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let preset_text =
+        std::fs::read_to_string(&args.preset).map_err(|source| PresetError::Read {
+            path: args.preset.clone(),
+            source,
+        })?;
+    let mut base = read_table(&args.preset)?;
+    apply_overrides(&mut base, &args.set)?;
+    let preset = Preset::from_table(base.clone()).map_err(|e| in_file(&args.preset, e))?;
+    let Preset::Swimmer(swimmer) = &preset else {
+        return Err(PresetError::Schema(format!(
+            "'{}' is a {} preset; `magswim sweep` runs swimmer presets",
+            args.preset.display(),
+            preset.scene().as_str()
+        ))
+        .into());
+    };
+    let name = swimmer.name.clone();
+    let dir = match &args.out {
+        Some(d) => d.clone(),
+        None => default_output_dir(&name, SystemTime::now())
+            .with_file_name(format!("sweep-{}", utc_timestamp(SystemTime::now()))),
+    };
+    let manifest = Manifest {
+        preset: args.preset.display().to_string(),
+        preset_text,
+        set: args.set.clone(),
+        grid: grid.clone(),
+    };
+    match read_manifest(&dir)? {
+        Some(m) if m != manifest => {
+            return Err(PresetError::Schema(format!(
+                "'{}' holds another sweep (its sweep.json has a different preset, --set or \
+                 parameters); give another --out to start this one",
+                dir.display()
+            ))
+            .into())
+        }
+        _ => write_manifest(&dir, &manifest)?,
+    }
+    let wanted = match shard {
+        Some((k, n)) => grid.shard(k, n),
+        None => (0..grid.len()).collect(),
+    };
+    let done: Vec<usize> = read_points(&dir)?.iter().map(|p| p.index).collect();
+    let todo: Vec<usize> = wanted
+        .iter()
+        .copied()
+        .filter(|i| !done.contains(i))
+        .collect();
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let shard_text = shard.map_or_else(String::new, |(k, n)| format!(", shard {k}/{n}"));
+    eprintln!(
+        "{name}: sweep of {} points{shard_text}: {} to run ({} already in {}), {jobs} at a time",
+        grid.len(),
+        todo.len(),
+        wanted.len() - todo.len(),
+        dir.display()
+    );
+    let base_dir = args
+        .preset
+        .parent()
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    run_todo(&dir, &base, &base_dir, &grid, &todo, jobs)?;
+    let all = read_points(&dir)?;
+    let (csv, png) = write_tables(&dir, &name, &grid, &all).context("writing the sweep tables")?;
+    report(&all, &wanted);
+    println!(
+        "output: {} ({}, {})",
+        dir.display(),
+        csv.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+/// Runs the points `todo` `jobs` at a time, writing each point's file as it finishes, with a
+/// progress line (points done, failed, ETA) on stderr.
+fn run_todo(
+    dir: &Path,
+    base: &toml::Table,
+    base_dir: &Path,
+    grid: &Grid,
+    todo: &[usize],
+    jobs: usize,
+) -> Result<()> {
+    if todo.is_empty() {
+        return Ok(());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("starting the sweep's threads")?;
+    let cancel = AtomicBool::new(false);
+    let start = Instant::now();
+    let tty = std::io::stderr().is_terminal();
+    let state = Mutex::new((0usize, 0usize, None::<anyhow::Error>));
+    let on_point = |p: &PointRecord| {
+        let written = write_point(dir, p);
+        let Ok(mut s) = state.lock() else {
+            return;
+        };
+        if let Err(e) = written {
+            // a point that cannot be recorded would be lost: stop the sweep
+            s.2 = Some(anyhow::Error::new(e).context("recording a sweep point"));
+            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+            return;
+        }
+        s.0 += 1;
+        if p.status != "ok" {
+            s.1 += 1;
+        }
+        let eta = start.elapsed().as_secs_f64() / s.0 as f64 * (todo.len() - s.0) as f64;
+        let values: Vec<String> = grid
+            .axes
+            .iter()
+            .zip(&p.values)
+            .map(|(a, v)| format!("{}={v}", a.key))
+            .collect();
+        let result = match p.velocity {
+            Some(v) => format!("V = {v:.4} mm/s"),
+            None => format!("failed: {}", p.status),
+        };
+        let line = format!(
+            "[{}/{}{}] ETA {:.0} s · {}: {result} ({:.1} s)",
+            s.0,
+            todo.len(),
+            if s.1 > 0 {
+                format!(", {} failed", s.1)
+            } else {
+                String::new()
+            },
+            eta,
+            values.join(" "),
+            p.wall_time_s
+        );
+        let mut err = std::io::stderr().lock();
+        if tty {
+            let _ = write!(err, "\r{line}\x1b[K");
+        } else {
+            let _ = writeln!(err, "{line}");
+        }
+    };
+    pool.install(|| run_points(base, base_dir, grid, todo, &on_point, &cancel));
+    if tty {
+        eprintln!();
+    }
+    let (_, _, error) = state.into_inner().unwrap_or_else(|e| e.into_inner());
+    match error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// Prints how many of the wanted points are done and how many failed.
+fn report(all: &[PointRecord], wanted: &[usize]) {
+    let mine: Vec<&PointRecord> = all.iter().filter(|p| wanted.contains(&p.index)).collect();
+    let failed: Vec<&&PointRecord> = mine.iter().filter(|p| p.status != "ok").collect();
+    println!(
+        "{} of {} points done, {} failed",
+        mine.len(),
+        wanted.len(),
+        failed.len()
+    );
+    for p in failed {
+        println!("  point {}: {}", p.index, p.status);
+    }
+}
+
+/// Runs `magswim sweep-merge`: the shards' manifests must agree; their points are joined.
+pub fn command_sweep_merge(args: &SweepMergeArgs) -> Result<()> {
+    let mut manifest: Option<Manifest> = None;
+    let mut points: BTreeMap<usize, PointRecord> = BTreeMap::new();
+    for dir in &args.dirs {
+        let Some(m) = read_manifest(dir)? else {
+            bail!(PresetError::Schema(format!(
+                "'{}' is not a sweep directory (no sweep.json)",
+                dir.display()
+            )));
+        };
+        if let Some(first) = &manifest {
+            if *first != m {
+                bail!(PresetError::Schema(format!(
+                    "'{}' is a different sweep from '{}' (their sweep.json differ)",
+                    dir.display(),
+                    args.dirs[0].display()
+                )));
+            }
+        }
+        manifest = Some(m);
+        for p in read_points(dir)? {
+            points.entry(p.index).or_insert(p);
+        }
+    }
+    let Some(manifest) = manifest else {
+        bail!("no sweep directories given");
+    };
+    let name = manifest
+        .preset_text
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|t| t.get("name").and_then(|n| n.as_str()).map(String::from))
+        .unwrap_or_else(|| "sweep".into());
+    let out = match &args.out {
+        Some(d) => d.clone(),
+        None => default_output_dir(&name, SystemTime::now())
+            .with_file_name(format!("sweep-merged-{}", utc_timestamp(SystemTime::now()))),
+    };
+    write_manifest(&out, &manifest)?;
+    let all: Vec<PointRecord> = points.into_values().collect();
+    for p in &all {
+        write_point(&out, p)?;
+    }
+    let (csv, png) = write_tables(&out, &name, &manifest.grid, &all)?;
+    let wanted: Vec<usize> = (0..manifest.grid.len()).collect();
+    report(&all, &wanted);
+    println!(
+        "output: {} ({}, {})",
+        out.display(),
+        csv.display(),
+        png.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,377 @@
+//! Parameter sweeps of a swimmer preset over any of its fields (dotted keys, as `--set`
+//! takes them): one axis of values per parameter, the points their product (the last axis
+//! varying fastest). Each point is the preset with the point's values set, run to the end of
+//! its protocol, and measured by its swimming velocity ([`measure_swimmer`]).
+//!
+//! A point is identified by its index in the grid, so a sweep can be split into disjoint
+//! shards (`index mod N = K − 1`) run anywhere, and resumed: the caller records each point
+//! as it finishes and passes only the missing indices ([`Grid::shard`]).
+
+use super::sweep::measure_swimmer;
+use crate::preset::swimmer::swimmer_fields;
+use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Most points one sweep may hold.
+pub const MAX_GRID_POINTS: usize = 100_000;
+
+/// An invalid sweep definition: the argument, what it allows, and what it got.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("'{arg}' must be {allowed}, got {got}")]
+pub struct GridError {
+    pub arg: String,
+    pub allowed: String,
+    pub got: String,
+}
+
+fn grid_error(arg: &str, allowed: impl Into<String>, got: impl ToString) -> GridError {
+    GridError {
+        arg: arg.into(),
+        allowed: allowed.into(),
+        got: got.to_string(),
+    }
+}
+
+/// One swept parameter: its preset key and its values (in the key's unit).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    pub key: String,
+    pub values: Vec<f64>,
+    /// Whether the values are log-spaced (plots then use a log axis).
+    pub log: bool,
+}
+
+impl Axis {
+    /// `count` values from `from` to `to`, both included, evenly or (with `log`) evenly in
+    /// log spacing (then both ends must be > 0).
+    pub fn range(
+        key: &str,
+        from: f64,
+        to: f64,
+        count: usize,
+        log: bool,
+    ) -> Result<Axis, GridError> {
+        let arg = format!("--range of {key}");
+        if !(from.is_finite() && to.is_finite()) {
+            return Err(grid_error(
+                &arg,
+                "finite ends FROM:TO:N",
+                format!("{from}:{to}"),
+            ));
+        }
+        if count == 0 {
+            return Err(grid_error(&arg, "N ≥ 1 values", count));
+        }
+        if log && !(from > 0.0 && to > 0.0) {
+            return Err(grid_error(
+                &arg,
+                "> 0 at both ends with --log",
+                format!("{from}:{to}"),
+            ));
+        }
+        let at = |i: usize| {
+            if count == 1 {
+                return from;
+            }
+            let s = i as f64 / (count - 1) as f64;
+            if i + 1 == count {
+                to
+            } else if log {
+                from * (to / from).powf(s)
+            } else {
+                from + (to - from) * s
+            }
+        };
+        Ok(Axis {
+            key: key.into(),
+            values: (0..count).map(at).collect(),
+            log,
+        })
+    }
+
+    /// The value of a point as `--set` text: an integer for the preset's integer fields.
+    fn override_text(&self, value: f64) -> String {
+        let integer = field_doc(swimmer_fields(), &doc_key(&self.key))
+            .is_some_and(|d| d.allowed.contains("integer"));
+        if integer {
+            format!("{}={}", self.key, value.round() as i64)
+        } else {
+            format!("{}={value:?}", self.key)
+        }
+    }
+}
+
+/// The points of a sweep: the product of its axes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    pub axes: Vec<Axis>,
+}
+
+impl Grid {
+    /// Checks that there is an axis, every axis has values and a known swimmer key, no key
+    /// is swept twice, and the grid is not too large.
+    pub fn validate(&self) -> Result<(), GridError> {
+        if self.axes.is_empty() {
+            return Err(grid_error("--param", "given at least once", "none"));
+        }
+        for (i, a) in self.axes.iter().enumerate() {
+            if field_doc(swimmer_fields(), &doc_key(&a.key)).is_none() {
+                return Err(grid_error(
+                    "--param",
+                    "a swimmer preset field (see the README's preset tables)",
+                    format!("'{}'", a.key),
+                ));
+            }
+            if a.values.is_empty() {
+                return Err(grid_error(
+                    &format!("--param {}", a.key),
+                    "given values",
+                    "none",
+                ));
+            }
+            if self.axes[..i].iter().any(|b| b.key == a.key) {
+                return Err(grid_error(
+                    "--param",
+                    "each key once",
+                    format!("'{}' twice", a.key),
+                ));
+            }
+        }
+        let n = self
+            .axes
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.values.len()));
+        match n {
+            Some(n) if n <= MAX_GRID_POINTS => Ok(()),
+            _ => Err(grid_error(
+                "the grid",
+                format!("at most {MAX_GRID_POINTS} points"),
+                "more",
+            )),
+        }
+    }
+
+    /// The number of points.
+    pub fn len(&self) -> usize {
+        self.axes.iter().map(|a| a.values.len()).product()
+    }
+
+    /// Whether the grid has no points.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The values of point `index`, one per axis (the last axis varies fastest).
+    pub fn point(&self, index: usize) -> Vec<f64> {
+        let mut rest = index;
+        let mut out = vec![0.0; self.axes.len()];
+        for (k, a) in self.axes.iter().enumerate().rev() {
+            let n = a.values.len();
+            out[k] = a.values[rest % n];
+            rest /= n;
+        }
+        out
+    }
+
+    /// The `--set` overrides of point `index`.
+    pub fn overrides(&self, index: usize) -> Vec<String> {
+        self.axes
+            .iter()
+            .zip(self.point(index))
+            .map(|(a, v)| a.override_text(v))
+            .collect()
+    }
+
+    /// The indices of shard `k` of `n` (1-based `k`): those with `index mod n = k − 1`.
+    pub fn shard(&self, k: usize, n: usize) -> Vec<usize> {
+        (0..self.len()).filter(|i| i % n == k - 1).collect()
+    }
+}
+
+/// What a sweep records of one point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointRecord {
+    pub index: usize,
+    /// The swept values, one per axis.
+    pub values: Vec<f64>,
+    /// The swimming velocity (mm/s).
+    pub velocity: Option<f64>,
+    /// L*, M_n and F_n of the point (Eq. 42; generator bodies with an oscillation).
+    pub l_star: Option<f64>,
+    pub m_n: Option<f64>,
+    pub f_n: Option<f64>,
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub wall_time_s: f64,
+    /// `ok`, or why the point has no velocity (an invalid value, a failed solve).
+    pub status: String,
+}
+
+/// Runs the points `indices` of `grid` on the swimmer preset table `base` (file paths
+/// relative to `base_dir`) in parallel on the current rayon pool, calling `on_point` as each
+/// finishes (from the pool's threads). Points cancelled are left out; the rest come back
+/// sorted by index. Points are pulled one at a time by each thread (`par_bridge`), so a
+/// thread never starts a second point inside the first while it waits on the solver's
+/// one-thread pools (see [`crate::study::sweep`]).
+pub fn run_points(
+    base: &toml::Table,
+    base_dir: &Path,
+    grid: &Grid,
+    indices: &[usize],
+    on_point: &(dyn Fn(&PointRecord) + Sync),
+    cancel: &AtomicBool,
+) -> Vec<PointRecord> {
+    let mut done: Vec<PointRecord> = indices
+        .iter()
+        .par_bridge()
+        .filter_map(|&index| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            let record = run_point(base, base_dir, grid, index, cancel)?;
+            on_point(&record);
+            Some(record)
+        })
+        .collect();
+    done.sort_by_key(|r| r.index);
+    done
+}
+
+/// One point: the preset with its values, run and measured; `None` when cancelled.
+pub fn run_point(
+    base: &toml::Table,
+    base_dir: &Path,
+    grid: &Grid,
+    index: usize,
+    cancel: &AtomicBool,
+) -> Option<PointRecord> {
+    let mut record = PointRecord {
+        index,
+        values: grid.point(index),
+        velocity: None,
+        l_star: None,
+        m_n: None,
+        f_n: None,
+        steps: 0,
+        newton_iterations: 0,
+        wall_time_s: 0.0,
+        status: String::new(),
+    };
+    let mut table = base.clone();
+    let spec = apply_overrides(&mut table, &grid.overrides(index))
+        .and_then(|()| Preset::from_table(table))
+        .and_then(|p| match p {
+            Preset::Swimmer(s) => s.to_swimmer_spec_in(base_dir),
+            other => Err(crate::preset::PresetError::Schema(format!(
+                "a sweep runs swimmer presets, not {} presets",
+                other.scene().as_str()
+            ))),
+        });
+    let spec = match spec {
+        Ok(s) => s,
+        Err(e) => {
+            record.status = e.to_string();
+            return Some(record);
+        }
+    };
+    if let Some(d) = spec.dimensionless() {
+        (record.l_star, record.m_n, record.f_n) = (Some(d.l_star), Some(d.m_n), Some(d.f_n));
+    }
+    let m = measure_swimmer(&spec, cancel)?;
+    record.velocity = m.velocity;
+    record.steps = m.steps;
+    record.newton_iterations = m.newton_iterations;
+    record.wall_time_s = m.wall_time_s;
+    record.status = m.error.unwrap_or_else(|| "ok".into());
+    Some(record)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> Grid {
+        Grid {
+            axes: vec![
+                Axis::range("protocol.period", 0.02, 0.08, 3, true).unwrap(),
+                Axis {
+                    key: "time.steps_per_period".into(),
+                    values: vec![16.0, 32.0],
+                    log: false,
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn a_log_range_has_exact_ends_and_a_constant_ratio() {
+        let a = Axis::range("protocol.period", 0.02, 0.08, 3, true).unwrap();
+        assert_eq!(a.values[0], 0.02);
+        assert_eq!(a.values[2], 0.08);
+        assert!((a.values[1] - 0.04).abs() < 1e-15, "the geometric mean");
+        let lin = Axis::range("geometry.arm_width", 1.0, 2.0, 5, false).unwrap();
+        assert_eq!(lin.values, [1.0, 1.25, 1.5, 1.75, 2.0]);
+        let e = Axis::range("protocol.period", 0.0, 1.0, 3, true).unwrap_err();
+        assert!(e.to_string().contains("> 0 at both ends with --log"), "{e}");
+    }
+
+    #[test]
+    fn points_run_through_the_product_last_axis_fastest() {
+        let g = grid();
+        assert_eq!(g.len(), 6);
+        assert_eq!(g.point(0), [0.02, 16.0]);
+        assert_eq!(g.point(1), [0.02, 32.0]);
+        assert_eq!(g.point(5), [0.08, 32.0]);
+        // integer fields are set as integers, others in their exact float form
+        let o = g.overrides(3);
+        assert!(o[0].starts_with("protocol.period=0.04"), "{o:?}");
+        assert_eq!(o[1], "time.steps_per_period=32");
+    }
+
+    #[test]
+    fn shards_are_disjoint_and_cover_the_grid() {
+        let g = grid();
+        let (a, b) = (g.shard(1, 2), g.shard(2, 2));
+        assert_eq!(a, [0, 2, 4]);
+        assert_eq!(b, [1, 3, 5]);
+    }
+
+    #[test]
+    fn a_bad_grid_names_the_argument() {
+        let mut g = grid();
+        g.axes[1].key = "time.no_such".into();
+        assert!(g
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("'time.no_such'"));
+        let mut g = grid();
+        g.axes[1].key = "protocol.period".into();
+        assert!(g.validate().unwrap_err().to_string().contains("twice"));
+        assert!(Grid { axes: vec![] }.validate().is_err());
+    }
+
+    #[test]
+    fn an_invalid_point_is_recorded_with_the_preset_message_and_not_run() {
+        let text = include_str!("../../presets/paper-protocol-a.toml");
+        let base: toml::Table = text.parse().unwrap();
+        let g = Grid {
+            axes: vec![Axis {
+                key: "geometry.thickness".into(),
+                values: vec![-0.1],
+                log: false,
+            }],
+        };
+        let r = run_point(&base, Path::new("."), &g, 0, &AtomicBool::new(false)).unwrap();
+        assert!(
+            r.status
+                .contains("'geometry.thickness' must be finite and > 0"),
+            "{}",
+            r.status
+        );
+        assert_eq!((r.velocity, r.steps), (None, 0));
+    }
+}
