@@ -280,7 +280,7 @@ pub fn run_point(
     if let Some(d) = spec.dimensionless() {
         (record.l_star, record.m_n, record.f_n) = (Some(d.l_star), Some(d.m_n), Some(d.f_n));
     }
-    let m = measure_swimmer(&spec, cancel)?;
+    let m = measure_swimmer(&spec, None, cancel)?;
     record.velocity = m.velocity;
     record.steps = m.steps;
     record.newton_iterations = m.newton_iterations;

@@ -7,8 +7,9 @@
 //! independent runs and go in parallel on the current rayon pool. The velocity of a point is
 //! the fit of [`swimming_velocity`] after the base's `skip_periods`.
 
-use super::swimmer::{self, swimming_velocity, SwimmerSpec};
+use super::swimmer::{self, swimming_velocity, Checkpoint, SwimmerSpec};
 use crate::magnet::protocol::Phase;
+use crate::solver::coupled::TimeStepReport;
 use crate::solver::coupled::TransientError;
 use rayon::prelude::*;
 use std::f64::consts::TAU;
@@ -203,7 +204,35 @@ pub fn run_frequency_sweep(
         .into_iter()
         .map(|omega| point_spec(base, omega, sweep.periods).map(|spec| (omega, spec)))
         .collect::<Result<Vec<_>, _>>()?;
-    run_points(&specs, on_point, cancel, &measure_point)
+    let shared = shared_prefix(
+        &specs.iter().map(|(_, s)| s.clone()).collect::<Vec<_>>(),
+        cancel,
+    );
+    if cancel.load(Ordering::Relaxed) {
+        return Err(SweepError::Cancelled);
+    }
+    let measure = |index: usize, omega: f64, spec: &SwimmerSpec, cancel: &AtomicBool| {
+        measure_point(index, omega, spec, shared.as_ref(), cancel)
+    };
+    run_points(&specs, on_point, cancel, &measure)
+}
+
+/// Phase I of runs that differ only in their oscillations (a frequency sweep's points):
+/// the phases before the first oscillation, run once for all of them (on the current
+/// pool); `None` when there is no such phase, fewer than two runs, or it fails (then every
+/// run repeats it and reports the failure itself).
+pub fn shared_prefix(specs: &[SwimmerSpec], cancel: &AtomicBool) -> Option<Checkpoint> {
+    let first = specs.first()?;
+    let n = first
+        .protocol
+        .phases
+        .iter()
+        .position(|p| matches!(p, Phase::Oscillation { .. }))?;
+    if n == 0 || specs.len() < 2 {
+        return None;
+    }
+    let c = swimmer::run_prefix(first, n, &mut |_, _| {}, cancel).ok()?;
+    specs.iter().all(|s| c.fits(first, s)).then_some(c)
 }
 
 /// Measures one point: `None` when cancelled.
@@ -258,19 +287,26 @@ pub struct Measured {
     pub wall_time_s: f64,
 }
 
-/// Runs `spec` and fits its swimming velocity after its `skip_periods`; `None` when
-/// cancelled. A failed run is a [`Measured`] with its error (and the counts up to it).
-pub fn measure_swimmer(spec: &SwimmerSpec, cancel: &AtomicBool) -> Option<Measured> {
-    let start = Instant::now();
-    let (mut steps, mut iterations) = (0, 0);
-    let result = swimmer::run(
-        spec,
-        &mut |r, _| {
-            steps += 1;
-            iterations += r.iterations;
-        },
-        cancel,
-    );
+/// Runs `spec` (from `start` when given: its steps count, its wall time does not) and fits
+/// its swimming velocity after its `skip_periods`; `None` when cancelled. A failed run is a
+/// [`Measured`] with its error (and the counts up to it).
+pub fn measure_swimmer(
+    spec: &SwimmerSpec,
+    start: Option<&Checkpoint>,
+    cancel: &AtomicBool,
+) -> Option<Measured> {
+    let clock = Instant::now();
+    let (mut steps, mut iterations) = start.map_or((0, 0), |c| {
+        (c.steps.len(), c.steps.iter().map(|r| r.iterations).sum())
+    });
+    let mut count = |r: &TimeStepReport, _: &crate::shell::ShellModel| {
+        steps += 1;
+        iterations += r.iterations;
+    };
+    let result = match start {
+        Some(c) => swimmer::run_from(spec, c, &mut count, cancel),
+        None => swimmer::run(spec, &mut count, cancel),
+    };
     let (velocity, error) = match result {
         Err(TransientError::Cancelled { .. }) => return None,
         Err(e) => (None, Some(e.to_string())),
@@ -293,7 +329,7 @@ pub fn measure_swimmer(spec: &SwimmerSpec, cancel: &AtomicBool) -> Option<Measur
         error,
         steps,
         newton_iterations: iterations,
-        wall_time_s: start.elapsed().as_secs_f64(),
+        wall_time_s: clock.elapsed().as_secs_f64(),
     })
 }
 
@@ -302,9 +338,10 @@ fn measure_point(
     index: usize,
     omega: f64,
     spec: &SwimmerSpec,
+    start: Option<&Checkpoint>,
     cancel: &AtomicBool,
 ) -> Option<SweepPoint> {
-    let m = measure_swimmer(spec, cancel)?;
+    let m = measure_swimmer(spec, start, cancel)?;
     let numbers = spec.dimensionless();
     Some(SweepPoint {
         index,
@@ -591,6 +628,44 @@ mod tests {
             to: [0.0, 0.0, -PAPER_FIELD],
         };
         base
+    }
+
+    /// Phase I reuse: a point run from the shared phase-I state takes the same steps to the
+    /// same states as its run from scratch (phases restart their time stepping, so only the
+    /// model's state carries over, and the checkpoint holds all of it).
+    #[test]
+    fn sweep_point_from_the_shared_phase_one_equals_its_run_from_scratch() {
+        let base = quick_base();
+        let spec = point_spec(&base, 300.0, 3).unwrap();
+        let other = point_spec(&base, 150.0, 3).unwrap();
+        let cancel = AtomicBool::new(false);
+        let c = shared_prefix(&[spec.clone(), other], &cancel).unwrap();
+        assert_eq!(c.phases.len(), 1, "phase I, the ramp");
+        let from = swimmer::run_from(&spec, &c, &mut |_, _| {}, &cancel).unwrap();
+        let scratch = swimmer::run(&spec, &mut |_, _| {}, &cancel).unwrap();
+        assert_eq!(from.steps.len(), scratch.steps.len());
+        let worst = from
+            .steps
+            .iter()
+            .zip(&scratch.steps)
+            .map(|(a, b)| {
+                assert_eq!(
+                    (a.step, a.time, a.iterations),
+                    (b.step, b.time, b.iterations)
+                );
+                (0..3)
+                    .map(|k| (a.tracked[k] - b.tracked[k]).abs())
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            worst <= 1e-12,
+            "largest difference of the tracked point {worst:e} mm"
+        );
+        // a run whose phase I differs does not fit the checkpoint
+        let mut stiffer = spec.clone();
+        stiffer.youngs_modulus *= 2.0;
+        assert!(!c.fits(&spec, &stiffer));
     }
 
     #[test]

@@ -11,6 +11,7 @@ use crate::magnet::protocol::{Phase, Protocol};
 use crate::mesh::{Dimensionless, Mesh, SwimmerGeometry};
 use crate::shell::hinge::HingeLine;
 use crate::shell::loads::LoadCase;
+use crate::shell::model::Snapshot;
 use crate::shell::{Material, ShellModel};
 use crate::solver::coupled::{
     solve_transient, Fluid, Predictor, TimeOptions, TimeScheme, TimeStepReport, TransientError,
@@ -433,11 +434,95 @@ pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize, f64), TransientEr
     Ok((model, body.tracked_node, body.body_length))
 }
 
+/// A run's state at the end of its first `phases` phases: where runs that share those
+/// phases (a frequency sweep's points share phase I) start instead of repeating them.
+#[derive(Clone)]
+pub struct Checkpoint {
+    /// The phases run (the prefix of the protocol a run must share to start here).
+    pub phases: Vec<Phase>,
+    /// The model's state after them.
+    pub state: Snapshot,
+    /// Their steps and statistics.
+    pub steps: Vec<TimeStepReport>,
+    pub phase_stats: Vec<TransientStats>,
+}
+
+impl Checkpoint {
+    /// Whether `spec` starts with this checkpoint's phases and differs from `base` (the
+    /// spec the checkpoint was run from) in nothing but its later phases.
+    pub fn fits(&self, base: &SwimmerSpec, spec: &SwimmerSpec) -> bool {
+        let n = self.phases.len();
+        let mut a = base.clone();
+        let mut b = spec.clone();
+        a.protocol.phases.truncate(n);
+        b.protocol.phases.truncate(n);
+        b.protocol.phases == self.phases && format!("{a:?}") == format!("{b:?}")
+    }
+}
+
+/// Runs the first `phases` phases of `spec` and keeps the state (every step still goes to
+/// `progress`).
+pub fn run_prefix(
+    spec: &SwimmerSpec,
+    phases: usize,
+    progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+) -> Result<Checkpoint, TransientError> {
+    let mut prefix = spec.clone();
+    prefix.protocol.phases.truncate(phases);
+    let mut state = None;
+    let run = run_phases(
+        &prefix,
+        None,
+        progress,
+        &mut |m| state = Some(m.snapshot()),
+        cancel,
+    )?;
+    let state = state
+        .ok_or_else(|| TransientError::Setup("a checkpoint needs at least one phase".into()))?;
+    Ok(Checkpoint {
+        phases: prefix.protocol.phases,
+        state,
+        steps: run.steps,
+        phase_stats: run.phase_stats,
+    })
+}
+
 /// Runs the protocol phase by phase; `progress` sees every converged step with the model
 /// in its state at the step's end.
 pub fn run(
     spec: &SwimmerSpec,
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+) -> Result<SwimmerRun, TransientError> {
+    run_phases(spec, None, progress, &mut |_| {}, cancel)
+}
+
+/// Runs `spec` from `start` (its phases, state, steps and statistics taken as run; `spec`
+/// must begin with the same phases, see [`Checkpoint::fits`]): only the later phases are
+/// solved, and `progress` sees only their steps. Equals [`run`] to round-off.
+pub fn run_from(
+    spec: &SwimmerSpec,
+    start: &Checkpoint,
+    progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+) -> Result<SwimmerRun, TransientError> {
+    let n = start.phases.len();
+    if spec.protocol.phases.get(..n) != Some(&start.phases[..]) {
+        return Err(TransientError::Setup(
+            "the run does not begin with the checkpoint's phases".into(),
+        ));
+    }
+    run_phases(spec, Some(start), progress, &mut |_| {}, cancel)
+}
+
+/// The phases of `spec` after those of `start` (all without one); `at_end` sees the model
+/// after the last phase.
+fn run_phases(
+    spec: &SwimmerSpec,
+    start: Option<&Checkpoint>,
+    progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
+    at_end: &mut dyn FnMut(&ShellModel),
     cancel: &AtomicBool,
 ) -> Result<SwimmerRun, TransientError> {
     spec.protocol
@@ -464,9 +549,17 @@ pub fn run(
         body_length,
         ..Default::default()
     };
-    let loads = LoadCase::default();
     let mut t0 = 0.0;
-    for phase in &spec.protocol.phases {
+    let mut skip = 0;
+    if let Some(c) = start {
+        model.restore(&c.state);
+        out.steps = c.steps.clone();
+        out.phase_stats = c.phase_stats.clone();
+        t0 = c.phases.iter().map(Phase::duration).sum();
+        skip = c.phases.len();
+    }
+    let loads = LoadCase::default();
+    for phase in &spec.protocol.phases[skip..] {
         let t1 = t0 + phase.duration();
         let dt = spec.phase_dt(phase);
         let opts = TimeOptions {
@@ -504,5 +597,6 @@ pub fn run(
         out.phase_stats.push(stats);
         t0 = t1;
     }
+    at_end(&model);
     Ok(out)
 }
