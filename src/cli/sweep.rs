@@ -7,7 +7,7 @@ use crate::output::param_sweep::{
     read_manifest, read_points, write_manifest, write_point, write_tables, Manifest,
 };
 use crate::preset::{apply_overrides, in_file, read_table, Preset, PresetError};
-use crate::study::param_sweep::{run_points, Axis, Grid, GridError, PointRecord};
+use crate::study::param_sweep::{run_points, Axis, Grid, GridError, PointRecord, SweepOptions};
 use anyhow::{bail, Context, Result};
 use clap::{ArgAction, ArgMatches, Args};
 use std::collections::BTreeMap;
@@ -38,6 +38,14 @@ pub struct SweepArgs {
     /// Override a preset field for every point (repeatable), e.g. --set protocol.t_final=2.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Give every oscillation phase N periods of its period (so a sweep of protocol.period
+    /// runs as many periods at every point); default the preset's durations.
+    #[arg(long, value_name = "N")]
+    pub periods: Option<usize>,
+    /// Run every point from scratch; by default points that share phase I (everything
+    /// before the first oscillation) start from one run of it.
+    #[arg(long)]
+    pub from_scratch: bool,
     /// Points run at once (default: the number of cores).
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
@@ -266,6 +274,7 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
         preset_text,
         set: args.set.clone(),
         grid: grid.clone(),
+        periods: args.periods,
     };
     match read_manifest(&dir)? {
         Some(m) if m != manifest => {
@@ -304,7 +313,17 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
         .preset
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    run_todo(&dir, &base, &base_dir, &grid, &todo, jobs)?;
+    let opts = SweepOptions {
+        periods: args.periods,
+        from_scratch: args.from_scratch,
+    };
+    let start = Instant::now();
+    run_todo(&dir, &base, &base_dir, &grid, &todo, jobs, &opts)?;
+    eprintln!(
+        "sweep: {} points in {:.1} s",
+        todo.len(),
+        start.elapsed().as_secs_f64()
+    );
     let all = read_points(&dir)?;
     let (csv, png) = write_tables(&dir, &name, &grid, &all).context("writing the sweep tables")?;
     report(&all, &wanted);
@@ -326,6 +345,7 @@ fn run_todo(
     grid: &Grid,
     todo: &[usize],
     jobs: usize,
+    opts: &SweepOptions,
 ) -> Result<()> {
     if todo.is_empty() {
         return Ok(());
@@ -384,7 +404,7 @@ fn run_todo(
             let _ = writeln!(err, "{line}");
         }
     };
-    pool.install(|| run_points(base, base_dir, grid, todo, &on_point, &cancel));
+    pool.install(|| run_points(base, base_dir, grid, todo, opts, &on_point, &cancel));
     if tty {
         eprintln!();
     }

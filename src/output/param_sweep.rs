@@ -27,6 +27,9 @@ pub struct Manifest {
     /// The `--set` overrides applied to every point.
     pub set: Vec<String>,
     pub grid: Grid,
+    /// `--periods`: the oscillation periods of every point (`None`: the preset's durations).
+    #[serde(default)]
+    pub periods: Option<usize>,
 }
 
 fn io<'a>(action: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> OutputError + 'a {
@@ -229,6 +232,7 @@ mod tests {
             preset_text: "name = \"p\"".into(),
             set: vec![],
             grid: grid.clone(),
+            periods: None,
         };
         write_manifest(&dir, &m).unwrap();
         assert_eq!(read_manifest(&dir).unwrap(), Some(m));

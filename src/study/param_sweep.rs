@@ -7,7 +7,9 @@
 //! shards (`index mod N = K − 1`) run anywhere, and resumed: the caller records each point
 //! as it finishes and passes only the missing indices ([`Grid::shard`]).
 
-use super::sweep::measure_swimmer;
+use super::sweep::{measure_swimmer, shared_prefix};
+use super::swimmer::{Checkpoint, SwimmerSpec};
+use crate::magnet::protocol::Phase;
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
 use rayon::prelude::*;
@@ -210,9 +212,26 @@ pub struct PointRecord {
     pub status: String,
 }
 
+/// How the points of a sweep are run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SweepOptions {
+    /// Give every oscillation phase this many periods of its (swept) period, so that a
+    /// sweep of `protocol.period` runs the same number of periods at every point; `None`
+    /// keeps the durations of the preset.
+    pub periods: Option<usize>,
+    /// Run every point from scratch instead of starting the points that share their phases
+    /// before the first oscillation (phase I) from one run of them.
+    pub from_scratch: bool,
+}
+
+/// A point made ready to run: its spec, or why it has none.
+type Prepared = (usize, Result<SwimmerSpec, String>);
+
 /// Runs the points `indices` of `grid` on the swimmer preset table `base` (file paths
 /// relative to `base_dir`) in parallel on the current rayon pool, calling `on_point` as each
-/// finishes (from the pool's threads). Points cancelled are left out; the rest come back
+/// finishes (from the pool's threads). Points that share phase I start from one run of it
+/// ([`shared_prefix`]; the reported wall time of such a point leaves the shared phase out,
+/// its steps and iterations count it). Points cancelled are left out; the rest come back
 /// sorted by index. Points are pulled one at a time by each thread (`par_bridge`), so a
 /// thread never starts a second point inside the first while it waits on the solver's
 /// one-thread pools (see [`crate::study::sweep`]).
@@ -221,17 +240,31 @@ pub fn run_points(
     base_dir: &Path,
     grid: &Grid,
     indices: &[usize],
+    opts: &SweepOptions,
     on_point: &(dyn Fn(&PointRecord) + Sync),
     cancel: &AtomicBool,
 ) -> Vec<PointRecord> {
-    let mut done: Vec<PointRecord> = indices
+    let prepared: Vec<Prepared> = indices
+        .iter()
+        .map(|&i| (i, prepare(base, base_dir, grid, i, opts.periods)))
+        .collect();
+    let shared = if opts.from_scratch {
+        Vec::new()
+    } else {
+        shared_phases(&prepared, cancel)
+    };
+    let mut done: Vec<PointRecord> = prepared
         .iter()
         .par_bridge()
-        .filter_map(|&index| {
+        .filter_map(|(index, spec)| {
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
-            let record = run_point(base, base_dir, grid, index, cancel)?;
+            let start = spec.as_ref().ok().and_then(|s| {
+                let key = prefix_key(s)?;
+                shared.iter().find(|(k, _)| *k == key).map(|(_, c)| c)
+            });
+            let record = measure(grid, *index, spec, start, cancel)?;
             on_point(&record);
             Some(record)
         })
@@ -240,12 +273,76 @@ pub fn run_points(
     done
 }
 
-/// One point: the preset with its values, run and measured; `None` when cancelled.
-pub fn run_point(
+/// The spec without its phases from the first oscillation on, as text: runs with equal keys
+/// share phase I. `None` without an oscillation or without a phase before it.
+fn prefix_key(spec: &SwimmerSpec) -> Option<String> {
+    let n = spec
+        .protocol
+        .phases
+        .iter()
+        .position(|p| matches!(p, Phase::Oscillation { .. }))?;
+    let mut s = spec.clone();
+    s.protocol.phases.truncate(n);
+    (n > 0).then(|| format!("{s:?}"))
+}
+
+/// Phase I of every group of points that share it, run once per group (the groups in
+/// parallel); a group of one too, so that a point is computed alike in a whole sweep, a
+/// resumed one or a shard (equal results to the last bit).
+fn shared_phases(prepared: &[Prepared], cancel: &AtomicBool) -> Vec<(String, Checkpoint)> {
+    let mut groups: Vec<(String, Vec<SwimmerSpec>)> = Vec::new();
+    for spec in prepared.iter().filter_map(|(_, s)| s.as_ref().ok()) {
+        let Some(key) = prefix_key(spec) else {
+            continue;
+        };
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, g)) => g.push(spec.clone()),
+            None => groups.push((key, vec![spec.clone()])),
+        }
+    }
+    groups
+        .into_iter()
+        .par_bridge()
+        .filter_map(|(key, g)| Some((key, shared_prefix(&g, cancel)?)))
+        .collect()
+}
+
+/// The spec of point `index`: the preset with the point's values set and validated, each
+/// oscillation given `periods` periods when asked.
+fn prepare(
     base: &toml::Table,
     base_dir: &Path,
     grid: &Grid,
     index: usize,
+    periods: Option<usize>,
+) -> Result<SwimmerSpec, String> {
+    let mut table = base.clone();
+    let mut spec = apply_overrides(&mut table, &grid.overrides(index))
+        .and_then(|()| Preset::from_table(table))
+        .and_then(|p| match p {
+            Preset::Swimmer(s) => s.to_swimmer_spec_in(base_dir),
+            other => Err(crate::preset::PresetError::Schema(format!(
+                "a sweep runs swimmer presets, not {} presets",
+                other.scene().as_str()
+            ))),
+        })
+        .map_err(|e| e.to_string())?;
+    if let Some(n) = periods {
+        for phase in &mut spec.protocol.phases {
+            if let Phase::Oscillation { period, .. } = *phase {
+                phase.set_duration(n as f64 * period);
+            }
+        }
+    }
+    Ok(spec)
+}
+
+/// Measures one prepared point; `None` when cancelled.
+fn measure(
+    grid: &Grid,
+    index: usize,
+    spec: &Result<SwimmerSpec, String>,
+    start: Option<&Checkpoint>,
     cancel: &AtomicBool,
 ) -> Option<PointRecord> {
     let mut record = PointRecord {
@@ -260,33 +357,36 @@ pub fn run_point(
         wall_time_s: 0.0,
         status: String::new(),
     };
-    let mut table = base.clone();
-    let spec = apply_overrides(&mut table, &grid.overrides(index))
-        .and_then(|()| Preset::from_table(table))
-        .and_then(|p| match p {
-            Preset::Swimmer(s) => s.to_swimmer_spec_in(base_dir),
-            other => Err(crate::preset::PresetError::Schema(format!(
-                "a sweep runs swimmer presets, not {} presets",
-                other.scene().as_str()
-            ))),
-        });
     let spec = match spec {
         Ok(s) => s,
         Err(e) => {
-            record.status = e.to_string();
+            record.status = e.clone();
             return Some(record);
         }
     };
     if let Some(d) = spec.dimensionless() {
         (record.l_star, record.m_n, record.f_n) = (Some(d.l_star), Some(d.m_n), Some(d.f_n));
     }
-    let m = measure_swimmer(&spec, None, cancel)?;
+    let m = measure_swimmer(spec, start, cancel)?;
     record.velocity = m.velocity;
     record.steps = m.steps;
     record.newton_iterations = m.newton_iterations;
     record.wall_time_s = m.wall_time_s;
     record.status = m.error.unwrap_or_else(|| "ok".into());
     Some(record)
+}
+
+/// One point from scratch: the preset with its values, run and measured; `None` when
+/// cancelled.
+pub fn run_point(
+    base: &toml::Table,
+    base_dir: &Path,
+    grid: &Grid,
+    index: usize,
+    cancel: &AtomicBool,
+) -> Option<PointRecord> {
+    let spec = prepare(base, base_dir, grid, index, None);
+    measure(grid, index, &spec, None, cancel)
 }
 
 #[cfg(test)]

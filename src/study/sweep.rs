@@ -219,8 +219,9 @@ pub fn run_frequency_sweep(
 
 /// Phase I of runs that differ only in their oscillations (a frequency sweep's points):
 /// the phases before the first oscillation, run once for all of them (on the current
-/// pool); `None` when there is no such phase, fewer than two runs, or it fails (then every
-/// run repeats it and reports the failure itself).
+/// pool); `None` when there is no such phase or it fails (then every run repeats it and
+/// reports the failure itself). A single run goes through it too, so that a point is
+/// computed alike however the points are split (resumed sweeps, shards).
 pub fn shared_prefix(specs: &[SwimmerSpec], cancel: &AtomicBool) -> Option<Checkpoint> {
     let first = specs.first()?;
     let n = first
@@ -228,7 +229,7 @@ pub fn shared_prefix(specs: &[SwimmerSpec], cancel: &AtomicBool) -> Option<Check
         .phases
         .iter()
         .position(|p| matches!(p, Phase::Oscillation { .. }))?;
-    if n == 0 || specs.len() < 2 {
+    if n == 0 {
         return None;
     }
     let c = swimmer::run_prefix(first, n, &mut |_, _| {}, cancel).ok()?;
