@@ -659,7 +659,7 @@ fn render_overlay(frame: &mut Frame, app: &App) {
                 })
                 .collect();
             lines.push(Line::from(Span::styled(
-                "log-spaced ω; each point runs phase I, then the periods; in parallel",
+                "log-spaced ω; phase I once, then each ω's periods, in parallel",
                 FAINT,
             )));
             lines.push(Line::from(Span::styled(
