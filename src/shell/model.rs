@@ -22,6 +22,16 @@ use rayon::prelude::*;
 /// Sentinel for a fixed DOF in the free numbering.
 const FIXED: usize = usize::MAX;
 
+/// Largest triangle aspect ratio a shell model accepts: the longest edge over the triangle's
+/// height on it, ℓ²/(2A) (1.15 for an equilateral triangle, 10.7 for the cells of the
+/// 128 × 1 cantilever strip). A sliver's stiffness across its height grows with the ratio,
+/// and Newton's first corrections then flip the sliver across its long edge and back: on the
+/// end-shear strip with one sliver (`tests/hard_cases.rs`) ratios up to 3.5e3 converge to
+/// the elastica within 7e-4 at each of three positions, 3.5e4 and 1.2e5 at one of two, and
+/// from 3.5e5 on the first load increment fails. Beyond this limit the model is refused,
+/// naming the triangle, instead of failing in Newton without a clue.
+pub const MAX_ASPECT_RATIO: f64 = 1e4;
+
 type CVec = SVector<f64, 15>;
 type CMat = SMatrix<f64, 15, 15>;
 
@@ -77,6 +87,16 @@ pub enum ModelError {
     Thickness(f64),
     #[error("element {0} is degenerate (zero area)")]
     Degenerate(usize),
+    #[error(
+        "triangle {element} (nodes {nodes:?}) is a sliver: its longest edge is {aspect:.3e} times \
+         its height, more than the {limit:e} a shell can be solved on; remesh or move its nodes"
+    )]
+    Sliver {
+        element: usize,
+        nodes: [usize; 3],
+        aspect: f64,
+        limit: f64,
+    },
     #[error("no free degree of freedom left")]
     NoFreeDofs,
     #[error(
@@ -187,6 +207,21 @@ impl ShellModel {
             .position(|n| n.norm() <= 1e-14 * scale * scale)
         {
             return Err(ModelError::Degenerate(e));
+        }
+        for (e, (t, n)) in mesh.triangles.iter().zip(&normals).enumerate() {
+            let longest = (0..3)
+                .map(|k| (mesh.nodes[t[(k + 1) % 3]] - mesh.nodes[t[k]]).norm_squared())
+                .fold(0.0, f64::max);
+            // ℓ² / (2A) with |n| = 2A
+            let aspect = longest / n.norm();
+            if aspect > MAX_ASPECT_RATIO {
+                return Err(ModelError::Sliver {
+                    element: e,
+                    nodes: *t,
+                    aspect,
+                    limit: MAX_ASPECT_RATIO,
+                });
+            }
         }
         // slots: one per node, two per hinge node (side 0, side 1), created on demand
         let mut slots: Vec<Slot> = Vec::new();

@@ -12,6 +12,12 @@
 //!   Meth. Engng* 17:145–153), evaluated with Carlson's symmetric elliptic integrals (Carlson
 //!   1995, *Numer. Algorithms* 10:13–26; DLMF §19.16, §19.25, §19.36).
 //!
+//! - [`anticlastic_stiffness_ratio`]: the bending stiffness of a strip with ν > 0 in pure
+//!   bending, between the beam's EI (free anticlastic curvature) and the plate's EI/(1 − ν²),
+//!   from the shallow-shell edge-zone analysis of Searle and Ashwell (derived here).
+//! - [`goldman_cox_brenner_lubrication`]: the lubrication asymptote of the sphere translating
+//!   parallel to a wall (Goldman, Cox & Brenner 1967), for gaps below the table's.
+//!
 //! Everything here is a pure function; nothing depends on the rest of the crate.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
@@ -162,6 +168,62 @@ pub fn end_moment_shell(length: f64, thickness: f64, m_over_m0: f64) -> [f64; 2]
     let [ux, uz] = end_moment_exact(1.0, phi);
     // end_moment_exact gives sinΦ/Φ − 1 and (1 − cos Φ)/Φ for a unit length
     [length * (stretch * (ux + 1.0) - 1.0), length * stretch * uz]
+}
+
+/// Bending stiffness of a strip of `width` b and `thickness` h (mm) with Poisson's ratio ν,
+/// bent to the longitudinal `curvature` κ (1/mm), relative to the beam value:
+/// M / (EI κ) with EI = E b h³ / 12. 1 for ν = 0 or κ → 0 (the anticlastic curvature −νκ is
+/// free), tending to the plate value 1/(1 − ν²) for wide strips, where it is suppressed but
+/// in edge zones; E drops out.
+///
+/// Derivation (ours; the shallow-shell analysis of Searle 1908 and Ashwell 1950, *J. R.
+/// Aeronaut. Soc.* 54:708–715): let u(y), y ∈ [−b/2, b/2], be the section's deflection
+/// towards the centre of curvature, mean-free. A fibre there shortens by κu, so with free edges
+/// (N_y = 0) N_x = −E h κ u, which, curved by κ, presses on the plate with N_x κ. The
+/// section is a beam on an elastic foundation, `D u'''' + E h κ² u = 0` (D = E h³/(12(1 − ν²)),
+/// decay rate λ⁴ = 3(1 − ν²) κ² / h²), with free edges `M_y = D(u'' + νκ) = 0` and
+/// `u''' = 0`, so `u = A cosh λy cos λy + B sinh λy sin λy`. The moment about the transverse
+/// axis is `M = ∫ [D(κ + ν u'') + E h κ u²] dy` (the bending moments and the lever of the
+/// fibre forces). For small κ, M/(EIκ) = 1 + ν² κ² b⁴ / (30 h²) + O(κ⁴), i.e. ν² β²/30 in
+/// Searle's parameter β = b²κ/h. ∫u² by Gauss–Legendre on unit panels of λ(b/2 − |y|); for
+/// λb/2 > 300 the plate value is returned (the edge zones then change it by < 3e-4).
+pub fn anticlastic_stiffness_ratio(
+    poisson_ratio: f64,
+    thickness: f64,
+    width: f64,
+    curvature: f64,
+) -> f64 {
+    let (nu, h, c, kappa) = (poisson_ratio, thickness, 0.5 * width, curvature.abs());
+    let plate = 1.0 / (1.0 - nu * nu);
+    if nu == 0.0 || kappa == 0.0 {
+        return 1.0;
+    }
+    let lambda = (3.0 * (1.0 - nu * nu)).sqrt().sqrt() * (kappa / h).sqrt();
+    let x = lambda * c;
+    if x > 300.0 {
+        return plate;
+    }
+    let (ch, sh, co, si) = (x.cosh(), x.sinh(), x.cos(), x.sin());
+    // u''(c) = 2λ²(−A sh si + B ch co) = −νκ and
+    // u'''(c) = 2λ³(−A(ch si + sh co) + B(sh co − ch si)) = 0
+    let (a11, a12, r1) = (-sh * si, ch * co, -nu * kappa / (2.0 * lambda * lambda));
+    let (a21, a22) = (-(ch * si + sh * co), sh * co - ch * si);
+    let det = a11 * a22 - a12 * a21;
+    let (a, b) = (r1 * a22 / det, -r1 * a21 / det);
+    let u = |y: f64| {
+        let t = lambda * y;
+        a * t.cosh() * t.cos() + b * t.sinh() * t.sin()
+    };
+    let du_edge = lambda * (a * (sh * co - ch * si) + b * (ch * si + sh * co));
+    // u is even: ∫u² = 2 ∫₀^c u², on panels of unit length in λ(c − y)
+    let panels = x.ceil().max(1.0) as usize;
+    let step = c / panels as f64;
+    let u2: f64 = 2.0
+        * (0..panels)
+            .map(|k| gauss_legendre(k as f64 * step, (k + 1) as f64 * step, |y| u(y).powi(2)))
+            .sum::<f64>();
+    // M/(EIκ) = [∫(κ + ν u'') / (1 − ν²) + 12 κ ∫u² / h²] / (b κ), with ∫u'' = 2 u'(c)
+    ((kappa * width + 2.0 * nu * du_edge) * plate + 12.0 * kappa * u2 / (h * h)) / (width * kappa)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -426,6 +488,14 @@ pub fn goldman_cox_brenner(h_over_a: f64) -> Option<f64> {
         .iter()
         .find(|(h, _)| (h - h_over_a).abs() <= 1e-4)
         .map(|&(_, f)| f)
+}
+
+/// The lubrication asymptote of the same problem as [`GOLDMAN_COX_BRENNER`] as the gap
+/// δ = h − a closes (Goldman, Cox & Brenner 1967, from O'Neill & Stewartson 1967):
+/// `F*_t ≈ −(8/15) ln(δ/a) + 0.9588`. Its error shrinks with the gap: it lies below the exact
+/// values by 4.4% at h/a = 1.12763 and by 1.5% at 1.04534.
+pub fn goldman_cox_brenner_lubrication(h_over_a: f64) -> f64 {
+    -(8.0 / 15.0) * (h_over_a - 1.0).ln() + 0.9588
 }
 
 /// Faxén's far-field series for the same problem:
@@ -966,6 +1036,44 @@ mod tests {
         assert_eq!(goldman_cox_brenner(1.12763), Some(2.15148));
         assert_eq!(goldman_cox_brenner(1.2), None);
         assert!((stokes_drag(2.0, 0.1, 0.5) - 1.88496).abs() < 1e-5);
+    }
+
+    #[test]
+    fn lubrication_asymptote_approaches_the_table_from_below() {
+        let below =
+            |h: f64| 1.0 - goldman_cox_brenner_lubrication(h) / goldman_cox_brenner(h).unwrap();
+        let (near, far) = (below(1.04534), below(1.12763));
+        assert!(near > 0.0 && far > near, "{near} {far}");
+        close(near, 0.0147, 1e-3, "below the table at h/a = 1.04534");
+        close(far, 0.0440, 1e-3, "below the table at h/a = 1.12763");
+    }
+
+    #[test]
+    fn anticlastic_stiffness_goes_from_beam_to_plate() {
+        let nu = 0.3;
+        assert_eq!(anticlastic_stiffness_ratio(0.0, 0.1, 1.0, 0.5), 1.0);
+        // small curvature: 1 + ν² β² / 30 with Searle's β = b²κ/h
+        let (h, b, kappa) = (0.1, 1.0, 0.01);
+        let beta = b * b * kappa / h;
+        let small = nu * nu * beta * beta / 30.0;
+        let r = anticlastic_stiffness_ratio(nu, h, b, kappa);
+        close((r - 1.0) / small, 1.0, 1e-3, "small-curvature ratio");
+        // wide strips: the plate value, less edge zones of relative width ~ 1/β
+        let plate = 1.0 / (1.0 - nu * nu);
+        let wide = anticlastic_stiffness_ratio(nu, 0.1, 50.0, 0.5);
+        assert!(
+            wide < plate && plate - wide < 1e-3 * plate,
+            "{wide} vs {plate}"
+        );
+        assert_eq!(anticlastic_stiffness_ratio(nu, 0.1, 1000.0, 0.5), plate);
+        // monotone in κ between the two
+        let mut last = 1.0;
+        for k in 1..=20 {
+            let kappa = 0.05 * k as f64;
+            let r = anticlastic_stiffness_ratio(nu, 0.1, 1.0, kappa);
+            assert!(r > last && r < plate, "κ = {kappa}: {r}");
+            last = r;
+        }
     }
 
     #[test]
