@@ -145,7 +145,10 @@ pub struct TransientStats {
 /// Why a transient solve stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum TransientError {
-    #[error("invalid time stepping: {0}")]
+    /// The run cannot start or go on: bad time stepping, a model or mesh that cannot be
+    /// built (a sliver triangle, a bad magnetic region), a singular BEM matrix. The message
+    /// says which; the prefix is neutral, as these are not all time-stepping errors.
+    #[error("cannot run: {0}")]
     Setup(String),
     #[error("Newton did not converge at t = {time:.6} s: the time step was cut below min_dt = {min_dt:e} s (last relative residual {residual:.3e})")]
     StepTooSmall {
