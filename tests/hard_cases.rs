@@ -37,11 +37,9 @@
 
 use magswim::mesh::Mesh;
 use magswim::preset::Preset;
-use magswim::shell::loads::{clamp_dofs, LoadCase};
-use magswim::shell::{Material, ShellModel};
 use magswim::solver::{solve_static, SolveError};
 use magswim::stokes::{BemOptions, Body, Motion, ResistanceScene};
-use magswim::study::cantilever::{self, CantileverSpec, EndLoad};
+use magswim::study::cantilever::{self, CantileverSpec};
 use magswim::study::drag::{self, NearWallMesh};
 use magswim::study::reference;
 use magswim::study::swimmer::{self, swimming_velocity, SwimmerRun, SwimmerSpec};
@@ -292,29 +290,7 @@ fn hard_case_1_roll_up_in_five_steps() {
 /// The strip of `spec` on `mesh` (its `left` nodes clamped, its `right` edge loaded), solved
 /// to the full load; the mean tip displacement at load factor 1.
 fn solve_strip(spec: &CantileverSpec, mesh: Mesh) -> Result<Vector3<f64>, SolveError> {
-    let setup = |e: &dyn std::fmt::Display| SolveError::Setup(e.to_string());
-    let material = Material::new(spec.youngs_modulus, spec.poisson_ratio);
-    let mut model = ShellModel::new(mesh, material, spec.thickness, &[]).map_err(|e| setup(&e))?;
-    let left = model.mesh.node_set("left").map_err(|e| setup(&e))?.to_vec();
-    let clamped = clamp_dofs(&model, &left);
-    model.set_fixed(&clamped).map_err(|e| setup(&e))?;
-    let edges = model
-        .mesh
-        .edge_set("right")
-        .map_err(|e| setup(&e))?
-        .to_vec();
-    let tip = model
-        .mesh
-        .node_set("right")
-        .map_err(|e| setup(&e))?
-        .to_vec();
-    let per_length = spec.magnitude / spec.width;
-    let mut loads = LoadCase::default();
-    match spec.load {
-        EndLoad::Shear => loads.add_edge_force(&model, &edges, Vector3::z() * per_length),
-        EndLoad::Moment => loads.add_edge_moment(&model, &edges, -Vector3::y() * per_length),
-    }
-    .map_err(|e| setup(&e))?;
+    let (mut model, loads, tip) = cantilever::build_on(spec, mesh)?;
     solve_static(&mut model, &loads, spec.steps, &spec.newton, &mut |_, _| {})?;
     Ok(model.mean_displacement(&tip))
 }

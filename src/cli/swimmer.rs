@@ -154,8 +154,7 @@ fn summarize(
         scene: Scene::Swimmer,
         velocity_mm_per_s: velocity.map(|v| v.mm_per_s),
         body_lengths_per_period: velocity
-            .zip(period)
-            .map(|(v, t)| v.mm_per_s * t / run.body_length),
+            .and_then(|v| spec.body_lengths_per_period(v.mm_per_s, run.body_length)),
         body_length_mm: run.body_length,
         period_s: period,
         l_star: d.map(|d| d.l_star),

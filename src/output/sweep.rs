@@ -5,7 +5,7 @@
 use super::atomic::{create_dir, write_atomic};
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
-use crate::study::sweep::{StepOut, SweepPoint};
+use crate::study::sweep::{measured, StepOut, SweepPoint};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -85,12 +85,7 @@ fn log_axis_readable(omegas: impl Iterator<Item = f64>) -> bool {
 /// the range when the peak is at its edge). The ω axis is logarithmic when that gives at
 /// least two labelled ticks (from 50 to 2000 rad/s: 100, 200, 500, 1000, 2000), else linear.
 pub fn sweep_plot(name: &str, points: &[SweepPoint], step_out: Option<&StepOut>) -> Plot {
-    let mut good: Vec<(f64, f64)> = points
-        .iter()
-        .filter_map(|p| Some((p.omega, p.velocity?)))
-        .filter(|(_, v)| v.is_finite())
-        .collect();
-    good.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let good = measured(points);
     let failed: Vec<(f64, f64)> = points
         .iter()
         .filter(|p| !p.velocity.is_some_and(f64::is_finite))

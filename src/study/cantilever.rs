@@ -61,7 +61,6 @@ pub struct CantileverRun {
 
 /// Builds the clamped strip and its end load (load factor 1).
 pub fn build(spec: &CantileverSpec) -> Result<(ShellModel, LoadCase, Vec<usize>), SolveError> {
-    let setup = |e: &dyn std::fmt::Display| SolveError::Setup(e.to_string());
     let mesh = Mesh::rectangle(
         0.0,
         0.0,
@@ -71,6 +70,16 @@ pub fn build(spec: &CantileverSpec) -> Result<(ShellModel, LoadCase, Vec<usize>)
         spec.ny,
         spec.diagonal,
     );
+    build_on(spec, mesh)
+}
+
+/// The strip of `spec` on `mesh` (its `left` nodes clamped, its `right` edge loaded), and
+/// the tip nodes; `spec`'s mesh divisions are not used.
+pub fn build_on(
+    spec: &CantileverSpec,
+    mesh: Mesh,
+) -> Result<(ShellModel, LoadCase, Vec<usize>), SolveError> {
+    let setup = |e: &dyn std::fmt::Display| SolveError::Setup(e.to_string());
     let mut model = ShellModel::new(
         mesh,
         Material::new(spec.youngs_modulus, spec.poisson_ratio),

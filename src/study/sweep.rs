@@ -371,18 +371,24 @@ pub struct StepOut {
     pub interior: bool,
 }
 
-/// The step-out estimate: the ω of the largest |V| among the points with a finite velocity
-/// (failed points ignored); `None` when there is none. It is the peak of the sampled curve,
-/// not an interpolated maximum: the true step-out frequency lies between the neighbouring
-/// sampled ω, so its resolution is the sampling's (a factor
-/// (ω_max/ω_min)^(1/(count−1)) on a log-spaced sweep). The first of equal maxima wins.
-pub fn step_out(points: &[SweepPoint]) -> Option<StepOut> {
+/// (ω, V) of the points with a finite velocity, by ω.
+pub fn measured(points: &[SweepPoint]) -> Vec<(f64, f64)> {
     let mut good: Vec<(f64, f64)> = points
         .iter()
         .filter_map(|p| Some((p.omega, p.velocity?)))
         .filter(|(_, v)| v.is_finite())
         .collect();
     good.sort_by(|a, b| a.0.total_cmp(&b.0));
+    good
+}
+
+/// The step-out estimate: the ω of the largest |V| among the points with a finite velocity
+/// (failed points ignored); `None` when there is none. It is the peak of the sampled curve,
+/// not an interpolated maximum: the true step-out frequency lies between the neighbouring
+/// sampled ω, so its resolution is the sampling's (a factor
+/// (ω_max/ω_min)^(1/(count−1)) on a log-spaced sweep). The first of equal maxima wins.
+pub fn step_out(points: &[SweepPoint]) -> Option<StepOut> {
+    let good = measured(points);
     let mut k = 0;
     for (i, p) in good.iter().enumerate() {
         if p.1.abs() > good[k].1.abs() {

@@ -263,6 +263,13 @@ impl SwimmerSpec {
         }
     }
 
+    /// The velocity `mm_per_s` in body lengths per field period, V·T / `body_length`, from
+    /// the first oscillation; `None` without one.
+    pub fn body_lengths_per_period(&self, mm_per_s: f64, body_length: f64) -> Option<f64> {
+        let (_, period, _) = self.oscillation()?;
+        Some(mm_per_s * period / body_length)
+    }
+
     /// The dimensionless numbers of Eq. 42, from the first oscillation phase (generator
     /// bodies only).
     pub fn dimensionless(&self) -> Option<Dimensionless> {

@@ -845,9 +845,10 @@ impl App {
             RunState::Finished(t) => t.velocity.clone(),
             _ => swimming_velocity(&run.steps, &run.protocol, run.preset.time.skip_periods),
         };
-        let per_period = match (&velocity, run.preset.to_swimmer_spec().oscillation()) {
-            (Some(v), Some((_, period, _))) if run.body_length > 0.0 => {
-                Some(v.mm_per_s * period / run.body_length)
+        let per_period = match &velocity {
+            Some(v) if run.body_length > 0.0 => {
+                let spec = run.preset.to_swimmer_spec();
+                spec.body_lengths_per_period(v.mm_per_s, run.body_length)
             }
             _ => None,
         };

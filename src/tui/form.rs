@@ -351,6 +351,8 @@ pub struct Form {
     pub base: SwimmerPreset,
     /// Where it was loaded from (a Gmsh body's mesh path is relative to its directory).
     pub source: Option<PathBuf>,
+    /// `base` as a TOML table, which every validation starts from.
+    base_table: toml::Table,
     pub rows: Vec<Row>,
     /// The preset the rows describe, or the first reason they do not describe one.
     pub candidate: Result<SwimmerPreset, String>,
@@ -421,6 +423,7 @@ impl Form {
         let mut form = Form {
             candidate: Ok(preset.clone()),
             preview: None,
+            base_table: table,
             base: preset,
             source,
             rows,
@@ -485,7 +488,7 @@ impl Form {
     /// Re-reads every row into the preset and validates it: row errors for text that is not
     /// a value, then the preset's own rules (whose first error names its key, and so a row).
     pub fn validate(&mut self) {
-        let mut table = preset_table(&self.base);
+        let mut table = self.base_table.clone();
         for row in &mut self.rows {
             row.error = None;
             if !row.enabled || !row.is_edited() || row.def.kind == Kind::Omega {

@@ -6,7 +6,7 @@
 
 use super::app::{App, ChartKind, Mode, RunState, RunView, SweepState, SweepView, SWEEP_FIELDS};
 use super::form::{Group, Kind, Row};
-use crate::study::sweep::step_out;
+use crate::study::sweep::{measured, step_out};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;
@@ -174,10 +174,9 @@ fn render_chart(frame: &mut Frame, area: Rect, app: &App) {
 
 /// V against log ω as the points finish, the step-out estimate (the peak |V|) in red.
 fn render_sweep(frame: &mut Frame, area: Rect, sw: &SweepView) {
-    let data: Vec<(f64, f64)> = sw
-        .points
-        .iter()
-        .filter_map(|p| Some((p.omega.log10(), p.velocity?)))
+    let data: Vec<(f64, f64)> = measured(&sw.points)
+        .into_iter()
+        .map(|(w, v)| (w.log10(), v))
         .collect();
     let (lo, hi) = data
         .iter()

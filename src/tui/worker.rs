@@ -258,12 +258,9 @@ fn run_swimmer(
             let totals = run.totals();
             let velocity =
                 swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods);
-            let per_period = match (&velocity, spec.oscillation()) {
-                (Some(v), Some((_, period, _))) if run.body_length > 0.0 => {
-                    Some(v.mm_per_s * period / run.body_length)
-                }
-                _ => None,
-            };
+            let per_period = velocity
+                .as_ref()
+                .and_then(|v| spec.body_lengths_per_period(v.mm_per_s, run.body_length));
             send(WorkerMsg::Finished {
                 id,
                 totals: RunTotals {
