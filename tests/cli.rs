@@ -757,3 +757,67 @@ fn readme_documents_every_preset_field_and_command() {
     }
     assert!(readme.contains("## Validation"));
 }
+
+/// Needs the solver. Paper §3, Fig. 7: "reversing the external magnetic field leads to an
+/// identical motion in the opposite direction", so z_B = −z_A to round-off at every step;
+/// a swept study writes one row per point and resumes from its point files.
+#[test]
+fn the_paper_studies_run_quick_mirror_protocols_and_resume() {
+    let dir = scratch_dir("study-z-traces");
+    let out = magswim(&[
+        "study",
+        "z-traces",
+        "--quick",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "stderr:\n{}", stderr(&out));
+    let (header, rows) = read_csv(&dir.join("z_traces.csv"));
+    assert_eq!(header, ["t_s", "z_a_mm", "z_b_mm", "z_sum_mm"]);
+    let scale = rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
+    assert!(scale > 1e-3, "the swimmer moved: max |z_A| = {scale} mm");
+    for r in &rows {
+        assert!(
+            r[3].abs() <= 1e-9 * scale,
+            "z_A + z_B = {} at t = {}",
+            r[3],
+            r[0]
+        );
+    }
+    assert_png(&dir.join("z_traces.png"));
+
+    let dir = scratch_dir("study-arm-spacing");
+    let args = [
+        "study",
+        "arm-spacing",
+        "--quick",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let out = magswim(&args);
+    assert!(out.status.success(), "stderr:\n{}", stderr(&out));
+    let table = std::fs::read_to_string(dir.join("study.csv")).unwrap();
+    assert_eq!(table.lines().count(), 5, "header and 4 points:\n{table}");
+    assert!(table.lines().skip(1).all(|l| l.ends_with(",ok")), "{table}");
+    assert_png(&dir.join("study.png"));
+    std::fs::remove_file(dir.join("points/point-00002.json")).unwrap();
+    let out = magswim(&args);
+    assert!(
+        stderr(&out).contains("1 to run (3 already in"),
+        "{}",
+        stderr(&out)
+    );
+    let again = std::fs::read_to_string(dir.join("study.csv")).unwrap();
+    let without_time = |t: &str| -> Vec<String> {
+        // the wall time column differs between runs; everything else is equal
+        t.lines()
+            .map(|l| {
+                let mut c: Vec<&str> = l.split(',').collect();
+                let n = c.len();
+                c.remove(n - 2);
+                c.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(without_time(&again), without_time(&table));
+}

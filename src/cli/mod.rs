@@ -5,6 +5,7 @@
 //! Exit codes: 0 success; 1 a run, a write or a validation case failed; 2 a bad preset,
 //! a bad `--set` override or bad command-line usage.
 
+mod paper;
 mod study;
 mod sweep;
 mod swimmer;

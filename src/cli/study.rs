@@ -14,13 +14,14 @@
 //!   mesh levels of `study::swimmer_convergence::MESH_LEVELS`, over the first ten periods of
 //!   phase II.
 
-use super::default_output_dir;
+use super::{default_output_dir, paper};
 use crate::output::studies::{
     mesh_name, write_drag_study, write_near_wall_study, write_swimmer_study,
 };
 use crate::solver::coupled::TimeScheme;
 use crate::stokes::BemOptions;
 use crate::study::drag::{self, DragResult, NearWallMesh, NearWallResult, SphereMesh};
+use crate::study::paper::PaperStudy;
 use crate::study::swimmer::{
     ProtocolKind, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
     RECOMMENDED_STEPS_PER_PERIOD,
@@ -48,6 +49,9 @@ pub struct StudyArgs {
     /// `swimmer-dt` only: the steps per period to run (comma-separated; default 8,16,32,64,128).
     #[arg(long, value_delimiter = ',')]
     pub steps: Option<Vec<usize>>,
+    /// The paper's studies: runs at once (default: the number of cores).
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
 }
 
 /// A time scheme on the command line.
@@ -70,6 +74,16 @@ pub enum StudyKind {
     /// Swimming velocity against the mesh (about 15 min; `--quick`: the three coarser
     /// levels over six periods).
     SwimmerMesh,
+    /// Paper Fig. 7: z(t) of protocols A and B (Table 1, the full 3 s) and their sum.
+    ZTraces,
+    /// Paper Fig. 8: V against ω for three field intensities (three M_n), step-out marked.
+    StepOut,
+    /// Paper text's Fig. 9: V against the field intensity b for three frequencies (F_n).
+    Field,
+    /// Paper text's Fig. 10: V against L* = L_m/L from 0.05 to 1.
+    MagneticLength,
+    /// Paper Fig. 11: V against the middle piece's area, B varied and S varied.
+    ArmSpacing,
 }
 
 /// Runs the study, prints its tables and writes its files.
@@ -79,6 +93,11 @@ pub fn command_study(args: &StudyArgs) -> Result<()> {
         StudyKind::NearWall => "study-near-wall",
         StudyKind::SwimmerDt => "study-swimmer-dt",
         StudyKind::SwimmerMesh => "study-swimmer-mesh",
+        StudyKind::ZTraces => "study-z-traces",
+        StudyKind::StepOut => "study-step-out",
+        StudyKind::Field => "study-field",
+        StudyKind::MagneticLength => "study-magnetic-length",
+        StudyKind::ArmSpacing => "study-arm-spacing",
     };
     let dir = args
         .out
@@ -89,6 +108,11 @@ pub fn command_study(args: &StudyArgs) -> Result<()> {
         StudyKind::NearWall => study_near_wall(args.quick, &dir)?,
         StudyKind::SwimmerDt => study_swimmer_dt(args, &dir)?,
         StudyKind::SwimmerMesh => study_swimmer_mesh(args.quick, &dir)?,
+        StudyKind::ZTraces => paper::z_traces(args.quick, args.jobs, &dir)?,
+        StudyKind::StepOut => paper::swept(PaperStudy::StepOut, args, &dir)?,
+        StudyKind::Field => paper::swept(PaperStudy::Field, args, &dir)?,
+        StudyKind::MagneticLength => paper::swept(PaperStudy::MagneticLength, args, &dir)?,
+        StudyKind::ArmSpacing => paper::swept(PaperStudy::ArmSpacing, args, &dir)?,
     };
     eprintln!("output: {}", dir.display());
     for p in written {

@@ -7,7 +7,9 @@ use crate::output::param_sweep::{
     read_manifest, read_points, write_manifest, write_point, write_tables, Manifest,
 };
 use crate::preset::{apply_overrides, in_file, read_table, Preset, PresetError};
-use crate::study::param_sweep::{run_points, Axis, Grid, GridError, PointRecord, SweepOptions};
+use crate::study::param_sweep::{
+    run_defs, Axis, Grid, GridError, PointDef, PointRecord, SweepOptions,
+};
 use anyhow::{bail, Context, Result};
 use clap::{ArgAction, ArgMatches, Args};
 use std::collections::BTreeMap;
@@ -318,7 +320,9 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
         from_scratch: args.from_scratch,
     };
     let start = Instant::now();
-    run_todo(&dir, &base, &base_dir, &grid, &todo, jobs, &opts)?;
+    let keys: Vec<String> = grid.axes.iter().map(|a| a.key.clone()).collect();
+    let defs: Vec<PointDef> = todo.iter().map(|&i| grid.def(i)).collect();
+    run_todo(&dir, &base, &base_dir, &keys, &defs, jobs, &opts)?;
     eprintln!(
         "sweep: {} points in {:.1} s",
         todo.len(),
@@ -336,14 +340,15 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
     Ok(())
 }
 
-/// Runs the points `todo` `jobs` at a time, writing each point's file as it finishes, with a
-/// progress line (points done, failed, ETA) on stderr.
-fn run_todo(
+/// Runs the points `todo` `jobs` at a time, writing each point's file into `dir` as it
+/// finishes, with a progress line (points done, failed, ETA; each point's values named by
+/// `keys`) on stderr.
+pub(super) fn run_todo(
     dir: &Path,
     base: &toml::Table,
     base_dir: &Path,
-    grid: &Grid,
-    todo: &[usize],
+    keys: &[String],
+    todo: &[PointDef],
     jobs: usize,
     opts: &SweepOptions,
 ) -> Result<()> {
@@ -374,11 +379,10 @@ fn run_todo(
             s.1 += 1;
         }
         let eta = start.elapsed().as_secs_f64() / s.0 as f64 * (todo.len() - s.0) as f64;
-        let values: Vec<String> = grid
-            .axes
+        let values: Vec<String> = keys
             .iter()
             .zip(&p.values)
-            .map(|(a, v)| format!("{}={v}", a.key))
+            .map(|(k, v)| format!("{k}={v}"))
             .collect();
         let result = match p.velocity {
             Some(v) => format!("V = {v:.4} mm/s"),
@@ -404,7 +408,7 @@ fn run_todo(
             let _ = writeln!(err, "{line}");
         }
     };
-    pool.install(|| run_points(base, base_dir, grid, todo, opts, &on_point, &cancel));
+    pool.install(|| run_defs(base, base_dir, todo, opts, &on_point, &cancel));
     if tty {
         eprintln!();
     }

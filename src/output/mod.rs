@@ -17,13 +17,16 @@
 //!   near a wall);
 //! - [`sweep`]: the files of a swimmer frequency sweep (`sweep.csv`, `sweep.png`);
 //! - [`param_sweep`]: the files of `magswim sweep` (manifest, one file per point,
-//!   `sweep.csv`, `sweep.png`).
+//!   `sweep.csv`, `sweep.png`);
+//! - [`paper`]: the files of the paper's studies (`study.csv`, `study.md`, `study.png`,
+//!   `z_traces.csv`, `z_traces.png`).
 
 pub mod atomic;
 pub mod cantilever;
 pub mod csv;
 pub mod heatmap;
 pub mod json;
+pub mod paper;
 pub mod param_sweep;
 pub mod plot;
 pub mod shapes;

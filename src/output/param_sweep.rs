@@ -107,36 +107,41 @@ pub fn read_points(dir: &Path) -> Result<Vec<PointRecord>, OutputError> {
 pub fn sweep_csv(grid: &Grid, points: &[PointRecord]) -> String {
     let mut header = vec!["index".to_string()];
     header.extend(grid.axes.iter().map(|a| a.key.clone()));
-    header.extend(
-        [
-            "velocity_mm_s",
-            "l_star",
-            "m_n",
-            "f_n",
-            "steps",
-            "newton_iterations",
-            "wall_time_s",
-            "status",
-        ]
-        .map(String::from),
-    );
+    header.extend(RESULT_COLUMNS.map(String::from));
     let mut text = header.join(",") + "\n";
     for p in points {
         let mut cells = vec![p.index.to_string()];
         cells.extend(p.values.iter().map(|v| number_cell(Some(*v))));
-        cells.extend([
-            number_cell(p.velocity),
-            number_cell(p.l_star),
-            number_cell(p.m_n),
-            number_cell(p.f_n),
-            p.steps.to_string(),
-            p.newton_iterations.to_string(),
-            number_cell(Some(p.wall_time_s)),
-            text_cell(&p.status),
-        ]);
+        cells.extend(result_cells(p));
         text += &(cells.join(",") + "\n");
     }
     text
+}
+
+/// The columns after a point's values, in sweep and study tables.
+pub const RESULT_COLUMNS: [&str; 8] = [
+    "velocity_mm_s",
+    "l_star",
+    "m_n",
+    "f_n",
+    "steps",
+    "newton_iterations",
+    "wall_time_s",
+    "status",
+];
+
+/// A point's cells under [`RESULT_COLUMNS`].
+pub fn result_cells(p: &PointRecord) -> [String; 8] {
+    [
+        number_cell(p.velocity),
+        number_cell(p.l_star),
+        number_cell(p.m_n),
+        number_cell(p.f_n),
+        p.steps.to_string(),
+        p.newton_iterations.to_string(),
+        number_cell(Some(p.wall_time_s)),
+        text_cell(&p.status),
+    ]
 }
 
 /// V against the first axis: one curve per combination of the other axes' values.

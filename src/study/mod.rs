@@ -4,6 +4,7 @@ pub mod cantilever;
 pub mod drag;
 pub mod magnetic_strip;
 pub mod mesh_body;
+pub mod paper;
 pub mod param_sweep;
 pub mod reference;
 pub mod sweep;

@@ -224,17 +224,31 @@ pub struct SweepOptions {
     pub from_scratch: bool,
 }
 
-/// A point made ready to run: its spec, or why it has none.
-type Prepared = (usize, Result<SwimmerSpec, String>);
+/// One point to run: its index (the name of its file), the values it records (one per
+/// swept quantity) and the `--set` overrides that make it from the base preset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointDef {
+    pub index: usize,
+    pub values: Vec<f64>,
+    pub overrides: Vec<String>,
+}
+
+impl Grid {
+    /// The definition of point `index`.
+    pub fn def(&self, index: usize) -> PointDef {
+        PointDef {
+            index,
+            values: self.point(index),
+            overrides: self.overrides(index),
+        }
+    }
+}
+
+/// A point made ready to run: its definition and its spec, or why it has none.
+type Prepared<'a> = (&'a PointDef, Result<SwimmerSpec, String>);
 
 /// Runs the points `indices` of `grid` on the swimmer preset table `base` (file paths
-/// relative to `base_dir`) in parallel on the current rayon pool, calling `on_point` as each
-/// finishes (from the pool's threads). Points that share phase I start from one run of it
-/// ([`shared_prefix`]; the reported wall time of such a point leaves the shared phase out,
-/// its steps and iterations count it). Points cancelled are left out; the rest come back
-/// sorted by index. Points are pulled one at a time by each thread (`par_bridge`), so a
-/// thread never starts a second point inside the first while it waits on the solver's
-/// one-thread pools (see [`crate::study::sweep`]).
+/// relative to `base_dir`); see [`run_defs`].
 pub fn run_points(
     base: &toml::Table,
     base_dir: &Path,
@@ -244,9 +258,29 @@ pub fn run_points(
     on_point: &(dyn Fn(&PointRecord) + Sync),
     cancel: &AtomicBool,
 ) -> Vec<PointRecord> {
-    let prepared: Vec<Prepared> = indices
+    let defs: Vec<PointDef> = indices.iter().map(|&i| grid.def(i)).collect();
+    run_defs(base, base_dir, &defs, opts, on_point, cancel)
+}
+
+/// Runs the points `defs` on the swimmer preset table `base` (file paths relative to
+/// `base_dir`) in parallel on the current rayon pool, calling `on_point` as each finishes
+/// (from the pool's threads). Points that share phase I start from one run of it
+/// ([`shared_prefix`]; the reported wall time of such a point leaves the shared phase out,
+/// its steps and iterations count it). Points cancelled are left out; the rest come back
+/// sorted by index. Points are pulled one at a time by each thread (`par_bridge`), so a
+/// thread never starts a second point inside the first while it waits on the solver's
+/// one-thread pools (see [`crate::study::sweep`]).
+pub fn run_defs(
+    base: &toml::Table,
+    base_dir: &Path,
+    defs: &[PointDef],
+    opts: &SweepOptions,
+    on_point: &(dyn Fn(&PointRecord) + Sync),
+    cancel: &AtomicBool,
+) -> Vec<PointRecord> {
+    let prepared: Vec<Prepared> = defs
         .iter()
-        .map(|&i| (i, prepare(base, base_dir, grid, i, opts.periods)))
+        .map(|d| (d, prepare(base, base_dir, &d.overrides, opts.periods)))
         .collect();
     let shared = if opts.from_scratch {
         Vec::new()
@@ -256,7 +290,7 @@ pub fn run_points(
     let mut done: Vec<PointRecord> = prepared
         .iter()
         .par_bridge()
-        .filter_map(|(index, spec)| {
+        .filter_map(|(def, spec)| {
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
@@ -264,7 +298,7 @@ pub fn run_points(
                 let key = prefix_key(s)?;
                 shared.iter().find(|(k, _)| *k == key).map(|(_, c)| c)
             });
-            let record = measure(grid, *index, spec, start, cancel)?;
+            let record = measure(def, spec, start, cancel)?;
             on_point(&record);
             Some(record)
         })
@@ -307,17 +341,16 @@ fn shared_phases(prepared: &[Prepared], cancel: &AtomicBool) -> Vec<(String, Che
         .collect()
 }
 
-/// The spec of point `index`: the preset with the point's values set and validated, each
+/// The spec of a point: the preset with the point's `overrides` set and validated, each
 /// oscillation given `periods` periods when asked.
 fn prepare(
     base: &toml::Table,
     base_dir: &Path,
-    grid: &Grid,
-    index: usize,
+    overrides: &[String],
     periods: Option<usize>,
 ) -> Result<SwimmerSpec, String> {
     let mut table = base.clone();
-    let mut spec = apply_overrides(&mut table, &grid.overrides(index))
+    let mut spec = apply_overrides(&mut table, overrides)
         .and_then(|()| Preset::from_table(table))
         .and_then(|p| match p {
             Preset::Swimmer(s) => s.to_swimmer_spec_in(base_dir),
@@ -339,15 +372,14 @@ fn prepare(
 
 /// Measures one prepared point; `None` when cancelled.
 fn measure(
-    grid: &Grid,
-    index: usize,
+    def: &PointDef,
     spec: &Result<SwimmerSpec, String>,
     start: Option<&Checkpoint>,
     cancel: &AtomicBool,
 ) -> Option<PointRecord> {
     let mut record = PointRecord {
-        index,
-        values: grid.point(index),
+        index: def.index,
+        values: def.values.clone(),
         velocity: None,
         l_star: None,
         m_n: None,
@@ -385,8 +417,9 @@ pub fn run_point(
     index: usize,
     cancel: &AtomicBool,
 ) -> Option<PointRecord> {
-    let spec = prepare(base, base_dir, grid, index, None);
-    measure(grid, index, &spec, None, cancel)
+    let def = grid.def(index);
+    let spec = prepare(base, base_dir, &def.overrides, None);
+    measure(&def, &spec, None, cancel)
 }
 
 #[cfg(test)]

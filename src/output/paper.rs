@@ -1,0 +1,337 @@
+//! Files of the paper's studies (`magswim study step-out|field|magnetic-length|arm-spacing`,
+//! [`crate::study::paper`], and `magswim study z-traces`, Fig. 7):
+//! - `study.json`: the manifest (the study, the preset text, every point), which a resumed
+//!   run must match; `points/point-NNNNN.json`: one file per finished point;
+//! - `study.csv` (one row per point: its series, its values, V, L*, M_n, F_n, costs,
+//!   status), `study.md` (the same as Markdown tables per series, with each series' peak
+//!   |V|), `study.png` (V against the study's x, one curve per series, the peaks marked);
+//! - `z_traces.csv` and `z_traces.png` for Fig. 7: z(t) of protocols A and B and their sum.
+
+use super::atomic::write_atomic;
+use super::csv::write_csv;
+use super::json::write_json;
+use super::param_sweep::{result_cells, RESULT_COLUMNS};
+use super::plot::{write_png, LegendCorner, Plot, Series};
+use super::sweep::{emptiest_corner, number_cell, text_cell};
+use super::OutputError;
+use crate::solver::coupled::TimeStepReport;
+use crate::study::paper::{peaks, PaperStudy, StudyPlan};
+use crate::study::param_sweep::{PointDef, PointRecord};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What defines a study run: a resumed one must have the same.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyManifest {
+    pub study: String,
+    /// The base preset's text (protocol A, built into the binary).
+    pub preset_text: String,
+    pub periods: usize,
+    pub points: Vec<PointDef>,
+}
+
+/// The manifest's path in `dir`.
+pub fn manifest_path(dir: &Path) -> PathBuf {
+    dir.join("study.json")
+}
+
+/// Reads `dir`'s manifest, `None` when there is none.
+pub fn read_manifest(dir: &Path) -> Result<Option<StudyManifest>, OutputError> {
+    let path = manifest_path(dir);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).map_err(|source| OutputError::Io {
+        action: "read",
+        path: path.clone(),
+        source,
+    })?;
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| OutputError::Data {
+            path,
+            message: e.to_string(),
+        })
+}
+
+/// Writes the manifest (atomically), creating `dir`.
+pub fn write_manifest(dir: &Path, m: &StudyManifest) -> Result<(), OutputError> {
+    super::atomic::create_dir(dir)?;
+    write_json(&manifest_path(dir), m)
+}
+
+/// The label of a series with the dimensionless number that tells it apart (Eq. 42): M_n
+/// for the fields of Fig. 8, F_n for the frequencies of the field study.
+fn series_label(study: PaperStudy, plan: &StudyPlan, s: usize, records: &[PointRecord]) -> String {
+    let first = records.iter().find(|r| r.values[1] == s as f64);
+    let number = match study {
+        PaperStudy::StepOut => first.and_then(|r| r.m_n).map(|m| format!(", M_n = {m:.3}")),
+        PaperStudy::Field => first.and_then(|r| r.f_n).map(|f| format!(", F_n = {f:.2}")),
+        _ => None,
+    };
+    format!("{}{}", plan.series[s], number.unwrap_or_default())
+}
+
+/// What a series' peak |V| means in each study.
+fn peak_name(study: PaperStudy) -> &'static str {
+    match study {
+        PaperStudy::StepOut => "step-out (peak |V|)",
+        PaperStudy::Field => "peak |V|",
+        PaperStudy::MagneticLength => "critical L* (peak |V|)",
+        PaperStudy::ArmSpacing => "peak |V|",
+    }
+}
+
+/// `(series, x, V)` of every point with a velocity.
+fn measured(records: &[PointRecord]) -> Vec<(usize, f64, f64)> {
+    records
+        .iter()
+        .filter_map(|r| Some((r.values[1] as usize, r.values[0], r.velocity?)))
+        .collect()
+}
+
+/// The text of `study.csv`.
+pub fn study_csv(study: PaperStudy, plan: &StudyPlan, records: &[PointRecord]) -> String {
+    let mut header = vec!["index".to_string(), "series".to_string()];
+    header.push(plan.keys[0].clone());
+    header.extend(plan.keys[2..].iter().cloned());
+    header.extend(RESULT_COLUMNS.map(String::from));
+    let mut text = header.join(",") + "\n";
+    for r in records {
+        let s = r.values[1] as usize;
+        let mut cells = vec![
+            r.index.to_string(),
+            text_cell(&series_label(study, plan, s, records)),
+        ];
+        cells.push(number_cell(Some(r.values[0])));
+        cells.extend(r.values[2..].iter().map(|v| number_cell(Some(*v))));
+        cells.extend(result_cells(r));
+        text += &(cells.join(",") + "\n");
+    }
+    text
+}
+
+/// The text of `study.md`: a table per series and each series' peak.
+pub fn study_markdown(study: PaperStudy, plan: &StudyPlan, records: &[PointRecord]) -> String {
+    let mut md = format!("### {} ({})\n\n", plan.title, plan.figure);
+    for s in 0..plan.series.len() {
+        let _ = writeln!(md, "{}\n", series_label(study, plan, s, records));
+        let _ = writeln!(md, "| {} | V (mm/s) | M_n | F_n | status |", plan.x_label);
+        md += "|---|---|---|---|---|\n";
+        for r in records.iter().filter(|r| r.values[1] == s as f64) {
+            let v = r.velocity.map_or("—".into(), |v| format!("{v:.4}"));
+            let num = |x: Option<f64>| x.map_or("—".into(), |x| format!("{x:.4}"));
+            let _ = writeln!(
+                md,
+                "| {:.6} | {v} | {} | {} | {} |",
+                r.values[0],
+                num(r.m_n),
+                num(r.f_n),
+                r.status
+            );
+        }
+        md += "\n";
+    }
+    for (s, x, v, interior) in peaks(&measured(records), plan.series.len()) {
+        let at = if interior {
+            "inside the range"
+        } else {
+            "at an end of the range: no peak inside it"
+        };
+        let _ = writeln!(
+            md,
+            "- {}: {} at x = {x:.6}, V = {v:.4} mm/s ({at})",
+            plan.series[s],
+            peak_name(study)
+        );
+    }
+    md
+}
+
+/// V against the study's x, a curve per series, the interior peaks ringed.
+pub fn study_plot(study: PaperStudy, plan: &StudyPlan, records: &[PointRecord]) -> Plot {
+    let mut plot = Plot::new(
+        plan.title.clone(),
+        plan.x_label.clone(),
+        "swimming velocity V = dz/dt (mm/s)",
+    );
+    plot.size = (1100, 680);
+    plot.log_x = plan.x_log;
+    let all = measured(records);
+    for s in 0..plan.series.len() {
+        let mut pts: Vec<(f64, f64)> = all
+            .iter()
+            .filter(|p| p.0 == s)
+            .map(|p| (p.1, p.2))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        plot.series.push(Series::line(
+            series_label(study, plan, s, records),
+            pts.clone(),
+            s,
+        ));
+        plot.series.push(Series::markers(String::new(), pts, s));
+    }
+    let marked: Vec<(f64, f64)> = peaks(&all, plan.series.len())
+        .into_iter()
+        .filter(|p| p.3)
+        .map(|p| (p.1, p.2))
+        .collect();
+    if !marked.is_empty() {
+        plot.series
+            .push(Series::markers(peak_name(study), marked, 7));
+    }
+    let xy: Vec<(f64, f64)> = all.iter().map(|p| (p.1, p.2)).collect();
+    plot.legend = emptiest_corner(&xy);
+    plot
+}
+
+/// Rewrites `study.csv`, `study.md` and `study.png` in `dir` from `records`; their paths.
+pub fn write_study(
+    dir: &Path,
+    study: PaperStudy,
+    plan: &StudyPlan,
+    records: &[PointRecord],
+) -> Result<Vec<PathBuf>, OutputError> {
+    let csv = dir.join("study.csv");
+    let md = dir.join("study.md");
+    let png = dir.join("study.png");
+    write_atomic(&csv, study_csv(study, plan, records).as_bytes())?;
+    write_atomic(&md, study_markdown(study, plan, records).as_bytes())?;
+    write_png(&study_plot(study, plan, records), &png)?;
+    Ok(vec![csv, md, png])
+}
+
+/// z of the tracked point at `t`, linear between the steps (z(0) = 0).
+fn z_at(steps: &[TimeStepReport], t: f64) -> Option<f64> {
+    let mut prev = (0.0, 0.0);
+    for s in steps {
+        let cur = (s.time, s.tracked[2]);
+        if cur.0 >= t {
+            let w = if cur.0 > prev.0 {
+                (t - prev.0) / (cur.0 - prev.0)
+            } else {
+                1.0
+            };
+            return Some(prev.1 + w * (cur.1 - prev.1));
+        }
+        prev = cur;
+    }
+    None
+}
+
+/// Fig. 7's rows: t, z_A, z_B (B at A's times) and z_A + z_B, which vanishes when B is A
+/// mirrored in z.
+pub fn z_trace_rows(a: &[TimeStepReport], b: &[TimeStepReport]) -> Vec<Vec<f64>> {
+    a.iter()
+        .filter_map(|s| {
+            let zb = z_at(b, s.time)?;
+            Some(vec![s.time, s.tracked[2], zb, s.tracked[2] + zb])
+        })
+        .collect()
+}
+
+/// Writes `z_traces.csv` and `z_traces.png` (Fig. 7) into `dir`; their paths. `velocities`
+/// are V of A and B (mm/s) for the legend.
+pub fn write_z_traces(
+    dir: &Path,
+    a: &[TimeStepReport],
+    b: &[TimeStepReport],
+    velocities: (Option<f64>, Option<f64>),
+) -> Result<Vec<PathBuf>, OutputError> {
+    super::atomic::create_dir(dir)?;
+    let rows = z_trace_rows(a, b);
+    let csv = dir.join("z_traces.csv");
+    write_csv(&csv, &["t_s", "z_a_mm", "z_b_mm", "z_sum_mm"], &rows)?;
+    let v = |x: Option<f64>| x.map_or("no fit".into(), |v| format!("V = {v:.4} mm/s"));
+    let mut plot = Plot::new(
+        "z(t) of the middle piece: protocol A, protocol B and their sum (paper Fig. 7)",
+        "t (s)",
+        "z (mm)",
+    );
+    plot.size = (1100, 620);
+    let column = |k: usize| -> Vec<(f64, f64)> { rows.iter().map(|r| (r[0], r[k])).collect() };
+    plot.series.push(Series::line(
+        format!("protocol A ({})", v(velocities.0)),
+        column(1),
+        0,
+    ));
+    plot.series.push(Series::line(
+        format!("protocol B ({})", v(velocities.1)),
+        column(2),
+        1,
+    ));
+    let worst = rows.iter().map(|r| r[3].abs()).fold(0.0, f64::max);
+    plot.series.push(Series::line(
+        format!("z_A + z_B (max |·| = {worst:.2e} mm)"),
+        column(3),
+        2,
+    ));
+    plot.legend = LegendCorner::LowerLeft;
+    let png = dir.join("z_traces.png");
+    write_png(&plot, &png)?;
+    Ok(vec![csv, png])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::paper::StudySize;
+
+    fn step(time: f64, z: f64) -> TimeStepReport {
+        TimeStepReport {
+            step: 0,
+            time,
+            dt: 0.1,
+            iterations: 2,
+            residual: 0.0,
+            tracked: [0.0, 0.0, z],
+            field: [0.0; 3],
+            net_fluid_force: 0.0,
+            max_nodal_fluid_force: 0.0,
+            bdf2: false,
+        }
+    }
+
+    #[test]
+    fn mirrored_traces_sum_to_zero_and_b_is_interpolated() {
+        let a = [step(0.1, -1.0), step(0.2, -2.0)];
+        let b = [step(0.05, 0.5), step(0.2, 2.0)];
+        let rows = z_trace_rows(&a, &b);
+        assert_eq!(rows[0], vec![0.1, -1.0, 1.0, 0.0]);
+        assert_eq!(rows[1], vec![0.2, -2.0, 2.0, 0.0]);
+    }
+
+    #[test]
+    fn the_csv_names_each_series_and_keeps_failed_points() {
+        let plan = PaperStudy::StepOut.plan(StudySize::Quick);
+        let rec = |i: usize, v: Option<f64>, status: &str| PointRecord {
+            index: i,
+            values: plan.points[i].values.clone(),
+            velocity: v,
+            l_star: Some(0.1),
+            m_n: Some(12.0),
+            f_n: Some(3.0),
+            steps: 5,
+            newton_iterations: 10,
+            wall_time_s: 1.0,
+            status: status.into(),
+        };
+        let records = [
+            rec(0, Some(-2.0), "ok"),
+            rec(1, None, "Newton failed, t = 1"),
+        ];
+        let csv = study_csv(PaperStudy::StepOut, &plan, &records);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert!(lines[0].starts_with("index,series,omega_rad_s,field_N_per_mmA,velocity_mm_s"));
+        assert!(lines[1].contains("M_n = 12.000"), "{}", lines[1]);
+        assert!(
+            lines[2].ends_with(",\"Newton failed, t = 1\""),
+            "{}",
+            lines[2]
+        );
+        let md = study_markdown(PaperStudy::StepOut, &plan, &records);
+        assert!(md.contains("no peak inside it"), "{md}");
+    }
+}
