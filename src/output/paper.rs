@@ -11,7 +11,7 @@ use super::atomic::write_atomic;
 use super::csv::write_csv;
 use super::json::write_json;
 use super::param_sweep::{result_cells, RESULT_COLUMNS};
-use super::plot::{write_png, LegendCorner, Plot, Series};
+use super::plot::{write_png, LegendCorner, Plot, Series, Style};
 use super::sweep::{emptiest_corner, number_cell, text_cell};
 use super::OutputError;
 use crate::solver::coupled::TimeStepReport;
@@ -179,8 +179,9 @@ pub fn study_plot(study: PaperStudy, plan: &StudyPlan, records: &[PointRecord]) 
         .map(|p| (p.1, p.2))
         .collect();
     if !marked.is_empty() {
-        plot.series
-            .push(Series::markers(peak_name(study), marked, 7));
+        let mut ring = Series::markers(peak_name(study), marked, 6);
+        ring.style = Style::Ring;
+        plot.series.push(ring);
     }
     let xy: Vec<(f64, f64)> = all.iter().map(|p| (p.1, p.2)).collect();
     plot.legend = emptiest_corner(&xy);
@@ -224,12 +225,12 @@ fn z_at(steps: &[TimeStepReport], t: f64) -> Option<f64> {
 /// Fig. 7's rows: t, z_A, z_B (B at A's times) and z_A + z_B, which vanishes when B is A
 /// mirrored in z.
 pub fn z_trace_rows(a: &[TimeStepReport], b: &[TimeStepReport]) -> Vec<Vec<f64>> {
-    a.iter()
-        .filter_map(|s| {
-            let zb = z_at(b, s.time)?;
-            Some(vec![s.time, s.tracked[2], zb, s.tracked[2] + zb])
-        })
-        .collect()
+    let mut rows = vec![vec![0.0; 4]];
+    rows.extend(a.iter().filter_map(|s| {
+        let zb = z_at(b, s.time)?;
+        Some(vec![s.time, s.tracked[2], zb, s.tracked[2] + zb])
+    }));
+    rows
 }
 
 /// Writes `z_traces.csv` and `z_traces.png` (Fig. 7) into `dir`; their paths. `velocities`
@@ -268,7 +269,9 @@ pub fn write_z_traces(
         column(3),
         2,
     ));
-    plot.legend = LegendCorner::LowerLeft;
+    // A ends below and B above z = 0, both far from their phase I heights: the upper
+    // right is empty
+    plot.legend = LegendCorner::UpperRight;
     let png = dir.join("z_traces.png");
     write_png(&plot, &png)?;
     Ok(vec![csv, png])
@@ -299,8 +302,9 @@ mod tests {
         let a = [step(0.1, -1.0), step(0.2, -2.0)];
         let b = [step(0.05, 0.5), step(0.2, 2.0)];
         let rows = z_trace_rows(&a, &b);
-        assert_eq!(rows[0], vec![0.1, -1.0, 1.0, 0.0]);
-        assert_eq!(rows[1], vec![0.2, -2.0, 2.0, 0.0]);
+        assert_eq!(rows[0], vec![0.0; 4], "the flat start");
+        assert_eq!(rows[1], vec![0.1, -1.0, 1.0, 0.0]);
+        assert_eq!(rows[2], vec![0.2, -2.0, 2.0, 0.0]);
     }
 
     #[test]

@@ -21,6 +21,8 @@ pub enum Style {
     Line,
     /// One circle per point (computed values).
     Markers,
+    /// A large ring per point, around markers (a point singled out, e.g. a peak).
+    Ring,
 }
 
 /// One labelled data series.
@@ -195,6 +197,7 @@ where
         Style::Markers => {
             chart.draw_series(points.map(|p| Circle::new(p, 4, color.stroke_width(2))))
         }
+        Style::Ring => chart.draw_series(points.map(|p| Circle::new(p, 10, color.stroke_width(3)))),
     }
     .map_err(|e| e.to_string())?;
     // an unlabelled series (a second phase boundary, the markers of a labelled line) has
@@ -210,6 +213,7 @@ where
                 PathElement::new([(x, y), (x + 24, y)], color.stroke_width(2)).into_dyn()
             }
             Style::Markers => Circle::new((x + 12, y), 4, color.stroke_width(2)).into_dyn(),
+            Style::Ring => Circle::new((x + 12, y), 7, color.stroke_width(3)).into_dyn(),
         });
     Ok(())
 }
