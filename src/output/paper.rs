@@ -124,8 +124,8 @@ pub fn study_markdown(study: PaperStudy, plan: &StudyPlan, records: &[PointRecor
             let num = |x: Option<f64>| x.map_or("—".into(), |x| format!("{x:.4}"));
             let _ = writeln!(
                 md,
-                "| {:.6} | {v} | {} | {} | {} |",
-                r.values[0],
+                "| {} | {v} | {} | {} | {} |",
+                short(r.values[0]),
                 num(r.m_n),
                 num(r.f_n),
                 r.status
@@ -141,12 +141,23 @@ pub fn study_markdown(study: PaperStudy, plan: &StudyPlan, records: &[PointRecor
         };
         let _ = writeln!(
             md,
-            "- {}: {} at x = {x:.6}, V = {v:.4} mm/s ({at})",
+            "- {}: {} at {} = {}, V = {v:.4} mm/s ({at})",
             plan.series[s],
-            peak_name(study)
+            peak_name(study),
+            plan.keys[0],
+            short(x)
         );
     }
     md
+}
+
+/// Four significant digits, in exponent form outside [10⁻², 10⁵).
+fn short(x: f64) -> String {
+    if x == 0.0 || (1e-2..1e5).contains(&x.abs()) {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.4e}")
+    }
 }
 
 /// V against the study's x, a curve per series, the interior peaks ringed.
