@@ -8,6 +8,7 @@ use magswim::mesh::SwimmerGeometry;
 use magswim::preset::swimmer::SwimmerPreset;
 use magswim::preset::Preset;
 use magswim::solver::coupled::TimeStepReport;
+use magswim::study::self_intersection::SelfIntersection;
 use magswim::study::sweep::SweepPoint;
 use magswim::study::swimmer::{ShellBody, SwimVelocity};
 use magswim::tui::app::{App, ChartKind, Effect, Mode, Question, RunState, Start, SweepState};
@@ -578,6 +579,78 @@ fn tiny_and_odd_terminal_sizes_draw_without_panicking() {
             let _ = screen(&app, w, h);
         }
     }
+}
+
+/// The screen's text, row by row.
+fn screen_text(app: &App, w: u16, h: u16) -> String {
+    let backend = screen(app, w, h);
+    let buf = backend.buffer();
+    (0..h)
+        .map(|y| (0..w).map(|x| buf[(x, y)].symbol()).collect::<String>())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn a_self_intersection_is_warned_about_while_running_and_when_finished() {
+    let mut a = running(300);
+    let id = a.run.as_ref().unwrap().id;
+    let record = |last: f64, steps: usize| SelfIntersection {
+        first_time_s: 1.2345,
+        last_time_s: last,
+        steps,
+        first_pairs: 3,
+        max_pairs: 5,
+        example_triangles: [4, 64],
+        example_parts: ["arm-plus".into(), "arm-minus".into()],
+    };
+    assert!(!screen_text(&a, 120, 40).contains("passes through itself"));
+    worker(
+        &mut a,
+        WorkerMsg::SelfIntersection {
+            id,
+            record: record(1.2345, 1),
+        },
+    );
+    let m = a.message.clone().unwrap();
+    assert!(m.error && m.text.contains("from t = 1.2345 s"), "{m:?}");
+    assert!(
+        m.text.contains("arm-plus") && m.text.contains("no contact model"),
+        "{m:?}"
+    );
+    // later steps update the record, the status line keeps the first time
+    worker(
+        &mut a,
+        WorkerMsg::SelfIntersection {
+            id,
+            record: record(1.5, 7),
+        },
+    );
+    let text = screen_text(&a, 120, 40);
+    assert!(
+        text.contains("⚠ passes through itself from t=1.2345 s (7 steps"),
+        "{text}"
+    );
+    worker(
+        &mut a,
+        WorkerMsg::Finished {
+            id,
+            totals: RunTotals {
+                steps: 300,
+                newton_iterations: 900,
+                step_cuts: 0,
+                wall_time_s: 12.0,
+                velocity: None,
+                body_lengths_per_period: None,
+            },
+        },
+    );
+    let m = a.message.clone().unwrap();
+    assert!(
+        m.error && m.text.contains("finished") && m.text.contains("warning"),
+        "{m:?}"
+    );
+    assert!(screen_text(&a, 80, 24).contains("⚠ passes through itself from t=1.2345 s"));
 }
 
 macro_rules! snapshot {

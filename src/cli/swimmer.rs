@@ -173,6 +173,7 @@ fn summarize(
             structure_assembly_s: totals.structure_assembly_s,
             newton_solve_s: totals.newton_solve_s,
             post_processing_s: 0.0,
+            self_intersection_check_s: run.self_intersection_check_s,
         },
         max_net_fluid_force_n: max_net,
         max_net_fluid_force_ratio: max_ratio,
@@ -184,6 +185,7 @@ fn summarize(
         snapshot_times_s: recorder.snapshots.iter().map(|s| s.time).collect(),
         vtk_frames: recorder.frames.len(),
         flow_slice,
+        self_intersection: run.self_intersection.clone(),
     }
 }
 
@@ -212,6 +214,14 @@ fn print_summary(s: &SwimmerSummary, velocity: Option<&SwimVelocity>) {
         "  tracked point at t = {:.4} s: ({x:.6}, {y:.6}, {z:.6}) mm",
         s.final_time_s
     );
+    if let Some(si) = &s.self_intersection {
+        let line = format!("warning: {}", si.warning());
+        println!("{line}");
+        // the summary may go to a file or pipe: keep the warning where the progress went too
+        if !std::io::stdout().is_terminal() {
+            eprintln!("{line}");
+        }
+    }
 }
 
 /// The progress line on stderr: step, t (s), z (mm), Newton iterations, elapsed and ETA;

@@ -17,12 +17,14 @@
 //! plate), `swimmer` (the paper's foldable two-armed swimmer, [`SwimmerGeometry`]), `gmsh`
 //! (MSH 2.2 / 4.1 ASCII reader: triangles, physical surfaces and lines), `gmsh_writer` (MSH
 //! 4.1 ASCII writer, its inverse) and `topology` (edges, closedness, volume, validity checks).
+//! `intersection` finds the triangles of a deformed surface that pass through each other.
 
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 
 mod gmsh;
 mod gmsh_writer;
+pub mod intersection;
 mod plate;
 mod sphere;
 mod swimmer;
@@ -323,6 +325,12 @@ impl Mesh {
             edge_sets,
             triangle_sets,
         })
+    }
+
+    /// The pairs of triangles that share no node and pass through each other
+    /// ([`intersection::self_intersections`] on the mesh's own nodes).
+    pub fn self_intersections(&self) -> Vec<[usize; 2]> {
+        intersection::self_intersections(&self.nodes, &self.triangles)
     }
 
     /// Moves every node by `d` (mm).

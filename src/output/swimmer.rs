@@ -25,6 +25,7 @@ use crate::stokes::assembly::{assemble_h, nodal_forces, Surface};
 use crate::stokes::quadrature::Quadrature;
 use crate::stokes::scene::solve_dense;
 use crate::stokes::{BemOptions, Body, Motion, ResistanceScene, ResistanceSolution, StokesError};
+use crate::study::self_intersection::SelfIntersection;
 use crate::study::swimmer::{ShellBody, SwimVelocity, SwimmerRun};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -482,6 +483,8 @@ pub struct Timings {
     pub newton_solve_s: f64,
     /// Tractions of the VTK frames and the flow slice.
     pub post_processing_s: f64,
+    /// The self-intersection tests after every step.
+    pub self_intersection_check_s: f64,
 }
 
 /// What `summary.json` holds. Lengths in mm, times in s, forces in N.
@@ -532,6 +535,11 @@ pub struct SwimmerSummary {
     pub vtk_frames: usize,
     /// The flow slice of flow_vz.png; `null` when not written.
     pub flow_slice: Option<FlowSlice>,
+    /// When parts of the mid-surface first passed through each other (`first_time_s`,
+    /// `last_time_s` in s, `steps`, the pair counts `first_pairs` and `max_pairs`, and an
+    /// `example_triangles` pair with its `example_parts`); `null` when they never did. There
+    /// is no contact model, so the results after `first_time_s` are not physical.
+    pub self_intersection: Option<SelfIntersection>,
 }
 
 /// Paths of the files [`write_run`] produced (`None`: not asked for).

@@ -6,6 +6,7 @@ pub mod magnetic_strip;
 pub mod mesh_body;
 pub mod param_sweep;
 pub mod reference;
+pub mod self_intersection;
 pub mod sweep;
 pub mod swimmer;
 pub mod swimmer_convergence;

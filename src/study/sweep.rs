@@ -651,6 +651,8 @@ mod tests {
         let from = swimmer::run_from(&spec, &c, &mut |_, _| {}, &cancel).unwrap();
         let scratch = swimmer::run(&spec, &mut |_, _| {}, &cancel).unwrap();
         assert_eq!(from.steps.len(), scratch.steps.len());
+        // the checkpoint carries the self-intersection record of its phases
+        assert_eq!(from.self_intersection, scratch.self_intersection);
         let worst = from
             .steps
             .iter()

@@ -19,6 +19,7 @@ use crate::solver::coupled::{
 };
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
+use crate::study::self_intersection::{Monitor, SelfIntersection};
 use nalgebra::Vector3;
 use std::f64::consts::FRAC_PI_6;
 use std::sync::atomic::AtomicBool;
@@ -315,6 +316,11 @@ pub struct SwimmerRun {
     pub dofs: usize,
     /// B + 2L (mm).
     pub body_length: f64,
+    /// When the mid-surface first passed through itself, if it did (there is no contact
+    /// model: the results after `first_time_s` are not physical).
+    pub self_intersection: Option<SelfIntersection>,
+    /// Wall time of the self-intersection tests after every step (s).
+    pub self_intersection_check_s: f64,
 }
 
 impl SwimmerRun {
@@ -452,6 +458,9 @@ pub struct Checkpoint {
     /// Their steps and statistics.
     pub steps: Vec<TimeStepReport>,
     pub phase_stats: Vec<TransientStats>,
+    /// Their self-intersection record and its tests' wall time (s).
+    pub self_intersection: Option<SelfIntersection>,
+    pub self_intersection_check_s: f64,
 }
 
 impl Checkpoint {
@@ -492,11 +501,14 @@ pub fn run_prefix(
         state,
         steps: run.steps,
         phase_stats: run.phase_stats,
+        self_intersection: run.self_intersection,
+        self_intersection_check_s: run.self_intersection_check_s,
     })
 }
 
 /// Runs the protocol phase by phase; `progress` sees every converged step with the model
-/// in its state at the step's end.
+/// in its state at the step's end. Each step's shape is tested for self-intersection
+/// ([`SwimmerRun::self_intersection`]), which is recorded but does not stop the run.
 pub fn run(
     spec: &SwimmerSpec,
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
@@ -556,12 +568,14 @@ fn run_phases(
         body_length,
         ..Default::default()
     };
+    let mut monitor = Monitor::new(&model.mesh);
     let mut t0 = 0.0;
     let mut skip = 0;
     if let Some(c) = start {
         model.restore(&c.state);
         out.steps = c.steps.clone();
         out.phase_stats = c.phase_stats.clone();
+        monitor.resume(c.self_intersection.clone(), c.self_intersection_check_s);
         t0 = c.phases.iter().map(Phase::duration).sum();
         skip = c.phases.len();
     }
@@ -595,6 +609,7 @@ fn run_phases(
             &mut |r, m| {
                 let mut r = r.clone();
                 r.step += step0;
+                monitor.observe(r.time, &m.x);
                 progress(&r, m);
                 steps.push(r);
             },
@@ -605,5 +620,7 @@ fn run_phases(
         t0 = t1;
     }
     at_end(&model);
+    out.self_intersection = monitor.record().cloned();
+    out.self_intersection_check_s = monitor.cost_s();
     Ok(out)
 }

@@ -9,6 +9,7 @@ use crate::magnet::protocol::Protocol;
 use crate::output::sweep::SweepFiles;
 use crate::preset::swimmer::SwimmerPreset;
 use crate::solver::coupled::TimeStepReport;
+use crate::study::self_intersection::SelfIntersection;
 use crate::study::sweep::{FrequencySweep, SweepPoint};
 use crate::study::swimmer::swimming_velocity;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
@@ -227,6 +228,8 @@ pub struct RunView {
     pub wall: Vec<f64>,
     /// The swimming velocity fit so far (mm/s), once phase II has two periodic points.
     pub velocity: Option<f64>,
+    /// When the mid-surface first passed through itself, if it has (no contact model).
+    pub self_intersection: Option<SelfIntersection>,
 }
 
 impl RunView {
@@ -708,6 +711,7 @@ impl App {
             steps: Vec::new(),
             wall: Vec::new(),
             velocity: None,
+            self_intersection: None,
         });
         self.effects.push(Effect::Submit(Job {
             id,
@@ -772,6 +776,15 @@ impl App {
                 run.velocity =
                     swimming_velocity(&run.steps, &run.protocol, skip).map(|v| v.mm_per_s);
             }
+            WorkerMsg::SelfIntersection { record, .. } => {
+                if run.self_intersection.is_none() {
+                    let text = format!("warning: {}", record.warning());
+                    run.self_intersection = Some(record);
+                    self.error(text);
+                } else {
+                    run.self_intersection = Some(record);
+                }
+            }
             WorkerMsg::Finished { totals, .. } => {
                 let text = match &totals.velocity {
                     Some(v) => format!(
@@ -785,7 +798,14 @@ impl App {
                 };
                 run.velocity = totals.velocity.as_ref().map(|v| v.mm_per_s);
                 run.state = RunState::Finished(totals);
-                self.info(text);
+                match &run.self_intersection {
+                    // the warning matters more than the velocity it invalidates
+                    Some(si) => {
+                        let warning = format!("{text} · warning: {}", si.warning());
+                        self.error(warning);
+                    }
+                    None => self.info(text),
+                }
             }
             WorkerMsg::Cancelled { time, .. } => {
                 run.state = RunState::Cancelled { time };

@@ -36,6 +36,7 @@ pub const KEYS: &[(&str, &str)] = &[
 ];
 
 const ERROR: Style = Style::new().fg(Color::Red);
+const WARNING: Style = Style::new().fg(Color::Yellow).add_modifier(Modifier::BOLD);
 const FAINT: Style = Style::new().fg(Color::DarkGray);
 const BOLD: Style = Style::new().add_modifier(Modifier::BOLD);
 
@@ -447,7 +448,27 @@ fn clock(s: f64) -> String {
     format!("{}:{:02}", s / 60, s % 60)
 }
 
+/// The run's status, led by a self-intersection warning when there is one (it makes the
+/// rest of the run unphysical, so it goes first, where a narrow terminal keeps it).
 fn status_line(app: &App) -> Line<'static> {
+    let line = run_status(app);
+    match app.run.as_ref().and_then(|r| r.self_intersection.as_ref()) {
+        Some(si) if !matches!(app.chart, ChartKind::Sweep) || app.sweep.is_none() => {
+            let mut spans = vec![Span::styled(
+                format!(
+                    "⚠ passes through itself from t={:.4} s ({} steps; no contact) · ",
+                    si.first_time_s, si.steps
+                ),
+                WARNING,
+            )];
+            spans.extend(line.spans);
+            Line::from(spans)
+        }
+        _ => line,
+    }
+}
+
+fn run_status(app: &App) -> Line<'static> {
     if let (ChartKind::Sweep, Some(sw)) = (app.chart, &app.sweep) {
         return sweep_status(sw);
     }

@@ -10,6 +10,7 @@ use super::Event;
 use crate::output::sweep::{write_sweep, SweepFiles};
 use crate::preset::swimmer::SwimmerPreset;
 use crate::solver::coupled::{TimeStepReport, TransientError};
+use crate::study::self_intersection::{Monitor, SelfIntersection};
 use crate::study::sweep::{run_frequency_sweep, step_out, FrequencySweep, SweepError, SweepPoint};
 use crate::study::swimmer::{self, SwimVelocity};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -82,6 +83,9 @@ pub enum WorkerMsg {
         yz: Vec<[f64; 2]>,
         wall: f64,
     },
+    /// The step just sent ended with parts of the mid-surface passing through each other:
+    /// the run's record so far (first and last time, steps, an example pair).
+    SelfIntersection { id: u64, record: SelfIntersection },
     /// The run reached the protocol's end.
     Finished { id: u64, totals: RunTotals },
     /// The run was cancelled at time `time` (s).
@@ -104,6 +108,7 @@ impl WorkerMsg {
         match self {
             WorkerMsg::Started { id, .. }
             | WorkerMsg::Step { id, .. }
+            | WorkerMsg::SelfIntersection { id, .. }
             | WorkerMsg::Finished { id, .. }
             | WorkerMsg::Cancelled { id, .. }
             | WorkerMsg::Failed { id, .. }
@@ -239,6 +244,9 @@ fn run_swimmer(
         t_end: spec.protocol.duration(),
         body_length: body.body_length,
     });
+    // the run keeps its own record, but only hands it over at the end; the explorer warns
+    // as soon as it happens (the test costs well under a millisecond on Table 1's mesh)
+    let mut monitor = Monitor::new(&body.mesh);
     drop(body);
     let start = Instant::now();
     let result = swimmer::run(
@@ -250,6 +258,14 @@ fn run_swimmer(
                 yz: m.x.iter().map(|p| [p.y, p.z]).collect(),
                 wall: start.elapsed().as_secs_f64(),
             });
+            if monitor.observe(r.time, &m.x) > 0 {
+                if let Some(record) = monitor.record() {
+                    send(WorkerMsg::SelfIntersection {
+                        id,
+                        record: record.clone(),
+                    });
+                }
+            }
         },
         &job.cancel,
     );
