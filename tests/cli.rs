@@ -365,15 +365,23 @@ fn run_swimmer_writes_trace_summary_plots_and_frames() {
         "dofs",
         "periodic_points",
         "flow_slice",
+        "self_intersection",
     ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
     }
+    // Table 1's swimmer folds its arms down B = 2 mm apart: nothing passes through anything
+    assert!(summary["self_intersection"].is_null(), "{summary}");
+    assert!(
+        !stdout.contains("warning: parts of the swimmer"),
+        "{stdout}"
+    );
     for key in [
         "h_assembly_s",
         "h_factor_s",
         "fluid_stiffness_s",
         "structure_assembly_s",
         "newton_solve_s",
+        "self_intersection_check_s",
     ] {
         assert!(summary["timings"].get(key).is_some(), "timings lack {key}");
     }
