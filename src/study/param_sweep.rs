@@ -8,7 +8,7 @@
 //! as it finishes and passes only the missing indices ([`Grid::shard`]).
 
 use super::sweep::{measure_swimmer, shared_prefix};
-use super::swimmer::{Checkpoint, SwimmerSpec};
+use super::swimmer::{Checkpoint, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1};
 use crate::magnet::protocol::Phase;
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
@@ -351,6 +351,11 @@ fn prepare(
 ) -> Result<SwimmerSpec, String> {
     let mut table = base.clone();
     let mut spec = apply_overrides(&mut table, overrides)
+        .map(|()| {
+            if let Some(n) = periods {
+                end_paper_protocol_after(&mut table, n);
+            }
+        })
         .and_then(|()| Preset::from_table(table))
         .and_then(|p| match p {
             Preset::Swimmer(s) => s.to_swimmer_spec_in(base_dir),
@@ -368,6 +373,28 @@ fn prepare(
         }
     }
     Ok(spec)
+}
+
+/// Sets `protocol.t_final` of a paper protocol to t_p1 + `n` periods before the preset is
+/// checked: its own t_final at a swept ω of 10⁵ rad/s or more would be refused as too
+/// many steps, though the point only runs `n` periods.
+fn end_paper_protocol_after(table: &mut toml::Table, n: usize) {
+    let Some(p) = table.get_mut("protocol").and_then(|v| v.as_table_mut()) else {
+        return;
+    };
+    if !matches!(
+        p.get("kind").and_then(|k| k.as_str()),
+        Some("paper-a" | "paper-b")
+    ) {
+        return;
+    }
+    let number = |key: &str, default: f64| {
+        p.get(key)
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+            .unwrap_or(default)
+    };
+    let t_final = number("t_p1", PAPER_T_P1) + n as f64 * number("period", PAPER_PERIOD);
+    p.insert("t_final".into(), toml::Value::Float(t_final));
 }
 
 /// Measures one prepared point; `None` when cancelled.
@@ -485,6 +512,24 @@ mod tests {
         g.axes[1].key = "protocol.period".into();
         assert!(g.validate().unwrap_err().to_string().contains("twice"));
         assert!(Grid { axes: vec![] }.validate().is_err());
+    }
+
+    #[test]
+    fn periods_end_a_paper_protocol_before_its_step_count_is_checked() {
+        // protocol A's 3 s at T = 10⁻⁶ s would be 9.6·10⁷ steps, over the preset's limit
+        let base: toml::Table = include_str!("../../presets/paper-protocol-a.toml")
+            .parse()
+            .unwrap();
+        let o = ["protocol.period=1e-6".to_string()];
+        let spec = prepare(&base, Path::new("."), &o, Some(6)).unwrap();
+        let end = spec
+            .protocol
+            .phases
+            .iter()
+            .map(|p| p.duration())
+            .sum::<f64>();
+        assert!((end - (1.5 + 6e-6)).abs() < 1e-12, "{end}");
+        assert!(prepare(&base, Path::new("."), &o, None).is_err());
     }
 
     #[test]
