@@ -78,6 +78,7 @@ pub fn swept(study: PaperStudy, args: &StudyArgs, dir: &Path) -> Result<Vec<Path
     let opts = SweepOptions {
         periods: Some(plan.periods),
         from_scratch: false,
+        converge: None,
     };
     let start = Instant::now();
     run_todo(dir, &base, Path::new("."), &plan.keys, &todo, jobs, &opts)?;

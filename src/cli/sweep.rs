@@ -48,6 +48,11 @@ pub struct SweepArgs {
     /// before the first oscillation) start from one run of it.
     #[arg(long)]
     pub from_scratch: bool,
+    /// Stop each point once its swimming velocity has settled: changed by at most TOL·|V|
+    /// (relative, in (0, 1)) at each of two successive periodic points; default: run every
+    /// point to its end.
+    #[arg(long, value_name = "TOL")]
+    pub converge: Option<f64>,
     /// Points run at once (default: the number of cores).
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
@@ -248,6 +253,16 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
         axes: axes(args, matches)?,
     };
     grid.validate()?;
+    if let Some(tol) = args.converge {
+        if !(tol > 0.0 && tol < 1.0) {
+            return Err(GridError {
+                arg: "--converge".into(),
+                allowed: "a relative tolerance in (0, 1), e.g. 1e-3".into(),
+                got: tol.to_string(),
+            }
+            .into());
+        }
+    }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let preset_text =
         std::fs::read_to_string(&args.preset).map_err(|source| PresetError::Read {
@@ -277,6 +292,7 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
         set: args.set.clone(),
         grid: grid.clone(),
         periods: args.periods,
+        converge: args.converge,
     };
     match read_manifest(&dir)? {
         Some(m) if m != manifest => {
@@ -318,6 +334,7 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
     let opts = SweepOptions {
         periods: args.periods,
         from_scratch: args.from_scratch,
+        converge: args.converge,
     };
     let start = Instant::now();
     let keys: Vec<String> = grid.axes.iter().map(|a| a.key.clone()).collect();
@@ -384,9 +401,10 @@ pub(super) fn run_todo(
             .zip(&p.values)
             .map(|(k, v)| format!("{k}={v}"))
             .collect();
-        let result = match p.velocity {
-            Some(v) => format!("V = {v:.4} mm/s"),
-            None => format!("failed: {}", p.status),
+        let result = match (p.velocity, p.stopped_at_s) {
+            (Some(v), Some(t)) => format!("V = {v:.4} mm/s (settled, stopped at t = {t:.4} s)"),
+            (Some(v), None) => format!("V = {v:.4} mm/s"),
+            (None, _) => format!("failed: {}", p.status),
         };
         let line = format!(
             "[{}/{}{}] ETA {:.0} s · {}: {result} ({:.1} s)",

@@ -332,6 +332,7 @@ mod tests {
             newton_iterations: 10,
             wall_time_s: 1.0,
             status: status.into(),
+            stopped_at_s: None,
         };
         let records = [
             rec(0, Some(-2.0), "ok"),

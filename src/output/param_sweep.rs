@@ -30,6 +30,9 @@ pub struct Manifest {
     /// `--periods`: the oscillation periods of every point (`None`: the preset's durations).
     #[serde(default)]
     pub periods: Option<usize>,
+    /// `--converge`: the relative tolerance on V that stops a point early.
+    #[serde(default)]
+    pub converge: Option<f64>,
 }
 
 fn io<'a>(action: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> OutputError + 'a {
@@ -222,6 +225,7 @@ mod tests {
             newton_iterations: 30,
             wall_time_s: 1.5,
             status: status.into(),
+            stopped_at_s: None,
         }
     }
 
@@ -238,6 +242,7 @@ mod tests {
             set: vec![],
             grid: grid.clone(),
             periods: None,
+            converge: None,
         };
         write_manifest(&dir, &m).unwrap();
         assert_eq!(read_manifest(&dir).unwrap(), Some(m));

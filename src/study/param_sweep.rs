@@ -210,10 +210,14 @@ pub struct PointRecord {
     pub wall_time_s: f64,
     /// `ok`, or why the point has no velocity (an invalid value, a failed solve).
     pub status: String,
+    /// When the run stopped because V had converged (s; `--converge`), `None` when it ran
+    /// to the end.
+    #[serde(default)]
+    pub stopped_at_s: Option<f64>,
 }
 
 /// How the points of a sweep are run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SweepOptions {
     /// Give every oscillation phase this many periods of its (swept) period, so that a
     /// sweep of `protocol.period` runs the same number of periods at every point; `None`
@@ -222,6 +226,9 @@ pub struct SweepOptions {
     /// Run every point from scratch instead of starting the points that share their phases
     /// before the first oscillation (phase I) from one run of them.
     pub from_scratch: bool,
+    /// Stop a point's run once its V has settled to this relative tolerance
+    /// ([`super::sweep::ConvergenceWatch`]); `None` runs every point to its end.
+    pub converge: Option<f64>,
 }
 
 /// One point to run: its index (the name of its file), the values it records (one per
@@ -298,7 +305,7 @@ pub fn run_defs(
                 let key = prefix_key(s)?;
                 shared.iter().find(|(k, _)| *k == key).map(|(_, c)| c)
             });
-            let record = measure(def, spec, start, cancel)?;
+            let record = measure(def, spec, start, cancel, opts.converge)?;
             on_point(&record);
             Some(record)
         })
@@ -403,6 +410,7 @@ fn measure(
     spec: &Result<SwimmerSpec, String>,
     start: Option<&Checkpoint>,
     cancel: &AtomicBool,
+    converge: Option<f64>,
 ) -> Option<PointRecord> {
     let mut record = PointRecord {
         index: def.index,
@@ -415,6 +423,7 @@ fn measure(
         newton_iterations: 0,
         wall_time_s: 0.0,
         status: String::new(),
+        stopped_at_s: None,
     };
     let spec = match spec {
         Ok(s) => s,
@@ -426,7 +435,8 @@ fn measure(
     if let Some(d) = spec.dimensionless() {
         (record.l_star, record.m_n, record.f_n) = (Some(d.l_star), Some(d.m_n), Some(d.f_n));
     }
-    let m = measure_swimmer(spec, start, cancel)?;
+    let m = measure_swimmer(spec, start, cancel, converge)?;
+    record.stopped_at_s = m.stopped_at;
     record.velocity = m.velocity;
     record.steps = m.steps;
     record.newton_iterations = m.newton_iterations;
@@ -446,7 +456,7 @@ pub fn run_point(
 ) -> Option<PointRecord> {
     let def = grid.def(index);
     let spec = prepare(base, base_dir, &def.overrides, None);
-    measure(&def, &spec, None, cancel)
+    measure(&def, &spec, None, cancel, None)
 }
 
 #[cfg(test)]

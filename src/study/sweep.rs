@@ -286,44 +286,58 @@ pub struct Measured {
     pub steps: usize,
     pub newton_iterations: usize,
     pub wall_time_s: f64,
+    /// When the run stopped early because V had converged (s).
+    pub stopped_at: Option<f64>,
 }
 
 /// Runs `spec` (from `start` when given: its steps count, its wall time does not) and fits
 /// its swimming velocity after its `skip_periods`; `None` when cancelled. A failed run is a
-/// [`Measured`] with its error (and the counts up to it).
+/// [`Measured`] with its error (and the counts up to it). With `converge = Some(tol)` the
+/// run stops early once the fitted V has changed by at most `tol · |V|` over each of two
+/// successive periods ([`ConvergenceWatch`]).
 pub fn measure_swimmer(
     spec: &SwimmerSpec,
     start: Option<&Checkpoint>,
     cancel: &AtomicBool,
+    converge: Option<f64>,
 ) -> Option<Measured> {
     let clock = Instant::now();
     let (mut steps, mut iterations) = start.map_or((0, 0), |c| {
         (c.steps.len(), c.steps.iter().map(|r| r.iterations).sum())
     });
+    // the run's own stop flag: the caller's cancel, or the velocity converged
+    let stop = AtomicBool::new(false);
+    let mut watch = converge.map(|tol| ConvergenceWatch::new(spec, start, tol));
     let mut count = |r: &TimeStepReport, _: &crate::shell::ShellModel| {
         steps += 1;
         iterations += r.iterations;
+        let converged = watch.as_mut().is_some_and(|w| w.step(r));
+        if converged || cancel.load(Ordering::Relaxed) {
+            stop.store(true, Ordering::Relaxed);
+        }
     };
     let result = match start {
-        Some(c) => swimmer::run_from(spec, c, &mut count, cancel),
-        None => swimmer::run(spec, &mut count, cancel),
+        Some(c) => swimmer::run_from(spec, c, &mut count, &stop),
+        None => swimmer::run(spec, &mut count, &stop),
     };
-    let (velocity, error) = match result {
-        Err(TransientError::Cancelled { .. }) => return None,
-        Err(e) => (None, Some(e.to_string())),
-        Ok(run) => {
-            let skip = spec.time.skip_periods;
-            match swimming_velocity(&run.steps, &spec.protocol, skip) {
-                Some(v) => (Some(v.mm_per_s), None),
-                None => (
-                    None,
-                    Some(format!(
-                        "no velocity fit: fewer than two periodic points after skipping \
-                         {skip} periods"
-                    )),
-                ),
-            }
+    let skip = spec.time.skip_periods;
+    let (velocity, error, stopped_at) = match (result, watch) {
+        (Err(TransientError::Cancelled { .. }), Some(w)) if w.converged_at.is_some() => {
+            (w.velocity, None, w.converged_at)
         }
+        (Err(TransientError::Cancelled { .. }), _) => return None,
+        (Err(e), _) => (None, Some(e.to_string()), None),
+        (Ok(run), _) => match swimming_velocity(&run.steps, &spec.protocol, skip) {
+            Some(v) => (Some(v.mm_per_s), None, None),
+            None => (
+                None,
+                Some(format!(
+                    "no velocity fit: fewer than two periodic points after skipping {skip} \
+                     periods"
+                )),
+                None,
+            ),
+        },
     };
     Some(Measured {
         velocity,
@@ -331,7 +345,73 @@ pub fn measure_swimmer(
         steps,
         newton_iterations: iterations,
         wall_time_s: clock.elapsed().as_secs_f64(),
+        stopped_at,
     })
+}
+
+/// Watches a run's periodic points (t_p1 + kT after the skipped periods) and says when the
+/// least-squares V through them has settled: changed by at most `tol · |V|` at each of the
+/// last two new points (so at least four points: three slopes).
+pub struct ConvergenceWatch {
+    tol: f64,
+    skip: usize,
+    protocol: crate::magnet::protocol::Protocol,
+    times: Vec<f64>,
+    /// The steps so far (the checkpoint's first), for the fit.
+    steps: Vec<TimeStepReport>,
+    next: usize,
+    velocity: Option<f64>,
+    calm: usize,
+    /// The time (s) at which V had settled.
+    pub converged_at: Option<f64>,
+}
+
+impl ConvergenceWatch {
+    pub fn new(spec: &SwimmerSpec, start: Option<&Checkpoint>, tol: f64) -> ConvergenceWatch {
+        let skip = spec.time.skip_periods;
+        ConvergenceWatch {
+            tol,
+            skip,
+            protocol: spec.protocol.clone(),
+            times: spec.protocol.periodic_times(skip),
+            steps: start.map_or_else(Vec::new, |c| c.steps.clone()),
+            next: 0,
+            velocity: None,
+            calm: 0,
+            converged_at: None,
+        }
+    }
+
+    /// Takes one converged step; true once V has settled.
+    pub fn step(&mut self, r: &TimeStepReport) -> bool {
+        self.steps.push(r.clone());
+        let eps = 1e-9 * r.time.abs().max(1.0);
+        let mut reached = false;
+        while self
+            .times
+            .get(self.next)
+            .is_some_and(|&t| t <= r.time + eps)
+        {
+            self.next += 1;
+            reached = true;
+        }
+        if !reached || self.next < 2 || self.converged_at.is_some() {
+            return self.converged_at.is_some();
+        }
+        let v = swimming_velocity(&self.steps, &self.protocol, self.skip).map(|v| v.mm_per_s);
+        if let (Some(new), Some(old)) = (v, self.velocity) {
+            if (new - old).abs() <= self.tol * new.abs() {
+                self.calm += 1;
+            } else {
+                self.calm = 0;
+            }
+        }
+        self.velocity = v;
+        if self.calm >= 2 {
+            self.converged_at = Some(r.time);
+        }
+        self.converged_at.is_some()
+    }
 }
 
 /// Runs the swimmer at one frequency and fits its velocity.
@@ -342,7 +422,7 @@ fn measure_point(
     start: Option<&Checkpoint>,
     cancel: &AtomicBool,
 ) -> Option<SweepPoint> {
-    let m = measure_swimmer(spec, start, cancel)?;
+    let m = measure_swimmer(spec, start, cancel, None)?;
     let numbers = spec.dimensionless();
     Some(SweepPoint {
         index,
@@ -409,6 +489,68 @@ mod tests {
     use crate::magnet::protocol::Protocol;
     use crate::study::swimmer::{BodySource, ProtocolKind, PAPER_FIELD};
     use std::sync::Mutex;
+
+    /// A trace z(t) sampled at every step of the paper protocol (T/8 steps in phase II).
+    fn trace(spec: &SwimmerSpec, z: impl Fn(f64) -> f64) -> Vec<TimeStepReport> {
+        let (_, period, _) = spec.oscillation().unwrap();
+        let t_p1 = spec.protocol.phases[0].duration();
+        let end: f64 = spec.protocol.phases.iter().map(|p| p.duration()).sum();
+        let mut out = Vec::new();
+        let mut t = t_p1;
+        while t < end - 1e-12 {
+            t += period / 8.0;
+            out.push(TimeStepReport {
+                step: out.len(),
+                time: t,
+                dt: period / 8.0,
+                iterations: 2,
+                residual: 0.0,
+                tracked: [0.0, 0.0, z(t)],
+                field: [0.0; 3],
+                net_fluid_force: 0.0,
+                max_nodal_fluid_force: 0.0,
+                bdf2: true,
+            });
+        }
+        out
+    }
+
+    #[test]
+    fn the_watch_stops_at_the_fourth_point_of_a_steady_swim_and_waits_out_a_transient() {
+        let spec = SwimmerSpec::recommended(ProtocolKind::A);
+        let (_, period, _) = spec.oscillation().unwrap();
+        let t_p1 = spec.protocol.phases[0].duration();
+        let skip = spec.time.skip_periods as f64;
+        // periodic z = V t + wobble: every fit is exact, V settles at the 4th point
+        let steady = trace(&spec, |t| {
+            -5.0 * t + 0.1 * (TAU * (t - t_p1) / period).sin()
+        });
+        let mut w = ConvergenceWatch::new(&spec, None, 1e-6);
+        let stop = steady.iter().position(|r| w.step(r)).unwrap();
+        let expected = t_p1 + (skip + 3.0) * period;
+        assert!(
+            (steady[stop].time - expected).abs() < 1e-9,
+            "{}",
+            steady[stop].time
+        );
+        assert!((w.velocity.unwrap() + 5.0).abs() < 1e-9);
+        // a start-up transient 0.02 e^{-(t - t_p1)/τ} mm with τ = 3T: the fit's slope
+        // drifts by more than 1e-3 |V| per period for a while, then settles
+        let tau = 3.0 * period;
+        let transient = trace(&spec, |t| -5.0 * t + 0.02 * (-(t - t_p1) / tau).exp());
+        let mut w = ConvergenceWatch::new(&spec, None, 1e-3);
+        let stop = transient.iter().position(|r| w.step(r)).unwrap();
+        assert!(
+            transient[stop].time > expected + 1.5 * period,
+            "{}",
+            transient[stop].time
+        );
+        let v = w.velocity.unwrap();
+        assert!(
+            (v + 5.0).abs() < 1e-2 * 5.0,
+            "V = {v}: within 1% of the true −5 mm/s"
+        );
+    }
 
     fn point(index: usize, omega: f64, velocity: Option<f64>) -> SweepPoint {
         SweepPoint {
