@@ -757,3 +757,70 @@ fn readme_documents_every_preset_field_and_command() {
     }
     assert!(readme.contains("## Validation"));
 }
+
+/// Needs the solver. A quick convergence study of the roll-up writes its four files; the
+/// finer mesh is closer to the exact roll-up (Eqs. 46–47) than the coarser, by about the
+/// factor 4 of an error ∝ (κ·Δx)² (the preset's comment on its mesh), and the table names
+/// the exact solutions and the front.
+#[test]
+fn convergence_quick_writes_the_table_and_the_pareto_plot() {
+    let dir = scratch_dir("convergence-quick");
+    let out = magswim(&[
+        "convergence",
+        &preset("cantilever-end-moment"),
+        "--quick",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "stderr:\n{}", stderr(&out));
+    for file in [
+        "convergence.csv",
+        "convergence.json",
+        "convergence.md",
+        "pareto.png",
+    ] {
+        assert!(dir.join(file).is_file(), "{file} written");
+    }
+    let png = std::fs::read(dir.join("pareto.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let md = std::fs::read_to_string(dir.join("convergence.md")).unwrap();
+    assert!(md.contains("vs Eqs. 46-47") && md.contains("★"), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("convergence.json")).unwrap())
+            .unwrap();
+    let runs = json["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4, "2 mesh × 2 load-step levels");
+    // the Eqs. 46–47 error of the coarse and fine mesh at the same load steps
+    let beam = |k: usize| runs[k]["error_vs_exact"][1].as_f64().unwrap();
+    let ratio = beam(0) / beam(2);
+    assert!(
+        (3.0..5.0).contains(&ratio),
+        "error ratio {ratio} for Δx halved"
+    );
+    // the end state does not depend on the load steps (a conservative elastic problem)
+    let tip = |k: usize| runs[k]["value"][0].as_f64().unwrap();
+    assert!((tip(0) - tip(1)).abs() < 1e-8, "{} vs {}", tip(0), tip(1));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn convergence_names_a_missing_preset_and_bad_levels() {
+    let out = magswim(&["convergence", "presets/no-such-preset.toml"]);
+    assert_input_error(&out, "cannot read preset 'presets/no-such-preset.toml'");
+    let drag = preset("sphere-drag");
+    let out = magswim(&["convergence", &drag, "--mesh-levels", "0"]);
+    assert_input_error(&out, "'--mesh-levels' must be an integer in 1..=6");
+    let out = magswim(&["convergence", &drag, "--dt-levels", "2"]);
+    assert_input_error(&out, "'--dt-levels' must be an integer in 1..=1");
+    // levels 3 … 8 from subdivisions 5: the last is past 7, refused before any run
+    let out = magswim(&[
+        "convergence",
+        &drag,
+        "--mesh-levels",
+        "6",
+        "--set",
+        "bodies.0.mesh.subdivisions=5",
+    ]);
+    assert_input_error(&out, "'bodies.0.mesh.subdivisions' must be in 0..=7, got 8");
+    assert!(stderr(&out).contains("at mesh level 8"), "{}", stderr(&out));
+}

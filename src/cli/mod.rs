@@ -1,10 +1,11 @@
 //! The command-line front end: `magswim run` (cantilever, resistance and swimmer presets),
-//! `magswim validate`, `magswim study`, and `magswim tui` (also the command-less default),
+//! `magswim validate`, `magswim study`, `magswim convergence`, and `magswim tui` (also the command-less default),
 //! which opens the explorer ([`crate::tui`]).
 //!
 //! Exit codes: 0 success; 1 a run, a write or a validation case failed; 2 a bad preset,
 //! a bad `--set` override or bad command-line usage.
 
+mod convergence;
 mod study;
 mod sweep;
 mod swimmer;
@@ -46,6 +47,10 @@ pub enum Command {
     /// families; near-wall: the sphere near a wall against Goldman–Cox–Brenner) and write its
     /// tables (CSV, JSON) and plots (PNG).
     Study(study::StudyArgs),
+    /// Run a preset over mesh levels × time-step levels: each run's error against the
+    /// finest, a Richardson extrapolation and any exact solution, against its wall time;
+    /// writes convergence.csv, .json, .md and pareto.png.
+    Convergence(convergence::ConvergenceArgs),
     /// Sweep swimmer preset fields over a grid of values, points in parallel; each point is
     /// written as it finishes (an interrupted sweep resumes with the same --out), then
     /// sweep.csv and sweep.png.
@@ -120,6 +125,9 @@ pub fn execute(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<ExitCode>
         Some(Command::Run(args)) => command_run(&args).map(|()| ExitCode::SUCCESS),
         Some(Command::Validate(args)) => command_validate(&args),
         Some(Command::Study(args)) => study::command_study(&args).map(|()| ExitCode::SUCCESS),
+        Some(Command::Convergence(args)) => {
+            convergence::command_convergence(&args).map(|()| ExitCode::SUCCESS)
+        }
         Some(Command::Sweep(args)) => {
             let m = matches.and_then(|m| m.subcommand_matches("sweep"));
             sweep::command_sweep(&args, m).map(|()| ExitCode::SUCCESS)
@@ -140,10 +148,13 @@ pub fn report_error(err: &anyhow::Error) {
     }
 }
 
-/// 2 for preset and override errors (the input is wrong), 1 otherwise.
+/// 2 for preset, override and level errors (the input is wrong), 1 otherwise.
 pub fn exit_code(err: &anyhow::Error) -> ExitCode {
     let input = |c: &(dyn std::error::Error + 'static)| {
-        c.is::<PresetError>() || c.is::<crate::study::param_sweep::GridError>()
+        c.is::<PresetError>()
+            || c.is::<crate::study::param_sweep::GridError>()
+            || c.downcast_ref::<crate::study::convergence::ConvergenceError>()
+                .is_some_and(|e| e.is_input())
     };
     if err.chain().any(input) {
         ExitCode::from(2)

@@ -15,12 +15,15 @@
 //!   `z_trace.png`, `snapshots.png`, `flow_vz.png`, `swimmer.pvd` + `frames/*.vtu`);
 //! - [`studies`]: the tables and plots of `magswim study` (sphere drag convergence, sphere
 //!   near a wall);
+//! - [`convergence`]: the files of `magswim convergence` (`convergence.csv`, `.json`,
+//!   `.md`, `pareto.png`);
 //! - [`sweep`]: the files of a swimmer frequency sweep (`sweep.csv`, `sweep.png`);
 //! - [`param_sweep`]: the files of `magswim sweep` (manifest, one file per point,
 //!   `sweep.csv`, `sweep.png`).
 
 pub mod atomic;
 pub mod cantilever;
+pub mod convergence;
 pub mod csv;
 pub mod heatmap;
 pub mod json;

@@ -1,5 +1,5 @@
-//! PNG plots: several series (lines or markers) over one pair of axes (linear, or a
-//! logarithmic x axis), with a legend.
+//! PNG plots: several series (lines or markers) over one pair of axes (each linear or
+//! logarithmic), with a legend.
 //!
 //! Text is drawn with the DejaVu Sans font embedded in the binary (registered once as
 //! "sans-serif"), so plots render on a machine without any font packages.
@@ -7,7 +7,6 @@
 use super::atomic::write_atomic_with;
 use super::OutputError;
 use plotters::coord::ranged1d::ValueFormatter;
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::ops::Range;
@@ -77,6 +76,8 @@ pub struct Plot {
     pub size: (u32, u32),
     /// A logarithmic x axis (points with x ≤ 0 are then skipped). Default false.
     pub log_x: bool,
+    /// A logarithmic y axis (points with y ≤ 0 are then skipped). Default false.
+    pub log_y: bool,
 }
 
 impl Plot {
@@ -94,6 +95,7 @@ impl Plot {
             legend: LegendCorner::UpperLeft,
             size: (900, 600),
             log_x: false,
+            log_y: false,
         }
     }
 }
@@ -132,8 +134,8 @@ pub fn write_png(plot: &Plot, path: &Path) -> Result<(), OutputError> {
     write_atomic_with(path, |tmp| render(plot, tmp).map_err(std::io::Error::other))
 }
 
-/// The chart of a plot: a linear y axis and a linear or logarithmic x axis `X`.
-type Chart<'a, 'b, X> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X, RangedCoordf64>>;
+/// The chart of a plot: each axis linear or logarithmic (`X`, `Y`).
+type Chart<'a, 'b, X, Y> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X, Y>>;
 
 fn render(plot: &Plot, file: &Path) -> Result<(), String> {
     let root = BitMapBackend::new(file, plot.size).into_drawing_area();
@@ -145,20 +147,32 @@ fn render(plot: &Plot, file: &Path) -> Result<(), String> {
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70);
-    if plot.log_x {
-        let chart = builder.build_cartesian_2d(xs.log_scale(), ys);
-        draw_chart(plot, chart.map_err(|e| e.to_string())?)?;
-    } else {
-        let chart = builder.build_cartesian_2d(xs, ys);
-        draw_chart(plot, chart.map_err(|e| e.to_string())?)?;
+    let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+    match (plot.log_x, plot.log_y) {
+        (false, false) => draw_chart(plot, builder.build_cartesian_2d(xs, ys).map_err(e)?)?,
+        (true, false) => draw_chart(
+            plot,
+            builder.build_cartesian_2d(xs.log_scale(), ys).map_err(e)?,
+        )?,
+        (false, true) => draw_chart(
+            plot,
+            builder.build_cartesian_2d(xs, ys.log_scale()).map_err(e)?,
+        )?,
+        (true, true) => draw_chart(
+            plot,
+            builder
+                .build_cartesian_2d(xs.log_scale(), ys.log_scale())
+                .map_err(e)?,
+        )?,
     }
     root.present().map_err(|e| e.to_string())
 }
 
-/// Grid, axis labels, series and legend on a chart with either kind of x axis.
-fn draw_chart<'a, 'b: 'a, X>(plot: &Plot, mut chart: Chart<'a, 'b, X>) -> Result<(), String>
+/// Grid, axis labels, series and legend on a chart with any kind of axes.
+fn draw_chart<'a, 'b: 'a, X, Y>(plot: &Plot, mut chart: Chart<'a, 'b, X, Y>) -> Result<(), String>
 where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let mut mesh = chart.configure_mesh();
     mesh.x_desc(&plot.x_label)
@@ -169,27 +183,27 @@ where
     if plot.log_x {
         mesh.x_label_formatter(&log_label);
     }
+    if plot.log_y {
+        mesh.y_label_formatter(&log_label);
+    }
     mesh.draw().map_err(|e| e.to_string())?;
     for series in &plot.series {
-        draw_series(&mut chart, series, plot.log_x)?;
+        draw_series(&mut chart, series, (plot.log_x, plot.log_y))?;
     }
     draw_legend(&mut chart, plot.legend)
 }
 
-fn draw_series<'a, 'b: 'a, X>(
-    chart: &mut Chart<'a, 'b, X>,
+fn draw_series<'a, 'b: 'a, X, Y>(
+    chart: &mut Chart<'a, 'b, X, Y>,
     series: &Series,
-    log_x: bool,
+    log: (bool, bool),
 ) -> Result<(), String>
 where
     X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
 {
     let color = palette(series.color);
-    let points = series
-        .points
-        .iter()
-        .copied()
-        .filter(|&p| drawable(p, log_x));
+    let points = series.points.iter().copied().filter(|&p| drawable(p, log));
     let annotation = match series.style {
         Style::Line => chart.draw_series(LineSeries::new(points, color.stroke_width(2))),
         Style::Markers => {
@@ -214,12 +228,13 @@ where
     Ok(())
 }
 
-fn draw_legend<'a, 'b: 'a, X>(
-    chart: &mut Chart<'a, 'b, X>,
+fn draw_legend<'a, 'b: 'a, X, Y>(
+    chart: &mut Chart<'a, 'b, X, Y>,
     corner: LegendCorner,
 ) -> Result<(), String>
 where
     X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
 {
     let position = match corner {
         LegendCorner::UpperLeft => SeriesLabelPosition::UpperLeft,
@@ -252,25 +267,28 @@ fn log_label(value: &f64) -> String {
     }
 }
 
-/// Whether a point can be drawn: finite, and x > 0 on a logarithmic x axis.
-fn drawable((x, y): (f64, f64), log_x: bool) -> bool {
-    x.is_finite() && y.is_finite() && (!log_x || x > 0.0)
+/// Whether a point can be drawn: finite, and > 0 along a logarithmic axis (`log` = x, y).
+fn drawable((x, y): (f64, f64), (log_x, log_y): (bool, bool)) -> bool {
+    x.is_finite() && y.is_finite() && (!log_x || x > 0.0) && (!log_y || y > 0.0)
 }
 
 /// Axis ranges covering every drawable point, padded by 5% (a flat range gets ±1 or ±10%;
-/// a logarithmic x range 5% of its decades).
+/// a logarithmic range 5% of its decades).
 fn data_bounds(plot: &Plot) -> (Range<f64>, Range<f64>) {
     let points = plot.series.iter().flat_map(|s| s.points.iter());
     let finite: Vec<(f64, f64)> = points
         .copied()
-        .filter(|&p| drawable(p, plot.log_x))
+        .filter(|&p| drawable(p, (plot.log_x, plot.log_y)))
         .collect();
-    let xs = if plot.log_x {
-        padded_log(finite.iter().map(|p| p.0))
-    } else {
-        padded(finite.iter().map(|p| p.0))
+    let axis = |log: bool, values: Vec<f64>| {
+        if log {
+            padded_log(values.into_iter())
+        } else {
+            padded(values.into_iter())
+        }
     };
-    let ys = padded(finite.iter().map(|p| p.1));
+    let xs = axis(plot.log_x, finite.iter().map(|p| p.0).collect());
+    let ys = axis(plot.log_y, finite.iter().map(|p| p.1).collect());
     (xs, ys)
 }
 
@@ -338,6 +356,22 @@ mod tests {
             "{xs:?}"
         );
         assert_eq!(ys, 0.95..2.05);
+    }
+
+    #[test]
+    fn a_log_y_plot_skips_points_at_or_below_zero_and_pads_in_decades() {
+        let mut plot = Plot::new("log y", "x", "y");
+        plot.log_y = true;
+        let points = vec![(1.0, 0.0), (2.0, -3.0), (3.0, 1e-4), (4.0, 1e-2)];
+        plot.series.push(Series::markers("data", points, 0));
+        let (xs, ys) = data_bounds(&plot);
+        // only the drawable points count: x from 3 to 4
+        assert!(
+            (xs.start - 2.95).abs() < 1e-12 && (xs.end - 4.05).abs() < 1e-12,
+            "{xs:?}"
+        );
+        assert!((ys.start.log10() + 4.1).abs() < 1e-12, "{ys:?}");
+        assert!((ys.end.log10() + 1.9).abs() < 1e-12, "{ys:?}");
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Runnable problems, reference solutions and the validation suite.
 
 pub mod cantilever;
+pub mod convergence;
 pub mod drag;
 pub mod magnetic_strip;
 pub mod mesh_body;
