@@ -19,11 +19,12 @@ use std::time::{Instant, SystemTime};
 pub struct ConvergenceArgs {
     /// The preset file (TOML): a swimmer, cantilever or resistance preset.
     pub preset: PathBuf,
-    /// Mesh levels, coarse to fine, each doubling the resolution (default 3; with --quick 2).
+    /// Mesh levels, coarse to fine, each doubling the resolution (default: swimmer 3,
+    /// cantilever 5, resistance 4; with --quick 2).
     #[arg(long, value_name = "N")]
     pub mesh_levels: Option<usize>,
-    /// Time-step (load-step) levels, each halving the step (default 4 for a swimmer, 3 for
-    /// a cantilever, with --quick 2; a resistance scene has 1).
+    /// Time-step (load-step) levels, each halving the step (default 4; with --quick 2; a
+    /// resistance scene has 1).
     #[arg(long, value_name = "N")]
     pub dt_levels: Option<usize>,
     /// Override a preset field for every run (repeatable); the levels' keys are set after.
@@ -45,12 +46,14 @@ pub struct ConvergenceArgs {
 pub fn command_convergence(args: &ConvergenceArgs) -> Result<()> {
     let preset = Preset::load_with_overrides(&args.preset, &args.set)?;
     let quick_or = |quick: usize, full: usize| if args.quick { quick } else { full };
-    let mesh_levels = args.mesh_levels.unwrap_or(quick_or(2, 3));
-    let dt_levels = args.dt_levels.unwrap_or(match &preset {
-        Preset::Resistance(_) => 1,
-        Preset::Swimmer(_) => quick_or(2, 4),
-        Preset::Cantilever(_) => quick_or(2, 3),
-    });
+    // the full defaults reach one level past the preset's own settings on each axis
+    let (mesh_full, dt_full) = match &preset {
+        Preset::Swimmer(_) => (3, 4),
+        Preset::Cantilever(_) => (5, 4),
+        Preset::Resistance(_) => (4, 1),
+    };
+    let mesh_levels = args.mesh_levels.unwrap_or(quick_or(2, mesh_full));
+    let dt_levels = args.dt_levels.unwrap_or(quick_or(2.min(dt_full), dt_full));
     let plan = plan(&preset, mesh_levels, dt_levels)?;
     let skip = match &preset {
         Preset::Swimmer(p) => p.time.skip_periods,

@@ -123,9 +123,20 @@ fn quantity(value: &[f64]) -> String {
 }
 
 fn estimate_line(axis: &str, key: &str, e: &AxisEstimate) -> String {
+    let change = e.last_change.map_or(String::new(), |c| {
+        format!("; last refinement changed q by {c:.2e}")
+    });
     match e.order {
-        Some(p) => format!("- {axis} ({key}): observed order p = {p:.2} (Richardson)\n"),
-        None => format!("- {axis} ({key}): {}\n", e.status),
+        Some(p) => format!("- {axis} ({key}): observed order p = {p:.2} (Richardson){change}\n"),
+        None => format!(
+            "- {axis} ({key}): {}{change}{}\n",
+            e.status,
+            if e.correction.is_none() {
+                " (no correction from this axis in the extrapolation)"
+            } else {
+                ""
+            }
+        ),
     }
 }
 

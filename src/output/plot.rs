@@ -180,11 +180,16 @@ where
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 18))
         .light_line_style(RGBColor(235, 235, 235));
+    let (xs, ys) = data_bounds(plot);
     if plot.log_x {
-        mesh.x_label_formatter(&log_label);
+        mesh.x_label_formatter(&log_label)
+            .x_labels(log_key_points(&xs))
+            .x_max_light_lines(1);
     }
     if plot.log_y {
-        mesh.y_label_formatter(&log_label);
+        mesh.y_label_formatter(&log_label)
+            .y_labels(log_key_points(&ys))
+            .y_max_light_lines(1);
     }
     mesh.draw().map_err(|e| e.to_string())?;
     for series in &plot.series {
@@ -265,6 +270,15 @@ fn log_label(value: &f64) -> String {
     } else {
         String::new()
     }
+}
+
+/// The key-point budget of a logarithmic axis over `range`: plotters puts 1, 2, … 9 × 10^k
+/// on each decade when the budget is 10 to 100 per decade (more gives lines at 1.1, 1.2, …,
+/// which crowd into a grey band below each power of ten), and [`log_label`] labels 1, 2, 5.
+/// One key point per light line keeps the light lines on the same values.
+fn log_key_points(range: &Range<f64>) -> usize {
+    let decades = (range.end / range.start).log10().floor().max(1.0) as usize;
+    12 * decades
 }
 
 /// Whether a point can be drawn: finite, and > 0 along a logarithmic axis (`log` = x, y).

@@ -361,15 +361,23 @@ pub struct AxisEstimate {
     pub order: Option<f64>,
     /// q* − q_finest along this axis (zero when converged or not refined).
     pub correction: Option<Vec<f64>>,
+    /// |q_finest − q_next coarser| / scale along this axis: the size of its error when
+    /// there is no order to extrapolate with.
+    pub last_change: Option<f64>,
 }
 
 /// The estimate along one axis from the finest three levels of `values` (coarse to fine).
 fn axis_estimate(levels: &[Level], values: &[&[f64]], scale: f64) -> AxisEstimate {
     let zero = || Some(vec![0.0; values.last().map_or(0, |v| v.len())]);
+    let last_change = match values {
+        [.., a, b] => Some(distance(a, b) / scale),
+        _ => None,
+    };
     let estimate = |status: &str, order, correction| AxisEstimate {
         status: status.into(),
         order,
         correction,
+        last_change,
     };
     if values.len() < 2 {
         return estimate("single level: this axis is not refined", None, zero());
@@ -407,6 +415,28 @@ fn axis_estimate(levels: &[Level], values: &[&[f64]], scale: f64) -> AxisEstimat
     }
 }
 
+/// q_finest plus the corrections of the axes that have one (the error terms of the two
+/// axes taken as additive), when at least one axis has a Richardson order. An axis without
+/// an order (its differences not monotone, two levels) adds nothing: its error is then
+/// only bounded by its `last_change`, which the report gives beside the extrapolation.
+fn extrapolate(finest: &[f64], mesh: &AxisEstimate, time: &AxisEstimate) -> Option<Vec<f64>> {
+    if mesh.order.is_none() && time.order.is_none() {
+        return None;
+    }
+    let zero = vec![0.0; finest.len()];
+    let (a, b) = (
+        mesh.correction.as_ref().unwrap_or(&zero),
+        time.correction.as_ref().unwrap_or(&zero),
+    );
+    Some(
+        finest
+            .iter()
+            .zip(a.iter().zip(b))
+            .map(|(f, (x, y))| f + x + y)
+            .collect(),
+    )
+}
+
 /// A finished study.
 #[derive(Clone, Debug, Serialize)]
 pub struct Study {
@@ -420,8 +450,7 @@ pub struct Study {
     pub exact: Vec<Exact>,
     pub mesh_estimate: AxisEstimate,
     pub time_estimate: AxisEstimate,
-    /// q_finest + both axes' corrections (the error terms of the two axes taken as
-    /// additive), when both axes have one.
+    /// q_finest + the axes' Richardson corrections ([`extrapolate`]).
     pub extrapolated: Option<Vec<f64>>,
     /// Which error `Run::error` is.
     pub primary: String,
@@ -671,16 +700,7 @@ fn analyse(
     };
     let mesh_estimate = axis_estimate(&plan.mesh, &along(&|_, t| t == tf), scale);
     let time_estimate = axis_estimate(&plan.time, &along(&|m, _| m == mf), scale);
-    let extrapolated = match (&mesh_estimate.correction, &time_estimate.correction) {
-        (Some(a), Some(b)) if plan.mesh.len() > 2 || plan.time.len() > 2 => Some(
-            finest
-                .iter()
-                .zip(a.iter().zip(b))
-                .map(|(f, (x, y))| f + x + y)
-                .collect::<Vec<f64>>(),
-        ),
-        _ => None,
-    };
+    let extrapolated = extrapolate(&finest, &mesh_estimate, &time_estimate);
     let primary = match (exact.first(), &extrapolated) {
         (Some(e), _) => format!("against the exact solution ({})", e.name),
         (None, Some(_)) => "against the Richardson extrapolation".into(),
@@ -740,6 +760,7 @@ fn empty_study(plan: &Plan, options: &Options, preset: &Preset, exact: Vec<Exact
         status: "no runs".into(),
         order: None,
         correction: None,
+        last_change: None,
     };
     Study {
         preset: preset.name().into(),
@@ -756,14 +777,20 @@ fn empty_study(plan: &Plan, options: &Options, preset: &Preset, exact: Vec<Exact
     }
 }
 
-/// Marks the runs no other run beats in both wall time and error (ties in both kept).
+/// Errors within this relative tolerance are equal: runs that differ only in a setting the
+/// quantity does not depend on (the cantilever's load steps) agree to round-off, and the
+/// cheaper of them is the one worth running.
+const TIE: f64 = 1e-6;
+
+/// Marks the runs no other run beats: one that is at most as slow with at most the same
+/// error (within [`TIE`]), and faster or clearly more accurate. Exact ties are all kept.
 pub fn mark_front(runs: &mut [Run]) {
     let points: Vec<(f64, f64)> = runs.iter().map(|r| (r.wall_time_s, r.error)).collect();
     for (k, run) in runs.iter_mut().enumerate() {
         let (t, e) = points[k];
         run.on_front = !points
             .iter()
-            .any(|&(t2, e2)| t2 <= t && e2 <= e && (t2 < t || e2 < e));
+            .any(|&(t2, e2)| t2 <= t && e2 <= e * (1.0 + TIE) && (t2 < t || e2 < e * (1.0 - TIE)));
     }
 }
 
@@ -848,11 +875,12 @@ mod tests {
             run(2.0, 1e-2),
             run(3.0, 5e-2), // slower and worse than the second
             run(4.0, 1e-3),
-            run(4.0, 1e-3), // a tie is kept
+            run(4.0, 1e-3),                // a tie is kept
+            run(5.0, 1e-3 * (1.0 - 1e-9)), // as accurate to round-off, but slower
         ];
         mark_front(&mut runs);
         let front: Vec<bool> = runs.iter().map(|r| r.on_front).collect();
-        assert_eq!(front, [true, true, false, true, true]);
+        assert_eq!(front, [true, true, false, true, true, false]);
     }
 
     #[test]
