@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Header of `convergence.csv` before the quantity's components and the exact errors.
-const HEADER: [&str; 16] = [
+const HEADER: [&str; 17] = [
     "mesh_level",
     "time_level",
     "mesh_value",
@@ -26,6 +26,7 @@ const HEADER: [&str; 16] = [
     "jobs",
     "error_vs_finest",
     "error_vs_richardson",
+    "error_separated",
     "error",
     "on_front",
     "is_default",
@@ -75,6 +76,7 @@ fn csv_table(study: &Study) -> (Vec<String>, Vec<Vec<f64>>) {
                 study.jobs as f64,
                 r.error_vs_finest,
                 r.error_vs_richardson.unwrap_or(f64::NAN),
+                r.error_separated.unwrap_or(f64::NAN),
                 r.error,
                 flag(r.on_front),
                 flag(r.is_default),
@@ -178,14 +180,14 @@ pub fn markdown(study: &Study) -> String {
 /// The Markdown table, one row per run.
 pub fn table(study: &Study) -> String {
     let mut s = format!(
-        "| mesh | time | triangles | DOFs | steps | Newton its | wall (s) | {} | vs finest | vs Richardson |",
+        "| mesh | time | triangles | DOFs | steps | Newton its | wall (s) | {} | vs finest | vs Richardson | mesh + time |",
         study.plan.quantity
     );
     for e in &study.exact {
         let _ = write!(s, " vs {} |", e.name);
     }
     s += " front |\n|";
-    s += &"---|".repeat(10 + study.exact.len() + 1);
+    s += &"---|".repeat(11 + study.exact.len() + 1);
     s.push('\n');
     for r in &study.runs {
         s += &row(r);
@@ -195,7 +197,7 @@ pub fn table(study: &Study) -> String {
 
 fn row(r: &Run) -> String {
     let mut s = format!(
-        "| {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} |",
+        "| {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} | {} |",
         r.mesh,
         r.time,
         r.elements,
@@ -209,7 +211,8 @@ fn row(r: &Run) -> String {
         } else {
             sci(Some(r.error_vs_finest))
         },
-        sci(r.error_vs_richardson)
+        sci(r.error_vs_richardson),
+        sci(r.error_separated)
     );
     for e in &r.error_vs_exact {
         let _ = write!(s, " {} |", sci(Some(*e)));

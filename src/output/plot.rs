@@ -306,14 +306,17 @@ fn data_bounds(plot: &Plot) -> (Range<f64>, Range<f64>) {
     (xs, ys)
 }
 
-/// [`padded`] in log10 of positive values, back in the values (1..10 when there are none).
+/// [`padded`] in log10 of positive values, back in the values, the start lowered to a power
+/// of ten (1..10 when there are none): plotters puts a logarithmic axis' ticks from the first
+/// power of ten in the range on, so a range starting inside a decade would have none there.
 fn padded_log(values: impl Iterator<Item = f64>) -> Range<f64> {
     let mut values = values.peekable();
     if values.peek().is_none() {
         return 1.0..10.0;
     }
     let logs = padded(values.map(f64::log10));
-    10f64.powf(logs.start)..10f64.powf(logs.end)
+    // a hair below the power, so that rounding in powf cannot push plotters' first tick up a decade
+    10f64.powf(logs.start.floor()) * (1.0 - 1e-9)..10f64.powf(logs.end)
 }
 
 fn padded(values: impl Iterator<Item = f64>) -> Range<f64> {
@@ -342,7 +345,7 @@ mod tests {
         assert_eq!(padded([2.0].into_iter()), 1.0..3.0);
         assert_eq!(padded(std::iter::empty()), 0.0..1.0);
         let r = padded_log([10.0, 1000.0].into_iter());
-        assert!((r.start.log10() - 0.9).abs() < 1e-12 && (r.end.log10() - 3.1).abs() < 1e-12);
+        assert!((r.start.log10() - 0.0).abs() < 1e-9 && (r.end.log10() - 3.1).abs() < 1e-12);
         assert_eq!(padded_log(std::iter::empty()), 1.0..10.0);
     }
 
@@ -384,7 +387,8 @@ mod tests {
             (xs.start - 2.95).abs() < 1e-12 && (xs.end - 4.05).abs() < 1e-12,
             "{xs:?}"
         );
-        assert!((ys.start.log10() + 4.1).abs() < 1e-12, "{ys:?}");
+        // 10^−4.1 lowered to the decade's power of ten
+        assert!((ys.start.log10() + 5.0).abs() < 1e-9, "{ys:?}");
         assert!((ys.end.log10() + 1.9).abs() < 1e-12, "{ys:?}");
     }
 

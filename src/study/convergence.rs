@@ -271,7 +271,11 @@ pub struct Run {
     pub error_vs_richardson: Option<f64>,
     /// |q − q_exact| / scale against each of the study's exact solutions.
     pub error_vs_exact: Vec<f64>,
-    /// The error the front is drawn with: the first exact one, else Richardson's, else
+    /// (|E_mesh| + |E_time|) / scale ([`separated_errors`]): the run's mesh and time-step
+    /// errors estimated apart and added, so that two errors of opposite sign cannot make a
+    /// coarse run look accurate.
+    pub error_separated: Option<f64>,
+    /// The error the front is drawn with: the first exact one, else the separated one, else
     /// against the finest.
     pub error: f64,
     pub on_front: bool,
@@ -413,6 +417,43 @@ fn axis_estimate(levels: &[Level], values: &[&[f64]], scale: f64) -> AxisEstimat
             None,
         ),
     }
+}
+
+/// Each run's mesh and time-step errors estimated apart (the additive model q(m, t) ≈
+/// q* + E_mesh(m) + E_time(t)): E_mesh(m) = q(m, finest t) − (q_finest + mesh correction),
+/// E_time(t) = q(finest m, t) − (q_finest + time correction), the corrections Richardson's
+/// where the axis has an order and zero otherwise; the error is (|E_mesh| + |E_time|) /
+/// scale. Unlike |q − q*| it does not credit a coarse mesh whose error cancels a long time
+/// step's. `None` without two levels on some axis (nothing to separate).
+fn separated_errors(
+    plan: &Plan,
+    measured: &[(usize, usize, Measured)],
+    mesh: &AxisEstimate,
+    time: &AxisEstimate,
+    scale: f64,
+) -> Option<Vec<f64>> {
+    let (nm, nt) = (plan.mesh.len(), plan.time.len());
+    if (nm < 2 && nt < 2) || measured.len() != nm * nt {
+        return None;
+    }
+    let value = |m: usize, t: usize| measured[m * nt + t].2.value.as_slice();
+    let finest = value(nm - 1, nt - 1);
+    let limit = |correction: &Option<Vec<f64>>| -> Vec<f64> {
+        match correction {
+            Some(c) => finest.iter().zip(c).map(|(f, d)| f + d).collect(),
+            None => finest.to_vec(),
+        }
+    };
+    let (mesh_limit, time_limit) = (limit(&mesh.correction), limit(&time.correction));
+    let errors = (0..nm)
+        .flat_map(|m| (0..nt).map(move |t| (m, t)))
+        .map(|(m, t)| {
+            let e_mesh = distance(value(m, nt - 1), &mesh_limit);
+            let e_time = distance(value(nm - 1, t), &time_limit);
+            (e_mesh + e_time) / scale
+        })
+        .collect();
+    Some(errors)
 }
 
 /// q_finest plus the corrections of the axes that have one (the error terms of the two
@@ -701,9 +742,10 @@ fn analyse(
     let mesh_estimate = axis_estimate(&plan.mesh, &along(&|_, t| t == tf), scale);
     let time_estimate = axis_estimate(&plan.time, &along(&|m, _| m == mf), scale);
     let extrapolated = extrapolate(&finest, &mesh_estimate, &time_estimate);
-    let primary = match (exact.first(), &extrapolated) {
+    let separated = separated_errors(plan, &measured, &mesh_estimate, &time_estimate, scale);
+    let primary = match (exact.first(), &separated) {
         (Some(e), _) => format!("against the exact solution ({})", e.name),
-        (None, Some(_)) => "against the Richardson extrapolation".into(),
+        (None, Some(_)) => "mesh + time-step error, each against its axis' estimate".into(),
         (None, None) => "against the finest run".into(),
     };
     let mut runs: Vec<Run> = measured
@@ -712,10 +754,11 @@ fn analyse(
             let rel = |reference: &[f64]| distance(&r.value, reference) / scale_of(reference);
             let error_vs_richardson = extrapolated.as_deref().map(rel);
             let error_vs_exact: Vec<f64> = exact.iter().map(|e| rel(&e.value)).collect();
+            let error_separated = separated.as_ref().map(|e| e[m * plan.time.len() + t]);
             let error = error_vs_exact
                 .first()
                 .copied()
-                .or(error_vs_richardson)
+                .or(error_separated)
                 .unwrap_or_else(|| rel(&finest));
             Run {
                 mesh_level: m,
@@ -725,6 +768,7 @@ fn analyse(
                 error_vs_finest: rel(&finest),
                 error_vs_richardson,
                 error_vs_exact,
+                error_separated,
                 error,
                 on_front: false,
                 is_default: (m, t) == plan.default,
@@ -861,10 +905,63 @@ mod tests {
             error_vs_finest: error,
             error_vs_richardson: None,
             error_vs_exact: vec![],
+            error_separated: None,
             error,
             on_front: false,
             is_default: false,
             is_finest: false,
+        }
+    }
+
+    /// q(m, t) = 1 + a_m + b_t with the coarse mesh's error +0.1 and the long step's −0.1:
+    /// the coarse run hits the finest value exactly, yet it carries both errors.
+    #[test]
+    fn separated_errors_do_not_let_opposite_errors_cancel() {
+        let level = |v: f64| Level {
+            label: String::new(),
+            overrides: Vec::new(),
+            value: v,
+        };
+        let plan = Plan {
+            scene: Scene::Swimmer,
+            mesh_key: String::new(),
+            time_key: String::new(),
+            mesh: vec![level(1.0), level(2.0)],
+            time: vec![level(1.0), level(2.0)],
+            default: (0, 0),
+            quantity: String::new(),
+        };
+        let (a, b) = ([0.1, 0.0], [-0.1, 0.0]);
+        let measured: Vec<(usize, usize, Measured)> = (0..2)
+            .flat_map(|m| (0..2).map(move |t| (m, t)))
+            .map(|(m, t)| {
+                let value = vec![1.0 + a[m] + b[t]];
+                let r = Measured {
+                    value,
+                    elements: 0,
+                    nodes: 0,
+                    dofs: 0,
+                    steps: 0,
+                    newton_iterations: 0,
+                    wall_time_s: 0.0,
+                };
+                (m, t, r)
+            })
+            .collect();
+        let none = AxisEstimate {
+            status: String::new(),
+            order: None,
+            correction: None,
+            last_change: None,
+        };
+        let e = separated_errors(&plan, &measured, &none, &none, 1.0).unwrap();
+        assert!(
+            (measured[0].2.value[0] - measured[3].2.value[0]).abs() < 1e-12,
+            "coarse = finest"
+        );
+        let expected = [0.2, 0.1, 0.1, 0.0];
+        for (got, want) in e.iter().zip(expected) {
+            assert!((got - want).abs() < 1e-12, "{e:?}");
         }
     }
 
