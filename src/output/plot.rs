@@ -1,5 +1,5 @@
-//! PNG plots: several series (lines or markers) over one pair of axes (linear, or a
-//! logarithmic x axis), with a legend.
+//! PNG plots: several series (lines or markers) over one pair of axes (each linear or
+//! logarithmic), with a legend.
 //!
 //! Text is drawn with the DejaVu Sans font embedded in the binary (registered once as
 //! "sans-serif"), so plots render on a machine without any font packages.
@@ -7,7 +7,6 @@
 use super::atomic::write_atomic_with;
 use super::OutputError;
 use plotters::coord::ranged1d::ValueFormatter;
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::ops::Range;
@@ -79,6 +78,8 @@ pub struct Plot {
     pub size: (u32, u32),
     /// A logarithmic x axis (points with x ≤ 0 are then skipped). Default false.
     pub log_x: bool,
+    /// A logarithmic y axis (points with y ≤ 0 are then skipped). Default false.
+    pub log_y: bool,
 }
 
 impl Plot {
@@ -96,6 +97,7 @@ impl Plot {
             legend: LegendCorner::UpperLeft,
             size: (900, 600),
             log_x: false,
+            log_y: false,
         }
     }
 }
@@ -134,8 +136,8 @@ pub fn write_png(plot: &Plot, path: &Path) -> Result<(), OutputError> {
     write_atomic_with(path, |tmp| render(plot, tmp).map_err(std::io::Error::other))
 }
 
-/// The chart of a plot: a linear y axis and a linear or logarithmic x axis `X`.
-type Chart<'a, 'b, X> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X, RangedCoordf64>>;
+/// The chart of a plot: each axis linear or logarithmic (`X`, `Y`).
+type Chart<'a, 'b, X, Y> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X, Y>>;
 
 fn render(plot: &Plot, file: &Path) -> Result<(), String> {
     let root = BitMapBackend::new(file, plot.size).into_drawing_area();
@@ -147,20 +149,32 @@ fn render(plot: &Plot, file: &Path) -> Result<(), String> {
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70);
-    if plot.log_x {
-        let chart = builder.build_cartesian_2d(xs.log_scale(), ys);
-        draw_chart(plot, chart.map_err(|e| e.to_string())?)?;
-    } else {
-        let chart = builder.build_cartesian_2d(xs, ys);
-        draw_chart(plot, chart.map_err(|e| e.to_string())?)?;
+    let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+    match (plot.log_x, plot.log_y) {
+        (false, false) => draw_chart(plot, builder.build_cartesian_2d(xs, ys).map_err(e)?)?,
+        (true, false) => draw_chart(
+            plot,
+            builder.build_cartesian_2d(xs.log_scale(), ys).map_err(e)?,
+        )?,
+        (false, true) => draw_chart(
+            plot,
+            builder.build_cartesian_2d(xs, ys.log_scale()).map_err(e)?,
+        )?,
+        (true, true) => draw_chart(
+            plot,
+            builder
+                .build_cartesian_2d(xs.log_scale(), ys.log_scale())
+                .map_err(e)?,
+        )?,
     }
     root.present().map_err(|e| e.to_string())
 }
 
-/// Grid, axis labels, series and legend on a chart with either kind of x axis.
-fn draw_chart<'a, 'b: 'a, X>(plot: &Plot, mut chart: Chart<'a, 'b, X>) -> Result<(), String>
+/// Grid, axis labels, series and legend on a chart with any kind of axes.
+fn draw_chart<'a, 'b: 'a, X, Y>(plot: &Plot, mut chart: Chart<'a, 'b, X, Y>) -> Result<(), String>
 where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let mut mesh = chart.configure_mesh();
     mesh.x_desc(&plot.x_label)
@@ -168,30 +182,35 @@ where
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 18))
         .light_line_style(RGBColor(235, 235, 235));
+    let (xs, ys) = data_bounds(plot);
     if plot.log_x {
-        mesh.x_label_formatter(&log_label);
+        mesh.x_label_formatter(&log_label)
+            .x_labels(log_key_points(&xs))
+            .x_max_light_lines(1);
+    }
+    if plot.log_y {
+        mesh.y_label_formatter(&log_label)
+            .y_labels(log_key_points(&ys))
+            .y_max_light_lines(1);
     }
     mesh.draw().map_err(|e| e.to_string())?;
     for series in &plot.series {
-        draw_series(&mut chart, series, plot.log_x)?;
+        draw_series(&mut chart, series, (plot.log_x, plot.log_y))?;
     }
     draw_legend(&mut chart, plot.legend)
 }
 
-fn draw_series<'a, 'b: 'a, X>(
-    chart: &mut Chart<'a, 'b, X>,
+fn draw_series<'a, 'b: 'a, X, Y>(
+    chart: &mut Chart<'a, 'b, X, Y>,
     series: &Series,
-    log_x: bool,
+    log: (bool, bool),
 ) -> Result<(), String>
 where
     X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
 {
     let color = palette(series.color);
-    let points = series
-        .points
-        .iter()
-        .copied()
-        .filter(|&p| drawable(p, log_x));
+    let points = series.points.iter().copied().filter(|&p| drawable(p, log));
     let annotation = match series.style {
         Style::Line => chart.draw_series(LineSeries::new(points, color.stroke_width(2))),
         Style::Markers => {
@@ -218,12 +237,13 @@ where
     Ok(())
 }
 
-fn draw_legend<'a, 'b: 'a, X>(
-    chart: &mut Chart<'a, 'b, X>,
+fn draw_legend<'a, 'b: 'a, X, Y>(
+    chart: &mut Chart<'a, 'b, X, Y>,
     corner: LegendCorner,
 ) -> Result<(), String>
 where
     X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
 {
     let position = match corner {
         LegendCorner::UpperLeft => SeriesLabelPosition::UpperLeft,
@@ -256,36 +276,51 @@ fn log_label(value: &f64) -> String {
     }
 }
 
-/// Whether a point can be drawn: finite, and x > 0 on a logarithmic x axis.
-fn drawable((x, y): (f64, f64), log_x: bool) -> bool {
-    x.is_finite() && y.is_finite() && (!log_x || x > 0.0)
+/// The key-point budget of a logarithmic axis over `range`: plotters puts 1, 2, … 9 × 10^k
+/// on each decade when the budget is 10 to 100 per decade (more gives lines at 1.1, 1.2, …,
+/// which crowd into a grey band below each power of ten), and [`log_label`] labels 1, 2, 5.
+/// One key point per light line keeps the light lines on the same values.
+fn log_key_points(range: &Range<f64>) -> usize {
+    let decades = (range.end / range.start).log10().floor().max(1.0) as usize;
+    12 * decades
+}
+
+/// Whether a point can be drawn: finite, and > 0 along a logarithmic axis (`log` = x, y).
+fn drawable((x, y): (f64, f64), (log_x, log_y): (bool, bool)) -> bool {
+    x.is_finite() && y.is_finite() && (!log_x || x > 0.0) && (!log_y || y > 0.0)
 }
 
 /// Axis ranges covering every drawable point, padded by 5% (a flat range gets ±1 or ±10%;
-/// a logarithmic x range 5% of its decades).
+/// a logarithmic range 5% of its decades).
 fn data_bounds(plot: &Plot) -> (Range<f64>, Range<f64>) {
     let points = plot.series.iter().flat_map(|s| s.points.iter());
     let finite: Vec<(f64, f64)> = points
         .copied()
-        .filter(|&p| drawable(p, plot.log_x))
+        .filter(|&p| drawable(p, (plot.log_x, plot.log_y)))
         .collect();
-    let xs = if plot.log_x {
-        padded_log(finite.iter().map(|p| p.0))
-    } else {
-        padded(finite.iter().map(|p| p.0))
+    let axis = |log: bool, values: Vec<f64>| {
+        if log {
+            padded_log(values.into_iter())
+        } else {
+            padded(values.into_iter())
+        }
     };
-    let ys = padded(finite.iter().map(|p| p.1));
+    let xs = axis(plot.log_x, finite.iter().map(|p| p.0).collect());
+    let ys = axis(plot.log_y, finite.iter().map(|p| p.1).collect());
     (xs, ys)
 }
 
-/// [`padded`] in log10 of positive values, back in the values (1..10 when there are none).
+/// [`padded`] in log10 of positive values, back in the values, the start lowered to a power
+/// of ten (1..10 when there are none): plotters puts a logarithmic axis' ticks from the first
+/// power of ten in the range on, so a range starting inside a decade would have none there.
 fn padded_log(values: impl Iterator<Item = f64>) -> Range<f64> {
     let mut values = values.peekable();
     if values.peek().is_none() {
         return 1.0..10.0;
     }
     let logs = padded(values.map(f64::log10));
-    10f64.powf(logs.start)..10f64.powf(logs.end)
+    // a hair below the power, so that rounding in powf cannot push plotters' first tick up a decade
+    10f64.powf(logs.start.floor()) * (1.0 - 1e-9)..10f64.powf(logs.end)
 }
 
 fn padded(values: impl Iterator<Item = f64>) -> Range<f64> {
@@ -314,7 +349,7 @@ mod tests {
         assert_eq!(padded([2.0].into_iter()), 1.0..3.0);
         assert_eq!(padded(std::iter::empty()), 0.0..1.0);
         let r = padded_log([10.0, 1000.0].into_iter());
-        assert!((r.start.log10() - 0.9).abs() < 1e-12 && (r.end.log10() - 3.1).abs() < 1e-12);
+        assert!((r.start.log10() - 0.0).abs() < 1e-9 && (r.end.log10() - 3.1).abs() < 1e-12);
         assert_eq!(padded_log(std::iter::empty()), 1.0..10.0);
     }
 
@@ -342,6 +377,23 @@ mod tests {
             "{xs:?}"
         );
         assert_eq!(ys, 0.95..2.05);
+    }
+
+    #[test]
+    fn a_log_y_plot_skips_points_at_or_below_zero_and_pads_in_decades() {
+        let mut plot = Plot::new("log y", "x", "y");
+        plot.log_y = true;
+        let points = vec![(1.0, 0.0), (2.0, -3.0), (3.0, 1e-4), (4.0, 1e-2)];
+        plot.series.push(Series::markers("data", points, 0));
+        let (xs, ys) = data_bounds(&plot);
+        // only the drawable points count: x from 3 to 4
+        assert!(
+            (xs.start - 2.95).abs() < 1e-12 && (xs.end - 4.05).abs() < 1e-12,
+            "{xs:?}"
+        );
+        // 10^−4.1 lowered to the decade's power of ten
+        assert!((ys.start.log10() + 5.0).abs() < 1e-9, "{ys:?}");
+        assert!((ys.end.log10() + 1.9).abs() < 1e-12, "{ys:?}");
     }
 
     #[test]
