@@ -161,3 +161,55 @@ fn the_cli_warns_and_summary_json_carries_the_record() {
             >= 0.0
     );
 }
+
+/// A sweep records the pass-through per point: B = 0.1 mm crosses (at the time the single
+/// run above records), B = 2 mm does not (the helper's run with Table 1's spacing).
+#[test]
+fn a_sweep_point_that_passes_through_itself_is_flagged() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("self-intersection-sweep");
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut args = vec![
+        "sweep".to_string(),
+        format!("{ROOT}/presets/paper-protocol-a.toml"),
+        "--param".into(),
+        "geometry.middle_length".into(),
+        "--values".into(),
+        format!("{SPACING},2"),
+        "--out".into(),
+        dir.display().to_string(),
+    ];
+    for o in overrides()
+        .into_iter()
+        .filter(|o| !o.starts_with("geometry.middle_length"))
+    {
+        args.extend(["--set".to_string(), o]);
+    }
+    let out = Command::new(BIN).args(&args).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("warning: point 0: parts of the swimmer pass through"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("warning: point 1"), "{stdout}");
+    let table = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = table.lines().map(|l| l.split(',').collect()).collect();
+    let col = rows[0]
+        .iter()
+        .position(|h| *h == "self_intersection_from_s")
+        .expect("the column");
+    let path = Path::new(ROOT).join("presets/paper-protocol-a.toml");
+    let spec = match Preset::load_with_overrides(&path, &overrides()) {
+        Ok(Preset::Swimmer(p)) => p.to_swimmer_spec(),
+        other => panic!("not a swimmer preset: {:?}", other.err()),
+    };
+    let run = swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap();
+    let first = run.self_intersection.unwrap().first_time_s;
+    let swept: f64 = rows[1][col].parse().unwrap();
+    assert!((swept - first).abs() < 1e-9, "{swept} against {first}");
+    assert_eq!(rows[2][col], "", "B = 2 mm does not pass through itself");
+}

@@ -401,11 +401,14 @@ pub(super) fn run_todo(
             .zip(&p.values)
             .map(|(k, v)| format!("{k}={v}"))
             .collect();
-        let result = match (p.velocity, p.stopped_at_s) {
+        let mut result = match (p.velocity, p.stopped_at_s) {
             (Some(v), Some(t)) => format!("V = {v:.4} mm/s (settled, stopped at t = {t:.4} s)"),
             (Some(v), None) => format!("V = {v:.4} mm/s"),
             (None, _) => format!("failed: {}", p.status),
         };
+        if let Some(t) = p.self_intersection_from_s {
+            result += &format!(" ⚠ passes through itself from t = {t:.4} s");
+        }
         let line = format!(
             "[{}/{}{}] ETA {:.0} s · {}: {result} ({:.1} s)",
             s.0,
@@ -449,6 +452,14 @@ fn report(all: &[PointRecord], wanted: &[usize]) {
     );
     for p in failed {
         println!("  point {}: {}", p.index, p.status);
+    }
+    for p in mine.iter().filter(|p| p.self_intersection_from_s.is_some()) {
+        println!(
+            "  warning: point {}: parts of the swimmer pass through each other from t = {:.4} s \
+             (no contact model: its V is not physical)",
+            p.index,
+            p.self_intersection_from_s.unwrap_or_default()
+        );
     }
 }
 

@@ -122,13 +122,17 @@ pub fn study_markdown(study: PaperStudy, plan: &StudyPlan, records: &[PointRecor
         for r in records.iter().filter(|r| r.values[1] == s as f64) {
             let v = r.velocity.map_or("—".into(), |v| format!("{v:.4}"));
             let num = |x: Option<f64>| x.map_or("—".into(), |x| format!("{x:.4}"));
+            let status = match r.self_intersection_from_s {
+                Some(t) => format!("{}; ⚠ passes through itself from t = {t:.4} s", r.status),
+                None => r.status.clone(),
+            };
             let _ = writeln!(
                 md,
                 "| {} | {v} | {} | {} | {} |",
                 short(r.values[0]),
                 num(r.m_n),
                 num(r.f_n),
-                r.status
+                status
             );
         }
         md += "\n";
@@ -333,6 +337,7 @@ mod tests {
             wall_time_s: 1.0,
             status: status.into(),
             stopped_at_s: None,
+            self_intersection_from_s: None,
         };
         let records = [
             rec(0, Some(-2.0), "ok"),

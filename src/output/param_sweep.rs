@@ -122,19 +122,20 @@ pub fn sweep_csv(grid: &Grid, points: &[PointRecord]) -> String {
 }
 
 /// The columns after a point's values, in sweep and study tables.
-pub const RESULT_COLUMNS: [&str; 8] = [
+pub const RESULT_COLUMNS: [&str; 9] = [
     "velocity_mm_s",
     "l_star",
     "m_n",
     "f_n",
     "steps",
     "newton_iterations",
+    "self_intersection_from_s",
     "wall_time_s",
     "status",
 ];
 
 /// A point's cells under [`RESULT_COLUMNS`].
-pub fn result_cells(p: &PointRecord) -> [String; 8] {
+pub fn result_cells(p: &PointRecord) -> [String; 9] {
     [
         number_cell(p.velocity),
         number_cell(p.l_star),
@@ -142,6 +143,7 @@ pub fn result_cells(p: &PointRecord) -> [String; 8] {
         number_cell(p.f_n),
         p.steps.to_string(),
         p.newton_iterations.to_string(),
+        number_cell(p.self_intersection_from_s),
         number_cell(Some(p.wall_time_s)),
         text_cell(&p.status),
     ]
@@ -226,6 +228,7 @@ mod tests {
             wall_time_s: 1.5,
             status: status.into(),
             stopped_at_s: None,
+            self_intersection_from_s: None,
         }
     }
 
@@ -256,9 +259,9 @@ mod tests {
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(
             lines[0],
-            "index,protocol.period,velocity_mm_s,l_star,m_n,f_n,steps,newton_iterations,wall_time_s,status"
+            "index,protocol.period,velocity_mm_s,l_star,m_n,f_n,steps,newton_iterations,self_intersection_from_s,wall_time_s,status"
         );
-        assert_eq!(lines[1], "0,0.02,-5.0,0.1,100.0,20.0,10,30,1.5,ok");
+        assert_eq!(lines[1], "0,0.02,-5.0,0.1,100.0,20.0,10,30,,1.5,ok");
         assert!(
             lines[2].ends_with(",\"Newton did not converge, at t = 1 s\""),
             "{}",

@@ -214,6 +214,10 @@ pub struct PointRecord {
     /// to the end.
     #[serde(default)]
     pub stopped_at_s: Option<f64>,
+    /// When parts of the swimmer first passed through each other (s; there is no contact
+    /// model, so V after it is not physical), `None` when they never did.
+    #[serde(default)]
+    pub self_intersection_from_s: Option<f64>,
 }
 
 /// How the points of a sweep are run.
@@ -424,6 +428,7 @@ fn measure(
         wall_time_s: 0.0,
         status: String::new(),
         stopped_at_s: None,
+        self_intersection_from_s: None,
     };
     let spec = match spec {
         Ok(s) => s,
@@ -437,6 +442,7 @@ fn measure(
     }
     let m = measure_swimmer(spec, start, cancel, converge)?;
     record.stopped_at_s = m.stopped_at;
+    record.self_intersection_from_s = m.passes_through;
     record.velocity = m.velocity;
     record.steps = m.steps;
     record.newton_iterations = m.newton_iterations;

@@ -7,6 +7,7 @@
 //! independent runs and go in parallel on the current rayon pool. The velocity of a point is
 //! the fit of [`swimming_velocity`] after the base's `skip_periods`.
 
+use super::self_intersection::Monitor;
 use super::swimmer::{self, swimming_velocity, Checkpoint, SwimmerSpec};
 use crate::magnet::protocol::Phase;
 use crate::solver::coupled::TimeStepReport;
@@ -288,6 +289,9 @@ pub struct Measured {
     pub wall_time_s: f64,
     /// When the run stopped early because V had converged (s).
     pub stopped_at: Option<f64>,
+    /// When parts of the swimmer first passed through each other (s), if they did
+    /// ([`crate::study::self_intersection`]).
+    pub passes_through: Option<f64>,
 }
 
 /// Runs `spec` (from `start` when given: its steps count, its wall time does not) and fits
@@ -308,9 +312,23 @@ pub fn measure_swimmer(
     // the run's own stop flag: the caller's cancel, or the velocity converged
     let stop = AtomicBool::new(false);
     let mut watch = converge.map(|tol| ConvergenceWatch::new(spec, start, tol));
-    let mut count = |r: &TimeStepReport, _: &crate::shell::ShellModel| {
+    // a run stopped early hands over no record of its own: watch for pass-through here then
+    let mut monitor = match (converge, spec.shell_body()) {
+        (Some(_), Ok(body)) => {
+            let mut m = Monitor::new(&body.mesh);
+            if let Some(c) = start {
+                m.resume(c.self_intersection.clone(), 0.0);
+            }
+            Some(m)
+        }
+        _ => None,
+    };
+    let mut count = |r: &TimeStepReport, model: &crate::shell::ShellModel| {
         steps += 1;
         iterations += r.iterations;
+        if let Some(m) = monitor.as_mut() {
+            m.observe(r.time, &model.x);
+        }
         let converged = watch.as_mut().is_some_and(|w| w.step(r));
         if converged || cancel.load(Ordering::Relaxed) {
             stop.store(true, Ordering::Relaxed);
@@ -321,23 +339,30 @@ pub fn measure_swimmer(
         None => swimmer::run(spec, &mut count, &stop),
     };
     let skip = spec.time.skip_periods;
+    let mut passes_through = monitor
+        .as_ref()
+        .and_then(|m| m.record())
+        .map(|r| r.first_time_s);
     let (velocity, error, stopped_at) = match (result, watch) {
         (Err(TransientError::Cancelled { .. }), Some(w)) if w.converged_at.is_some() => {
             (w.velocity, None, w.converged_at)
         }
         (Err(TransientError::Cancelled { .. }), _) => return None,
         (Err(e), _) => (None, Some(e.to_string()), None),
-        (Ok(run), _) => match swimming_velocity(&run.steps, &spec.protocol, skip) {
-            Some(v) => (Some(v.mm_per_s), None, None),
-            None => (
-                None,
-                Some(format!(
-                    "no velocity fit: fewer than two periodic points after skipping {skip} \
-                     periods"
-                )),
-                None,
-            ),
-        },
+        (Ok(run), _) => {
+            passes_through = run.self_intersection.as_ref().map(|r| r.first_time_s);
+            match swimming_velocity(&run.steps, &spec.protocol, skip) {
+                Some(v) => (Some(v.mm_per_s), None, None),
+                None => (
+                    None,
+                    Some(format!(
+                        "no velocity fit: fewer than two periodic points after skipping \
+                         {skip} periods"
+                    )),
+                    None,
+                ),
+            }
+        }
     };
     Some(Measured {
         velocity,
@@ -346,6 +371,7 @@ pub fn measure_swimmer(
         newton_iterations: iterations,
         wall_time_s: clock.elapsed().as_secs_f64(),
         stopped_at,
+        passes_through,
     })
 }
 
