@@ -163,7 +163,7 @@ fn the_cli_warns_and_summary_json_carries_the_record() {
 }
 
 /// A sweep records the pass-through per point: B = 0.1 mm crosses (at the time the single
-/// run above records), B = 2 mm does not (the helper's run with Table 1's spacing).
+/// run above records), B = 2 mm, Table 1's spacing, does not.
 #[test]
 fn a_sweep_point_that_passes_through_itself_is_flagged() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("self-intersection-sweep");
