@@ -760,6 +760,12 @@ fn readme_documents_every_preset_field_and_command() {
         "--quick",
         "--json",
         "--markdown",
+        "magswim sweep",
+        "magswim sweep-merge",
+        "--converge",
+        "magswim convergence",
+        "magswim study z-traces|step-out|field|magnetic-length|arm-spacing",
+        "self_intersection_from_s",
     ] {
         assert!(readme.contains(command), "README lacks {command}");
     }
