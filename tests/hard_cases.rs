@@ -324,15 +324,7 @@ fn make_sliver(mesh: &mut Mesh, p: usize, eps: f64) -> f64 {
 /// 10 steps, with a sliver of height `eps` at the middle row's node 32 (x = 5 mm).
 fn end_shear_with_sliver(eps: f64) -> (CantileverSpec, Mesh, f64) {
     let spec = validate::preset_spec(validate::END_SHEAR_PRESET, &["steps=10"]).unwrap();
-    let mut mesh = Mesh::rectangle(
-        0.0,
-        0.0,
-        spec.length,
-        spec.width,
-        spec.nx,
-        spec.ny,
-        spec.diagonal,
-    );
+    let mut mesh = cantilever::strip_mesh(&spec);
     let aspect = make_sliver(&mut mesh, (spec.nx + 1) + spec.nx / 2, eps);
     (spec, mesh, aspect)
 }

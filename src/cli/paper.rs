@@ -99,9 +99,8 @@ pub fn swept(study: PaperStudy, args: &StudyArgs, dir: &Path) -> Result<Vec<Path
 /// The spec of a built-in preset; `quick` cuts it to a coarse mesh, a 0.2 s ramp and six
 /// periods.
 fn built_in(text: &str, quick: bool) -> Result<SwimmerSpec> {
-    let mut spec = SwimmerPreset::from_toml_str(text)?.to_swimmer_spec();
+    let mut table: toml::Table = text.parse().context("a built-in preset")?;
     if quick {
-        let mut table: toml::Table = text.parse().context("a built-in preset")?;
         crate::preset::apply_overrides(
             &mut table,
             &[
@@ -111,9 +110,8 @@ fn built_in(text: &str, quick: bool) -> Result<SwimmerSpec> {
                 "protocol.t_final=0.425",
             ],
         )?;
-        spec = SwimmerPreset::from_table(table)?.to_swimmer_spec();
     }
-    Ok(spec)
+    Ok(SwimmerPreset::from_table(table)?.to_swimmer_spec())
 }
 
 /// Fig. 7: protocols A and B side by side (two threads when `jobs` allows), then z_A, z_B

@@ -59,9 +59,9 @@ pub struct CantileverRun {
     pub stats: crate::solver::static_::RunStats,
 }
 
-/// Builds the clamped strip and its end load (load factor 1).
-pub fn build(spec: &CantileverSpec) -> Result<(ShellModel, LoadCase, Vec<usize>), SolveError> {
-    let mesh = Mesh::rectangle(
+/// The strip's mesh: `nx × ny` cells of `length × width` from the origin.
+pub fn strip_mesh(spec: &CantileverSpec) -> Mesh {
+    Mesh::rectangle(
         0.0,
         0.0,
         spec.length,
@@ -69,8 +69,12 @@ pub fn build(spec: &CantileverSpec) -> Result<(ShellModel, LoadCase, Vec<usize>)
         spec.nx,
         spec.ny,
         spec.diagonal,
-    );
-    build_on(spec, mesh)
+    )
+}
+
+/// Builds the clamped strip and its end load (load factor 1).
+pub fn build(spec: &CantileverSpec) -> Result<(ShellModel, LoadCase, Vec<usize>), SolveError> {
+    build_on(spec, strip_mesh(spec))
 }
 
 /// The strip of `spec` on `mesh` (its `left` nodes clamped, its `right` edge loaded), and

@@ -8,7 +8,6 @@
 //! captions; the studies are named by what they vary.
 
 use super::param_sweep::PointDef;
-use super::swimmer::{PAPER_PERIOD, PAPER_T_P1};
 use std::f64::consts::TAU;
 
 /// The paper's Table 1 values the studies vary about.
@@ -77,32 +76,12 @@ impl PaperStudy {
             PaperStudy::MagneticLength => magnetic_length(),
             PaperStudy::ArmSpacing => arm_spacing(),
         };
-        let t_p1 = if size == StudySize::Quick {
+        // each oscillation gets `periods` periods when the points are run
+        // (`SweepOptions::periods`), the protocol's end set before the preset is checked
+        if size == StudySize::Quick {
             quicken(&mut plan);
-            QUICK_T_P1
-        } else {
-            PAPER_T_P1
-        };
-        end_after_periods(&mut plan, t_p1);
+        }
         plan
-    }
-}
-
-/// The quick form's ramp (s).
-const QUICK_T_P1: f64 = 0.2;
-
-/// Sets every point's `protocol.t_final` to t_p1 + `periods` of its period, before the
-/// preset is checked: the preset's 3 s at ω = 10⁶ rad/s would be millions of steps.
-fn end_after_periods(plan: &mut StudyPlan, t_p1: f64) {
-    for p in &mut plan.points {
-        let period = p
-            .overrides
-            .iter()
-            .rev()
-            .find_map(|o| o.strip_prefix("protocol.period=")?.parse::<f64>().ok())
-            .unwrap_or(PAPER_PERIOD);
-        let t_final = t_p1 + plan.periods as f64 * period;
-        p.overrides.push(format!("protocol.t_final={t_final:?}"));
     }
 }
 
@@ -127,7 +106,7 @@ fn quicken(plan: &mut StudyPlan) {
         p.overrides.extend(
             [
                 "geometry.arm_divisions_length=10",
-                "protocol.t_p1=0.2", // QUICK_T_P1
+                "protocol.t_p1=0.2",
                 "time.ramp_dt=0.05",
                 "time.skip_periods=1",
             ]
@@ -148,6 +127,14 @@ fn log_space(from: f64, to: f64, count: usize) -> Vec<f64> {
             i => from * (r * i as f64).exp(),
         })
         .collect()
+}
+
+/// The overrides of a point at field intensity `b` (N/(mm·A)) and frequency `omega` (rad/s).
+fn field_and_frequency(b: f64, omega: f64) -> Vec<String> {
+    vec![
+        format!("protocol.period={:?}", TAU / omega),
+        format!("protocol.field={b:?}"),
+    ]
 }
 
 /// Numbers the points in order.
@@ -173,13 +160,7 @@ fn step_out() -> StudyPlan {
     let mut points = Vec::new();
     for (s, &b) in fields.iter().enumerate() {
         for &w in &omegas {
-            points.push((
-                vec![w, s as f64, b],
-                vec![
-                    format!("protocol.period={:?}", TAU / w),
-                    format!("protocol.field={b:?}"),
-                ],
-            ));
+            points.push((vec![w, s as f64, b], field_and_frequency(b, w)));
         }
     }
     StudyPlan {
@@ -211,13 +192,7 @@ fn field() -> StudyPlan {
     let mut points = Vec::new();
     for (s, &w) in omegas.iter().enumerate() {
         for &b in &fields {
-            points.push((
-                vec![b, s as f64, w],
-                vec![
-                    format!("protocol.period={:?}", TAU / w),
-                    format!("protocol.field={b:?}"),
-                ],
-            ));
+            points.push((vec![b, s as f64, w], field_and_frequency(b, w)));
         }
     }
     StudyPlan {
