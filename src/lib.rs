@@ -28,6 +28,7 @@
 pub mod cli;
 pub mod magnet;
 pub mod mesh;
+pub mod numerics;
 pub mod output;
 pub mod preset;
 pub mod shell;

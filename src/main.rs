@@ -1,6 +1,6 @@
 //! `magswim`: the command-line binary (see `magswim --help` and the README).
 
 fn main() -> std::process::ExitCode {
-    magswim::solver::allocator::keep_large_blocks_on_heap();
+    magswim::numerics::allocator::keep_large_blocks_on_heap();
     magswim::cli::main()
 }

@@ -227,8 +227,7 @@ fn clamped_strip_from_gmsh_bends_like_the_elastica() {
         .set_fixed(&clamp_dofs(&model, &body.clamped_nodes))
         .unwrap();
     for region in &body.magnetic {
-        model
-            .add_magnetic_region(&region.elements, region.m0, strip.remanence)
+        magswim::magnet::couple::magnetize(&mut model, &region.elements, region.m0, strip.remanence)
             .unwrap();
     }
     let loads = LoadCase {

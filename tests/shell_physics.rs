@@ -13,7 +13,8 @@
 
 use magswim::mesh::{Diagonal, Mesh};
 use magswim::shell::loads::{clamp_dofs, LoadCase, NodalLoad};
-use magswim::shell::{HingeLine, Material, ShellModel};
+use magswim::mesh::HingeLine;
+use magswim::shell::{Material, ShellModel};
 use magswim::solver::{solve_static, NewtonOptions, SolveError};
 use magswim::study::cantilever::{self, CantileverSpec, EndLoad};
 use magswim::study::reference::{elastica_tip_load, end_moment_exact};

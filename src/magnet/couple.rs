@@ -17,7 +17,10 @@
 //! [`magnetic_force`] returns its exact derivative (K_m, not symmetric).
 
 use crate::shell::element::{directors, rot_col, EMat, EVec, ElementKin};
+use crate::shell::model::{ElementLoad, ModelError};
+use crate::shell::ShellModel;
 use nalgebra::{Matrix3, Vector3};
+use std::sync::Arc;
 
 /// ∫ f_i dA / A for a corner: 1/3 − (∫ f4 dA / A)/3 with ∫ f4 dA / A = 27 · 2/5! = 9/20.
 pub const CORNER_WEIGHT: f64 = 11.0 / 60.0;
@@ -57,6 +60,73 @@ impl MagneticElement {
             remanence,
         })
     }
+}
+
+impl ElementLoad for MagneticElement {
+    fn force(
+        &self,
+        kin: &ElementKin,
+        q: &EVec,
+        field: &Vector3<f64>,
+        want_tangent: bool,
+    ) -> (EVec, EMat) {
+        magnetic_force(self, kin, q, field, want_tangent)
+    }
+
+    /// m follows the translations and the couple acts on the directors: K_m is not symmetric.
+    fn symmetric_tangent(&self) -> bool {
+        false
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MagnetizationError {
+    #[error("magnetic region: triangle {0} does not exist or its magnetization m0 is normal to it")]
+    Element(usize),
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+/// Magnetizes the triangles `elements` of `model` with remanence `remanence` (A/mm) along the
+/// initial direction `m0` (projected onto each triangle's plane): each carries the body
+/// couple of Eqs. 34–38 in the model's field.
+pub fn magnetize(
+    model: &mut ShellModel,
+    elements: &[usize],
+    m0: Vector3<f64>,
+    remanence: f64,
+) -> Result<(), MagnetizationError> {
+    for &e in elements {
+        let t = model
+            .mesh
+            .triangles
+            .get(e)
+            .ok_or(MagnetizationError::Element(e))?;
+        let corners = t.map(|k| model.reference[k]);
+        let me = MagneticElement::new(corners, m0, remanence)
+            .ok_or(MagnetizationError::Element(e))?;
+        model.set_element_load(e, Arc::new(me))?;
+    }
+    Ok(())
+}
+
+/// The current magnetization direction m (Eq. 34) of every magnetized element of `model`, as
+/// (element, m) pairs, on the positions at the last director update.
+pub fn magnetization_directions(model: &ShellModel) -> Vec<(usize, Vector3<f64>)> {
+    model
+        .element_loads()
+        .iter()
+        .enumerate()
+        .filter_map(|(e, load)| {
+            let me = load.as_ref()?.as_any().downcast_ref::<MagneticElement>()?;
+            let x = model.mesh.triangles[e].map(|k| model.x[k]);
+            Some((e, magnetization(me, &x)))
+        })
+        .collect()
 }
 
 /// The current magnetization direction m (Eq. 34) of an element with corners `x`.

@@ -24,13 +24,15 @@ use std::collections::BTreeMap;
 
 mod gmsh;
 mod gmsh_writer;
+pub mod hinge;
 pub mod intersection;
 mod plate;
 mod sphere;
 mod swimmer;
 mod topology;
 
-pub use swimmer::{Dimensionless, Swimmer, SwimmerError, SwimmerGeometry};
+pub use hinge::HingeLine;
+pub use swimmer::{Swimmer, SwimmerError, SwimmerGeometry};
 
 /// How each structured quad cell is split into two triangles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

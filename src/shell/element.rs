@@ -19,6 +19,7 @@
 use super::material::Material;
 use super::triad::Triad;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use crate::numerics::quadrature::{gauss_legendre_3, triangle_radon7};
 
 /// Number of element DOFs: 3 corners × (3 translations + α, β) + bubble (α, β).
 pub const NDOF: usize = 17;
@@ -34,29 +35,6 @@ pub const fn rot_col(k: usize) -> usize {
     } else {
         15
     }
-}
-
-/// Degree-5, 7-point triangle rule `(r, s, w)`, weights summing to the reference area ½.
-fn rule7() -> [(f64, f64, f64); 7] {
-    let s15 = 15f64.sqrt();
-    let (a1, b1) = ((6.0 - s15) / 21.0, (9.0 + 2.0 * s15) / 21.0);
-    let (a2, b2) = ((6.0 + s15) / 21.0, (9.0 - 2.0 * s15) / 21.0);
-    let (w0, w1, w2) = (9.0 / 80.0, (155.0 - s15) / 2400.0, (155.0 + s15) / 2400.0);
-    [
-        (1.0 / 3.0, 1.0 / 3.0, w0),
-        (a1, a1, w1),
-        (a1, b1, w1),
-        (b1, a1, w1),
-        (a2, a2, w2),
-        (a2, b2, w2),
-        (b2, a2, w2),
-    ]
-}
-
-/// 3-point Gauss rule through the thickness, ξ ∈ [−1, 1].
-fn rule_thickness() -> [(f64, f64); 3] {
-    let g = (0.6f64).sqrt();
-    [(-g, 5.0 / 9.0), (0.0, 8.0 / 9.0), (g, 5.0 / 9.0)]
 }
 
 /// MITC3+ tying points A..F (Lee, Lee & Bathe 2014), d = 1/10000.
@@ -380,15 +358,17 @@ struct Tables {
 fn tables() -> &'static Tables {
     static T: std::sync::OnceLock<Tables> = std::sync::OnceLock::new();
     T.get_or_init(|| {
-        let r7 = rule7();
+        // in-plane: Radon's 7 points (r, s) = (ζ₂, ζ₁), weights on the reference area ½
+        let r7 = triangle_radon7();
         let ty = tying_points();
         Tables {
             ip: std::array::from_fn(|p| {
-                let (r, s, w) = r7[p];
+                let [_, s, r] = r7.bary[p];
+                let w = 0.5 * r7.weight[p];
                 (shape(r, s), w, assumed_shear_coefficients(r, s))
             }),
             tying: std::array::from_fn(|t| shape(ty[t].0, ty[t].1)),
-            levels: rule_thickness(),
+            levels: gauss_legendre_3(),
         }
     })
 }

@@ -29,7 +29,7 @@ pub struct LoadCase {
     /// increments (rad) about the current triad, meaningful for small rotations only.
     pub prescribed: Vec<(usize, f64)>,
     /// Uniform external magnetic field b at λ = 1 (N/(mm·A)), scaled with the load factor;
-    /// it acts on the model's magnetic regions (`ShellModel::add_magnetic_region`).
+    /// it acts on the model's magnetic regions (`magnet::couple::magnetize`).
     pub field: Vector3<f64>,
 }
 

@@ -3,9 +3,9 @@
 //! - [`material`]: St Venant–Kirchhoff, plane stress in the local frame (Eq. 11);
 //! - [`triad`]: nodal triads and director updates (Eqs. 6, 8, 9, 18);
 //! - [`element`]: the element force and consistent tangent (Eqs. 1–17), element-local;
-//! - [`hinge`]: internal hinges along lines (Fig. 3, Eq. 18);
 //! - [`loads`]: supports, nodal and consistent edge loads;
-//! - [`model`]: DOF numbering, state, parallel assembly with bubble condensation, updates.
+//! - [`model`]: DOF numbering (hinge nodes, `mesh::hinge`, get one director slot per side),
+//!   state, parallel assembly with bubble condensation, element loads, updates.
 
 pub mod element;
 pub mod material;
@@ -13,9 +13,7 @@ pub mod triad;
 
 pub use material::Material;
 pub use triad::Triad;
-pub mod hinge;
 pub mod loads;
 pub mod model;
 
-pub use hinge::HingeLine;
 pub use model::{DirectorUpdate, ShellModel};

@@ -10,14 +10,14 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::element::{self, EMat, EVec, ElementKin, ElementRef, RotationChart, ThicknessStrain};
-use super::hinge::{Hinge, HingeError, HingeLine};
+use crate::mesh::hinge::{Hinge, HingeError, HingeLine};
 use super::material::Material;
 use super::triad::Triad;
-use crate::magnet::couple::{magnetic_force, MagneticElement};
 use crate::mesh::Mesh;
-use crate::solver::linalg::{LinalgError, SparseFactor, SparsePattern};
+use crate::numerics::linalg::{LinalgError, SparseFactor, SparsePattern};
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Sentinel for a fixed DOF in the free numbering.
 const FIXED: usize = usize::MAX;
@@ -31,6 +31,25 @@ const FIXED: usize = usize::MAX;
 /// from 3.5e5 on the first load increment fails. Beyond this limit the model is refused,
 /// naming the triangle, instead of failing in Newton without a clue.
 pub const MAX_ASPECT_RATIO: f64 = 1e4;
+
+/// A load carried by one element besides its stresses, summed into the element force the
+/// way a Kratos condition is: the model knows its force and tangent, not its physics (the
+/// magnetic body couple of `magnet::couple`, paper §2.3, is one).
+pub trait ElementLoad: Send + Sync {
+    /// The generalized force on the 17 element DOFs in the external field `field`
+    /// (N/(mm·A)) and, when `want_tangent`, its derivative ∂f/∂q.
+    fn force(
+        &self,
+        kin: &ElementKin,
+        q: &EVec,
+        field: &Vector3<f64>,
+        want_tangent: bool,
+    ) -> (EVec, EMat);
+    /// Whether its tangent is symmetric (a follower couple's is not).
+    fn symmetric_tangent(&self) -> bool;
+    /// The load itself, for the module that made it to read its own data back.
+    fn as_any(&self) -> &dyn std::any::Any;
+}
 
 type CVec = SVector<f64, 15>;
 type CMat = SMatrix<f64, 15, 15>;
@@ -99,10 +118,8 @@ pub enum ModelError {
     },
     #[error("no free degree of freedom left")]
     NoFreeDofs,
-    #[error(
-        "magnetic region: triangle {0} does not exist or its magnetization m0 is normal to it"
-    )]
-    Magnetization(usize),
+    #[error("element load on triangle {0}, which does not exist")]
+    NoSuchElement(usize),
     #[error(transparent)]
     Linalg(#[from] LinalgError),
 }
@@ -138,9 +155,10 @@ pub struct ShellModel {
     /// Incremental DOFs since the last director update (full numbering) and bubble increments.
     pub q: Vec<f64>,
     pub qb: Vec<[f64; 2]>,
-    /// Magnetized elements (paper §2.3), `None` where the material is not magnetic.
-    magnetic: Vec<Option<MagneticElement>>,
-    /// The external field b (N/(mm·A)) the magnetic couples see.
+    /// The load each element carries besides its stresses (the magnetic body couple of a
+    /// magnetized triangle, paper §2.3), `None` on most.
+    element_loads: Vec<Option<Arc<dyn ElementLoad>>>,
+    /// The external field b (N/(mm·A)) the element loads see.
     field: Vector3<f64>,
 }
 
@@ -301,7 +319,7 @@ impl ShellModel {
             elem_free_local: Vec::new(),
             q: vec![0.0; nfull],
             qb: vec![[0.0; 2]; mesh.triangles.len()],
-            magnetic: vec![None; mesh.triangles.len()],
+            element_loads: vec![None; mesh.triangles.len()],
             field: Vector3::zeros(),
             mesh,
         };
@@ -460,14 +478,15 @@ impl ShellModel {
     }
 
     /// Full internal force and, optionally, the element tangent of element `e` (17 DOFs),
-    /// net of the magnetic couple on a magnetized element: `f_int − f_m`, `K_s − K_m`.
+    /// net of the element's load (the magnetic couple on a magnetized element):
+    /// `f_int − f_m`, `K_s − K_m` (Eq. 45).
     pub fn element_force(&self, e: usize, want_tangent: bool) -> (EVec, EMat) {
         let kin = self.element_kin(e);
         let q = self.element_q(e);
         let (mut f, mut k) = element::internal_force(&self.erefs[e], &kin, &q, want_tangent);
-        if let Some(me) = &self.magnetic[e] {
+        if let Some(load) = &self.element_loads[e] {
             if self.field != Vector3::zeros() {
-                let (fm, km) = magnetic_force(me, &kin, &q, &self.field, want_tangent);
+                let (fm, km) = load.force(&kin, &q, &self.field, want_tangent);
                 f -= fm;
                 if want_tangent {
                     k -= km;
@@ -477,36 +496,32 @@ impl ShellModel {
         (f, k)
     }
 
-    /// Magnetizes the triangles `elements` with remanence `remanence` (A/mm) along the
-    /// initial direction `m0` (projected onto each triangle's plane).
-    pub fn add_magnetic_region(
+    /// Puts `load` on triangle `e` (replacing any load it had).
+    pub fn set_element_load(
         &mut self,
-        elements: &[usize],
-        m0: Vector3<f64>,
-        remanence: f64,
+        e: usize,
+        load: Arc<dyn ElementLoad>,
     ) -> Result<(), ModelError> {
-        for &e in elements {
-            let t = self
-                .mesh
-                .triangles
-                .get(e)
-                .ok_or(ModelError::Magnetization(e))?;
-            let corners = t.map(|k| self.reference[k]);
-            let me =
-                MagneticElement::new(corners, m0, remanence).ok_or(ModelError::Magnetization(e))?;
-            self.magnetic[e] = Some(me);
-        }
+        let slot = self
+            .element_loads
+            .get_mut(e)
+            .ok_or(ModelError::NoSuchElement(e))?;
+        *slot = Some(load);
         Ok(())
     }
 
-    /// The assembled magnetic couples f_m alone (full numbering, N·mm on the rotations), the
+    /// The load on each element, `None` where there is none.
+    pub fn element_loads(&self) -> &[Option<Arc<dyn ElementLoad>>] {
+        &self.element_loads
+    }
+
+    /// The assembled element loads f_m alone (full numbering, N·mm on the rotations), the
     /// load that residuals are measured against when it is the only one.
-    pub fn magnetic_load(&self) -> Vec<f64> {
+    pub fn element_load_vector(&self) -> Vec<f64> {
         let mut out = vec![0.0; self.full_dofs()];
-        for (e, me) in self.magnetic.iter().enumerate() {
-            let Some(me) = me else { continue };
-            let (fm, _) = magnetic_force(
-                me,
+        for (e, load) in self.element_loads.iter().enumerate() {
+            let Some(load) = load else { continue };
+            let (fm, _) = load.force(
                 &self.element_kin(e),
                 &self.element_q(e),
                 &self.field,
@@ -520,20 +535,6 @@ impl ShellModel {
         out
     }
 
-    /// The current magnetization direction m (Eq. 34) of every magnetized element, as
-    /// (element, m) pairs, on the positions at the last director update.
-    pub fn magnetization_directions(&self) -> Vec<(usize, Vector3<f64>)> {
-        self.magnetic
-            .iter()
-            .enumerate()
-            .filter_map(|(e, me)| {
-                let me = me.as_ref()?;
-                let x = self.mesh.triangles[e].map(|k| self.x[k]);
-                Some((e, crate::magnet::couple::magnetization(me, &x)))
-            })
-            .collect()
-    }
-
     /// Sets the external field b (N/(mm·A)).
     pub fn set_field(&mut self, field: Vector3<f64>) {
         self.field = field;
@@ -544,9 +545,14 @@ impl ShellModel {
         self.field
     }
 
-    /// Whether magnetic couples act (they make the tangent nonsymmetric).
-    pub fn has_magnetic_load(&self) -> bool {
-        self.field != Vector3::zeros() && self.magnetic.iter().any(Option::is_some)
+    /// Whether element loads with a nonsymmetric tangent act (the magnetic couples' is).
+    pub fn has_nonsymmetric_load(&self) -> bool {
+        self.field != Vector3::zeros()
+            && self
+                .element_loads
+                .iter()
+                .flatten()
+                .any(|load| !load.symmetric_tangent())
     }
 
     /// Assembles the condensed internal force (full numbering) and the condensed tangent
@@ -667,7 +673,7 @@ impl ShellModel {
         // the shell tangent is the Hessian of the strain energy: symmetric (Cholesky first);
         // the magnetic load's K_m is not (m follows the translations, the couple acts on the
         // rotations), and then LU is used
-        Ok(pattern.factor(&asm.tangent, !self.has_magnetic_load())?)
+        Ok(pattern.factor(&asm.tangent, !self.has_nonsymmetric_load())?)
     }
 
     /// Scatters a free-DOF vector into the full numbering (fixed DOFs get 0).

@@ -14,7 +14,7 @@
 //! blocks are scattered straight from the element values, so the n × n tangent is never
 //! formed.
 
-use super::linalg::{dot, DenseLu};
+use crate::numerics::linalg::{dot, DenseLu};
 use crate::shell::ShellModel;
 use rayon::prelude::*;
 use std::collections::VecDeque;
@@ -527,9 +527,7 @@ mod tests {
         let mut model =
             ShellModel::new(sw.mesh.clone(), Material::new(0.5, 0.3), 0.1, &sw.hinges).unwrap();
         model.set_fixed(&[]).unwrap();
-        model
-            .add_magnetic_region(&sw.magnetic_plus, sw.m0_plus, 62.9)
-            .unwrap();
+        crate::magnet::couple::magnetize(&mut model, &sw.magnetic_plus, sw.m0_plus, 62.9).unwrap();
         model.set_field(Vector3::new(0.0, 1e-4, -2e-4));
         let asm = model.assemble();
         let k = model.dense_tangent(&asm);

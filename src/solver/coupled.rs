@@ -19,7 +19,7 @@
 //! flag is checked between steps.
 
 use super::condense::{single_thread, solo_pools, Condenser};
-use super::linalg::{dot, DenseLu};
+use crate::numerics::linalg::{dot, DenseLu};
 use super::static_::NewtonOptions;
 use crate::mesh::Mesh;
 use crate::shell::loads::LoadCase;
@@ -545,7 +545,7 @@ fn time_step(
         }
         // the magnetic couples are inside `internal` (which tends to zero at equilibrium
         // when they are the only load), so they are measured on their own for the reference
-        let magnetic = model.magnetic_load();
+        let magnetic = model.element_load_vector();
         let mut r = vec![0.0; nfree];
         let (mut scale_int, mut scale_f, mut scale_ext) = (0.0f64, 0.0f64, 0.0f64);
         let mut norm = 0.0f64;

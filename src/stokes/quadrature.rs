@@ -24,6 +24,9 @@
 //! flow field.
 
 use super::assembly::BemOptions;
+use crate::numerics::quadrature::{
+    gauss_legendre_01, triangle_radon7, triangle_three, TriangleRule as Rule,
+};
 use nalgebra::Vector3;
 
 /// Geometry of one flat triangle, precomputed once per element.
@@ -56,77 +59,6 @@ impl Triangle {
             normal: n / (2.0 * area),
         }
     }
-}
-
-/// Barycentric points and weights (summing to 1) of a rule on the triangle.
-#[derive(Clone, Debug)]
-struct Rule {
-    bary: Vec<[f64; 3]>,
-    weight: Vec<f64>,
-}
-
-/// Radon's 7-point rule, exact for polynomials of degree 5 (Stroud 1971, T2:5-1).
-fn rule_radon7() -> Rule {
-    let s15 = 15f64.sqrt();
-    let (a1, a2) = ((6.0 - s15) / 21.0, (6.0 + s15) / 21.0);
-    let (w1, w2) = ((155.0 - s15) / 1200.0, (155.0 + s15) / 1200.0);
-    let mut bary = vec![[1.0 / 3.0; 3]];
-    let mut weight = vec![9.0 / 40.0];
-    for (a, w) in [(a1, w1), (a2, w2)] {
-        let b = 1.0 - 2.0 * a;
-        for k in 0..3 {
-            let mut p = [a; 3];
-            p[k] = b;
-            bary.push(p);
-            weight.push(w);
-        }
-    }
-    Rule { bary, weight }
-}
-
-/// The 3-point rule at (2/3, 1/6, 1/6), exact for degree 2 (Stroud T2:2-1).
-fn rule_three() -> Rule {
-    let mut bary = Vec::new();
-    for k in 0..3 {
-        let mut p = [1.0 / 6.0; 3];
-        p[k] = 2.0 / 3.0;
-        bary.push(p);
-    }
-    Rule {
-        bary,
-        weight: vec![1.0 / 3.0; 3],
-    }
-}
-
-/// Gauss–Legendre nodes and weights on [0, 1], by Newton iteration on P_n (Golub–Welsch
-/// is not needed at these orders).
-pub fn gauss_legendre_01(n: usize) -> Vec<(f64, f64)> {
-    let mut out = Vec::with_capacity(n);
-    for i in 0..n {
-        // Tricomi's initial guess for the i-th root of P_n on [−1, 1]
-        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-        let mut dp = 1.0;
-        for _ in 0..100 {
-            let (mut p0, mut p1) = (1.0, x);
-            for k in 2..=n {
-                let k = k as f64;
-                let p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
-                p0 = p1;
-                p1 = p2;
-            }
-            let p = if n == 0 { 1.0 } else { p1 };
-            dp = n as f64 * (x * p - p0) / (x * x - 1.0);
-            let step = p / dp;
-            x -= step;
-            if step.abs() < 1e-16 {
-                break;
-            }
-        }
-        let w = 2.0 / ((1.0 - x * x) * dp * dp);
-        out.push((0.5 * (1.0 - x), 0.5 * w));
-    }
-    out.sort_by(|a, b| a.0.total_cmp(&b.0));
-    out
 }
 
 /// The singular rule about vertex 0: barycentric `(1 − u, u (1 − v), u v)` with weight
@@ -230,8 +162,8 @@ impl Quadrature {
     pub fn new(options: BemOptions) -> Quadrature {
         Quadrature {
             options,
-            regular: rule_radon7(),
-            far: rule_three(),
+            regular: triangle_radon7(),
+            far: triangle_three(),
             singular: rule_duffy(options.singular_points),
         }
     }
@@ -406,29 +338,6 @@ mod tests {
         let mut s = 0.0;
         q.integrate_at(x, t, &mut |y, w, _| s += w / (x - y).norm());
         s
-    }
-
-    #[test]
-    fn regular_rules_are_exact_to_their_degree() {
-        // ∫ λ₀^a λ₁^b λ₂^c dA = 2A a! b! c! / (a + b + c + 2)! (the barycentric moment formula)
-        let fact = |n: u32| (1..=n).product::<u32>() as f64;
-        for (rule, degree) in [(rule_radon7(), 5), (rule_three(), 2)] {
-            for a in 0..=degree {
-                for b in 0..=(degree - a) {
-                    let c = degree - a - b;
-                    let num: f64 = rule
-                        .bary
-                        .iter()
-                        .zip(&rule.weight)
-                        .map(|(l, w)| {
-                            w * l[0].powi(a as i32) * l[1].powi(b as i32) * l[2].powi(c as i32)
-                        })
-                        .sum();
-                    let exact = 2.0 * fact(a) * fact(b) * fact(c) / fact(a + b + c + 2);
-                    assert!((num - exact).abs() < 1e-14, "{a} {b} {c}: {num} vs {exact}");
-                }
-            }
-        }
     }
 
     #[test]

@@ -7,6 +7,7 @@
 //! load steps and bends the strip towards +z.
 
 use super::reference;
+use crate::magnet::couple::magnetize;
 use crate::mesh::{Diagonal, Mesh};
 use crate::shell::loads::{clamp_dofs, LoadCase};
 use crate::shell::{Material, ShellModel};
@@ -106,9 +107,7 @@ pub fn build(spec: &MagneticStripSpec) -> Result<ShellModel, SolveError> {
             t.iter().all(|&k| model.reference[k].x >= x_start)
         })
         .collect();
-    model
-        .add_magnetic_region(&magnetic, Vector3::x(), spec.remanence)
-        .map_err(|e| setup(&e))?;
+    magnetize(&mut model, &magnetic, Vector3::x(), spec.remanence).map_err(|e| setup(&e))?;
     Ok(model)
 }
 

@@ -28,7 +28,7 @@
 
 use crate::mesh::{Mesh, MeshError};
 use crate::preset::{field, fmt_f64, FieldDoc, PresetError};
-use crate::shell::hinge::HingeLine;
+use crate::mesh::HingeLine;
 use crate::study::swimmer::{MagneticRegion, ShellBody};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};

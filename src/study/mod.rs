@@ -2,6 +2,7 @@
 
 pub mod cantilever;
 pub mod convergence;
+pub mod dimensionless;
 pub mod drag;
 pub mod magnetic_strip;
 pub mod mesh_body;

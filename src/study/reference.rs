@@ -20,7 +20,8 @@
 //!
 //! Everything here is a pure function; nothing depends on the rest of the crate.
 
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use crate::numerics::quadrature::{gauss_legendre_01, integrate_gauss_legendre};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 use std::sync::OnceLock;
 
 // ---------------------------------------------------------------------------------------------
@@ -665,61 +666,11 @@ fn carlson_rd(mut x: f64, mut y: f64, mut z: f64) -> f64 {
     unreachable!("carlson_rd: duplication did not converge")
 }
 
-/// Number of Gauss–Legendre points used by [`gauss_legendre`].
-const GL_POINTS: usize = 32;
-
-/// Nodes and weights of the 32-point Gauss–Legendre rule on [−1, 1]: the roots of P₃₂ by
-/// Newton's method from the asymptotic guess cos(π(i − ¼)/(n + ½)), P_n from the three-term
-/// recurrence (j+1) P_{j+1} = (2j+1) x P_j − j P_{j−1}, P_n' = n (x P_n − P_{n−1}) / (x² − 1),
-/// weights 2 / ((1 − x²) P_n'²) (Abramowitz & Stegun 1964, 25.4.29 and 22.7.10).
-fn gauss_legendre_rule() -> &'static ([f64; GL_POINTS], [f64; GL_POINTS]) {
-    static RULE: OnceLock<([f64; GL_POINTS], [f64; GL_POINTS])> = OnceLock::new();
-    RULE.get_or_init(|| {
-        let n = GL_POINTS;
-        let nf = n as f64;
-        let legendre = |x: f64| {
-            let (mut p_prev, mut p) = (1.0, x);
-            for j in 1..n {
-                let jf = j as f64;
-                let next = ((2.0 * jf + 1.0) * x * p - jf * p_prev) / (jf + 1.0);
-                p_prev = p;
-                p = next;
-            }
-            (p, nf * (x * p - p_prev) / (x * x - 1.0))
-        };
-        let mut nodes = [0.0; GL_POINTS];
-        let mut weights = [0.0; GL_POINTS];
-        for i in 0..n.div_ceil(2) {
-            let mut x = (PI * (i as f64 + 0.75) / (nf + 0.5)).cos();
-            for _ in 0..100 {
-                let (p, dp) = legendre(x);
-                let step = p / dp;
-                x -= step;
-                if step.abs() <= 1e-16 {
-                    break;
-                }
-            }
-            let (_, dp) = legendre(x);
-            let w = 2.0 / ((1.0 - x * x) * dp * dp);
-            nodes[i] = x;
-            nodes[n - 1 - i] = -x;
-            weights[i] = w;
-            weights[n - 1 - i] = w;
-        }
-        (nodes, weights)
-    })
-}
-
 /// ∫ₐᵇ f by the 32-point Gauss–Legendre rule (for integrands analytic near [a, b]).
 fn gauss_legendre(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
-    let (nodes, weights) = gauss_legendre_rule();
-    let half = 0.5 * (b - a);
-    let mid = 0.5 * (a + b);
-    half * nodes
-        .iter()
-        .zip(weights)
-        .map(|(&t, &w)| w * f(mid + half * t))
-        .sum::<f64>()
+    static RULE: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
+    let rule = RULE.get_or_init(|| gauss_legendre_01(32));
+    integrate_gauss_legendre(rule, a, b, f)
 }
 
 #[cfg(test)]
@@ -797,7 +748,7 @@ mod tests {
             (1.0, -12.000, 0.000),
         ];
         for (fraction, ux, uz) in cases {
-            let [x, z] = end_moment_exact(12.0, 2.0 * PI * fraction);
+            let [x, z] = end_moment_exact(12.0, 2.0 * std::f64::consts::PI * fraction);
             close(x, ux, 1e-3, "end moment u_x");
             close(z, uz, 1e-3, "end moment u_z");
         }
@@ -856,20 +807,6 @@ mod tests {
         let e = k - carlson_rd(0.0, 0.5, 1.0) / 6.0;
         close(k, 1.854_074_677_301_372, 1e-14, "K(1/2)");
         close(e, 1.350_643_881_047_675, 1e-14, "E(1/2)");
-    }
-
-    #[test]
-    fn gauss_legendre_exactness() {
-        // Exact for polynomials up to degree 63; check x^62 on [0, 2] and a smooth function.
-        close(
-            gauss_legendre(0.0, 2.0, |x| x.powi(62)) / 2f64.powi(63),
-            1.0 / 63.0,
-            1e-14,
-            "x^62",
-        );
-        close(gauss_legendre(0.0, PI, f64::sin), 2.0, 1e-14, "∫ sin");
-        let (_, w) = gauss_legendre_rule();
-        close(w.iter().sum::<f64>(), 2.0, 1e-14, "Σ weights");
     }
 
     // ----- elastica -----

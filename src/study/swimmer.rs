@@ -7,9 +7,11 @@
 //! least-squares slope of the tracked z through those periodic points once the start-up
 //! transient has passed (design notes §2, paper Fig. 7 inset).
 
+use crate::magnet::couple::{magnetization_directions, magnetize};
 use crate::magnet::protocol::{Phase, Protocol};
-use crate::mesh::{Dimensionless, Mesh, SwimmerGeometry};
-use crate::shell::hinge::HingeLine;
+use super::dimensionless::Dimensionless;
+use crate::mesh::{Mesh, SwimmerGeometry};
+use crate::mesh::HingeLine;
 use crate::shell::loads::LoadCase;
 use crate::shell::model::Snapshot;
 use crate::shell::{Material, ShellModel};
@@ -275,7 +277,8 @@ impl SwimmerSpec {
     /// bodies only).
     pub fn dimensionless(&self) -> Option<Dimensionless> {
         let (b, period, alpha) = self.oscillation()?;
-        Some(self.geometry()?.dimensionless(
+        Some(Dimensionless::of(
+            self.geometry()?,
             self.remanence,
             b,
             self.youngs_modulus,
@@ -414,8 +417,7 @@ pub fn max_misalignment(model: &ShellModel) -> Option<f64> {
     if b.norm() == 0.0 {
         return None;
     }
-    model
-        .magnetization_directions()
+    magnetization_directions(model)
         .iter()
         .map(|(_, m)| m.angle(&b))
         .reduce(f64::max)
@@ -440,8 +442,7 @@ pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize, f64), TransientEr
         .collect();
     model.set_fixed(&fixed).map_err(|e| setup(&e))?;
     for region in &body.magnetic {
-        model
-            .add_magnetic_region(&region.elements, region.m0, spec.remanence)
+        magnetize(&mut model, &region.elements, region.m0, spec.remanence)
             .map_err(|e| setup(&format!("magnetic region '{}': {e}", region.name)))?;
     }
     Ok((model, body.tracked_node, body.body_length))

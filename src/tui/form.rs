@@ -6,7 +6,8 @@
 //! shows six significant digits), so loading and running a preset runs it unchanged.
 
 use super::worker::edges;
-use crate::mesh::{Dimensionless, SwimmerGeometry};
+use crate::mesh::SwimmerGeometry;
+use crate::study::dimensionless::Dimensionless;
 use crate::preset::swimmer::{swimmer_fields, BodySpec, ProtocolSpec, SwimmerPreset};
 use crate::preset::{describe, field_doc, PresetError};
 use crate::study::swimmer::ShellBody;

@@ -1,11 +1,12 @@
-//! Internal hinges along arbitrary straight lines (paper §2.1, Fig. 3, Eq. 18).
+//! Internal hinge lines and their nodes on a mesh (paper §2.1, Fig. 3, Eq. 18): the geometry
+//! of a hinge; the shell model (`shell::model`) gives its nodes their duplicated DOFs.
 //!
 //! On a hinge node the translations and α (rotation about V1) are shared by the two sides,
 //! while the director Vn, V1 and β (rotation about V2, the hinge axis) are duplicated: each side
 //! of the line gets its own director slot. V2 follows the hinge axis, recomputed from the
 //! updated positions of the hinge-line nodes.
 
-use crate::mesh::Mesh;
+use super::Mesh;
 use nalgebra::Vector3;
 
 /// A straight hinge line from `a` to `b` (reference coordinates, mm). Every mesh node within
