@@ -3,9 +3,9 @@
 //! The element evaluation (force + consistent tangent), one assembly of the 256-triangle
 //! strip, one sparse factorisation, and the two roll-up runs of the issue (100 and 10 steps).
 
+use magswim::campaign::validate::END_MOMENT_PRESET;
 use magswim::preset::CantileverPreset;
-use magswim::study::cantilever::{self, CantileverSpec};
-use magswim::study::validate::END_MOMENT_PRESET;
+use magswim::scene::cantilever::{self, CantileverSpec};
 
 fn main() {
     divan::main();

@@ -9,10 +9,10 @@
 //! `magswim validate` (its wall time is in the table), not here: one run takes seconds.
 
 use magswim::mesh::Mesh;
+use magswim::scene::drag::{sphere_drag, SphereMesh};
 use magswim::stokes::assembly::{assemble_h, Surface};
 use magswim::stokes::quadrature::Quadrature;
 use magswim::stokes::BemOptions;
-use magswim::study::drag::{sphere_drag, SphereMesh};
 use nalgebra::Vector3;
 
 fn main() {

@@ -3,36 +3,44 @@
 //! Magnetically driven, flexible shell-type micro-swimmers at Stokes flow (Özdemir 2019).
 //! Units are mm, N, s throughout (E in N/mm², μ in N·s/mm², b in N/(mm·A), m_r in A/mm).
 //!
-//! The pipeline, in dependency order:
-//! - [`mesh`]: triangle meshes, generators (strip, spheres, plate, swimmer), Gmsh import and
-//!   export, selections (geometry only);
-//! - [`shell`]: the geometrically nonlinear MITC3+ shell: material, element, triads, hinges,
-//!   supports and loads, and the assembled shell model;
-//! - [`stokes`]: the boundary element fluid: Stokeslet kernel, regular / singular /
-//!   near-singular quadrature, H assembly, resistance scenes, flow field;
-//! - [`magnet`]: field protocols and the magnetic body couples with their tangent;
-//! - [`solver`]: Newton–Raphson load stepping over faer's sparse factorizations, and the
-//!   monolithic fluid–structure time stepping;
-//! - [`study`]: runnable problems (cantilevers, sphere drag and near-wall, magnetized strip,
-//!   swimmer, its frequency sweep, shell bodies from Gmsh meshes), reference solutions and
-//!   the validation suite;
-//! - [`preset`]: TOML presets ↔ problem specifications (cantilever, resistance, swimmer),
-//!   with validation;
-//! - [`output`]: CSV, JSON, VTK (`.vtu`, `.pvd`) and PNG writers (atomic), and the files of
-//!   each scene's run;
-//! - [`cli`]: the command-line front end (`magswim run`, `magswim validate`,
-//!   `magswim study`, `magswim tui`);
-//! - [`tui`]: the interactive design explorer (ratatui + crossterm), a thin client of the
-//!   library like the CLI.
+//! The layers, in dependency order: each module imports only from the modules listed above
+//! it (`tests/layers.rs` reads the sources and fails on an upward or cyclic import).
+//!
+//! 1. [`mesh`]: triangle meshes, generators (strip, spheres, plate, swimmer), hinge lines,
+//!    Gmsh import and export, selections, self-intersection (geometry only);
+//! 2. [`numerics`]: quadrature rules, the sparse and dense factorizations, heap settings;
+//! 3. [`reference`]: analytic and published solutions (elastica, roll-up, Stokes' law,
+//!    Goldman–Cox–Brenner, the magnetized strip, …);
+//! 4. [`shell`]: the geometrically nonlinear MITC3+ shell: material, element, triads,
+//!    supports and loads, element loads, and the assembled shell model;
+//! 5. [`stokes`]: the boundary element fluid: Stokeslet kernel, regular / singular /
+//!    near-singular quadrature, H assembly, resistance scenes, flow field;
+//! 6. [`magnet`]: field protocols and the magnetic body couples with their tangent;
+//! 7. [`solver`]: Newton–Raphson load stepping over faer's sparse factorizations, and the
+//!    monolithic fluid–structure time stepping;
+//! 8. [`scene`]: one problem each, its specification, build, run and post-processing
+//!    (cantilever, sphere drag and near-wall, magnetized strip, swimmer, Gmsh shell bodies),
+//!    and the keys of a scene's specification (`schema`);
+//! 9. [`preset`]: TOML presets ↔ scene specifications, with validation and `--set`;
+//! 10. [`campaign`]: anything that runs many scenes: sweeps, the paper's studies,
+//!     convergence studies, the validation suite;
+//! 11. [`output`]: CSV, JSON, VTK (`.vtu`, `.pvd`) and PNG writers (atomic), and the files
+//!     of each scene's run and campaign (formats only, no solves);
+//! 12. [`tui`]: the interactive design explorer (ratatui + crossterm), a client of the
+//!     library;
+//! 13. [`cli`]: the command-line front end (`magswim run`, `validate`, `study`, `sweep`,
+//!     `convergence`, `tui`).
 
+pub mod campaign;
 pub mod cli;
 pub mod magnet;
 pub mod mesh;
 pub mod numerics;
 pub mod output;
 pub mod preset;
+pub mod reference;
+pub mod scene;
 pub mod shell;
 pub mod solver;
 pub mod stokes;
-pub mod study;
 pub mod tui;

@@ -2,13 +2,13 @@
 //! reproduce. Run with `cargo test --release`.
 
 use magswim::mesh::{Diagonal, Mesh};
+use magswim::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use magswim::shell::loads::{LoadCase, NodalLoad};
 use magswim::shell::{Material, ShellModel};
 use magswim::solver::coupled::TimeScheme;
 use magswim::solver::coupled::{solve_transient, Fluid, TimeOptions};
 use magswim::solver::NewtonOptions;
 use magswim::stokes::{BemOptions, Body, Motion, ResistanceScene};
-use magswim::study::swimmer::{self, ProtocolKind, SwimmerSpec};
 use nalgebra::Vector3;
 use std::sync::atomic::AtomicBool;
 

@@ -35,15 +35,15 @@
 //! where Newton converges only linearly. 128 × 2, 64 × 4 and 64 × 8, symmetric across the
 //! width, pass.
 
+use magswim::campaign::validate;
 use magswim::mesh::Mesh;
 use magswim::preset::Preset;
+use magswim::reference;
+use magswim::scene::cantilever::{self, CantileverSpec};
+use magswim::scene::drag::{self, NearWallMesh};
+use magswim::scene::swimmer::{self, swimming_velocity, SwimmerRun, SwimmerSpec};
 use magswim::solver::{solve_static, SolveError};
 use magswim::stokes::{BemOptions, Body, Motion, ResistanceScene};
-use magswim::study::cantilever::{self, CantileverSpec};
-use magswim::study::drag::{self, NearWallMesh};
-use magswim::study::reference;
-use magswim::study::swimmer::{self, swimming_velocity, SwimmerRun, SwimmerSpec};
-use magswim::study::validate;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;

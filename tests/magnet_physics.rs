@@ -1,10 +1,10 @@
 //! Magnetic body couples (paper §2.3) against the magnetoelastic elastica, a semi-analytic
 //! solution derived and solved independently of the shell code
-//! (`magswim::study::reference::magnetic_strip_tip_angle`: Euler–Bernoulli rod with the couple
+//! (`magswim::reference::magnetic_strip_tip_angle`: Euler–Bernoulli rod with the couple
 //! m_r A b sin(ψ − φ) per length, the model of Lum et al. 2016 and Zhao et al. 2019, solved by
 //! shooting). Run with `cargo test --release`.
 
-use magswim::study::magnetic_strip::{run, MagneticStripSpec, CASES, TIP_ANGLE_TOLERANCE};
+use magswim::scene::magnetic_strip::{run, MagneticStripSpec, CASES, TIP_ANGLE_TOLERANCE};
 
 #[test]
 fn magnetized_strip_tip_angle_matches_the_elastica() {
@@ -59,7 +59,7 @@ fn newton_is_quadratic_with_an_oblique_field() {
     // the whole strip magnetized (fraction 1), 40 cells
     let mut spec = MagneticStripSpec::paper_like(5.0, 1.0, 1.0);
     spec.nx = 40;
-    let mut model = magswim::study::magnetic_strip::build(&spec).unwrap();
+    let mut model = magswim::scene::magnetic_strip::build(&spec).unwrap();
     let loads = LoadCase {
         field: Vector3::new(0.3, 0.6, 0.7).normalize() * spec.field_strength(),
         ..LoadCase::default()

@@ -1,4 +1,4 @@
-//! Shell bodies from Gmsh meshes (`study::mesh_body`): the paper swimmer read from a file is
+//! Shell bodies from Gmsh meshes (`scene::mesh_body`): the paper swimmer read from a file is
 //! the generator's swimmer and swims the same; a clamped strip read from a file bends like
 //! the magnetoelastic elastica; bad scenes fail naming the key. Run with
 //! `cargo test --release`.
@@ -8,13 +8,13 @@
 //! and rewrites them when run with `MAGSWIM_BLESS=1`.
 
 use magswim::mesh::{Diagonal, Mesh, SwimmerGeometry};
+use magswim::reference;
+use magswim::scene::magnetic_strip::{self, MagneticStripSpec, TIP_ANGLE_TOLERANCE};
+use magswim::scene::mesh_body::{MagnetSpec, MeshBodyError, MeshBodySpec};
+use magswim::scene::swimmer::{self, BodySource, ProtocolKind, ShellBody, SwimmerSpec};
 use magswim::shell::loads::{clamp_dofs, LoadCase};
 use magswim::shell::{Material, ShellModel};
 use magswim::solver::{solve_static, NewtonOptions};
-use magswim::study::magnetic_strip::{self, MagneticStripSpec, TIP_ANGLE_TOLERANCE};
-use magswim::study::mesh_body::{MagnetSpec, MeshBodyError, MeshBodySpec};
-use magswim::study::reference;
-use magswim::study::swimmer::{self, BodySource, ProtocolKind, ShellBody, SwimmerSpec};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -227,8 +227,13 @@ fn clamped_strip_from_gmsh_bends_like_the_elastica() {
         .set_fixed(&clamp_dofs(&model, &body.clamped_nodes))
         .unwrap();
     for region in &body.magnetic {
-        magswim::magnet::couple::magnetize(&mut model, &region.elements, region.m0, strip.remanence)
-            .unwrap();
+        magswim::magnet::couple::magnetize(
+            &mut model,
+            &region.elements,
+            region.m0,
+            strip.remanence,
+        )
+        .unwrap();
     }
     let loads = LoadCase {
         field: Vector3::z() * strip.field_strength(),

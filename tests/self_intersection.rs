@@ -8,7 +8,7 @@
 
 use magswim::mesh::Mesh;
 use magswim::preset::Preset;
-use magswim::study::swimmer;
+use magswim::scene::swimmer;
 use nalgebra::Vector3;
 use std::path::Path;
 use std::process::Command;

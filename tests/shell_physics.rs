@@ -11,13 +11,13 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the DOF numbering
 
-use magswim::mesh::{Diagonal, Mesh};
-use magswim::shell::loads::{clamp_dofs, LoadCase, NodalLoad};
 use magswim::mesh::HingeLine;
+use magswim::mesh::{Diagonal, Mesh};
+use magswim::reference::{elastica_tip_load, end_moment_exact};
+use magswim::scene::cantilever::{self, CantileverSpec, EndLoad};
+use magswim::shell::loads::{clamp_dofs, LoadCase, NodalLoad};
 use magswim::shell::{Material, ShellModel};
 use magswim::solver::{solve_static, NewtonOptions, SolveError};
-use magswim::study::cantilever::{self, CantileverSpec, EndLoad};
-use magswim::study::reference::{elastica_tip_load, end_moment_exact};
 use nalgebra::{DMatrix, Vector3};
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -821,11 +821,11 @@ fn step_cutting_recovers_and_floor_errors_clearly() {
 /// (exact rotation chart, update after every iteration) reaches at any step size. Eq. 7 turns
 /// a director by atan(β / (1 − β²/2)) rather than β, so a fixed end couple M·β does O(β²) too
 /// much work per increment: the paper's scheme is second order in the load step. Reference: the
-/// closed-form roll-up of the shell model (`end_moment_shell`, derived in `study::reference`).
+/// closed-form roll-up of the shell model (`end_moment_shell`, derived in `reference`).
 #[test]
 fn paper_director_update_converges_to_the_default_as_steps_shrink() {
+    use magswim::reference::end_moment_shell;
     use magswim::shell::DirectorUpdate;
-    use magswim::study::reference::end_moment_shell;
     let tip_error = |steps: usize, update: DirectorUpdate| {
         let newton = NewtonOptions {
             director_update: update,

@@ -4,13 +4,13 @@
 //! `tests/snapshots/` (`INSTA_UPDATE=always cargo test --release --test tui` accepts new ones
 //! after a deliberate change of the screen).
 
+use magswim::campaign::sweep::SweepPoint;
 use magswim::mesh::SwimmerGeometry;
 use magswim::preset::swimmer::SwimmerPreset;
 use magswim::preset::Preset;
+use magswim::scene::self_intersection::SelfIntersection;
+use magswim::scene::swimmer::{ShellBody, SwimVelocity};
 use magswim::solver::coupled::TimeStepReport;
-use magswim::study::self_intersection::SelfIntersection;
-use magswim::study::sweep::SweepPoint;
-use magswim::study::swimmer::{ShellBody, SwimVelocity};
 use magswim::tui::app::{App, ChartKind, Effect, Mode, Question, RunState, Start, SweepState};
 use magswim::tui::form::Form;
 use magswim::tui::worker::{self, edges, Job, JobKind, RunTotals, WorkerMsg};
@@ -411,7 +411,7 @@ fn sweeping() -> App {
     press(&mut a, KeyCode::Char('w'));
     press(&mut a, KeyCode::Enter);
     let id = submitted(&mut a)[0].id;
-    let omegas = magswim::study::sweep::FrequencySweep::default().omegas();
+    let omegas = magswim::campaign::sweep::FrequencySweep::default().omegas();
     for (i, &w) in omegas.iter().enumerate().take(5) {
         let v = -8.0 * (w / 400.0) / (1.0 + (w / 400.0).powi(2));
         worker(

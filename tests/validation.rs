@@ -1,11 +1,11 @@
 //! The validation suite as a test: every case of `magswim validate` must pass its tolerance.
 //!
-//! References (see `magswim::study::reference`): Sze, Liu & Lo (2004) §3.1 table and the
+//! References (see `magswim::reference`): Sze, Liu & Lo (2004) §3.1 table and the
 //! inextensible elastica (Mattiasson 1981) for the end shear; the closed-form roll-up of the
 //! shell model and the Euler–Bernoulli roll-up (paper Eqs. 46–47) for the end moment; Stokes'
 //! law for the sphere drag and Goldman, Cox & Brenner (1967) for the sphere near a wall.
 
-use magswim::study::validate;
+use magswim::campaign::validate;
 
 #[test]
 fn every_validation_case_passes() {

@@ -1,13 +1,13 @@
 //! `magswim convergence PRESET`: the preset over mesh levels × time-step levels, each run's
 //! error against the finest, a Richardson extrapolation and any exact solution, written as
-//! `convergence.csv`, `.json`, `.md` and `pareto.png` (see [`crate::study::convergence`]).
+//! `convergence.csv`, `.json`, `.md` and `pareto.png` (see [`crate::campaign::convergence`]).
 
 use super::default_output_dir;
-use crate::output::convergence::{markdown, write_convergence};
-use crate::preset::Preset;
-use crate::study::convergence::{
+use crate::campaign::convergence::{
     check_levels, plan, run_study, swimmer_t_final, Level, Options, SWIMMER_PERIODS,
 };
+use crate::output::convergence::{markdown, write_convergence};
+use crate::preset::Preset;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
@@ -95,7 +95,7 @@ pub fn command_convergence(args: &ConvergenceArgs) -> Result<()> {
 }
 
 /// Prints what is about to run.
-fn announce(preset: &Preset, plan: &crate::study::convergence::Plan, options: &Options) {
+fn announce(preset: &Preset, plan: &crate::campaign::convergence::Plan, options: &Options) {
     eprintln!(
         "{}: convergence of {} over {} mesh levels ({}) × {} time levels ({}), {} at once",
         preset.name(),

@@ -1,20 +1,20 @@
 //! The paper's studies on the command line: `magswim study z-traces` (Fig. 7) and
 //! `magswim study step-out|field|magnetic-length|arm-spacing` (Figs. 8–11,
-//! [`crate::study::paper`]). The swept studies run their points like `magswim sweep`
+//! [`crate::campaign::paper`]). The swept studies run their points like `magswim sweep`
 //! (in parallel, phase I shared, each point written as it finishes, so `--out` of an
 //! interrupted study resumes it).
 
 use super::study::StudyArgs;
 use super::sweep::run_todo;
+use crate::campaign::paper::{PaperStudy, StudySize};
+use crate::campaign::param_sweep::{PointDef, SweepOptions};
 use crate::output::paper::{
     read_manifest, write_manifest, write_study, write_z_traces, StudyManifest,
 };
 use crate::output::param_sweep::read_points;
 use crate::preset::swimmer::SwimmerPreset;
 use crate::preset::PresetError;
-use crate::study::paper::{PaperStudy, StudySize};
-use crate::study::param_sweep::{PointDef, SweepOptions};
-use crate::study::swimmer::{self, swimming_velocity, SwimmerRun, SwimmerSpec};
+use crate::scene::swimmer::{self, swimming_velocity, SwimmerRun, SwimmerSpec};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;

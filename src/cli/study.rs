@@ -15,18 +15,18 @@
 //!   phase II.
 
 use super::{default_output_dir, paper};
+use crate::campaign::paper::PaperStudy;
+use crate::campaign::swimmer_convergence::{self as conv, ConvergenceRow, MESH_LEVELS};
 use crate::output::studies::{
     mesh_name, write_drag_study, write_near_wall_study, write_swimmer_study,
 };
-use crate::solver::coupled::TimeScheme;
-use crate::stokes::BemOptions;
-use crate::study::drag::{self, DragResult, NearWallMesh, NearWallResult, SphereMesh};
-use crate::study::paper::PaperStudy;
-use crate::study::swimmer::{
+use crate::scene::drag::{self, DragResult, NearWallMesh, NearWallResult, SphereMesh};
+use crate::scene::swimmer::{
     ProtocolKind, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
     RECOMMENDED_STEPS_PER_PERIOD,
 };
-use crate::study::swimmer_convergence::{self as conv, ConvergenceRow, MESH_LEVELS};
+use crate::solver::coupled::TimeScheme;
+use crate::stokes::BemOptions;
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;

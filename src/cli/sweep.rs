@@ -2,14 +2,15 @@
 //! in parallel, each point's result written as it finishes (so an interrupted sweep resumes),
 //! optionally one shard of the points (for job arrays), and the merge of shards.
 
-use super::{default_output_dir, utc_timestamp};
+use super::default_output_dir;
+use crate::campaign::param_sweep::{
+    run_defs, Axis, Grid, GridError, PointDef, PointRecord, SweepOptions,
+};
 use crate::output::param_sweep::{
     read_manifest, read_points, write_manifest, write_point, write_tables, Manifest,
 };
+use crate::output::timestamp::utc_timestamp;
 use crate::preset::{apply_overrides, in_file, read_table, Preset, PresetError};
-use crate::study::param_sweep::{
-    run_defs, Axis, Grid, GridError, PointDef, PointRecord, SweepOptions,
-};
 use anyhow::{bail, Context, Result};
 use clap::{ArgAction, ArgMatches, Args};
 use std::collections::BTreeMap;

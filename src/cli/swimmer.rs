@@ -7,8 +7,8 @@ use crate::output::swimmer::{
     SwimmerSummary, Timings,
 };
 use crate::preset::{Scene, SwimmerPreset};
+use crate::scene::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
 use crate::solver::coupled::TimeStepReport;
-use crate::study::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
 use anyhow::{Context, Result};
 use nalgebra::Vector3;
 use std::io::IsTerminal;

@@ -85,7 +85,9 @@ impl ElementLoad for MagneticElement {
 
 #[derive(Debug, thiserror::Error)]
 pub enum MagnetizationError {
-    #[error("magnetic region: triangle {0} does not exist or its magnetization m0 is normal to it")]
+    #[error(
+        "magnetic region: triangle {0} does not exist or its magnetization m0 is normal to it"
+    )]
     Element(usize),
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -107,8 +109,8 @@ pub fn magnetize(
             .get(e)
             .ok_or(MagnetizationError::Element(e))?;
         let corners = t.map(|k| model.reference[k]);
-        let me = MagneticElement::new(corners, m0, remanence)
-            .ok_or(MagnetizationError::Element(e))?;
+        let me =
+            MagneticElement::new(corners, m0, remanence).ok_or(MagnetizationError::Element(e))?;
         model.set_element_load(e, Arc::new(me))?;
     }
     Ok(())

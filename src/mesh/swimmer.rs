@@ -65,8 +65,8 @@
 //! piece becomes a monolithic (rigid) joint through its shared nodes. An absent hinge
 //! (`hinge_plus` / `hinge_minus` false) leaves that arm monolithically joined at the junction.
 
-use super::Mesh;
 use super::hinge::HingeLine;
+use super::Mesh;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 

@@ -15,8 +15,16 @@ pub struct TriangleRule {
 pub fn triangle_radon7() -> TriangleRule {
     let s15 = 15f64.sqrt();
     let orbits = [
-        ((6.0 - s15) / 21.0, (9.0 + 2.0 * s15) / 21.0, (155.0 - s15) / 1200.0),
-        ((6.0 + s15) / 21.0, (9.0 - 2.0 * s15) / 21.0, (155.0 + s15) / 1200.0),
+        (
+            (6.0 - s15) / 21.0,
+            (9.0 + 2.0 * s15) / 21.0,
+            (155.0 - s15) / 1200.0,
+        ),
+        (
+            (6.0 + s15) / 21.0,
+            (9.0 - 2.0 * s15) / 21.0,
+            (155.0 + s15) / 1200.0,
+        ),
     ];
     let mut bary = vec![[1.0 / 3.0; 3]];
     let mut weight = vec![9.0 / 40.0];
@@ -85,8 +93,17 @@ pub fn gauss_legendre_01(n: usize) -> Vec<(f64, f64)> {
 }
 
 /// ∫ₐᵇ f by the n-point Gauss–Legendre rule (exact for polynomials of degree 2n − 1).
-pub fn integrate_gauss_legendre(rule: &[(f64, f64)], a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
-    (b - a) * rule.iter().map(|&(x, w)| w * f(a + (b - a) * x)).sum::<f64>()
+pub fn integrate_gauss_legendre(
+    rule: &[(f64, f64)],
+    a: f64,
+    b: f64,
+    f: impl Fn(f64) -> f64,
+) -> f64 {
+    (b - a)
+        * rule
+            .iter()
+            .map(|&(x, w)| w * f(a + (b - a) * x))
+            .sum::<f64>()
 }
 
 #[cfg(test)]

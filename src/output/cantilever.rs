@@ -6,13 +6,13 @@ use super::csv::write_csv;
 use super::json::write_json;
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
-use crate::preset::CantileverPreset;
-use crate::solver::RunStats;
-use crate::study::cantilever::{CantileverRun, CantileverSpec, EndLoad};
-use crate::study::validate::{
+use crate::campaign::validate::{
     end_moment_error_against, end_moment_shell_tip, end_moment_tip, max_error, sze_applies,
     sze_table,
 };
+use crate::preset::CantileverPreset;
+use crate::scene::cantilever::{CantileverRun, CantileverSpec, EndLoad};
+use crate::solver::RunStats;
 use std::path::{Path, PathBuf};
 
 /// Header of `trace.csv`.

@@ -7,7 +7,7 @@ use super::csv::write_csv;
 use super::json::write_json;
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
-use crate::study::convergence::{AxisEstimate, Run, Study};
+use crate::campaign::convergence::{AxisEstimate, Run, Study};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -37,6 +37,7 @@ pub mod stokes;
 pub mod studies;
 pub mod sweep;
 pub mod swimmer;
+pub mod timestamp;
 pub mod vtk;
 
 use std::path::PathBuf;

@@ -1,5 +1,5 @@
 //! Files of the paper's studies (`magswim study step-out|field|magnetic-length|arm-spacing`,
-//! [`crate::study::paper`], and `magswim study z-traces`, Fig. 7):
+//! [`crate::campaign::paper`], and `magswim study z-traces`, Fig. 7):
 //! - `study.json`: the manifest (the study, the preset text, every point), which a resumed
 //!   run must match; `points/point-NNNNN.json`: one file per finished point;
 //! - `study.csv` (one row per point: its series, its values, V, L*, M_n, F_n, costs,
@@ -14,9 +14,9 @@ use super::param_sweep::{result_cells, RESULT_COLUMNS};
 use super::plot::{write_png, LegendCorner, Plot, Series, Style};
 use super::sweep::{emptiest_corner, number_cell, text_cell};
 use super::OutputError;
+use crate::campaign::paper::{peaks, PaperStudy, StudyPlan};
+use crate::campaign::param_sweep::{PointDef, PointRecord};
 use crate::solver::coupled::TimeStepReport;
-use crate::study::paper::{peaks, PaperStudy, StudyPlan};
-use crate::study::param_sweep::{PointDef, PointRecord};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -295,7 +295,7 @@ pub fn write_z_traces(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::paper::StudySize;
+    use crate::campaign::paper::StudySize;
 
     fn step(time: f64, z: f64) -> TimeStepReport {
         TimeStepReport {

@@ -1,4 +1,4 @@
-//! The files of a parameter sweep ([`crate::study::param_sweep`]) in its directory:
+//! The files of a parameter sweep ([`crate::campaign::param_sweep`]) in its directory:
 //! - `sweep.json`: the manifest (the preset file and its text, the `--set` overrides, the
 //!   axes), which a resumed run or a shard merge must match;
 //! - `points/point-NNNNN.json`: one file per finished point, written as it finishes, so an
@@ -12,9 +12,9 @@ use super::json::write_json;
 use super::plot::{write_png, Plot, Series};
 use super::sweep::{emptiest_corner, number_cell, text_cell};
 use super::OutputError;
+use crate::campaign::param_sweep::{Grid, PointRecord};
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{doc_key, field_doc};
-use crate::study::param_sweep::{Grid, PointRecord};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -213,7 +213,7 @@ pub fn write_tables(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::param_sweep::Axis;
+    use crate::campaign::param_sweep::Axis;
 
     fn record(index: usize, values: Vec<f64>, v: Option<f64>, status: &str) -> PointRecord {
         PointRecord {

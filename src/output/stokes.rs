@@ -8,10 +8,10 @@ use super::heatmap::{write_heatmap_png, Heatmap};
 use super::json::write_json;
 use super::vtk::{write_vtu, DataArray, UnstructuredGrid};
 use super::OutputError;
-use crate::preset::{BodyMotion, FieldPlane, FieldSlice, ResistancePreset, Scene};
+use crate::preset::{FieldPlane, FieldSlice, ResistancePreset, Scene};
+use crate::reference::StokesReference;
+use crate::stokes::field::FieldValues;
 use crate::stokes::{BodyResult, ResistanceScene, ResistanceSolution};
-use nalgebra::Vector3;
-use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 /// Header of `field.csv`.
@@ -28,47 +28,6 @@ pub struct Timings {
     pub solve_s: f64,
     /// Evaluating the flow field on the slice.
     pub field_s: f64,
-}
-
-/// Stokes' law for the one sphere of the scene, when it applies.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct StokesReference {
-    pub definition: String,
-    /// The sphere's radius a (mm).
-    pub radius: f64,
-    /// The drag on the sphere, −6πμaU (N): opposing the motion, the same sign convention as
-    /// the bodies' `force` (the fluid's force on the body).
-    pub stokes_drag_n: [f64; 3],
-    /// |F_x − F_ref,x| / |F_ref,x|; `null` when the sphere does not move along x.
-    pub rel_error_fx: Option<f64>,
-    /// |F − F_ref| / |F_ref|.
-    pub rel_error_force: f64,
-}
-
-/// The flow field on the slice.
-#[derive(Clone, Debug)]
-pub struct FieldValues {
-    pub slice: FieldSlice,
-    /// The grid points (mm), horizontal axis fastest ([`FieldSlice::grid`]).
-    pub points: Vec<Vector3<f64>>,
-    /// Fluid velocity (mm/s) at each point; NaN inside a closed body (not evaluated).
-    pub velocity: Vec<Vector3<f64>>,
-}
-
-impl FieldValues {
-    /// Points inside closed bodies (their velocity is NaN).
-    pub fn masked(&self) -> usize {
-        self.velocity.iter().filter(|v| v.x.is_nan()).count()
-    }
-
-    /// The largest speed |u| (mm/s) over the evaluated points; 0 when none.
-    pub fn max_speed(&self) -> f64 {
-        self.velocity
-            .iter()
-            .map(|v| v.norm())
-            .filter(|s| s.is_finite())
-            .fold(0.0, f64::max)
-    }
 }
 
 /// What `summary.json` holds about the field.
@@ -120,125 +79,6 @@ pub struct RunFiles {
     pub field_png: PathBuf,
 }
 
-/// Stokes' law F = −6πμaU when `preset` is a single rigid sphere (any sphere mesh kind)
-/// translating without rotation and `force` is the force on it.
-pub fn stokes_reference(preset: &ResistancePreset, force: [f64; 3]) -> Option<StokesReference> {
-    let [body] = preset.bodies.as_slice() else {
-        return None;
-    };
-    let (_, radius) = body.mesh.sphere()?;
-    let BodyMotion::Rigid {
-        velocity,
-        angular_velocity,
-        ..
-    } = body.motion
-    else {
-        return None;
-    };
-    if angular_velocity != [0.0; 3] || velocity == [0.0; 3] {
-        return None;
-    }
-    let factor = -6.0 * PI * preset.fluid.viscosity * radius;
-    // `+ 0.0` turns −0 (from zero components) into 0.
-    let reference = velocity.map(|u| factor * u + 0.0);
-    let diff = Vector3::from(force) - Vector3::from(reference);
-    Some(StokesReference {
-        definition: "Stokes' law F = -6 pi mu a U for a sphere of radius a translating \
-                     with velocity U in an unbounded fluid"
-            .into(),
-        radius,
-        stokes_drag_n: reference,
-        rel_error_fx: (reference[0] != 0.0)
-            .then(|| ((force[0] - reference[0]) / reference[0]).abs()),
-        rel_error_force: diff.norm() / Vector3::from(reference).norm(),
-    })
-}
-
-/// Evaluates the flow on `slice`, skipping (NaN) the points inside closed bodies.
-pub fn evaluate_field(
-    scene: &ResistanceScene,
-    solution: &ResistanceSolution,
-    slice: &FieldSlice,
-) -> FieldValues {
-    let points = slice.grid();
-    let closed: Vec<Solid> = scene
-        .bodies
-        .iter()
-        .filter(|b| b.mesh.is_closed())
-        .map(|b| Solid::new(&b.mesh))
-        .collect();
-    let inside: Vec<bool> = points
-        .iter()
-        .map(|p| closed.iter().any(|s| s.contains(p)))
-        .collect();
-    let outside: Vec<Vector3<f64>> = points
-        .iter()
-        .zip(&inside)
-        .filter(|(_, &i)| !i)
-        .map(|(p, _)| *p)
-        .collect();
-    let mut computed = crate::stokes::field::velocity(scene, solution, &outside).into_iter();
-    let nan = Vector3::repeat(f64::NAN);
-    let velocity = inside
-        .iter()
-        .map(|&i| {
-            if i {
-                nan
-            } else {
-                computed.next().unwrap_or(nan)
-            }
-        })
-        .collect();
-    FieldValues {
-        slice: slice.clone(),
-        points,
-        velocity,
-    }
-}
-
-/// A closed triangle surface for point-in-solid tests: its bounding box and triangles.
-struct Solid<'a> {
-    mesh: &'a crate::mesh::Mesh,
-    lo: Vector3<f64>,
-    hi: Vector3<f64>,
-}
-
-impl<'a> Solid<'a> {
-    fn new(mesh: &'a crate::mesh::Mesh) -> Solid<'a> {
-        let lo = mesh
-            .nodes
-            .iter()
-            .fold(Vector3::repeat(f64::INFINITY), |a, p| a.inf(p));
-        let hi = mesh
-            .nodes
-            .iter()
-            .fold(Vector3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
-        Solid { mesh, lo, hi }
-    }
-
-    /// Inside when the winding number (total solid angle / 4π, Van Oosterom & Strackee 1983)
-    /// is ±1; points on the surface give ±½ and count as outside.
-    fn contains(&self, p: &Vector3<f64>) -> bool {
-        if (0..3).any(|k| p[k] < self.lo[k] || p[k] > self.hi[k]) {
-            return false;
-        }
-        let nodes = &self.mesh.nodes;
-        let omega: f64 = self
-            .mesh
-            .triangles
-            .iter()
-            .map(|t| {
-                let (a, b, c) = (nodes[t[0]] - p, nodes[t[1]] - p, nodes[t[2]] - p);
-                let (la, lb, lc) = (a.norm(), b.norm(), c.norm());
-                let num = a.dot(&b.cross(&c));
-                let den = la * lb * lc + a.dot(&b) * lc + a.dot(&c) * lb + b.dot(&c) * la;
-                2.0 * num.atan2(den)
-            })
-            .sum();
-        (omega / (4.0 * PI)).abs() > 0.75
-    }
-}
-
 /// The summary of a solved scene.
 pub fn summary(
     preset: &ResistancePreset,
@@ -251,7 +91,7 @@ pub fn summary(
     let elements = scene.bodies.iter().map(|b| b.mesh.triangles.len()).sum();
     let nodes = scene.bodies.iter().map(|b| b.mesh.nodes.len()).sum();
     let reference = match solution.bodies.as_slice() {
-        [only] => stokes_reference(preset, only.force),
+        [only] => preset.stokes_reference(only.force),
         _ => None,
     };
     let masked = field.masked();
@@ -528,47 +368,6 @@ mod tests {
     }
 
     const SPHERE_DRAG: &str = include_str!("../../presets/sphere-drag.toml");
-
-    #[test]
-    fn stokes_reference_for_a_single_translating_sphere_only() {
-        let p = preset(SPHERE_DRAG, &[]);
-        let r = stokes_reference(&p, [-1.9, 0.0, 0.0]).unwrap();
-        assert!((r.stokes_drag_n[0] + 0.6 * PI).abs() < 1e-12, "{r:?}");
-        assert!((r.rel_error_fx.unwrap() - (1.9 - 0.6 * PI) / (0.6 * PI)).abs() < 1e-12);
-        let p = preset(SPHERE_DRAG, &["bodies.0.velocity=[0, 1, 0]"]);
-        let r = stokes_reference(&p, [0.0, -1.0, 0.0]).unwrap();
-        assert_eq!(r.rel_error_fx, None);
-        assert!((r.stokes_drag_n[1] + 1.2 * PI).abs() < 1e-12);
-        let rotating = preset(SPHERE_DRAG, &["bodies.0.angular_velocity=[0, 0, 1]"]);
-        assert!(stokes_reference(&rotating, [0.0; 3]).is_none());
-        let plate = preset(
-            SPHERE_DRAG,
-            &["bodies.0.mesh={kind=\"plate\", side=1, n=2}"],
-        );
-        assert!(stokes_reference(&plate, [0.0; 3]).is_none());
-        let two = preset(
-            SPHERE_DRAG,
-            &[
-                "bodies.1.name=wall",
-                "bodies.1.motion=still",
-                "bodies.1.mesh={kind=\"plate\", center=[0, 0, -1], side=4, n=2}",
-            ],
-        );
-        assert!(stokes_reference(&two, [0.0; 3]).is_none());
-    }
-
-    #[test]
-    fn points_inside_closed_surfaces_are_found() {
-        let mesh = Mesh::icosphere(Vector3::new(1.0, 0.0, 0.0), 0.5, 2);
-        let solid = Solid::new(&mesh);
-        assert!(solid.contains(&Vector3::new(1.0, 0.0, 0.0)));
-        assert!(solid.contains(&Vector3::new(1.4, 0.1, 0.0)));
-        assert!(!solid.contains(&Vector3::new(1.6, 0.0, 0.0)));
-        assert!(!solid.contains(&Vector3::new(1.3, 0.3, 0.3)));
-        let mut inward = mesh.clone();
-        inward.triangles.iter_mut().for_each(|t| t.swap(1, 2));
-        assert!(Solid::new(&inward).contains(&Vector3::new(1.2, 0.0, 0.1)));
-    }
 
     #[test]
     fn cross_sections_of_a_sphere_and_a_plate() {

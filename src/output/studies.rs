@@ -5,8 +5,8 @@ use super::csv::write_csv;
 use super::json::write_json;
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
-use crate::study::drag::{observed_orders, DragResult, NearWallResult, SphereMesh};
-use crate::study::swimmer_convergence::ConvergenceRow;
+use crate::campaign::swimmer_convergence::ConvergenceRow;
+use crate::scene::drag::{observed_orders, DragResult, NearWallResult, SphereMesh};
 use std::path::{Path, PathBuf};
 
 /// Header of `drag-<mesh>.csv`.

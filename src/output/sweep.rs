@@ -1,11 +1,11 @@
-//! The files of a frequency sweep ([`crate::study::sweep`]): `sweep.csv` (one row per ω,
+//! The files of a frequency sweep ([`crate::campaign::sweep`]): `sweep.csv` (one row per ω,
 //! units in the header) and `sweep.png` (V against ω on a logarithmic ω axis, the step-out
 //! estimate marked).
 
 use super::atomic::{create_dir, write_atomic};
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
-use crate::study::sweep::{measured, StepOut, SweepPoint};
+use crate::campaign::sweep::{measured, StepOut, SweepPoint};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -196,7 +196,7 @@ pub fn write_sweep(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::sweep::step_out;
+    use crate::campaign::sweep::step_out;
     use std::f64::consts::TAU;
 
     /// A peaked curve V = −ω / (1 + (ω/300)²) on 50 … 2000 rad/s, the fourth point failed.

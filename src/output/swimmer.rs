@@ -19,14 +19,14 @@ use super::vtk::{write_pvd, write_vtu, DataArray, UnstructuredGrid};
 use super::OutputError;
 use crate::mesh::Mesh;
 use crate::preset::{FieldPlane, Scene, SwimmerPreset};
+use crate::scene::self_intersection::SelfIntersection;
+use crate::scene::swimmer::{ShellBody, SwimVelocity, SwimmerRun};
 use crate::shell::ShellModel;
 use crate::solver::coupled::TimeStepReport;
 use crate::stokes::assembly::{assemble_h, nodal_forces, Surface};
 use crate::stokes::quadrature::Quadrature;
 use crate::stokes::scene::solve_dense;
 use crate::stokes::{BemOptions, Body, Motion, ResistanceScene, ResistanceSolution, StokesError};
-use crate::study::self_intersection::SelfIntersection;
-use crate::study::swimmer::{ShellBody, SwimVelocity, SwimmerRun};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,5 @@
 //! The `cantilever` scene: a clamped strip under an end shear force or end moment
-//! ([`crate::study::cantilever`]), solved by load stepping.
+//! ([`crate::scene::cantilever`]), solved by load stepping.
 //!
 //! Units: mm, N, s (moduli in N/mm², moments in N·mm). [`CANTILEVER_FIELDS`] lists every key
 //! with its unit and allowed values.
@@ -9,9 +9,9 @@ use super::{
     FieldDoc, PresetError, Scene, HEADER_FIELDS,
 };
 use crate::mesh::Diagonal;
+use crate::scene::cantilever::{CantileverSpec, EndLoad};
 use crate::shell::element::ThicknessStrain;
 use crate::solver::NewtonOptions;
-use crate::study::cantilever::{CantileverSpec, EndLoad};
 use serde::{Deserialize, Serialize};
 
 /// Largest number of requested load steps.

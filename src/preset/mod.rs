@@ -31,33 +31,13 @@ pub use resistance::{
 };
 pub use swimmer::{ProtocolSpec, SwimmerPreset, SWIMMER_FIELDS};
 
+pub(crate) use crate::scene::schema::field;
+pub use crate::scene::schema::{doc_key, field_doc, fmt_f64, is_index, FieldDoc, INDEX};
+pub use crate::scene::Scene;
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::fmt::Display;
 use std::path::{Path, PathBuf};
-
-/// One preset key: its dotted path, unit and allowed values (used in messages and docs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct FieldDoc {
-    /// Dotted TOML path, e.g. `geometry.thickness`; an array index is written `<i>`
-    /// (`bodies.<i>.mesh.radius`).
-    pub key: &'static str,
-    /// Unit, empty when dimensionless or not a number.
-    pub unit: &'static str,
-    /// Allowed values, in words.
-    pub allowed: &'static str,
-}
-
-pub(crate) const fn field(
-    key: &'static str,
-    unit: &'static str,
-    allowed: &'static str,
-) -> FieldDoc {
-    FieldDoc { key, unit, allowed }
-}
-
-/// The path segment [`FieldDoc`] keys use for an array index.
-pub const INDEX: &str = "<i>";
 
 /// Every key a preset of `scene` may hold (and `--set` may override), in file order.
 pub fn fields(scene: Scene) -> &'static [FieldDoc] {
@@ -66,25 +46,6 @@ pub fn fields(scene: Scene) -> &'static [FieldDoc] {
         Scene::Resistance => RESISTANCE_FIELDS,
         Scene::Swimmer => swimmer::swimmer_fields(),
     }
-}
-
-/// The documentation entry of a dotted key in `docs`, if the key exists. Numeric path
-/// segments (array indices, `bodies.0.name`) match `<i>`.
-pub fn field_doc<'a>(docs: &'a [FieldDoc], key: &str) -> Option<&'a FieldDoc> {
-    let generic = doc_key(key);
-    docs.iter().find(|f| f.key == generic)
-}
-
-/// `key` with every all-digit segment replaced by `<i>`: `bodies.0.mesh` → `bodies.<i>.mesh`.
-pub fn doc_key(key: &str) -> String {
-    key.split('.')
-        .map(|part| if is_index(part) { INDEX } else { part })
-        .collect::<Vec<_>>()
-        .join(".")
-}
-
-fn is_index(part: &str) -> bool {
-    !part.is_empty() && part.bytes().all(|b| b.is_ascii_digit())
 }
 
 /// What can go wrong reading, overriding or validating a preset.
@@ -149,29 +110,6 @@ pub enum PresetError {
     /// The preset could not be written as TOML.
     #[error("cannot write the preset as TOML: {0}")]
     Serialize(String),
-}
-
-/// Which problem a preset describes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scene {
-    /// A clamped strip with an end load ([`crate::study::cantilever`]).
-    Cantilever,
-    /// Rigid bodies and still walls in a Stokes fluid ([`crate::stokes::scene`]).
-    Resistance,
-    /// The foldable swimmer driven by a field protocol ([`crate::study::swimmer`]).
-    Swimmer,
-}
-
-impl Scene {
-    /// The name used in presets and summaries.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Scene::Cantilever => "cantilever",
-            Scene::Resistance => "resistance",
-            Scene::Swimmer => "swimmer",
-        }
-    }
 }
 
 /// A validated preset of any scene.
@@ -503,11 +441,6 @@ pub(crate) fn describe(doc: &FieldDoc) -> String {
     } else {
         format!("{}, in {}", doc.allowed, doc.unit)
     }
-}
-
-/// Formats a float for messages: shortest round-trip form, `1e-9`, `-0.1`, `2.0`, `NaN`.
-pub fn fmt_f64(x: f64) -> String {
-    format!("{x:?}")
 }
 
 /// `[x, y, z]` for messages, each in [`fmt_f64`] form.

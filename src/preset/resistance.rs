@@ -13,7 +13,8 @@ use super::{
     validate_name, FieldDoc, PresetError, Scene, HEADER_FIELDS,
 };
 use crate::mesh::{Mesh, MeshError};
-use crate::stokes::field::plane_grid;
+use crate::reference::{stokes_law_reference, StokesReference};
+pub use crate::stokes::field::{FieldPlane, FieldSlice};
 use crate::stokes::{BemOptions, Body, Motion, ResistanceScene};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -453,43 +454,6 @@ impl BodyMesh {
     }
 }
 
-/// Which coordinate plane the flow-field slice lies in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FieldPlane {
-    Xy,
-    Xz,
-    Yz,
-}
-
-impl FieldPlane {
-    /// The two in-plane coordinate indices (0 = x, 1 = y, 2 = z), horizontal axis first.
-    pub fn axes(self) -> [usize; 2] {
-        match self {
-            FieldPlane::Xy => [0, 1],
-            FieldPlane::Xz => [0, 2],
-            FieldPlane::Yz => [1, 2],
-        }
-    }
-
-    /// The coordinate index normal to the plane.
-    pub fn normal_axis(self) -> usize {
-        match self {
-            FieldPlane::Xy => 2,
-            FieldPlane::Xz => 1,
-            FieldPlane::Yz => 0,
-        }
-    }
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            FieldPlane::Xy => "xy",
-            FieldPlane::Xz => "xz",
-            FieldPlane::Yz => "yz",
-        }
-    }
-}
-
 /// The `[field]` table as written: every key optional (defaults in
 /// [`ResistancePreset::field_slice`]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -508,35 +472,7 @@ pub struct FieldSpec {
     pub points: Option<usize>,
 }
 
-/// A resolved flow-field slice: a square of `points` × `points` grid points, side
-/// 2·`half_width`, centred at `center` in a coordinate plane.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FieldSlice {
-    pub plane: FieldPlane,
-    /// mm.
-    pub center: [f64; 3],
-    /// mm.
-    pub half_width: f64,
-    pub points: usize,
-}
-
 impl FieldSlice {
-    /// The grid points, listed with the horizontal axis fastest, starting at the low corner.
-    pub fn grid(&self) -> Vec<Vector3<f64>> {
-        let [a, b] = self.plane.axes();
-        let (mut e1, mut e2) = (Vector3::zeros(), Vector3::zeros());
-        e1[a] = 2.0 * self.half_width;
-        e2[b] = 2.0 * self.half_width;
-        let origin = Vector3::from(self.center) - (e1 + e2) * 0.5;
-        plane_grid(origin, e1, e2, self.points, self.points)
-    }
-
-    /// The range (mm) of in-plane axis `k` (0 horizontal, 1 vertical).
-    pub fn range(&self, k: usize) -> (f64, f64) {
-        let c = self.center[self.plane.axes()[k]];
-        (c - self.half_width, c + self.half_width)
-    }
-
     /// The same slice as a fully specified `[field]` table.
     pub fn spec(&self) -> FieldSpec {
         FieldSpec {
@@ -724,6 +660,32 @@ impl ResistancePreset {
             bodies,
             options: self.bem,
         })
+    }
+
+    /// Stokes' law F = −6πμaU when the scene is a single rigid sphere (any sphere mesh kind)
+    /// translating without rotation, against `force` (N), the computed force on it.
+    pub fn stokes_reference(&self, force: [f64; 3]) -> Option<StokesReference> {
+        let [body] = self.bodies.as_slice() else {
+            return None;
+        };
+        let (_, radius) = body.mesh.sphere()?;
+        let BodyMotion::Rigid {
+            velocity,
+            angular_velocity,
+            ..
+        } = body.motion
+        else {
+            return None;
+        };
+        if angular_velocity != [0.0; 3] || velocity == [0.0; 3] {
+            return None;
+        }
+        Some(stokes_law_reference(
+            self.fluid.viscosity,
+            radius,
+            velocity,
+            force,
+        ))
     }
 
     /// The flow-field slice: the `[field]` values, the missing ones defaulted from the first
@@ -931,6 +893,41 @@ fn validate_field(f: &FieldSpec) -> Result<(), PresetError> {
 mod tests {
     use super::super::{apply_overrides, doc_key, parse_table, Preset};
     use super::*;
+
+    fn preset_with(text: &str, overrides: &[&str]) -> ResistancePreset {
+        let mut t = crate::preset::parse_table(text).unwrap();
+        crate::preset::apply_overrides(&mut t, overrides).unwrap();
+        ResistancePreset::from_table(t).unwrap()
+    }
+
+    #[test]
+    fn stokes_reference_for_a_single_translating_sphere_only() {
+        let p = preset_with(SPHERE_DRAG, &[]);
+        let r = p.stokes_reference([-1.9, 0.0, 0.0]).unwrap();
+        assert!((r.stokes_drag_n[0] + 0.6 * PI).abs() < 1e-12, "{r:?}");
+        assert!((r.rel_error_fx.unwrap() - (1.9 - 0.6 * PI) / (0.6 * PI)).abs() < 1e-12);
+        let p = preset_with(SPHERE_DRAG, &["bodies.0.velocity=[0, 1, 0]"]);
+        let r = p.stokes_reference([0.0, -1.0, 0.0]).unwrap();
+        assert_eq!(r.rel_error_fx, None);
+        assert!((r.stokes_drag_n[1] + 1.2 * PI).abs() < 1e-12);
+        let rotating = preset_with(SPHERE_DRAG, &["bodies.0.angular_velocity=[0, 0, 1]"]);
+        assert!(rotating.stokes_reference([0.0; 3]).is_none());
+        let plate = preset(
+            SPHERE_DRAG,
+            &["bodies.0.mesh={kind=\"plate\", side=1, n=2}"],
+        );
+        assert!(plate.stokes_reference([0.0; 3]).is_none());
+        let two = preset(
+            SPHERE_DRAG,
+            &[
+                "bodies.1.name=wall",
+                "bodies.1.motion=still",
+                "bodies.1.mesh={kind=\"plate\", center=[0, 0, -1], side=4, n=2}",
+            ],
+        );
+        assert!(two.stokes_reference([0.0; 3]).is_none());
+    }
+
     use std::f64::consts::PI;
 
     const SPHERE_DRAG: &str = include_str!("../../presets/sphere-drag.toml");

@@ -1,5 +1,5 @@
 //! The `swimmer` scene: the paper's foldable shell swimmer (§3, Fig. 1, Table 1) driven by a
-//! field protocol in an unbounded Stokes fluid ([`crate::study::swimmer`]).
+//! field protocol in an unbounded Stokes fluid ([`crate::scene::swimmer`]).
 //!
 //! A preset holds `[geometry]` (every [`SwimmerGeometry`] field), `[material]`, `[fluid]`,
 //! `[protocol]` (the paper's protocol A or B with its numbers, or a custom list of
@@ -14,15 +14,15 @@ use super::{
 };
 use crate::magnet::protocol::{Phase, Protocol, ProtocolError};
 use crate::mesh::{SwimmerError, SwimmerGeometry};
-use crate::solver::coupled::TimeScheme;
-use crate::solver::NewtonOptions;
-use crate::stokes::BemOptions;
-use crate::study::mesh_body::MeshBodySpec;
-use crate::study::swimmer::BodySource;
-use crate::study::swimmer::{
+use crate::scene::mesh_body::{MeshBodyError, MeshBodySpec, FILE_ALLOWED};
+use crate::scene::swimmer::BodySource;
+use crate::scene::swimmer::{
     SwimmerSpec, TimeStepping, PAPER_ALPHA_ROT, PAPER_FIELD, PAPER_PERIOD, PAPER_T_FINAL,
     PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME, RECOMMENDED_STEPS_PER_PERIOD,
 };
+use crate::solver::coupled::TimeScheme;
+use crate::solver::NewtonOptions;
+use crate::stokes::BemOptions;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -434,7 +434,7 @@ pub struct SwimmerNewton {
 
 impl Default for SwimmerNewton {
     fn default() -> Self {
-        let swimmer = crate::study::swimmer::swimmer_newton();
+        let swimmer = crate::scene::swimmer::swimmer_newton();
         SwimmerNewton {
             max_iterations: swimmer.max_iterations,
             tol_residual: swimmer.tol_residual,
@@ -445,7 +445,7 @@ impl Default for SwimmerNewton {
 }
 
 /// The boundary element quadrature of a swimmer run: [`BemOptions`] with the defaults of
-/// [`crate::study::swimmer::swimmer_bem`] (a far ratio of 3, where the resistance scenes
+/// [`crate::scene::swimmer::swimmer_bem`] (a far ratio of 3, where the resistance scenes
 /// keep 4).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -460,7 +460,7 @@ pub struct SwimmerBem {
 
 impl Default for SwimmerBem {
     fn default() -> Self {
-        let b = crate::study::swimmer::swimmer_bem();
+        let b = crate::scene::swimmer::swimmer_bem();
         SwimmerBem {
             far_ratio: b.far_ratio,
             max_depth: b.max_depth,
@@ -520,7 +520,7 @@ pub struct SwimmerPreset {
     pub scene: Scene,
     pub geometry: SwimmerGeometry,
     /// A shell body from a Gmsh mesh instead of the generator's swimmer (`[body] kind =
-    /// "gmsh"`, see `study::mesh_body`); `[geometry]` is then not used.
+    /// "gmsh"`, see `scene::mesh_body`); `[geometry]` is then not used.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub body: Option<Box<BodySpec>>,
     pub material: SwimmerMaterial,
@@ -533,13 +533,13 @@ pub struct SwimmerPreset {
 }
 
 /// Every key of the swimmer scene: [`SWIMMER_FIELDS`] and the Gmsh body's
-/// (`study::mesh_body::MESH_BODY_FIELDS`).
+/// (`scene::mesh_body::MESH_BODY_FIELDS`).
 pub fn swimmer_fields() -> &'static [FieldDoc] {
     static ALL: std::sync::OnceLock<Vec<FieldDoc>> = std::sync::OnceLock::new();
     ALL.get_or_init(|| {
         SWIMMER_FIELDS
             .iter()
-            .chain(crate::study::mesh_body::MESH_BODY_FIELDS)
+            .chain(crate::scene::mesh_body::MESH_BODY_FIELDS)
             .copied()
             .collect()
     })
@@ -819,11 +819,31 @@ fn validate_output(o: &SwimmerOutput) -> Result<(), PresetError> {
     }
 }
 
+/// A mesh body's error as a preset error, its message kept.
+impl From<MeshBodyError> for PresetError {
+    fn from(e: MeshBodyError) -> PresetError {
+        match e {
+            MeshBodyError::Invalid { key, allowed, got } => {
+                PresetError::Invalid { key, allowed, got }
+            }
+            MeshBodyError::Mesh { path, source } => PresetError::Mesh {
+                key: "body.file".into(),
+                what: format!(
+                    "cannot use mesh '{}' (allowed: {FILE_ALLOWED})",
+                    path.display()
+                ),
+                source: Box::new(source),
+            },
+            other => PresetError::Schema(other.to_string()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::{apply_overrides, parse_table, Preset};
     use super::*;
-    use crate::study::swimmer::ProtocolKind;
+    use crate::scene::swimmer::ProtocolKind;
 
     const PAPER_A: &str = include_str!("../../presets/paper-protocol-a.toml");
     const PAPER_B: &str = include_str!("../../presets/paper-protocol-b.toml");

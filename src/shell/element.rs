@@ -18,8 +18,8 @@
 
 use super::material::Material;
 use super::triad::Triad;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use crate::numerics::quadrature::{gauss_legendre_3, triangle_radon7};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Number of element DOFs: 3 corners × (3 translations + α, β) + bubble (α, β).
 pub const NDOF: usize = 17;

@@ -10,9 +10,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::element::{self, EMat, EVec, ElementKin, ElementRef, RotationChart, ThicknessStrain};
-use crate::mesh::hinge::{Hinge, HingeError, HingeLine};
 use super::material::Material;
 use super::triad::Triad;
+use crate::mesh::hinge::{Hinge, HingeError, HingeLine};
 use crate::mesh::Mesh;
 use crate::numerics::linalg::{LinalgError, SparseFactor, SparsePattern};
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
@@ -521,12 +521,7 @@ impl ShellModel {
         let mut out = vec![0.0; self.full_dofs()];
         for (e, load) in self.element_loads.iter().enumerate() {
             let Some(load) = load else { continue };
-            let (fm, _) = load.force(
-                &self.element_kin(e),
-                &self.element_q(e),
-                &self.field,
-                false,
-            );
+            let (fm, _) = load.force(&self.element_kin(e), &self.element_q(e), &self.field, false);
             let d = &self.elem_dofs[e];
             for a in 0..15 {
                 out[d[a]] += fm[a];

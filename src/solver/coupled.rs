@@ -19,9 +19,9 @@
 //! flag is checked between steps.
 
 use super::condense::{single_thread, solo_pools, Condenser};
-use crate::numerics::linalg::{dot, DenseLu};
 use super::static_::NewtonOptions;
 use crate::mesh::Mesh;
+use crate::numerics::linalg::{dot, DenseLu};
 use crate::shell::loads::LoadCase;
 use crate::shell::model::Snapshot;
 use crate::shell::ShellModel;

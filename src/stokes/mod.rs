@@ -2,6 +2,7 @@
 //!
 //! The pieces, kept apart as in bempp-rs (kernel × integrand × assembler):
 //! - [`kernel`]: the free-space Stokeslet G (Eq. 22);
+//! - [`options`]: the quadrature options ([`BemOptions`]);
 //! - [`quadrature`]: triangle rules: regular, singular (polar/Duffy at a vertex) and adaptive
 //!   near-singular subdivision, as point/weight lists for any integrand;
 //! - [`assembly`]: the collocation matrix H (Eq. 29), row-parallel with rayon, the
@@ -17,8 +18,9 @@
 pub mod assembly;
 pub mod field;
 pub mod kernel;
+pub mod options;
 pub mod quadrature;
 pub mod scene;
 
-pub use assembly::BemOptions;
+pub use options::BemOptions;
 pub use scene::{Body, BodyResult, Motion, ResistanceScene, ResistanceSolution, StokesError};

@@ -23,7 +23,7 @@
 //! coordinates of y in the *original* triangle), so one scheme serves the H rows and the
 //! flow field.
 
-use super::assembly::BemOptions;
+use super::options::BemOptions;
 use crate::numerics::quadrature::{
     gauss_legendre_01, triangle_radon7, triangle_three, TriangleRule as Rule,
 };

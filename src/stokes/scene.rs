@@ -1,7 +1,8 @@
 //! Rigid-body resistance problems: bodies moving rigidly with prescribed velocities, walls held
 //! still, in an unbounded fluid of viscosity μ. No shell mechanics and no field are built.
 
-use super::assembly::{assemble_h, normal_weights, resultants, BemOptions, Surface};
+use super::assembly::{assemble_h, normal_weights, resultants, Surface};
+use super::options::BemOptions;
 use super::quadrature::Quadrature;
 use crate::mesh::Mesh;
 use nalgebra::Vector3;

@@ -5,13 +5,13 @@
 use super::files::{self, PresetEntry, TraceExport};
 use super::form::{Form, Kind};
 use super::worker::{Job, JobKind, RunTotals, WorkerMsg};
+use crate::campaign::sweep::{FrequencySweep, SweepPoint};
 use crate::magnet::protocol::Protocol;
 use crate::output::sweep::SweepFiles;
 use crate::preset::swimmer::SwimmerPreset;
+use crate::scene::self_intersection::SelfIntersection;
+use crate::scene::swimmer::swimming_velocity;
 use crate::solver::coupled::TimeStepReport;
-use crate::study::self_intersection::SelfIntersection;
-use crate::study::sweep::{FrequencySweep, SweepPoint};
-use crate::study::swimmer::swimming_velocity;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -620,7 +620,7 @@ impl App {
         let id = self.next_id;
         self.next_id += 1;
         let cancel = Arc::new(AtomicBool::new(false));
-        let stamp = crate::cli::utc_timestamp(std::time::SystemTime::now());
+        let stamp = crate::output::timestamp::utc_timestamp(std::time::SystemTime::now());
         let out = unique_dir(
             &self
                 .output_dir
@@ -667,7 +667,7 @@ impl App {
             self.error("no sweep points yet: start a sweep (w)");
             return;
         };
-        let stamp = crate::cli::utc_timestamp(std::time::SystemTime::now());
+        let stamp = crate::output::timestamp::utc_timestamp(std::time::SystemTime::now());
         let dir = unique_dir(
             &self
                 .output_dir
@@ -872,7 +872,7 @@ impl App {
             }
             _ => None,
         };
-        let stamp = crate::cli::utc_timestamp(std::time::SystemTime::now());
+        let stamp = crate::output::timestamp::utc_timestamp(std::time::SystemTime::now());
         let name = run.preset.name.clone();
         let export = TraceExport {
             dir: unique_dir(

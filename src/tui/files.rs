@@ -2,6 +2,7 @@
 //! (atomically, never over an existing file unless asked), and the z(t) export.
 
 use super::worker::error_chain;
+use crate::campaign::sweep::{step_out, SweepPoint};
 use crate::output::atomic::write_atomic;
 use crate::output::csv::write_csv;
 use crate::output::plot::{write_png, Series};
@@ -9,9 +10,8 @@ use crate::output::sweep::write_sweep;
 use crate::output::swimmer::{z_plot, TRACE_HEADER};
 use crate::preset::swimmer::SwimmerPreset;
 use crate::preset::{validate_name, Preset};
+use crate::scene::swimmer::SwimVelocity;
 use crate::solver::coupled::TimeStepReport;
-use crate::study::sweep::{step_out, SweepPoint};
-use crate::study::swimmer::SwimVelocity;
 use std::path::{Path, PathBuf};
 
 /// One `presets/*.toml` file as the picker lists it.

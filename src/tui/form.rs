@@ -7,10 +7,10 @@
 
 use super::worker::edges;
 use crate::mesh::SwimmerGeometry;
-use crate::study::dimensionless::Dimensionless;
 use crate::preset::swimmer::{swimmer_fields, BodySpec, ProtocolSpec, SwimmerPreset};
 use crate::preset::{describe, field_doc, PresetError};
-use crate::study::swimmer::ShellBody;
+use crate::scene::dimensionless::Dimensionless;
+use crate::scene::swimmer::ShellBody;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 

@@ -6,7 +6,7 @@
 
 use super::app::{App, ChartKind, Mode, RunState, RunView, SweepState, SweepView, SWEEP_FIELDS};
 use super::form::{Group, Kind, Row};
-use crate::study::sweep::{measured, step_out};
+use crate::campaign::sweep::{measured, step_out};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;

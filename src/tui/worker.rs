@@ -7,12 +7,14 @@
 //! the solver is caught and reported as a failed job: the explorer keeps running.
 
 use super::Event;
+use crate::campaign::sweep::{
+    run_frequency_sweep, step_out, FrequencySweep, SweepError, SweepPoint,
+};
 use crate::output::sweep::{write_sweep, SweepFiles};
 use crate::preset::swimmer::SwimmerPreset;
+use crate::scene::self_intersection::{Monitor, SelfIntersection};
+use crate::scene::swimmer::{self, SwimVelocity};
 use crate::solver::coupled::{TimeStepReport, TransientError};
-use crate::study::self_intersection::{Monitor, SelfIntersection};
-use crate::study::sweep::{run_frequency_sweep, step_out, FrequencySweep, SweepError, SweepPoint};
-use crate::study::swimmer::{self, SwimVelocity};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;

@@ -8,10 +8,10 @@
 //! as it finishes and passes only the missing indices ([`Grid::shard`]).
 
 use super::sweep::{measure_swimmer, shared_prefix};
-use super::swimmer::{Checkpoint, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1};
 use crate::magnet::protocol::Phase;
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
+use crate::scene::swimmer::{Checkpoint, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -280,7 +280,7 @@ pub fn run_points(
 /// its steps and iterations count it). Points cancelled are left out; the rest come back
 /// sorted by index. Points are pulled one at a time by each thread (`par_bridge`), so a
 /// thread never starts a second point inside the first while it waits on the solver's
-/// one-thread pools (see [`crate::study::sweep`]).
+/// one-thread pools (see [`crate::campaign::sweep`]).
 pub fn run_defs(
     base: &toml::Table,
     base_dir: &Path,

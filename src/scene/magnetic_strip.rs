@@ -6,9 +6,9 @@
 //! `x ∈ [(1 − fraction) L, L]`; the field `b (cos ψ, 0, sin ψ)` is ramped from 0 in `steps`
 //! load steps and bends the strip towards +z.
 
-use super::reference;
 use crate::magnet::couple::magnetize;
 use crate::mesh::{Diagonal, Mesh};
+use crate::reference;
 use crate::shell::loads::{clamp_dofs, LoadCase};
 use crate::shell::{Material, ShellModel};
 use crate::solver::{solve_static, NewtonOptions, SolveError};

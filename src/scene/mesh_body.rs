@@ -1,5 +1,5 @@
 //! Shell bodies from Gmsh meshes: a scene names the mesh's physical groups, and the same
-//! coupled solver runs the result ([`ShellBody`], [`crate::study::swimmer::run`]).
+//! coupled solver runs the result ([`ShellBody`], [`crate::scene::swimmer::run`]).
 //!
 //! The mesh file's physical surfaces name the magnetized regions, its physical lines the hinge
 //! lines and the clamped edges (see the reader in `crate::mesh` for how groups are read).
@@ -26,10 +26,10 @@
 //! [`MESH_BODY_FIELDS`] documents every key. Every error names the dotted key (`body.file`,
 //! `body.magnetic.<i>.group`, `body.hinges.<i>`, …) and the allowed values.
 
-use crate::mesh::{Mesh, MeshError};
-use crate::preset::{field, fmt_f64, FieldDoc, PresetError};
+use super::schema::{field, fmt_f64, FieldDoc};
 use crate::mesh::HingeLine;
-use crate::study::swimmer::{MagneticRegion, ShellBody};
+use crate::mesh::{Mesh, MeshError};
+use crate::scene::swimmer::{MagneticRegion, ShellBody};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -100,7 +100,7 @@ pub const MESH_BODY_FIELDS: &[FieldDoc] = &[
     ),
 ];
 
-const FILE_ALLOWED: &str = "a Gmsh MSH 4.1 or 2.2 ASCII file of linear triangles, relative to \
+pub const FILE_ALLOWED: &str = "a Gmsh MSH 4.1 or 2.2 ASCII file of linear triangles, relative to \
                             the preset's directory";
 const M0_ALLOWED: &str = "a nonzero direction [x, y, z] tangent to every triangle of the \
                           group (|m0·n| ≤ 1e-6 |m0|)";
@@ -174,25 +174,6 @@ pub enum MeshBodyError {
         element: usize,
         angle_deg: f64,
     },
-}
-
-impl From<MeshBodyError> for PresetError {
-    fn from(e: MeshBodyError) -> PresetError {
-        match e {
-            MeshBodyError::Invalid { key, allowed, got } => {
-                PresetError::Invalid { key, allowed, got }
-            }
-            MeshBodyError::Mesh { path, source } => PresetError::Mesh {
-                key: "body.file".into(),
-                what: format!(
-                    "cannot use mesh '{}' (allowed: {FILE_ALLOWED})",
-                    path.display()
-                ),
-                source: Box::new(source),
-            },
-            other => PresetError::Schema(other.to_string()),
-        }
-    }
 }
 
 type Res<T> = Result<T, MeshBodyError>;
@@ -443,7 +424,7 @@ fn nearest_node(mesh: &Mesh, p: Vector3<f64>) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::preset::field_doc;
+    use crate::scene::schema::field_doc;
 
     const TOML: &str = r#"
         file = "meshes/paper-swimmer.msh"
@@ -537,8 +518,6 @@ mod tests {
                 field_doc(MESH_BODY_FIELDS, key).is_some(),
                 "{key} is documented"
             );
-            // the preset error keeps the message
-            assert_eq!(PresetError::from(e).to_string(), msg);
         }
     }
 }

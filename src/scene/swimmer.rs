@@ -7,11 +7,12 @@
 //! least-squares slope of the tracked z through those periodic points once the start-up
 //! transient has passed (design notes §2, paper Fig. 7 inset).
 
+use super::dimensionless::Dimensionless;
 use crate::magnet::couple::{magnetization_directions, magnetize};
 use crate::magnet::protocol::{Phase, Protocol};
-use super::dimensionless::Dimensionless;
-use crate::mesh::{Mesh, SwimmerGeometry};
 use crate::mesh::HingeLine;
+use crate::mesh::{Mesh, SwimmerGeometry};
+use crate::scene::self_intersection::{Monitor, SelfIntersection};
 use crate::shell::loads::LoadCase;
 use crate::shell::model::Snapshot;
 use crate::shell::{Material, ShellModel};
@@ -21,7 +22,6 @@ use crate::solver::coupled::{
 };
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
-use crate::study::self_intersection::{Monitor, SelfIntersection};
 use nalgebra::Vector3;
 use std::f64::consts::FRAC_PI_6;
 use std::sync::atomic::AtomicBool;

@@ -15,16 +15,16 @@
 //! - resistance: body 0's `subdivisions` (icospheres) or `n` (cube spheres, plates), no time
 //!   levels; quantity: the force on body 0, against Stokes' law 6πμaU for one sphere.
 
-use super::cantilever;
-use super::swimmer::SwimmerSpec;
 use super::swimmer_convergence::measure;
 use super::validate::{end_moment_shell_tip, end_moment_tip};
 use crate::magnet::protocol::Phase;
-use crate::output::stokes::stokes_reference;
+use crate::scene::cantilever;
+use crate::scene::swimmer::SwimmerSpec;
+
 use crate::preset::{
     BodyMesh, CantileverPreset, Preset, PresetError, ResistancePreset, Scene, SwimmerPreset,
 };
-use crate::study::cantilever::EndLoad;
+use crate::scene::cantilever::EndLoad;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -546,7 +546,7 @@ pub fn run_study(
             .build()
             .map_err(|e| ConvergenceError::Levels(format!("cannot start the threads: {e}")))?;
         // par_bridge, not par_iter: a thread never starts a second run inside the first
-        // while it waits on the solver's own pools (see study::sweep::run_points)
+        // while it waits on the solver's own pools (see campaign::sweep::run_points)
         pool.install(|| points.iter().par_bridge().map(run_one).collect())
     };
     let mut measured = measured.into_iter().collect::<Result<Vec<_>, _>>()?;
@@ -702,7 +702,8 @@ fn exact_solutions(preset: &Preset) -> Vec<Exact> {
                 },
             ]
         }
-        Preset::Resistance(p) => stokes_reference(p, [0.0; 3])
+        Preset::Resistance(p) => p
+            .stokes_reference([0.0; 3])
             .map(|r| Exact {
                 name: "6 pi mu a U".into(),
                 value: r.stokes_drag_n.to_vec(),

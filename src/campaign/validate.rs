@@ -6,12 +6,12 @@
 //! (paper Eqs. 46–47); Stokes' law for the sphere drag and Goldman, Cox & Brenner (1967) for
 //! the sphere near a wall. The same comparisons feed `magswim run`'s `summary.json` and plots.
 
-use super::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
-use super::drag::{self, SphereMesh};
-use super::magnetic_strip;
-use super::reference;
-use super::swimmer::{self, ProtocolKind, SwimmerSpec};
 use crate::preset::{apply_overrides, parse_table, CantileverPreset, PresetError};
+use crate::reference;
+use crate::scene::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
+use crate::scene::drag::{self, SphereMesh};
+use crate::scene::magnetic_strip;
+use crate::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use crate::stokes::BemOptions;
 use std::time::Instant;
 

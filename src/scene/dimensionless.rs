@@ -43,7 +43,6 @@ impl Dimensionless {
             f_n: 12.0 * mu * omega * l.powi(4) / (e * w * t.powi(3)),
         }
     }
-
 }
 
 #[cfg(test)]
@@ -68,5 +67,4 @@ mod tests {
         assert!(close(d.m_n, 100.0, 0.05));
         assert!(close(d.f_n, 20.0, 0.05));
     }
-
 }

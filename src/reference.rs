@@ -470,6 +470,46 @@ pub fn stokes_drag(viscosity: f64, radius: f64, speed: f64) -> f64 {
     6.0 * std::f64::consts::PI * viscosity * radius * speed
 }
 
+/// Stokes' law for the one sphere of the scene, when it applies.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StokesReference {
+    pub definition: String,
+    /// The sphere's radius a (mm).
+    pub radius: f64,
+    /// The drag on the sphere, −6πμaU (N): opposing the motion, the same sign convention as
+    /// the bodies' `force` (the fluid's force on the body).
+    pub stokes_drag_n: [f64; 3],
+    /// |F_x − F_ref,x| / |F_ref,x|; `null` when the sphere does not move along x.
+    pub rel_error_fx: Option<f64>,
+    /// |F − F_ref| / |F_ref|.
+    pub rel_error_force: f64,
+}
+
+/// Stokes' law −6πμaU for a sphere of radius `radius` (mm) translating at `velocity` (mm/s)
+/// without rotating in a fluid of viscosity `viscosity` (N·s/mm²), against the computed
+/// force `force` (N) on it.
+pub fn stokes_law_reference(
+    viscosity: f64,
+    radius: f64,
+    velocity: [f64; 3],
+    force: [f64; 3],
+) -> StokesReference {
+    let factor = -stokes_drag(viscosity, radius, 1.0);
+    // `+ 0.0` turns −0 (from zero components) into 0.
+    let reference = velocity.map(|u| factor * u + 0.0);
+    let diff = nalgebra::Vector3::from(force) - nalgebra::Vector3::from(reference);
+    StokesReference {
+        definition: "Stokes' law F = -6 pi mu a U for a sphere of radius a translating \
+                     with velocity U in an unbounded fluid"
+            .into(),
+        radius,
+        stokes_drag_n: reference,
+        rel_error_fx: (reference[0] != 0.0)
+            .then(|| ((force[0] - reference[0]) / reference[0]).abs()),
+        rel_error_force: diff.norm() / nalgebra::Vector3::from(reference).norm(),
+    }
+}
+
 /// Goldman, Cox & Brenner (1967) Table 2: F*_t = F / (6πμaU) for a sphere translating (not
 /// rotating) parallel to a plane wall, against h/a (h the centre-to-wall distance), from
 /// O'Neill's exact bispherical series (`reference-data.md` §4).

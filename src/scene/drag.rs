@@ -2,8 +2,8 @@
 //! unbounded fluid (Stokes' law) and parallel to a plane no-slip wall (Goldman, Cox & Brenner
 //! 1967). A resistance scene builds only the surfaces and the BEM: no shell, no field.
 
-use super::reference;
 use crate::mesh::Mesh;
+use crate::reference;
 use crate::stokes::{BemOptions, Body, Motion, ResistanceScene, StokesError};
 use nalgebra::Vector3;
 use std::time::Instant;

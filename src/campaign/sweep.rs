@@ -7,9 +7,9 @@
 //! independent runs and go in parallel on the current rayon pool. The velocity of a point is
 //! the fit of [`swimming_velocity`] after the base's `skip_periods`.
 
-use super::self_intersection::Monitor;
-use super::swimmer::{self, swimming_velocity, Checkpoint, SwimmerSpec};
 use crate::magnet::protocol::Phase;
+use crate::scene::self_intersection::Monitor;
+use crate::scene::swimmer::{self, swimming_velocity, Checkpoint, SwimmerSpec};
 use crate::solver::coupled::TimeStepReport;
 use crate::solver::coupled::TransientError;
 use rayon::prelude::*;
@@ -290,7 +290,7 @@ pub struct Measured {
     /// When the run stopped early because V had converged (s).
     pub stopped_at: Option<f64>,
     /// When parts of the swimmer first passed through each other (s), if they did
-    /// ([`crate::study::self_intersection`]).
+    /// ([`crate::scene::self_intersection`]).
     pub passes_through: Option<f64>,
 }
 
@@ -513,7 +513,7 @@ pub fn step_out(points: &[SweepPoint]) -> Option<StepOut> {
 mod tests {
     use super::*;
     use crate::magnet::protocol::Protocol;
-    use crate::study::swimmer::{BodySource, ProtocolKind, PAPER_FIELD};
+    use crate::scene::swimmer::{BodySource, ProtocolKind, PAPER_FIELD};
     use std::sync::Mutex;
 
     /// A trace z(t) sampled at every step of the paper protocol (T/8 steps in phase II).

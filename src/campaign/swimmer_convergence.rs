@@ -3,7 +3,7 @@
 //! time step (steps per field period, the ramp step halved alike) and in the mesh (cells
 //! along and across the arms), each run to the end of the protocol.
 
-use super::swimmer::{self, swimming_velocity, BodySource, SwimmerSpec};
+use crate::scene::swimmer::{self, swimming_velocity, BodySource, SwimmerSpec};
 use crate::solver::coupled::{TimeScheme, TransientError, TransientStats};
 use std::sync::atomic::AtomicBool;
 

@@ -1,0 +1,16 @@
+//! Campaigns: anything that runs many scenes and compares them.
+//!
+//! - [`sweep`]: the swimming velocity against the field frequency, with the step-out;
+//! - [`param_sweep`]: sweeps of any swimmer preset fields, shards, a shared phase I;
+//! - [`paper`]: the paper's studies (Figs. 7–11) as point lists;
+//! - [`convergence`]: any preset over mesh × time-step levels, Richardson estimates and the
+//!   Pareto front of wall time against error;
+//! - [`swimmer_convergence`]: the swimmer's velocity against time step and mesh;
+//! - [`validate`]: the validation suite against published references.
+
+pub mod convergence;
+pub mod paper;
+pub mod param_sweep;
+pub mod sweep;
+pub mod swimmer_convergence;
+pub mod validate;

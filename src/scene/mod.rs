@@ -1,0 +1,44 @@
+//! Scenes: one problem each, with its specification, its build onto the solvers, its run and
+//! the physics of its post-processing.
+//!
+//! - [`cantilever`]: a clamped strip under an end load, by load stepping;
+//! - [`drag`]: the rigid sphere in an unbounded fluid and near a wall (resistance problems);
+//! - [`magnetic_strip`]: a clamped strip with a magnetized tip in a field;
+//! - [`swimmer`]: the foldable swimmer driven by a field protocol (paper §3), with its
+//!   [`dimensionless`] numbers (Eq. 42) and its pass-through [`self_intersection`] monitor;
+//! - [`mesh_body`]: shell bodies read from Gmsh meshes;
+//! - [`schema`]: the documented keys of a scene's specification.
+
+pub mod cantilever;
+pub mod dimensionless;
+pub mod drag;
+pub mod magnetic_strip;
+pub mod mesh_body;
+pub mod schema;
+pub mod self_intersection;
+pub mod swimmer;
+
+use serde::{Deserialize, Serialize};
+
+/// Which problem a preset describes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scene {
+    /// A clamped strip with an end load ([`crate::scene::cantilever`]).
+    Cantilever,
+    /// Rigid bodies and still walls in a Stokes fluid ([`crate::stokes::scene`]).
+    Resistance,
+    /// The foldable swimmer driven by a field protocol ([`crate::scene::swimmer`]).
+    Swimmer,
+}
+
+impl Scene {
+    /// The name used in presets and summaries.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Scene::Cantilever => "cantilever",
+            Scene::Resistance => "resistance",
+            Scene::Swimmer => "swimmer",
+        }
+    }
+}
