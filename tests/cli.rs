@@ -717,9 +717,77 @@ fn validate_quick_json_lists_cases() {
     assert_eq!(out.status.success(), all_pass, "stderr:\n{}", stderr(&out));
 }
 
+fn read_doc(path: &str) -> String {
+    std::fs::read_to_string(Path::new(ROOT).join(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The Markdown files of the documentation: README.md and every docs/*.md, as paths from the
+/// repository root.
+fn doc_files() -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir(Path::new(ROOT).join("docs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.ends_with(".md"))
+        .map(|name| format!("docs/{name}"))
+        .collect();
+    files.sort();
+    files.insert(0, "README.md".to_string());
+    files
+}
+
+/// The anchors GitHub gives the headings of a Markdown text (outside code fences): lower
+/// case, letters, digits, `-` and `_` kept, spaces turned into `-`, the rest dropped; a
+/// repeated heading gets `-1`, `-2`, ….
+fn heading_anchors(text: &str) -> Vec<String> {
+    let mut anchors: Vec<String> = Vec::new();
+    let mut seen: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let mut in_fence = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            in_fence = !in_fence;
+            continue;
+        }
+        let title = line.trim_start_matches('#');
+        if in_fence || title.len() == line.len() || !title.starts_with(' ') {
+            continue;
+        }
+        let slug: String = title
+            .trim()
+            .to_lowercase()
+            .chars()
+            .filter_map(|c| match c {
+                ' ' => Some('-'),
+                c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+                _ => None,
+            })
+            .collect();
+        let earlier = seen.entry(slug.clone()).or_insert(0);
+        anchors.push(match *earlier {
+            0 => slug,
+            n => format!("{slug}-{n}"),
+        });
+        *earlier += 1;
+    }
+    anchors
+}
+
+/// The targets of the Markdown links `[text](target)` of a text.
+fn link_targets(text: &str) -> Vec<&str> {
+    text.match_indices("](")
+        .filter_map(|(i, _)| {
+            let rest = &text[i + 2..];
+            rest.find(')').map(|end| &rest[..end])
+        })
+        .collect()
+}
+
+/// The front door and the manual are kept in step with the code: the README starts with the
+/// two commands, stays short and links every page of docs/; docs/presets.md names every
+/// preset key of every scene and every shipped preset, docs/manual.md every command, flag
+/// and output file, docs/validation.md the validation suite. Reads files only.
 #[test]
-fn readme_documents_every_preset_field_and_command() {
-    let readme = std::fs::read_to_string(Path::new(ROOT).join("README.md")).unwrap();
+fn readme_and_docs_document_every_preset_field_and_command() {
+    let readme = read_doc("README.md");
     let first = readme
         .find("cargo run --release")
         .expect("README gives `cargo run --release`");
@@ -727,21 +795,43 @@ fn readme_documents_every_preset_field_and_command() {
         .find("cargo test --release")
         .expect("README gives `cargo test --release`");
     assert!(first < 600 && test < 600, "the two commands come first");
+    let lines = readme.lines().count();
+    assert!(
+        lines <= 300,
+        "README.md is the front door: {lines} lines, at most 300"
+    );
+    for page in doc_files().iter().skip(1) {
+        assert!(
+            readme.contains(&format!("]({page}")),
+            "README does not link {page}"
+        );
+    }
+
+    let presets = read_doc("docs/presets.md");
     for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
         for field in magswim::preset::fields(scene) {
             assert!(
-                readme.contains(&format!("`{}`", field.key)),
-                "README lacks `{}`",
+                presets.contains(&format!("`{}`", field.key)),
+                "docs/presets.md lacks `{}`",
                 field.key
             );
         }
     }
+    for entry in std::fs::read_dir(Path::new(ROOT).join("presets")).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".toml") {
+            assert!(
+                presets.contains(&format!("presets/{name}")),
+                "docs/presets.md lacks presets/{name}"
+            );
+        }
+    }
+
+    let manual = read_doc("docs/manual.md");
     for file in [
         "surface.vtu",
         "field.png",
         "field.csv",
-        "presets/sphere-drag.toml",
-        "presets/sphere-near-wall.toml",
         "`scene = \"resistance\"`",
         "`scene = \"swimmer\"`",
         "presets/paper-protocol-a.toml",
@@ -749,8 +839,11 @@ fn readme_documents_every_preset_field_and_command() {
         "snapshots.png",
         "flow_vz.png",
         "swimmer.pvd",
+        "sweep.csv",
+        "convergence.csv",
+        "study.csv",
     ] {
-        assert!(readme.contains(file), "README lacks {file}");
+        assert!(manual.contains(file), "docs/manual.md lacks {file}");
     }
     for command in [
         "magswim run",
@@ -763,13 +856,62 @@ fn readme_documents_every_preset_field_and_command() {
         "magswim sweep",
         "magswim sweep-merge",
         "--converge",
+        "--shard",
+        "--jobs",
         "magswim convergence",
+        "magswim study drag|near-wall|swimmer-dt|swimmer-mesh",
         "magswim study z-traces|step-out|field|magnetic-length|arm-spacing",
         "self_intersection_from_s",
     ] {
-        assert!(readme.contains(command), "README lacks {command}");
+        assert!(manual.contains(command), "docs/manual.md lacks {command}");
     }
-    assert!(readme.contains("## Validation"));
+
+    let validation = read_doc("docs/validation.md");
+    assert!(validation.starts_with("# Validation"));
+    assert!(validation.contains("validate --markdown"));
+}
+
+/// Every relative link of README.md and docs/*.md points to a file that exists and, into a
+/// Markdown file, to one of its headings. Reads files only.
+#[test]
+fn readme_and_docs_links_resolve() {
+    let mut checked = 0;
+    for page in doc_files() {
+        let text = read_doc(&page);
+        let dir = Path::new(&page).parent().unwrap();
+        for target in link_targets(&text) {
+            if target.starts_with("http://")
+                || target.starts_with("https://")
+                || target.starts_with("mailto:")
+            {
+                continue;
+            }
+            let (path, anchor) = match target.split_once('#') {
+                Some((path, anchor)) => (path, Some(anchor)),
+                None => (target, None),
+            };
+            let file = if path.is_empty() {
+                page.clone()
+            } else {
+                dir.join(path).to_string_lossy().into_owned()
+            };
+            assert!(
+                Path::new(ROOT).join(&file).is_file(),
+                "{page}: the link ({target}) points to {file}, which does not exist"
+            );
+            if let Some(anchor) = anchor {
+                if file.ends_with(".md") {
+                    let anchors = heading_anchors(&read_doc(&file));
+                    assert!(
+                        anchors.iter().any(|a| a == anchor),
+                        "{page}: the link ({target}) names no heading of {file}: {anchors:?}"
+                    );
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 20, "only {checked} links found");
 }
 
 /// Needs the solver. Paper §3, Fig. 7: "reversing the external magnetic field leads to an
