@@ -1,4 +1,4 @@
-//! `magswim`: the command-line binary (see `magswim --help` and the README).
+//! `magswim`: the command-line binary (see `magswim --help` and docs/manual.md).
 
 fn main() -> std::process::ExitCode {
     magswim::solver::allocator::keep_large_blocks_on_heap();

@@ -522,7 +522,7 @@ fn fmt_value(v: f64) -> String {
     }
 }
 
-/// A Markdown table of the results (for the README's Validation section).
+/// A Markdown table of the results (for docs/validation.md, The validation suite).
 pub fn markdown_table(results: &[CaseResult]) -> String {
     let mut out = format!("| {} |\n", COLUMNS.join(" | "));
     out.push_str(&format!("|{}\n", "---|".repeat(COLUMNS.len())));

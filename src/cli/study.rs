@@ -1,5 +1,5 @@
-//! `magswim study`: the convergence studies behind the README's tables, each written as CSV,
-//! JSON and PNG into an output directory and printed as Markdown tables.
+//! `magswim study`: the convergence studies behind the tables of docs/validation.md, each
+//! written as CSV, JSON and PNG into an output directory and printed as Markdown tables.
 //!
 //! - `magswim study drag`: sphere drag against Stokes' law for three mesh families
 //!   (structured icosphere and cube-sphere, unstructured perturbed icosphere), with the

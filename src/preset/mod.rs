@@ -14,8 +14,8 @@
 //! [`FieldDoc`] keys write it as `<i>` (`bodies.<i>.name`).
 //!
 //! Units: mm, N, s (moduli in N/mm², moments in N·mm, viscosity in N·s/mm²). [`fields`]
-//! lists every key of a scene with its unit and allowed values; the README's preset reference
-//! is written from it.
+//! lists every key of a scene with its unit and allowed values; the preset reference,
+//! docs/presets.md, is written from it.
 
 pub mod cantilever;
 pub mod resistance;

@@ -52,7 +52,7 @@ pub struct StudyPlan {
 /// How large a study runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StudySize {
-    /// The README's: the paper's mesh, six periods, the full point lists.
+    /// The one of docs/studies.md: the paper's mesh, six periods, the full point lists.
     Full,
     /// A check that runs in well under a minute: a coarse arm mesh, a short ramp, three
     /// periods, the end points of each series only.
@@ -153,7 +153,7 @@ fn numbered(points: Vec<(Vec<f64>, Vec<String>)>) -> Vec<PointDef> {
 /// Fig. 8: ω from 10² to 10^5.5 rad/s for b = 0.01, 0.1 and 1 × Table 1's (M_n ∝ b, Eq. 42).
 /// The range and the fields reach far from Table 1's (ω = 167.6 rad/s) because this model's
 /// magnetic tips, 1 mm long, follow the field up to ω of order 10⁴ rad/s per 0.01 × Table 1's
-/// b, the step-out rising in proportion to b (README, "The paper's studies").
+/// b, the step-out rising in proportion to b (docs/studies.md).
 fn step_out() -> StudyPlan {
     let fields = [0.01 * TABLE1_FIELD, 0.1 * TABLE1_FIELD, TABLE1_FIELD];
     let omegas = log_space(1.0e2, 10f64.powf(5.5), 15);

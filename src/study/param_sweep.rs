@@ -123,7 +123,7 @@ impl Grid {
             if field_doc(swimmer_fields(), &doc_key(&a.key)).is_none() {
                 return Err(grid_error(
                     "--param",
-                    "a swimmer preset field (see the README's preset tables)",
+                    "a swimmer preset field (see docs/presets.md, Swimmer presets)",
                     format!("'{}'", a.key),
                 ));
             }

@@ -41,8 +41,8 @@ pub const PAPER_T_FINAL: f64 = 3.0;
 pub const PAPER_PERIOD: f64 = 0.0375;
 pub const PAPER_ALPHA_ROT: f64 = FRAC_PI_6;
 
-/// The time stepping the presets use, chosen by `magswim study swimmer-dt` (README,
-/// "Swimmer convergence"): BDF2 with 32 steps per field period and a 0.025 s ramp step.
+/// The time stepping the presets use, chosen by `magswim study swimmer-dt` (docs/validation.md,
+/// Swimmer convergence): BDF2 with 32 steps per field period and a 0.025 s ramp step.
 pub const RECOMMENDED_SCHEME: TimeScheme = TimeScheme::Bdf2;
 pub const RECOMMENDED_STEPS_PER_PERIOD: usize = 32;
 pub const RECOMMENDED_RAMP_DT: f64 = 0.025;
