@@ -360,14 +360,7 @@ fn chain(segments: &[[Cut; 2]]) -> Vec<Vec<Cut>> {
 mod tests {
     use super::*;
     use crate::mesh::Mesh;
-
-    fn preset(text: &str, overrides: &[&str]) -> ResistancePreset {
-        let mut t = crate::preset::parse_table(text).unwrap();
-        crate::preset::apply_overrides(&mut t, overrides).unwrap();
-        ResistancePreset::from_table(t).unwrap()
-    }
-
-    const SPHERE_DRAG: &str = include_str!("../../presets/sphere-drag.toml");
+    use nalgebra::Vector3;
 
     #[test]
     fn cross_sections_of_a_sphere_and_a_plate() {

@@ -912,12 +912,12 @@ mod tests {
         assert!((r.stokes_drag_n[1] + 1.2 * PI).abs() < 1e-12);
         let rotating = preset_with(SPHERE_DRAG, &["bodies.0.angular_velocity=[0, 0, 1]"]);
         assert!(rotating.stokes_reference([0.0; 3]).is_none());
-        let plate = preset(
+        let plate = preset_with(
             SPHERE_DRAG,
             &["bodies.0.mesh={kind=\"plate\", side=1, n=2}"],
         );
         assert!(plate.stokes_reference([0.0; 3]).is_none());
-        let two = preset(
+        let two = preset_with(
             SPHERE_DRAG,
             &[
                 "bodies.1.name=wall",
