@@ -11,7 +11,7 @@
 //!   at 8 … 128 steps per field period (the ramp step scaled alike), backward Euler and
 //!   BDF2, with the velocity change per halving and the wall times;
 //! - `magswim study swimmer-mesh`: the same with the recommended time stepping over the
-//!   mesh levels of `study::swimmer_convergence::MESH_LEVELS`, over the first ten periods of
+//!   mesh levels of `campaign::swimmer_convergence::MESH_LEVELS`, over the first ten periods of
 //!   phase II.
 
 use super::{default_output_dir, paper};
