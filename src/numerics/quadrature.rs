@@ -11,21 +11,14 @@ pub struct TriangleRule {
 
 /// Radon's 7-point rule, exact for polynomials of degree 5 (Stroud 1971, T2:5-1): the
 /// centroid and two orbits of three points, `(b, a, a)` and its cyclic permutations with
-/// `a = (6 ∓ √15)/21`, `b = (9 ± 2√15)/21`, weights 9/40 and `(155 ∓ √15)/1200`.
+/// `a = (6 ∓ √15)/21`, `b = (9 ± 2√15)/21` (= 1 − 2a, each rounded once), weights 9/40 and `(155 ∓ √15)/1200`.
 pub fn triangle_radon7() -> TriangleRule {
     let s15 = 15f64.sqrt();
     let orbits = [
-        (
-            (6.0 - s15) / 21.0,
-            (9.0 + 2.0 * s15) / 21.0,
-            (155.0 - s15) / 1200.0,
-        ),
-        (
-            (6.0 + s15) / 21.0,
-            (9.0 - 2.0 * s15) / 21.0,
-            (155.0 + s15) / 1200.0,
-        ),
-    ];
+        (6.0 - s15, 9.0 + 2.0 * s15, 155.0 - s15),
+        (6.0 + s15, 9.0 - 2.0 * s15, 155.0 + s15),
+    ]
+    .map(|(a, b, w)| (a / 21.0, b / 21.0, w / 1200.0));
     let mut bary = vec![[1.0 / 3.0; 3]];
     let mut weight = vec![9.0 / 40.0];
     for (a, b, w) in orbits {
