@@ -17,7 +17,6 @@
 
 use super::swimmer_convergence::measure;
 use super::validate::{end_moment_shell_tip, end_moment_tip};
-use crate::magnet::protocol::Phase;
 use crate::scene::cantilever;
 use crate::scene::swimmer::SwimmerSpec;
 
@@ -612,22 +611,8 @@ fn run_point(
 /// The protocol cut to `periods` periods of its first oscillation (the phases before it
 /// kept): enough to fit V after the start-up transient, a fraction of the paper's 40.
 pub fn cut_to_periods(mut spec: SwimmerSpec, periods: usize) -> SwimmerSpec {
-    if let Some(end) = oscillation_end(&spec, periods) {
-        spec.truncate(end);
-    }
+    spec.cut_to_periods(periods);
     spec
-}
-
-/// The time `periods` periods into the first oscillation.
-fn oscillation_end(spec: &SwimmerSpec, periods: usize) -> Option<f64> {
-    let mut start = 0.0;
-    for phase in &spec.protocol.phases {
-        if let Phase::Oscillation { period, .. } = phase {
-            return Some(start + periods as f64 * period);
-        }
-        start += phase.duration();
-    }
-    None
 }
 
 /// The protocol end after the cut, for the report.
@@ -636,7 +621,7 @@ pub fn swimmer_t_final(preset: &Preset, periods: usize) -> Option<f64> {
         return None;
     };
     let spec = cut_to_periods(p.to_swimmer_spec(), periods);
-    Some(spec.protocol.phases.iter().map(Phase::duration).sum())
+    Some(spec.protocol.duration())
 }
 
 fn measure_swimmer(spec: SwimmerSpec) -> Result<Measured, String> {

@@ -8,10 +8,9 @@
 //! as it finishes and passes only the missing indices ([`Grid::shard`]).
 
 use super::sweep::{measure_swimmer, shared_prefix};
-use crate::magnet::protocol::Phase;
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
-use crate::scene::swimmer::{Checkpoint, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1};
+use crate::scene::swimmer::{Checkpoint, SwimmerSpec};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -321,11 +320,7 @@ pub fn run_defs(
 /// The spec without its phases from the first oscillation on, as text: runs with equal keys
 /// share phase I. `None` without an oscillation or without a phase before it.
 fn prefix_key(spec: &SwimmerSpec) -> Option<String> {
-    let n = spec
-        .protocol
-        .phases
-        .iter()
-        .position(|p| matches!(p, Phase::Oscillation { .. }))?;
+    let n = spec.protocol.first_periodic()?;
     let mut s = spec.clone();
     s.protocol.phases.truncate(n);
     (n > 0).then(|| format!("{s:?}"))
@@ -353,7 +348,8 @@ fn shared_phases(prepared: &[Prepared], cancel: &AtomicBool) -> Vec<(String, Che
 }
 
 /// The spec of a point: the preset with the point's `overrides` set and validated, each
-/// oscillation given `periods` periods when asked.
+/// periodic phase given `periods` periods when asked. The step budget is checked when the
+/// point runs, on this final spec.
 fn prepare(
     base: &toml::Table,
     base_dir: &Path,
@@ -362,11 +358,6 @@ fn prepare(
 ) -> Result<SwimmerSpec, String> {
     let mut table = base.clone();
     let mut spec = apply_overrides(&mut table, overrides)
-        .map(|()| {
-            if let Some(n) = periods {
-                end_paper_protocol_after(&mut table, n);
-            }
-        })
         .and_then(|()| Preset::from_table(table))
         .and_then(|p| match p {
             Preset::Swimmer(s) => s.to_swimmer_spec_in(base_dir),
@@ -377,35 +368,9 @@ fn prepare(
         })
         .map_err(|e| e.to_string())?;
     if let Some(n) = periods {
-        for phase in &mut spec.protocol.phases {
-            if let Phase::Oscillation { period, .. } = *phase {
-                phase.set_duration(n as f64 * period);
-            }
-        }
+        spec.protocol = spec.protocol.with_periods(n);
     }
     Ok(spec)
-}
-
-/// Sets `protocol.t_final` of a paper protocol to t_p1 + `n` periods before the preset is
-/// checked: its own t_final at a swept ω of 10⁵ rad/s or more would be refused as too
-/// many steps, though the point only runs `n` periods.
-fn end_paper_protocol_after(table: &mut toml::Table, n: usize) {
-    let Some(p) = table.get_mut("protocol").and_then(|v| v.as_table_mut()) else {
-        return;
-    };
-    if !matches!(
-        p.get("kind").and_then(|k| k.as_str()),
-        Some("paper-a" | "paper-b")
-    ) {
-        return;
-    }
-    let number = |key: &str, default: f64| {
-        p.get(key)
-            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-            .unwrap_or(default)
-    };
-    let t_final = number("t_p1", PAPER_T_P1) + n as f64 * number("period", PAPER_PERIOD);
-    p.insert("t_final".into(), toml::Value::Float(t_final));
 }
 
 /// Measures one prepared point; `None` when cancelled.
@@ -531,8 +496,9 @@ mod tests {
     }
 
     #[test]
-    fn periods_end_a_paper_protocol_before_its_step_count_is_checked() {
-        // protocol A's 3 s at T = 10⁻⁶ s would be 9.6·10⁷ steps, over the preset's limit
+    fn the_step_budget_is_checked_on_the_point_as_it_runs() {
+        // protocol A's 3 s at T = 10⁻⁶ s would be 9.6·10⁷ steps, over the limit; six
+        // periods of it are not
         let base: toml::Table = include_str!("../../presets/paper-protocol-a.toml")
             .parse()
             .unwrap();
@@ -545,7 +511,9 @@ mod tests {
             .map(|p| p.duration())
             .sum::<f64>();
         assert!((end - (1.5 + 6e-6)).abs() < 1e-12, "{end}");
-        assert!(prepare(&base, Path::new("."), &o, None).is_err());
+        assert_eq!(spec.check_step_budget(), Ok(()));
+        let whole = prepare(&base, Path::new("."), &o, None).unwrap();
+        assert!(whole.check_step_budget().is_err());
     }
 
     #[test]

@@ -7,7 +7,6 @@
 //! independent runs and go in parallel on the current rayon pool. The velocity of a point is
 //! the fit of [`swimming_velocity`] after the base's `skip_periods`.
 
-use crate::magnet::protocol::Phase;
 use crate::scene::self_intersection::Monitor;
 use crate::scene::swimmer::{self, swimming_velocity, Checkpoint, SwimmerSpec};
 use crate::solver::coupled::TimeStepReport;
@@ -144,23 +143,12 @@ pub fn point_spec(
     periods: usize,
 ) -> Result<SwimmerSpec, SweepError> {
     let mut spec = base.clone();
-    let t = TAU / omega;
-    let mut found = false;
-    for phase in &mut spec.protocol.phases {
-        if let Phase::Oscillation {
-            duration, period, ..
-        } = phase
-        {
-            *period = t;
-            *duration = periods as f64 * t;
-            found = true;
-        }
-    }
-    if found {
-        Ok(spec)
-    } else {
-        Err(SweepError::NoOscillation)
-    }
+    let protocol = spec
+        .protocol
+        .with_period(TAU / omega)
+        .ok_or(SweepError::NoOscillation)?;
+    spec.protocol = protocol.with_periods(periods);
+    Ok(spec)
 }
 
 /// One frequency of a sweep.
@@ -225,11 +213,7 @@ pub fn run_frequency_sweep(
 /// computed alike however the points are split (resumed sweeps, shards).
 pub fn shared_prefix(specs: &[SwimmerSpec], cancel: &AtomicBool) -> Option<Checkpoint> {
     let first = specs.first()?;
-    let n = first
-        .protocol
-        .phases
-        .iter()
-        .position(|p| matches!(p, Phase::Oscillation { .. }))?;
+    let n = first.protocol.prefix().len();
     if n == 0 {
         return None;
     }
@@ -512,7 +496,7 @@ pub fn step_out(points: &[SweepPoint]) -> Option<StepOut> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::magnet::protocol::Protocol;
+    use crate::magnet::protocol::{Phase, Protocol};
     use crate::scene::swimmer::{BodySource, ProtocolKind, PAPER_FIELD};
     use std::sync::Mutex;
 
@@ -940,9 +924,7 @@ mod tests {
         let specs = fake_specs(5);
         let seen = Mutex::new(Vec::new());
         let measure = |index: usize, omega: f64, spec: &SwimmerSpec, _: &AtomicBool| {
-            let Phase::Oscillation { period, .. } = spec.protocol.phases[1] else {
-                return None;
-            };
+            let period = spec.protocol.phases[1].period()?;
             assert_eq!(period, TAU / omega);
             Some(point(index, omega, (index != 2).then_some(-omega)))
         };

@@ -374,8 +374,7 @@ pub const MIRROR_TOLERANCE: f64 = 1e-6;
 fn swimmer_cases(quick: bool) -> Vec<CaseResult> {
     let run = |kind| {
         let mut spec = SwimmerSpec::paper(kind, 0.15, 16);
-        let periods = if quick { 0.0 } else { 3.0 };
-        spec.truncate(swimmer::PAPER_T_P1 + periods * swimmer::PAPER_PERIOD);
+        spec.cut_to_periods(if quick { 0 } else { 3 });
         spec.time.skip_periods = 0;
         let mut fold = None;
         let start = std::time::Instant::now();

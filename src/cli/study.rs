@@ -22,7 +22,7 @@ use crate::output::studies::{
 };
 use crate::scene::drag::{self, DragResult, NearWallMesh, NearWallResult, SphereMesh};
 use crate::scene::swimmer::{
-    ProtocolKind, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
+    ProtocolKind, SwimmerSpec, PAPER_PERIOD, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
     RECOMMENDED_STEPS_PER_PERIOD,
 };
 use crate::solver::coupled::TimeScheme;
@@ -286,7 +286,7 @@ fn swimmer_base(periods: Option<usize>) -> SwimmerSpec {
     spec.time.steps_per_period = RECOMMENDED_STEPS_PER_PERIOD;
     spec.time.ramp_dt = RECOMMENDED_RAMP_DT;
     if let Some(p) = periods {
-        spec.truncate(PAPER_T_P1 + p as f64 * PAPER_PERIOD);
+        spec.cut_to_periods(p);
     }
     spec
 }

@@ -25,6 +25,10 @@ pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &P
         .map_or_else(|| Path::new(".").to_path_buf(), Path::to_path_buf);
     let spec = preset
         .to_swimmer_spec_in(&base)
+        .and_then(|spec| {
+            spec.check_step_budget()?;
+            Ok(spec)
+        })
         .with_context(|| match source {
             Some(p) => format!("in preset '{}'", p.display()),
             None => format!("in preset '{}'", preset.name),

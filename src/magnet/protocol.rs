@@ -89,6 +89,52 @@ impl Phase {
         }
     }
 
+    /// The period T (s) of a periodic phase (an oscillation), `None` for ramps and holds.
+    /// Everything periodic follows from it: the time step (`steps_per_period` per T), the
+    /// periodic predictor, the periodic points of the velocity fit (paper Fig. 7) and the
+    /// frequency sweeps.
+    pub fn period(&self) -> Option<f64> {
+        match *self {
+            Phase::Oscillation { period, .. } => Some(period),
+            Phase::Ramp { .. } | Phase::Hold { .. } => None,
+        }
+    }
+
+    /// Whether the phase repeats with a period.
+    pub fn is_periodic(&self) -> bool {
+        self.period().is_some()
+    }
+
+    /// Gives a periodic phase the period `new` (s), its duration unchanged; `false` (and no
+    /// change) for a phase that has none.
+    pub fn set_period(&mut self, new: f64) -> bool {
+        match self {
+            Phase::Oscillation { period, .. } => {
+                *period = new;
+                true
+            }
+            Phase::Ramp { .. } | Phase::Hold { .. } => false,
+        }
+    }
+
+    /// What the dimensionless numbers (Eq. 42) read of a periodic phase: its field intensity
+    /// b, period T and swing amplitude α_rot.
+    pub fn swing(&self) -> Option<Swing> {
+        match *self {
+            Phase::Oscillation {
+                amplitude,
+                angle_amplitude,
+                period,
+                ..
+            } => Some(Swing {
+                intensity: amplitude,
+                period,
+                angle_amplitude,
+            }),
+            Phase::Ramp { .. } | Phase::Hold { .. } => None,
+        }
+    }
+
     /// Shortens the phase to `duration` (s) without changing its field history: a ramp keeps
     /// its rate and ends at the field it had reached.
     pub fn set_duration(&mut self, new: f64) {
@@ -132,6 +178,18 @@ impl Phase {
             },
         }
     }
+}
+
+/// The field intensity, period and swing amplitude of a periodic phase (Eq. 42's b, T and
+/// α_rot).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Swing {
+    /// Field intensity b (N/(mm·A)).
+    pub intensity: f64,
+    /// Period T (s).
+    pub period: f64,
+    /// Amplitude of the field direction's swing α_rot (rad).
+    pub angle_amplitude: f64,
 }
 
 /// A field protocol: phases run back to back from t = 0.
@@ -211,6 +269,76 @@ impl Protocol {
         self.phases.iter().map(Phase::duration).sum()
     }
 
+    /// The index of the first periodic phase, if any.
+    pub fn first_periodic(&self) -> Option<usize> {
+        self.phases.iter().position(Phase::is_periodic)
+    }
+
+    /// The first periodic phase.
+    pub fn first_swing(&self) -> Option<Swing> {
+        self.phases.iter().find_map(Phase::swing)
+    }
+
+    /// The phases before the first periodic one (protocol A's phase I): what runs at several
+    /// frequencies share. Empty when the protocol starts periodic or has no periodic phase.
+    pub fn prefix(&self) -> &[Phase] {
+        &self.phases[..self.first_periodic().unwrap_or(0)]
+    }
+
+    /// The start time (s) of phase `i`.
+    pub fn phase_start(&self, i: usize) -> f64 {
+        self.phases[..i].iter().map(Phase::duration).sum()
+    }
+
+    /// The time (s) `n` periods into the first periodic phase, `None` without one.
+    pub fn time_after_periods(&self, n: usize) -> Option<f64> {
+        let i = self.first_periodic()?;
+        Some(self.phase_start(i) + n as f64 * self.phases[i].period()?)
+    }
+
+    /// The protocol with every periodic phase lasting `n` of its periods; the other phases
+    /// unchanged.
+    pub fn with_periods(&self, n: usize) -> Protocol {
+        let mut out = self.clone();
+        for phase in &mut out.phases {
+            if let Some(period) = phase.period() {
+                phase.set_duration(n as f64 * period);
+            }
+        }
+        out
+    }
+
+    /// The protocol with every periodic phase given the period `period` (s) (a frequency
+    /// sweep's point), its duration unchanged; `None` without a periodic phase.
+    pub fn with_period(&self, period: f64) -> Option<Protocol> {
+        let mut out = self.clone();
+        let mut found = false;
+        for phase in &mut out.phases {
+            found |= phase.set_period(period);
+        }
+        found.then_some(out)
+    }
+
+    /// The protocol cut off at `t_end` (s): phases after it dropped, the one across it
+    /// shortened without changing its field history ([`Phase::set_duration`]).
+    pub fn truncated(&self, t_end: f64) -> Protocol {
+        let mut start = 0.0;
+        let mut phases = Vec::new();
+        for phase in &self.phases {
+            if start >= t_end {
+                break;
+            }
+            let mut phase = phase.clone();
+            let d = phase.duration();
+            if start + d > t_end {
+                phase.set_duration(t_end - start);
+            }
+            start += d;
+            phases.push(phase);
+        }
+        Protocol { phases }
+    }
+
     /// The phase running at time `t` (s) and the time since it began: `(index, local time)`.
     /// Phase i covers [start_i, start_i + duration_i); a time on a boundary belongs to the
     /// later phase. Before 0 this is the first phase at local time 0, from the end on the last
@@ -250,11 +378,8 @@ impl Protocol {
         let mut times = Vec::new();
         let mut start = 0.0;
         for phase in &self.phases {
-            if let Phase::Oscillation {
-                duration, period, ..
-            } = *phase
-            {
-                let periods = (duration / period + 1e-9).floor();
+            if let Some(period) = phase.period() {
+                let periods = (phase.duration() / period + 1e-9).floor();
                 if periods.is_finite() && periods >= 0.0 {
                     times.extend((skip..=periods as usize).map(|k| start + k as f64 * period));
                 }
@@ -480,6 +605,43 @@ mod tests {
         // a partial period at the end adds no point
         let p = Protocol::paper_protocol_a(B, T_P1, T_FINAL + 0.5 * T, T, ALPHA);
         assert_eq!(p.periodic_times(0).len(), 41);
+    }
+
+    #[test]
+    fn protocol_operations_keep_the_field_history() {
+        let p = a();
+        assert!(p.phases[1].is_periodic() && !p.phases[0].is_periodic());
+        assert_eq!(p.first_periodic(), Some(1));
+        assert_eq!(p.prefix(), &p.phases[..1]);
+        assert_eq!(p.phase_start(1), T_P1);
+        // six periods into phase II: t_p1 + 6T
+        assert_eq!(p.time_after_periods(6), Some(T_P1 + 6.0 * T));
+        let six = p.with_periods(6);
+        assert_eq!(six.phases[1].duration(), 6.0 * T);
+        assert_eq!(six.phases[0], p.phases[0]);
+        // truncation keeps b(t) wherever the cut protocol runs, a ramp cut mid-way too
+        for cut in [0.7, T_P1 + 2.5 * T] {
+            let short = p.truncated(cut);
+            assert!((short.duration() - cut).abs() < 1e-12);
+            for k in 0..50 {
+                let t = cut * k as f64 / 50.0;
+                assert_near(short.field_at(t), p.field_at(t));
+            }
+        }
+        let fast = p.with_period(T / 4.0).unwrap();
+        assert_eq!(fast.phases[1].period(), Some(T / 4.0));
+        assert_eq!(fast.phases[1].duration(), p.phases[1].duration());
+        let ramp_only = Protocol {
+            phases: p.phases[..1].to_vec(),
+        };
+        assert_eq!(ramp_only.with_period(1.0), None);
+        assert_eq!(ramp_only.time_after_periods(3), None);
+        assert!(ramp_only.prefix().is_empty());
+        let swing = p.first_swing().unwrap();
+        assert_eq!(
+            (swing.intensity, swing.period, swing.angle_amplitude),
+            (B, T, ALPHA)
+        );
     }
 
     fn message(p: &Protocol) -> String {

@@ -110,6 +110,9 @@ pub enum PresetError {
     /// The preset could not be written as TOML.
     #[error("cannot write the preset as TOML: {0}")]
     Serialize(String),
+    /// The protocol as it would run takes too many steps.
+    #[error(transparent)]
+    StepBudget(#[from] crate::scene::swimmer::StepBudgetError),
 }
 
 /// A validated preset of any scene.

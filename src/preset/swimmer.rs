@@ -26,8 +26,6 @@ use crate::stokes::BemOptions;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Largest number of steps a run may plan (ramp and hold steps plus oscillation steps).
-pub const MAX_SWIMMER_STEPS: usize = 1_000_000;
 /// Most nodes a generated swimmer may have: the coupled solve holds dense 3N × 3N fluid
 /// matrices and a dense tangent, about 0.4 kB·N² in all (3.6 GB at 3000; Table 1's mesh
 /// has 169 nodes).
@@ -685,18 +683,7 @@ impl SwimmerPreset {
             1,
             MAX_STEPS_PER_PERIOD,
         )?;
-        in_range_usize("time.skip_periods", t.skip_periods, 0, MAX_SKIP_PERIODS)?;
-        // A tiny step over a long protocol would run for days: refuse it up front.
-        let planned = self.to_swimmer_spec().planned_steps();
-        check(
-            planned <= MAX_SWIMMER_STEPS,
-            "time.ramp_dt",
-            format!(
-                "large enough (with time.steps_per_period) for at most {MAX_SWIMMER_STEPS} \
-                 steps over the protocol"
-            ),
-            format!("{} s, giving {planned} steps", fmt_f64(t.ramp_dt)),
-        )
+        in_range_usize("time.skip_periods", t.skip_periods, 0, MAX_SKIP_PERIODS)
     }
 }
 

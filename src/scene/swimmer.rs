@@ -222,10 +222,25 @@ impl SwimmerSpec {
 
     /// The time step of a phase (s).
     pub fn phase_dt(&self, phase: &Phase) -> f64 {
-        match *phase {
-            Phase::Oscillation { period, .. } => period / self.time.steps_per_period as f64,
-            _ => self.time.ramp_dt.min(phase.duration()),
+        match phase.period() {
+            Some(period) => period / self.time.steps_per_period as f64,
+            None => self.time.ramp_dt.min(phase.duration()),
         }
+    }
+
+    /// Refuses a protocol that would take more than [`MAX_SWIMMER_STEPS`] steps: a tiny
+    /// step over a long protocol would run for days. Checked on the spec that runs, after
+    /// a campaign's edits (a sweep point's few periods at a high ω is short whatever the
+    /// preset's own end).
+    pub fn check_step_budget(&self) -> Result<(), StepBudgetError> {
+        let planned = self.planned_steps();
+        if planned <= MAX_SWIMMER_STEPS {
+            return Ok(());
+        }
+        Err(StepBudgetError {
+            planned,
+            ramp_dt: self.time.ramp_dt,
+        })
     }
 
     /// Total number of steps without cuts.
@@ -237,17 +252,10 @@ impl SwimmerSpec {
             .sum()
     }
 
-    /// The first oscillation phase's intensity (N/(mm·A)), period (s) and amplitude (rad).
+    /// The first periodic phase's intensity (N/(mm·A)), period (s) and amplitude (rad).
     pub fn oscillation(&self) -> Option<(f64, f64, f64)> {
-        self.protocol.phases.iter().find_map(|p| match *p {
-            Phase::Oscillation {
-                amplitude,
-                period,
-                angle_amplitude,
-                ..
-            } => Some((amplitude, period, angle_amplitude)),
-            _ => None,
-        })
+        let s = self.protocol.first_swing()?;
+        Some((s.intensity, s.period, s.angle_amplitude))
     }
 
     /// The generator's geometry, if the body comes from it.
@@ -291,21 +299,30 @@ impl SwimmerSpec {
     /// The protocol cut off at `t_end` (s): phases after it dropped, the one across it
     /// shortened. For short test runs.
     pub fn truncate(&mut self, t_end: f64) {
-        let mut start = 0.0;
-        let mut phases = Vec::new();
-        for mut phase in self.protocol.phases.drain(..) {
-            if start >= t_end {
-                break;
-            }
-            let d = phase.duration();
-            if start + d > t_end {
-                phase.set_duration(t_end - start);
-            }
-            start += d;
-            phases.push(phase);
-        }
-        self.protocol.phases = phases;
+        self.protocol = self.protocol.truncated(t_end);
     }
+
+    /// The protocol cut `periods` periods into its first periodic phase (the phases before
+    /// it kept): enough to fit V after the start-up transient. Unchanged without one.
+    pub fn cut_to_periods(&mut self, periods: usize) {
+        if let Some(end) = self.protocol.time_after_periods(periods) {
+            self.truncate(end);
+        }
+    }
+}
+
+/// Largest number of steps a run may plan (ramp and hold steps plus periodic steps).
+pub const MAX_SWIMMER_STEPS: usize = 1_000_000;
+
+/// A protocol that would take more than [`MAX_SWIMMER_STEPS`] steps.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "'time.ramp_dt' must be large enough (with time.steps_per_period) for at most \
+     {MAX_SWIMMER_STEPS} steps over the protocol, got {ramp_dt:?} s, giving {planned} steps"
+)]
+pub struct StepBudgetError {
+    pub planned: usize,
+    pub ramp_dt: f64,
 }
 
 /// The record of a swimmer run.
@@ -556,6 +573,8 @@ fn run_phases(
             spec.time.ramp_dt, spec.time.steps_per_period
         )));
     }
+    spec.check_step_budget()
+        .map_err(|e| TransientError::Setup(e.to_string()))?;
     let (mut model, tracked, body_length) = build(spec)?;
     let field = |t: f64| spec.protocol.field_at(t);
     let fluid = Fluid {
@@ -591,11 +610,12 @@ fn run_phases(
             min_dt: dt * 1e-4,
             newton: spec.newton.clone(),
             scheme: spec.time.scheme,
-            predictor: match phase {
-                Phase::Oscillation { .. } if spec.time.periodic_predictor => Predictor::Periodic {
+            predictor: if phase.is_periodic() && spec.time.periodic_predictor {
+                Predictor::Periodic {
                     steps: spec.time.steps_per_period,
-                },
-                _ => Predictor::Previous,
+                }
+            } else {
+                Predictor::Previous
             },
         };
         let mut steps = Vec::new();
