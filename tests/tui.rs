@@ -4,7 +4,8 @@
 //! `tests/snapshots/` (`INSTA_UPDATE=always cargo test --release --test tui` accepts new ones
 //! after a deliberate change of the screen).
 
-use magswim::campaign::sweep::SweepPoint;
+use magswim::campaign::runner::PointRecord;
+use magswim::campaign::sweep::omega;
 use magswim::mesh::SwimmerGeometry;
 use magswim::preset::swimmer::SwimmerPreset;
 use magswim::preset::Preset;
@@ -371,7 +372,7 @@ fn the_sweep_dialog_names_a_bad_field_then_starts_a_sweep_job() {
     }
     let sw = a.sweep.as_ref().unwrap();
     assert_eq!(
-        sw.points.iter().map(|p| p.omega).collect::<Vec<_>>(),
+        sw.points.iter().map(omega).collect::<Vec<_>>(),
         [50.0, 2000.0]
     );
     press(&mut a, KeyCode::Char('c'));
@@ -390,18 +391,16 @@ fn the_sweep_dialog_names_a_bad_field_then_starts_a_sweep_job() {
     assert!(!a.is_busy());
 }
 
-fn point(index: usize, omega: f64, velocity: f64) -> SweepPoint {
-    SweepPoint {
-        index,
-        omega,
-        period: 2.0 * std::f64::consts::PI / omega,
+fn point(index: usize, omega: f64, velocity: f64) -> PointRecord {
+    PointRecord {
         velocity: Some(velocity),
         m_n: Some(100.0),
         f_n: Some(20.1 * omega / 167.55),
         steps: 252,
         newton_iterations: 700,
         wall_time_s: 10.0,
-        error: None,
+        status: "ok".into(),
+        ..PointRecord::new(index, vec![omega])
     }
 }
 

@@ -20,14 +20,14 @@ use super::validate::{end_moment_shell_tip, end_moment_tip};
 use crate::scene::cantilever;
 use crate::scene::swimmer::SwimmerSpec;
 
+use super::runner::{self, Job, Jobs, Point, PointRecord, SceneMeasure};
 use crate::preset::{
     BodyMesh, CantileverPreset, Preset, PresetError, ResistancePreset, Scene, SwimmerPreset,
 };
 use crate::scene::cantilever::EndLoad;
-use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::atomic::AtomicBool;
 
 /// Oscillation periods of a swimmer convergence run: the start-up transient (the preset's
 /// `skip_periods`, 2 for the paper's) and four periods to fit V over.
@@ -282,18 +282,6 @@ pub struct Run {
     pub is_finest: bool,
 }
 
-/// What one run measured, before the errors.
-#[derive(Clone, Debug)]
-struct Measured {
-    value: Vec<f64>,
-    elements: usize,
-    nodes: usize,
-    dofs: usize,
-    steps: usize,
-    newton_iterations: usize,
-    wall_time_s: f64,
-}
-
 /// An exact solution of the study's quantity.
 #[derive(Clone, Debug, Serialize)]
 pub struct Exact {
@@ -426,7 +414,7 @@ fn axis_estimate(levels: &[Level], values: &[&[f64]], scale: f64) -> AxisEstimat
 /// step's. `None` without two levels on some axis (nothing to separate).
 fn separated_errors(
     plan: &Plan,
-    measured: &[(usize, usize, Measured)],
+    measured: &[(usize, usize, PointRecord)],
     mesh: &AxisEstimate,
     time: &AxisEstimate,
     scale: f64,
@@ -435,7 +423,7 @@ fn separated_errors(
     if (nm < 2 && nt < 2) || measured.len() != nm * nt {
         return None;
     }
-    let value = |m: usize, t: usize| measured[m * nt + t].2.value.as_slice();
+    let value = |m: usize, t: usize| measured[m * nt + t].2.quantity.as_slice();
     let finest = value(nm - 1, nt - 1);
     let limit = |correction: &Option<Vec<f64>>| -> Vec<f64> {
         match correction {
@@ -528,28 +516,40 @@ pub fn run_study(
     options: &Options,
     on_run: &(dyn Fn(usize, usize, &Level, &Level, f64) + Sync),
 ) -> Result<Study, ConvergenceError> {
-    let points: Vec<(usize, usize)> = (0..plan.mesh.len())
-        .flat_map(|m| (0..plan.time.len()).map(move |t| (m, t)))
-        .collect();
     check_levels(plan, options)?;
-    let run_one = |&(m, t): &(usize, usize)| {
-        let measured = run_point(plan, options, m, t)?;
-        on_run(m, t, &plan.mesh[m], &plan.time[t], measured.wall_time_s);
-        Ok((m, t, measured))
+    let nt = plan.time.len();
+    let points: Vec<Point> = (0..plan.mesh.len())
+        .flat_map(|m| (0..nt).map(move |t| (m, t)))
+        .map(|(m, t)| Point {
+            index: m * nt + t,
+            values: vec![m as f64, t as f64],
+            job: Job::Scene(Box::new(move || run_point(plan, options, m, t))),
+        })
+        .collect();
+    let jobs = match options.jobs {
+        0 | 1 => Jobs::Current,
+        n => Jobs::Threads(n),
     };
-    let measured: Vec<Result<(usize, usize, Measured), ConvergenceError>> = if options.jobs <= 1 {
-        points.iter().map(run_one).collect()
-    } else {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(options.jobs)
-            .build()
-            .map_err(|e| ConvergenceError::Levels(format!("cannot start the threads: {e}")))?;
-        // par_bridge, not par_iter: a thread never starts a second run inside the first
-        // while it waits on the solver's own pools (see campaign::sweep::run_points)
-        pool.install(|| points.iter().par_bridge().map(run_one).collect())
+    let runner_options = runner::Options {
+        jobs,
+        ..Default::default()
     };
-    let mut measured = measured.into_iter().collect::<Result<Vec<_>, _>>()?;
-    measured.sort_by_key(|(m, t, _)| (*m, *t));
+    let on_point = |r: &PointRecord| {
+        let (m, t) = (r.index / nt, r.index % nt);
+        on_run(m, t, &plan.mesh[m], &plan.time[t], r.wall_time_s);
+    };
+    let records = runner::run(&points, &runner_options, &on_point, &AtomicBool::new(false))
+        .map_err(|e| ConvergenceError::Levels(e.to_string()))?;
+    if let Some(bad) = records.iter().find(|r| !r.is_ok()) {
+        return Err(ConvergenceError::Run {
+            level: point_name(plan, bad.index / nt, bad.index % nt),
+            message: bad.status.clone(),
+        });
+    }
+    let measured: Vec<(usize, usize, PointRecord)> = records
+        .into_iter()
+        .map(|r| (r.index / nt, r.index % nt, r))
+        .collect();
     let first = load(options, plan, 0, 0)?;
     Ok(analyse(plan, options, &first, measured))
 }
@@ -580,32 +580,19 @@ fn point_name(plan: &Plan, m: usize, t: usize) -> String {
     format!("mesh {}, time {}", plan.mesh[m].label, plan.time[t].label)
 }
 
-/// Runs grid point (m, t) and measures its quantity.
-fn run_point(
-    plan: &Plan,
-    options: &Options,
-    m: usize,
-    t: usize,
-) -> Result<Measured, ConvergenceError> {
-    let clock = Instant::now();
-    let preset = load(options, plan, m, t)?;
-    let failed = |message: String| ConvergenceError::Run {
-        level: point_name(plan, m, t),
-        message,
-    };
+/// Runs grid point (m, t) and measures its quantity (the runner times it, from reading its
+/// preset to its quantity).
+fn run_point(plan: &Plan, options: &Options, m: usize, t: usize) -> Result<SceneMeasure, String> {
+    let preset = load(options, plan, m, t).map_err(|e| e.to_string())?;
     let dir = options.preset.parent().unwrap_or(Path::new(""));
-    let mut measured = match &preset {
+    match &preset {
         Preset::Swimmer(p) => {
-            let spec = p
-                .to_swimmer_spec_in(dir)
-                .map_err(|e| failed(e.to_string()))?;
-            measure_swimmer(cut_to_periods(spec, options.periods)).map_err(failed)?
+            let spec = p.to_swimmer_spec_in(dir).map_err(|e| e.to_string())?;
+            measure_swimmer(cut_to_periods(spec, options.periods))
         }
-        Preset::Cantilever(p) => measure_cantilever(p).map_err(failed)?,
-        Preset::Resistance(p) => measure_resistance(p).map_err(failed)?,
-    };
-    measured.wall_time_s = clock.elapsed().as_secs_f64();
-    Ok(measured)
+        Preset::Cantilever(p) => measure_cantilever(p),
+        Preset::Resistance(p) => measure_resistance(p),
+    }
 }
 
 /// The protocol cut to `periods` periods of its first oscillation (the phases before it
@@ -624,46 +611,43 @@ pub fn swimmer_t_final(preset: &Preset, periods: usize) -> Option<f64> {
     Some(spec.protocol.duration())
 }
 
-fn measure_swimmer(spec: SwimmerSpec) -> Result<Measured, String> {
+fn measure_swimmer(spec: SwimmerSpec) -> Result<SceneMeasure, String> {
     let row = measure(&spec, &mut |_, _, _| {}).map_err(|e| e.to_string())?;
-    Ok(Measured {
-        value: vec![row.velocity_mm_per_s],
+    Ok(SceneMeasure {
+        quantity: vec![row.velocity_mm_per_s],
         elements: row.elements,
         nodes: row.nodes,
         dofs: row.dofs,
         steps: row.steps,
         newton_iterations: row.newton_iterations,
-        wall_time_s: row.wall_time_s,
     })
 }
 
-fn measure_cantilever(p: &CantileverPreset) -> Result<Measured, String> {
+fn measure_cantilever(p: &CantileverPreset) -> Result<SceneMeasure, String> {
     let spec = p.to_cantilever_spec();
     let run = cantilever::run(&spec, &mut |_| {}).map_err(|e| e.to_string())?;
     let tip = run.tip.last().ok_or("no converged load step")?;
-    Ok(Measured {
-        value: vec![tip[0], tip[2]],
+    Ok(SceneMeasure {
+        quantity: vec![tip[0], tip[2]],
         elements: run.elements,
         nodes: run.nodes,
         dofs: run.dofs,
         steps: run.load_factors.len(),
         newton_iterations: run.newton_iterations.iter().sum(),
-        wall_time_s: run.stats.wall_time_s,
     })
 }
 
-fn measure_resistance(p: &ResistancePreset) -> Result<Measured, String> {
+fn measure_resistance(p: &ResistancePreset) -> Result<SceneMeasure, String> {
     let scene = p.build_scene().map_err(|e| e.to_string())?;
     let solution = scene.solve().map_err(|e| e.to_string())?;
     let body = solution.bodies.first().ok_or("no bodies")?;
-    Ok(Measured {
-        value: body.force.to_vec(),
+    Ok(SceneMeasure {
+        quantity: body.force.to_vec(),
         elements: solution.bodies.iter().map(|b| b.elements).sum(),
         nodes: solution.bodies.iter().map(|b| b.nodes).sum(),
         dofs: solution.unknowns,
         steps: 1,
         newton_iterations: 0,
-        wall_time_s: solution.assembly_s + solution.solve_s,
     })
 }
 
@@ -704,7 +688,7 @@ fn analyse(
     plan: &Plan,
     options: &Options,
     preset: &Preset,
-    measured: Vec<(usize, usize, Measured)>,
+    measured: Vec<(usize, usize, PointRecord)>,
 ) -> Study {
     let exact = exact_solutions(preset);
     let length = match preset {
@@ -714,7 +698,7 @@ fn analyse(
     let Some((_, _, finest)) = measured.last() else {
         return empty_study(plan, options, preset, exact);
     };
-    let finest = finest.value.clone();
+    let finest = finest.quantity.clone();
     let scale_of = |reference: &[f64]| length.unwrap_or_else(|| norm(reference));
     let scale = scale_of(&finest);
     let (mf, tf) = (plan.mesh.len() - 1, plan.time.len() - 1);
@@ -722,7 +706,7 @@ fn analyse(
         measured
             .iter()
             .filter(|(m, t, _)| pick(*m, *t))
-            .map(|(_, _, r)| r.value.as_slice())
+            .map(|(_, _, r)| r.quantity.as_slice())
             .collect()
     };
     let mesh_estimate = axis_estimate(&plan.mesh, &along(&|_, t| t == tf), scale);
@@ -737,7 +721,7 @@ fn analyse(
     let mut runs: Vec<Run> = measured
         .into_iter()
         .map(|(m, t, r)| {
-            let rel = |reference: &[f64]| distance(&r.value, reference) / scale_of(reference);
+            let rel = |reference: &[f64]| distance(&r.quantity, reference) / scale_of(reference);
             let error_vs_richardson = extrapolated.as_deref().map(rel);
             let error_vs_exact: Vec<f64> = exact.iter().map(|e| rel(&e.value)).collect();
             let error_separated = separated.as_ref().map(|e| e[m * plan.time.len() + t]);
@@ -765,7 +749,7 @@ fn analyse(
                 steps: r.steps,
                 newton_iterations: r.newton_iterations,
                 wall_time_s: r.wall_time_s,
-                value: r.value,
+                value: r.quantity,
             }
         })
         .collect();
@@ -918,19 +902,11 @@ mod tests {
             quantity: String::new(),
         };
         let (a, b) = ([0.1, 0.0], [-0.1, 0.0]);
-        let measured: Vec<(usize, usize, Measured)> = (0..2)
+        let measured: Vec<(usize, usize, PointRecord)> = (0..2)
             .flat_map(|m| (0..2).map(move |t| (m, t)))
             .map(|(m, t)| {
-                let value = vec![1.0 + a[m] + b[t]];
-                let r = Measured {
-                    value,
-                    elements: 0,
-                    nodes: 0,
-                    dofs: 0,
-                    steps: 0,
-                    newton_iterations: 0,
-                    wall_time_s: 0.0,
-                };
+                let mut r = PointRecord::new(m * 2 + t, vec![m as f64, t as f64]);
+                r.quantity = vec![1.0 + a[m] + b[t]];
                 (m, t, r)
             })
             .collect();
@@ -942,7 +918,7 @@ mod tests {
         };
         let e = separated_errors(&plan, &measured, &none, &none, 1.0).unwrap();
         assert!(
-            (measured[0].2.value[0] - measured[3].2.value[0]).abs() < 1e-12,
+            (measured[0].2.quantity[0] - measured[3].2.quantity[0]).abs() < 1e-12,
             "coarse = finest"
         );
         let expected = [0.2, 0.1, 0.1, 0.0];

@@ -1,5 +1,7 @@
 //! Campaigns: anything that runs many scenes and compares them.
 //!
+//! - [`runner`]: the one runner every campaign hands its points to (jobs, cancel, early
+//!   stop, a shared phase I, one point record);
 //! - [`sweep`]: the swimming velocity against the field frequency, with the step-out;
 //! - [`param_sweep`]: sweeps of any swimmer preset fields, shards, a shared phase I;
 //! - [`paper`]: the paper's studies (Figs. 7–11) as point lists;
@@ -11,6 +13,7 @@
 pub mod convergence;
 pub mod paper;
 pub mod param_sweep;
+pub mod runner;
 pub mod sweep;
 pub mod swimmer_convergence;
 pub mod validate;

@@ -1,20 +1,19 @@
 //! Parameter sweeps of a swimmer preset over any of its fields (dotted keys, as `--set`
 //! takes them): one axis of values per parameter, the points their product (the last axis
 //! varying fastest). Each point is the preset with the point's values set, run to the end of
-//! its protocol, and measured by its swimming velocity ([`measure_swimmer`]).
+//! its protocol, and measured by its swimming velocity ([`runner::measure_swimmer`]).
 //!
 //! A point is identified by its index in the grid, so a sweep can be split into disjoint
 //! shards (`index mod N = K − 1`) run anywhere, and resumed: the caller records each point
 //! as it finishes and passes only the missing indices ([`Grid::shard`]).
 
-use super::sweep::{measure_swimmer, shared_prefix};
+use super::runner::{self, Job, Jobs, Options, Point, PoolError};
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
-use crate::scene::swimmer::{Checkpoint, SwimmerSpec};
-use rayon::prelude::*;
+use crate::scene::swimmer::SwimmerSpec;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 /// Most points one sweep may hold.
 pub const MAX_GRID_POINTS: usize = 100_000;
@@ -192,32 +191,7 @@ impl Grid {
     }
 }
 
-/// What a sweep records of one point.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PointRecord {
-    pub index: usize,
-    /// The swept values, one per axis.
-    pub values: Vec<f64>,
-    /// The swimming velocity (mm/s).
-    pub velocity: Option<f64>,
-    /// L*, M_n and F_n of the point (Eq. 42; generator bodies with an oscillation).
-    pub l_star: Option<f64>,
-    pub m_n: Option<f64>,
-    pub f_n: Option<f64>,
-    pub steps: usize,
-    pub newton_iterations: usize,
-    pub wall_time_s: f64,
-    /// `ok`, or why the point has no velocity (an invalid value, a failed solve).
-    pub status: String,
-    /// When the run stopped because V had converged (s; `--converge`), `None` when it ran
-    /// to the end.
-    #[serde(default)]
-    pub stopped_at_s: Option<f64>,
-    /// When parts of the swimmer first passed through each other (s; there is no contact
-    /// model, so V after it is not physical), `None` when they never did.
-    #[serde(default)]
-    pub self_intersection_from_s: Option<f64>,
-}
+pub use super::runner::PointRecord;
 
 /// How the points of a sweep are run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -230,8 +204,10 @@ pub struct SweepOptions {
     /// before the first oscillation (phase I) from one run of them.
     pub from_scratch: bool,
     /// Stop a point's run once its V has settled to this relative tolerance
-    /// ([`super::sweep::ConvergenceWatch`]); `None` runs every point to its end.
+    /// ([`super::runner::VelocityWatch`]); `None` runs every point to its end.
     pub converge: Option<f64>,
+    /// How many points run at once.
+    pub jobs: Jobs,
 }
 
 /// One point to run: its index (the name of its file), the values it records (one per
@@ -254,9 +230,6 @@ impl Grid {
     }
 }
 
-/// A point made ready to run: its definition and its spec, or why it has none.
-type Prepared<'a> = (&'a PointDef, Result<SwimmerSpec, String>);
-
 /// Runs the points `indices` of `grid` on the swimmer preset table `base` (file paths
 /// relative to `base_dir`); see [`run_defs`].
 pub fn run_points(
@@ -267,19 +240,16 @@ pub fn run_points(
     opts: &SweepOptions,
     on_point: &(dyn Fn(&PointRecord) + Sync),
     cancel: &AtomicBool,
-) -> Vec<PointRecord> {
+) -> Result<Vec<PointRecord>, PoolError> {
     let defs: Vec<PointDef> = indices.iter().map(|&i| grid.def(i)).collect();
     run_defs(base, base_dir, &defs, opts, on_point, cancel)
 }
 
 /// Runs the points `defs` on the swimmer preset table `base` (file paths relative to
-/// `base_dir`) in parallel on the current rayon pool, calling `on_point` as each finishes
-/// (from the pool's threads). Points that share phase I start from one run of it
-/// ([`shared_prefix`]; the reported wall time of such a point leaves the shared phase out,
-/// its steps and iterations count it). Points cancelled are left out; the rest come back
-/// sorted by index. Points are pulled one at a time by each thread (`par_bridge`), so a
-/// thread never starts a second point inside the first while it waits on the solver's
-/// one-thread pools (see [`crate::campaign::sweep`]).
+/// `base_dir`) through the campaign runner ([`runner::run`]: points in parallel, a shared
+/// phase I, the early stop), calling `on_point` as each finishes (from the pool's threads).
+/// A point whose values make an invalid preset is recorded with the preset's message and not
+/// run. Points cancelled are left out; the rest come back sorted by index.
 pub fn run_defs(
     base: &toml::Table,
     base_dir: &Path,
@@ -287,64 +257,29 @@ pub fn run_defs(
     opts: &SweepOptions,
     on_point: &(dyn Fn(&PointRecord) + Sync),
     cancel: &AtomicBool,
-) -> Vec<PointRecord> {
-    let prepared: Vec<Prepared> = defs
+) -> Result<Vec<PointRecord>, PoolError> {
+    let points: Vec<Point> = defs
         .iter()
-        .map(|d| (d, prepare(base, base_dir, &d.overrides, opts.periods)))
+        .map(|d| point(d, prepare(base, base_dir, &d.overrides, opts.periods)))
         .collect();
-    let shared = if opts.from_scratch {
-        Vec::new()
-    } else {
-        shared_phases(&prepared, cancel)
+    let options = Options {
+        jobs: opts.jobs,
+        from_scratch: opts.from_scratch,
+        converge: opts.converge,
     };
-    let mut done: Vec<PointRecord> = prepared
-        .iter()
-        .par_bridge()
-        .filter_map(|(def, spec)| {
-            if cancel.load(Ordering::Relaxed) {
-                return None;
-            }
-            let start = spec.as_ref().ok().and_then(|s| {
-                let key = prefix_key(s)?;
-                shared.iter().find(|(k, _)| *k == key).map(|(_, c)| c)
-            });
-            let record = measure(def, spec, start, cancel, opts.converge)?;
-            on_point(&record);
-            Some(record)
-        })
-        .collect();
-    done.sort_by_key(|r| r.index);
-    done
+    runner::run(&points, &options, on_point, cancel)
 }
 
-/// The spec without its phases from the first oscillation on, as text: runs with equal keys
-/// share phase I. `None` without an oscillation or without a phase before it.
-fn prefix_key(spec: &SwimmerSpec) -> Option<String> {
-    let n = spec.protocol.first_periodic()?;
-    let mut s = spec.clone();
-    s.protocol.phases.truncate(n);
-    (n > 0).then(|| format!("{s:?}"))
-}
-
-/// Phase I of every group of points that share it, run once per group (the groups in
-/// parallel); a group of one too, so that a point is computed alike in a whole sweep, a
-/// resumed one or a shard (equal results to the last bit).
-fn shared_phases(prepared: &[Prepared], cancel: &AtomicBool) -> Vec<(String, Checkpoint)> {
-    let mut groups: Vec<(String, Vec<SwimmerSpec>)> = Vec::new();
-    for spec in prepared.iter().filter_map(|(_, s)| s.as_ref().ok()) {
-        let Some(key) = prefix_key(spec) else {
-            continue;
-        };
-        match groups.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, g)) => g.push(spec.clone()),
-            None => groups.push((key, vec![spec.clone()])),
-        }
+/// A point of the runner from its definition and its spec (or why it has none).
+fn point(def: &PointDef, spec: Result<SwimmerSpec, String>) -> Point<'static> {
+    Point {
+        index: def.index,
+        values: def.values.clone(),
+        job: match spec {
+            Ok(spec) => Job::Swimmer(Box::new(spec)),
+            Err(message) => Job::Invalid(message),
+        },
     }
-    groups
-        .into_iter()
-        .par_bridge()
-        .filter_map(|(key, g)| Some((key, shared_prefix(&g, cancel)?)))
-        .collect()
 }
 
 /// The spec of a point: the preset with the point's `overrides` set and validated, each
@@ -373,49 +308,6 @@ fn prepare(
     Ok(spec)
 }
 
-/// Measures one prepared point; `None` when cancelled.
-fn measure(
-    def: &PointDef,
-    spec: &Result<SwimmerSpec, String>,
-    start: Option<&Checkpoint>,
-    cancel: &AtomicBool,
-    converge: Option<f64>,
-) -> Option<PointRecord> {
-    let mut record = PointRecord {
-        index: def.index,
-        values: def.values.clone(),
-        velocity: None,
-        l_star: None,
-        m_n: None,
-        f_n: None,
-        steps: 0,
-        newton_iterations: 0,
-        wall_time_s: 0.0,
-        status: String::new(),
-        stopped_at_s: None,
-        self_intersection_from_s: None,
-    };
-    let spec = match spec {
-        Ok(s) => s,
-        Err(e) => {
-            record.status = e.clone();
-            return Some(record);
-        }
-    };
-    if let Some(d) = spec.dimensionless() {
-        (record.l_star, record.m_n, record.f_n) = (Some(d.l_star), Some(d.m_n), Some(d.f_n));
-    }
-    let m = measure_swimmer(spec, start, cancel, converge)?;
-    record.stopped_at_s = m.stopped_at;
-    record.self_intersection_from_s = m.passes_through;
-    record.velocity = m.velocity;
-    record.steps = m.steps;
-    record.newton_iterations = m.newton_iterations;
-    record.wall_time_s = m.wall_time_s;
-    record.status = m.error.unwrap_or_else(|| "ok".into());
-    Some(record)
-}
-
 /// One point from scratch: the preset with its values, run and measured; `None` when
 /// cancelled.
 pub fn run_point(
@@ -427,7 +319,12 @@ pub fn run_point(
 ) -> Option<PointRecord> {
     let def = grid.def(index);
     let spec = prepare(base, base_dir, &def.overrides, None);
-    measure(&def, &spec, None, cancel, None)
+    let mut record = PointRecord::new(def.index, def.values.clone());
+    match spec {
+        Ok(spec) => runner::measure_swimmer(&spec, None, None, cancel, &mut record)?,
+        Err(message) => record.status = message,
+    }
+    Some(record)
 }
 
 #[cfg(test)]

@@ -7,14 +7,10 @@
 //! independent runs and go in parallel on the current rayon pool. The velocity of a point is
 //! the fit of [`swimming_velocity`] after the base's `skip_periods`.
 
-use crate::scene::self_intersection::Monitor;
-use crate::scene::swimmer::{self, swimming_velocity, Checkpoint, SwimmerSpec};
-use crate::solver::coupled::TimeStepReport;
-use crate::solver::coupled::TransientError;
-use rayon::prelude::*;
+use super::runner::{self, Job, Options, Point, PointRecord};
+use crate::scene::swimmer::SwimmerSpec;
 use std::f64::consts::TAU;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::sync::atomic::AtomicBool;
 
 /// The sampled frequencies: `count` values of ω (rad/s) spaced evenly in log ω from
 /// `omega_min` to `omega_max`, both included, each run for `periods` field periods.
@@ -60,11 +56,14 @@ pub enum SweepError {
         got: String,
     },
     /// The base protocol has no phase whose frequency could be swept.
-    #[error("a frequency sweep needs a protocol with an oscillation phase, and this one has none")]
+    #[error("a frequency sweep needs a protocol with a periodic phase, and this one has none")]
     NoOscillation,
     /// The cancel flag was set before every point had finished.
     #[error("the frequency sweep was cancelled")]
     Cancelled,
+    /// Its threads could not be started.
+    #[error("{0}")]
+    Pool(String),
 }
 
 fn invalid(key: &'static str, allowed: impl Into<String>, got: impl ToString) -> SweepError {
@@ -151,301 +150,50 @@ pub fn point_spec(
     Ok(spec)
 }
 
-/// One frequency of a sweep.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct SweepPoint {
-    /// Position in [`FrequencySweep::omegas`].
-    pub index: usize,
-    /// ω (rad/s) and T = 2π/ω (s).
-    pub omega: f64,
-    pub period: f64,
-    /// Average swimming velocity dz/dt (mm/s); `None` when the run failed or gave no fit.
-    pub velocity: Option<f64>,
-    /// Eq. 42's M_n and F_n at this ω (generator bodies only).
-    pub m_n: Option<f64>,
-    pub f_n: Option<f64>,
-    /// Converged steps and their Newton iterations (up to the failure for a failed run).
-    pub steps: usize,
-    pub newton_iterations: usize,
-    /// Wall time of the point's run (s).
-    pub wall_time_s: f64,
-    /// Why the point has no velocity (the solver's message); `None` for a good point.
-    pub error: Option<String>,
+/// ω (rad/s) of a frequency sweep's point: its one coordinate.
+pub fn omega(point: &PointRecord) -> f64 {
+    point.values[0]
 }
 
-/// Runs every frequency of `sweep` on `base` (validated first) in parallel on the current
-/// rayon pool (choose it with `ThreadPool::install`), the solver's own parallel loops
-/// sharing that pool. `on_point` sees each point as it finishes, in completion order and
-/// from the worker threads. A point whose run fails (Newton diverging, …) is kept with its
-/// `error` and the others go on. Setting `cancel` stops the running points at their next
-/// step and skips the ones not started; the sweep then returns [`SweepError::Cancelled`]
-/// and the unfinished points are dropped (those finished were shown to `on_point`).
+/// The field period T = 2π/ω (s) of a frequency sweep's point.
+pub fn period(point: &PointRecord) -> f64 {
+    TAU / omega(point)
+}
+
+/// Runs every frequency of `sweep` on `base` (validated first) through the campaign runner
+/// on the current rayon pool (choose it with `ThreadPool::install`), the solver's own
+/// parallel loops sharing that pool; phase I runs once for all points. `on_point` sees each
+/// point as it finishes, in completion order and from the worker threads. A point whose run
+/// fails (Newton diverging, …) is kept with its error and the others go on. Setting `cancel`
+/// stops the running points at their next step and skips the ones not started; the sweep
+/// then returns [`SweepError::Cancelled`] (those finished were shown to `on_point`).
 /// Otherwise the points come back sorted by ω.
 pub fn run_frequency_sweep(
     base: &SwimmerSpec,
     sweep: &FrequencySweep,
-    on_point: &(dyn Fn(&SweepPoint) + Sync),
+    on_point: &(dyn Fn(&PointRecord) + Sync),
     cancel: &AtomicBool,
-) -> Result<Vec<SweepPoint>, SweepError> {
+) -> Result<Vec<PointRecord>, SweepError> {
     sweep.validate(base.time.skip_periods)?;
-    let specs = sweep
+    let points = sweep
         .omegas()
         .into_iter()
-        .map(|omega| point_spec(base, omega, sweep.periods).map(|spec| (omega, spec)))
-        .collect::<Result<Vec<_>, _>>()?;
-    let shared = shared_prefix(
-        &specs.iter().map(|(_, s)| s.clone()).collect::<Vec<_>>(),
-        cancel,
-    );
-    if cancel.load(Ordering::Relaxed) {
+        .enumerate()
+        .map(|(index, omega)| {
+            Ok(Point {
+                index,
+                values: vec![omega],
+                job: Job::Swimmer(Box::new(point_spec(base, omega, sweep.periods)?)),
+            })
+        })
+        .collect::<Result<Vec<_>, SweepError>>()?;
+    let mut records = runner::run(&points, &Options::default(), on_point, cancel)
+        .map_err(|e| SweepError::Pool(e.to_string()))?;
+    if records.len() < points.len() {
         return Err(SweepError::Cancelled);
     }
-    let measure = |index: usize, omega: f64, spec: &SwimmerSpec, cancel: &AtomicBool| {
-        measure_point(index, omega, spec, shared.as_ref(), cancel)
-    };
-    run_points(&specs, on_point, cancel, &measure)
-}
-
-/// Phase I of runs that differ only in their oscillations (a frequency sweep's points):
-/// the phases before the first oscillation, run once for all of them (on the current
-/// pool); `None` when there is no such phase or it fails (then every run repeats it and
-/// reports the failure itself). A single run goes through it too, so that a point is
-/// computed alike however the points are split (resumed sweeps, shards).
-pub fn shared_prefix(specs: &[SwimmerSpec], cancel: &AtomicBool) -> Option<Checkpoint> {
-    let first = specs.first()?;
-    let n = first.protocol.prefix().len();
-    if n == 0 {
-        return None;
-    }
-    let c = swimmer::run_prefix(first, n, &mut |_, _| {}, cancel).ok()?;
-    specs.iter().all(|s| c.fits(first, s)).then_some(c)
-}
-
-/// Measures one point: `None` when cancelled.
-type Measure<'a> = dyn Fn(usize, f64, &SwimmerSpec, &AtomicBool) -> Option<SweepPoint> + Sync + 'a;
-
-/// The parallel loop of [`run_frequency_sweep`] over `(ω, spec)` pairs, with the point's
-/// run supplied (so the bookkeeping is testable without solves).
-///
-/// The points are pulled in order by one loop per thread of the pool (`par_bridge`), not
-/// split up front (`par_iter`): the solver waits on its own one-thread pools
-/// ([`crate::solver::condense::solo_pools`]), and a rayon thread waiting on another pool
-/// runs queued jobs of its own meanwhile. Split jobs would be whole points, so every point
-/// would start inside the previous one on the same stack and finish in reverse order (all
-/// of them in memory at once, the first reported last, its wall time counting the others).
-/// `par_bridge` never starts a second loop on a thread that runs one.
-fn run_points(
-    specs: &[(f64, SwimmerSpec)],
-    on_point: &(dyn Fn(&SweepPoint) + Sync),
-    cancel: &AtomicBool,
-    measure: &Measure<'_>,
-) -> Result<Vec<SweepPoint>, SweepError> {
-    let finished: Vec<Option<SweepPoint>> = specs
-        .iter()
-        .enumerate()
-        .par_bridge()
-        .map(|(index, (omega, spec))| {
-            if cancel.load(Ordering::Relaxed) {
-                return None;
-            }
-            let point = measure(index, *omega, spec, cancel)?;
-            on_point(&point);
-            Some(point)
-        })
-        .collect();
-    let mut points = finished
-        .into_iter()
-        .collect::<Option<Vec<_>>>()
-        .ok_or(SweepError::Cancelled)?;
-    points.sort_by(|a, b| a.omega.total_cmp(&b.omega).then(a.index.cmp(&b.index)));
-    Ok(points)
-}
-
-/// What one swimmer run of a sweep measured.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Measured {
-    /// The swimming velocity (mm/s), `None` when the run failed or had too few periods.
-    pub velocity: Option<f64>,
-    /// Why there is no velocity.
-    pub error: Option<String>,
-    pub steps: usize,
-    pub newton_iterations: usize,
-    pub wall_time_s: f64,
-    /// When the run stopped early because V had converged (s).
-    pub stopped_at: Option<f64>,
-    /// When parts of the swimmer first passed through each other (s), if they did
-    /// ([`crate::scene::self_intersection`]).
-    pub passes_through: Option<f64>,
-}
-
-/// Runs `spec` (from `start` when given: its steps count, its wall time does not) and fits
-/// its swimming velocity after its `skip_periods`; `None` when cancelled. A failed run is a
-/// [`Measured`] with its error (and the counts up to it). With `converge = Some(tol)` the
-/// run stops early once the fitted V has changed by at most `tol · |V|` over each of two
-/// successive periods ([`ConvergenceWatch`]).
-pub fn measure_swimmer(
-    spec: &SwimmerSpec,
-    start: Option<&Checkpoint>,
-    cancel: &AtomicBool,
-    converge: Option<f64>,
-) -> Option<Measured> {
-    let clock = Instant::now();
-    let (mut steps, mut iterations) = start.map_or((0, 0), |c| {
-        (c.steps.len(), c.steps.iter().map(|r| r.iterations).sum())
-    });
-    // the run's own stop flag: the caller's cancel, or the velocity converged
-    let stop = AtomicBool::new(false);
-    let mut watch = converge.map(|tol| ConvergenceWatch::new(spec, start, tol));
-    // a run stopped early hands over no record of its own: watch for pass-through here then
-    let mut monitor = match (converge, spec.shell_body()) {
-        (Some(_), Ok(body)) => {
-            let mut m = Monitor::new(&body.mesh);
-            if let Some(c) = start {
-                m.resume(c.self_intersection.clone(), 0.0);
-            }
-            Some(m)
-        }
-        _ => None,
-    };
-    let mut count = |r: &TimeStepReport, model: &crate::shell::ShellModel| {
-        steps += 1;
-        iterations += r.iterations;
-        if let Some(m) = monitor.as_mut() {
-            m.observe(r.time, &model.x);
-        }
-        let converged = watch.as_mut().is_some_and(|w| w.step(r));
-        if converged || cancel.load(Ordering::Relaxed) {
-            stop.store(true, Ordering::Relaxed);
-        }
-    };
-    let result = match start {
-        Some(c) => swimmer::run_from(spec, c, &mut count, &stop),
-        None => swimmer::run(spec, &mut count, &stop),
-    };
-    let skip = spec.time.skip_periods;
-    let mut passes_through = monitor
-        .as_ref()
-        .and_then(|m| m.record())
-        .map(|r| r.first_time_s);
-    let (velocity, error, stopped_at) = match (result, watch) {
-        (Err(TransientError::Cancelled { .. }), Some(w)) if w.converged_at.is_some() => {
-            (w.velocity, None, w.converged_at)
-        }
-        (Err(TransientError::Cancelled { .. }), _) => return None,
-        (Err(e), _) => (None, Some(e.to_string()), None),
-        (Ok(run), _) => {
-            passes_through = run.self_intersection.as_ref().map(|r| r.first_time_s);
-            match swimming_velocity(&run.steps, &spec.protocol, skip) {
-                Some(v) => (Some(v.mm_per_s), None, None),
-                None => (
-                    None,
-                    Some(format!(
-                        "no velocity fit: fewer than two periodic points after skipping \
-                         {skip} periods"
-                    )),
-                    None,
-                ),
-            }
-        }
-    };
-    Some(Measured {
-        velocity,
-        error,
-        steps,
-        newton_iterations: iterations,
-        wall_time_s: clock.elapsed().as_secs_f64(),
-        stopped_at,
-        passes_through,
-    })
-}
-
-/// Watches a run's periodic points (t_p1 + kT after the skipped periods) and says when the
-/// least-squares V through them has settled: changed by at most `tol · |V|` at each of the
-/// last two new points (so at least four points: three slopes).
-pub struct ConvergenceWatch {
-    tol: f64,
-    skip: usize,
-    protocol: crate::magnet::protocol::Protocol,
-    times: Vec<f64>,
-    /// The steps so far (the checkpoint's first), for the fit.
-    steps: Vec<TimeStepReport>,
-    next: usize,
-    velocity: Option<f64>,
-    calm: usize,
-    /// The time (s) at which V had settled.
-    pub converged_at: Option<f64>,
-}
-
-impl ConvergenceWatch {
-    pub fn new(spec: &SwimmerSpec, start: Option<&Checkpoint>, tol: f64) -> ConvergenceWatch {
-        let skip = spec.time.skip_periods;
-        ConvergenceWatch {
-            tol,
-            skip,
-            protocol: spec.protocol.clone(),
-            times: spec.protocol.periodic_times(skip),
-            steps: start.map_or_else(Vec::new, |c| c.steps.clone()),
-            next: 0,
-            velocity: None,
-            calm: 0,
-            converged_at: None,
-        }
-    }
-
-    /// Takes one converged step; true once V has settled.
-    pub fn step(&mut self, r: &TimeStepReport) -> bool {
-        self.steps.push(r.clone());
-        let eps = 1e-9 * r.time.abs().max(1.0);
-        let mut reached = false;
-        while self
-            .times
-            .get(self.next)
-            .is_some_and(|&t| t <= r.time + eps)
-        {
-            self.next += 1;
-            reached = true;
-        }
-        if !reached || self.next < 2 || self.converged_at.is_some() {
-            return self.converged_at.is_some();
-        }
-        let v = swimming_velocity(&self.steps, &self.protocol, self.skip).map(|v| v.mm_per_s);
-        if let (Some(new), Some(old)) = (v, self.velocity) {
-            if (new - old).abs() <= self.tol * new.abs() {
-                self.calm += 1;
-            } else {
-                self.calm = 0;
-            }
-        }
-        self.velocity = v;
-        if self.calm >= 2 {
-            self.converged_at = Some(r.time);
-        }
-        self.converged_at.is_some()
-    }
-}
-
-/// Runs the swimmer at one frequency and fits its velocity.
-fn measure_point(
-    index: usize,
-    omega: f64,
-    spec: &SwimmerSpec,
-    start: Option<&Checkpoint>,
-    cancel: &AtomicBool,
-) -> Option<SweepPoint> {
-    let m = measure_swimmer(spec, start, cancel, None)?;
-    let numbers = spec.dimensionless();
-    Some(SweepPoint {
-        index,
-        omega,
-        period: TAU / omega,
-        velocity: m.velocity,
-        m_n: numbers.map(|d| d.m_n),
-        f_n: numbers.map(|d| d.f_n),
-        steps: m.steps,
-        newton_iterations: m.newton_iterations,
-        wall_time_s: m.wall_time_s,
-        error: m.error,
-    })
+    records.sort_by(|a, b| omega(a).total_cmp(&omega(b)).then(a.index.cmp(&b.index)));
+    Ok(records)
 }
 
 /// The step-out frequency as read off a sweep.
@@ -462,10 +210,10 @@ pub struct StepOut {
 }
 
 /// (ω, V) of the points with a finite velocity, by ω.
-pub fn measured(points: &[SweepPoint]) -> Vec<(f64, f64)> {
+pub fn measured(points: &[PointRecord]) -> Vec<(f64, f64)> {
     let mut good: Vec<(f64, f64)> = points
         .iter()
-        .filter_map(|p| Some((p.omega, p.velocity?)))
+        .filter_map(|p| Some((omega(p), p.velocity?)))
         .filter(|(_, v)| v.is_finite())
         .collect();
     good.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -477,7 +225,7 @@ pub fn measured(points: &[SweepPoint]) -> Vec<(f64, f64)> {
 /// not an interpolated maximum: the true step-out frequency lies between the neighbouring
 /// sampled ω, so its resolution is the sampling's (a factor
 /// (ω_max/ω_min)^(1/(count−1)) on a log-spaced sweep). The first of equal maxima wins.
-pub fn step_out(points: &[SweepPoint]) -> Option<StepOut> {
+pub fn step_out(points: &[PointRecord]) -> Option<StepOut> {
     let good = measured(points);
     let mut k = 0;
     for (i, p) in good.iter().enumerate() {
@@ -497,86 +245,19 @@ pub fn step_out(points: &[SweepPoint]) -> Option<StepOut> {
 mod tests {
     use super::*;
     use crate::magnet::protocol::{Phase, Protocol};
-    use crate::scene::swimmer::{BodySource, ProtocolKind, PAPER_FIELD};
+    use crate::scene::swimmer::{self, BodySource, ProtocolKind, PAPER_FIELD};
+    use std::sync::atomic::Ordering;
     use std::sync::Mutex;
+    use std::time::Instant;
 
-    /// A trace z(t) sampled at every step of the paper protocol (T/8 steps in phase II).
-    fn trace(spec: &SwimmerSpec, z: impl Fn(f64) -> f64) -> Vec<TimeStepReport> {
-        let (_, period, _) = spec.oscillation().unwrap();
-        let t_p1 = spec.protocol.phases[0].duration();
-        let end: f64 = spec.protocol.phases.iter().map(|p| p.duration()).sum();
-        let mut out = Vec::new();
-        let mut t = t_p1;
-        while t < end - 1e-12 {
-            t += period / 8.0;
-            out.push(TimeStepReport {
-                step: out.len(),
-                time: t,
-                dt: period / 8.0,
-                iterations: 2,
-                residual: 0.0,
-                tracked: [0.0, 0.0, z(t)],
-                field: [0.0; 3],
-                net_fluid_force: 0.0,
-                max_nodal_fluid_force: 0.0,
-                bdf2: true,
-            });
-        }
-        out
-    }
-
-    #[test]
-    fn the_watch_stops_at_the_fourth_point_of_a_steady_swim_and_waits_out_a_transient() {
-        let spec = SwimmerSpec::recommended(ProtocolKind::A);
-        let (_, period, _) = spec.oscillation().unwrap();
-        let t_p1 = spec.protocol.phases[0].duration();
-        let skip = spec.time.skip_periods as f64;
-        // periodic z = V t + wobble: every fit is exact, V settles at the 4th point
-        let steady = trace(&spec, |t| {
-            -5.0 * t + 0.1 * (TAU * (t - t_p1) / period).sin()
-        });
-        let mut w = ConvergenceWatch::new(&spec, None, 1e-6);
-        let stop = steady.iter().position(|r| w.step(r)).unwrap();
-        let expected = t_p1 + (skip + 3.0) * period;
-        assert!(
-            (steady[stop].time - expected).abs() < 1e-9,
-            "{}",
-            steady[stop].time
-        );
-        assert!((w.velocity.unwrap() + 5.0).abs() < 1e-9);
-        // a start-up transient 0.02 e^{-(t - t_p1)/τ} mm with τ = 3T: the fit's slope
-        // drifts by more than 1e-3 |V| per period for a while, then settles
-        let tau = 3.0 * period;
-        let transient = trace(&spec, |t| -5.0 * t + 0.02 * (-(t - t_p1) / tau).exp());
-        let mut w = ConvergenceWatch::new(&spec, None, 1e-3);
-        let stop = transient.iter().position(|r| w.step(r)).unwrap();
-        assert!(
-            transient[stop].time > expected + 1.5 * period,
-            "{}",
-            transient[stop].time
-        );
-        let v = w.velocity.unwrap();
-        assert!(
-            (v + 5.0).abs() < 1e-2 * 5.0,
-            "V = {v}: within 1% of the true −5 mm/s"
-        );
-    }
-
-    fn point(index: usize, omega: f64, velocity: Option<f64>) -> SweepPoint {
-        SweepPoint {
-            index,
-            omega,
-            period: TAU / omega,
-            velocity,
-            m_n: Some(1.0),
-            f_n: Some(omega * 1e-3),
-            steps: 10,
-            newton_iterations: 25,
-            wall_time_s: 0.5,
-            error: velocity
-                .is_none()
-                .then(|| "Newton did not converge".to_string()),
-        }
+    fn point(index: usize, omega: f64, velocity: Option<f64>) -> PointRecord {
+        let mut p = PointRecord::new(index, vec![omega]);
+        p.velocity = velocity;
+        p.status = match velocity {
+            Some(_) => "ok".into(),
+            None => "Newton did not converge".into(),
+        };
+        p
     }
 
     fn message(sweep: &FrequencySweep, skip: usize) -> String {
@@ -724,7 +405,7 @@ mod tests {
         };
         let err = point_spec(&base, 100.0, 6).unwrap_err();
         assert_eq!(err, SweepError::NoOscillation);
-        assert!(err.to_string().contains("oscillation phase"), "{err}");
+        assert!(err.to_string().contains("periodic phase"), "{err}");
         let sweep = FrequencySweep::default();
         let result = run_frequency_sweep(&base, &sweep, &|_| {}, &AtomicBool::new(false));
         assert_eq!(result.unwrap_err(), SweepError::NoOscillation);
@@ -798,8 +479,13 @@ mod tests {
         let spec = point_spec(&base, 300.0, 3).unwrap();
         let other = point_spec(&base, 150.0, 3).unwrap();
         let cancel = AtomicBool::new(false);
-        let c = shared_prefix(&[spec.clone(), other], &cancel).unwrap();
-        assert_eq!(c.phases.len(), 1, "phase I, the ramp");
+        assert_eq!(
+            spec.prefix_spec(),
+            other.prefix_spec(),
+            "they share phase I"
+        );
+        let c = swimmer::run_prefix(&spec, 1, &mut |_, _| {}, &cancel).unwrap();
+        assert!(c.fits(&spec, &other));
         let from = swimmer::run_from(&spec, &c, &mut |_, _| {}, &cancel).unwrap();
         let scratch = swimmer::run(&spec, &mut |_, _| {}, &cancel).unwrap();
         assert_eq!(from.steps.len(), scratch.steps.len());
@@ -847,7 +533,7 @@ mod tests {
             let shown = Mutex::new(Vec::new());
             let start = Instant::now();
             let points = pool.install(|| {
-                let show = |p: &SweepPoint| shown.lock().unwrap().push(p.index);
+                let show = |p: &PointRecord| shown.lock().unwrap().push(p.index);
                 run_frequency_sweep(&base, &sweep, &show, &AtomicBool::new(false))
             });
             (
@@ -864,12 +550,12 @@ mod tests {
         assert_eq!(shown.len(), 2);
         assert_eq!(points.len(), 2);
         assert_eq!(
-            (points[0].omega, points[1].omega),
+            (omega(&points[0]), omega(&points[1])),
             (paper_omega, 2.0 * paper_omega)
         );
         let planned = 4 + 4 * base.time.steps_per_period;
         for (p, q) in points.iter().zip(&serial) {
-            assert_eq!(p.error, None);
+            assert_eq!(p.error(), None);
             let v = p.velocity.unwrap();
             assert!(v.is_finite() && v < 0.0, "protocol A swims towards −z: {v}");
             let w = q.velocity.unwrap();
@@ -890,7 +576,7 @@ mod tests {
         let (a, b) = (&points[0], &points[1]);
         assert!((b.f_n.unwrap() / a.f_n.unwrap() - 2.0).abs() < 1e-12);
         assert_eq!(a.m_n, b.m_n);
-        assert!((a.period - 2.0 * b.period).abs() < 1e-15);
+        assert!((period(a) - 2.0 * period(b)).abs() < 1e-15);
         // a cancel mid-run stops both points at their next step
         let cancel = AtomicBool::new(false);
         let start = Instant::now();
@@ -907,70 +593,5 @@ mod tests {
             stopped < 0.5 * full,
             "cancel took {stopped} s, the sweep {full} s"
         );
-    }
-
-    fn fake_specs(n: usize) -> Vec<(f64, SwimmerSpec)> {
-        let base = SwimmerSpec::recommended(ProtocolKind::A);
-        (0..n)
-            .map(|i| {
-                let omega = 100.0 * (i + 1) as f64;
-                (omega, point_spec(&base, omega, 6).unwrap())
-            })
-            .collect()
-    }
-
-    #[test]
-    fn sweep_keeps_failed_points_and_sorts_by_omega() {
-        let specs = fake_specs(5);
-        let seen = Mutex::new(Vec::new());
-        let measure = |index: usize, omega: f64, spec: &SwimmerSpec, _: &AtomicBool| {
-            let period = spec.protocol.phases[1].period()?;
-            assert_eq!(period, TAU / omega);
-            Some(point(index, omega, (index != 2).then_some(-omega)))
-        };
-        let points = run_points(
-            &specs,
-            &|p| seen.lock().unwrap().push(p.index),
-            &AtomicBool::new(false),
-            &measure,
-        )
-        .unwrap();
-        let omegas: Vec<f64> = points.iter().map(|p| p.omega).collect();
-        assert_eq!(omegas, vec![100.0, 200.0, 300.0, 400.0, 500.0]);
-        assert!(points[2].error.is_some() && points[2].velocity.is_none());
-        assert_eq!(points.iter().filter(|p| p.error.is_none()).count(), 4);
-        let mut seen = seen.into_inner().unwrap();
-        seen.sort();
-        assert_eq!(seen, vec![0, 1, 2, 3, 4], "every point shown once");
-    }
-
-    #[test]
-    fn sweep_cancel_drops_unfinished_points() {
-        let specs = fake_specs(4);
-        // set before the start: nothing runs
-        let cancel = AtomicBool::new(true);
-        let fail = |_: usize, _: f64, _: &SwimmerSpec, _: &AtomicBool| -> Option<SweepPoint> {
-            panic!("a point ran although the sweep was cancelled")
-        };
-        let result = run_points(&specs, &|_| panic!("no point to show"), &cancel, &fail);
-        assert_eq!(result.unwrap_err(), SweepError::Cancelled);
-        // set by the second point to finish: the runs seeing it give up
-        let cancel = AtomicBool::new(false);
-        let done = Mutex::new(0);
-        let measure = |index: usize, omega: f64, _: &SwimmerSpec, cancel: &AtomicBool| {
-            let mut done = done.lock().unwrap();
-            if cancel.load(Ordering::Relaxed) {
-                return None;
-            }
-            *done += 1;
-            if *done == 2 {
-                cancel.store(true, Ordering::Relaxed);
-            }
-            Some(point(index, omega, Some(1.0)))
-        };
-        let shown = Mutex::new(0);
-        let result = run_points(&specs, &|_| *shown.lock().unwrap() += 1, &cancel, &measure);
-        assert_eq!(result.unwrap_err(), SweepError::Cancelled);
-        assert_eq!(*shown.lock().unwrap(), 2);
     }
 }

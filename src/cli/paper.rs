@@ -8,6 +8,7 @@ use super::study::StudyArgs;
 use super::sweep::run_todo;
 use crate::campaign::paper::{PaperStudy, StudySize};
 use crate::campaign::param_sweep::{PointDef, SweepOptions};
+use crate::campaign::runner::Jobs;
 use crate::output::paper::{
     read_manifest, write_manifest, write_study, write_z_traces, StudyManifest,
 };
@@ -79,9 +80,10 @@ pub fn swept(study: PaperStudy, args: &StudyArgs, dir: &Path) -> Result<Vec<Path
         periods: Some(plan.periods),
         from_scratch: false,
         converge: None,
+        jobs: Jobs::Threads(jobs),
     };
     let start = Instant::now();
-    run_todo(dir, &base, Path::new("."), &plan.keys, &todo, jobs, &opts)?;
+    run_todo(dir, &base, Path::new("."), &plan.keys, &todo, &opts)?;
     eprintln!(
         "study: {} points in {:.1} s",
         todo.len(),

@@ -6,6 +6,7 @@ use super::default_output_dir;
 use crate::campaign::param_sweep::{
     run_defs, Axis, Grid, GridError, PointDef, PointRecord, SweepOptions,
 };
+use crate::campaign::runner::Jobs;
 use crate::output::param_sweep::{
     read_manifest, read_points, write_manifest, write_point, write_tables, Manifest,
 };
@@ -336,11 +337,12 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
         periods: args.periods,
         from_scratch: args.from_scratch,
         converge: args.converge,
+        jobs: Jobs::Threads(jobs),
     };
     let start = Instant::now();
     let keys: Vec<String> = grid.axes.iter().map(|a| a.key.clone()).collect();
     let defs: Vec<PointDef> = todo.iter().map(|&i| grid.def(i)).collect();
-    run_todo(&dir, &base, &base_dir, &keys, &defs, jobs, &opts)?;
+    run_todo(&dir, &base, &base_dir, &keys, &defs, &opts)?;
     eprintln!(
         "sweep: {} points in {:.1} s",
         todo.len(),
@@ -358,7 +360,7 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
     Ok(())
 }
 
-/// Runs the points `todo` `jobs` at a time, writing each point's file into `dir` as it
+/// Runs the points `todo` (`opts.jobs` at a time), writing each point's file into `dir` as it
 /// finishes, with a progress line (points done, failed, ETA; each point's values named by
 /// `keys`) on stderr.
 pub(super) fn run_todo(
@@ -367,16 +369,11 @@ pub(super) fn run_todo(
     base_dir: &Path,
     keys: &[String],
     todo: &[PointDef],
-    jobs: usize,
     opts: &SweepOptions,
 ) -> Result<()> {
     if todo.is_empty() {
         return Ok(());
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("starting the sweep's threads")?;
     let cancel = AtomicBool::new(false);
     let start = Instant::now();
     let tty = std::io::stderr().is_terminal();
@@ -393,7 +390,7 @@ pub(super) fn run_todo(
             return;
         }
         s.0 += 1;
-        if p.status != "ok" {
+        if !p.is_ok() {
             s.1 += 1;
         }
         let eta = start.elapsed().as_secs_f64() / s.0 as f64 * (todo.len() - s.0) as f64;
@@ -430,7 +427,7 @@ pub(super) fn run_todo(
             let _ = writeln!(err, "{line}");
         }
     };
-    pool.install(|| run_defs(base, base_dir, todo, opts, &on_point, &cancel));
+    run_defs(base, base_dir, todo, opts, &on_point, &cancel)?;
     if tty {
         eprintln!();
     }

@@ -47,7 +47,7 @@ pub enum Diagonal {
 }
 
 /// A triangle surface mesh with named node, edge and triangle sets.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
     /// Node positions (mm).
     pub nodes: Vec<Vector3<f64>>,

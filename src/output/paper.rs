@@ -338,6 +338,7 @@ mod tests {
             status: status.into(),
             stopped_at_s: None,
             self_intersection_from_s: None,
+            ..PointRecord::new(i, Vec::new())
         };
         let records = [
             rec(0, Some(-2.0), "ok"),

@@ -229,6 +229,7 @@ mod tests {
             status: status.into(),
             stopped_at_s: None,
             self_intersection_from_s: None,
+            ..PointRecord::new(index, Vec::new())
         }
     }
 

@@ -5,7 +5,8 @@
 use super::atomic::{create_dir, write_atomic};
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
-use crate::campaign::sweep::{measured, StepOut, SweepPoint};
+use crate::campaign::runner::PointRecord;
+use crate::campaign::sweep::{measured, omega, period, StepOut};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -47,14 +48,14 @@ pub(crate) fn number_cell(value: Option<f64>) -> String {
 }
 
 /// The CSV text of `sweep.csv`: [`SWEEP_HEADER`], then one row per point in the given order.
-pub fn sweep_csv(points: &[SweepPoint]) -> String {
+pub fn sweep_csv(points: &[PointRecord]) -> String {
     let mut text = SWEEP_HEADER.join(",");
     text.push('\n');
     for p in points {
-        let status = p.error.as_deref().map_or("ok".to_string(), text_cell);
+        let status = p.error().map_or("ok".to_string(), text_cell);
         let cells = [
-            number_cell(Some(p.omega)),
-            number_cell(Some(p.period)),
+            number_cell(Some(omega(p))),
+            number_cell(Some(period(p))),
             number_cell(p.velocity),
             number_cell(p.m_n),
             number_cell(p.f_n),
@@ -84,14 +85,14 @@ fn log_axis_readable(omegas: impl Iterator<Item = f64>) -> bool {
 /// markers on V = 0, and the step-out estimate as a vertical line (labelled as lying outside
 /// the range when the peak is at its edge). The ω axis is logarithmic when that gives at
 /// least two labelled ticks (from 50 to 2000 rad/s: 100, 200, 500, 1000, 2000), else linear.
-pub fn sweep_plot(name: &str, points: &[SweepPoint], step_out: Option<&StepOut>) -> Plot {
+pub fn sweep_plot(name: &str, points: &[PointRecord], step_out: Option<&StepOut>) -> Plot {
     let good = measured(points);
     let failed: Vec<(f64, f64)> = points
         .iter()
         .filter(|p| !p.velocity.is_some_and(f64::is_finite))
-        .map(|p| (p.omega, 0.0))
+        .map(|p| (omega(p), 0.0))
         .collect();
-    let log_x = log_axis_readable(points.iter().map(|p| p.omega));
+    let log_x = log_axis_readable(points.iter().map(omega));
     let mut plot = Plot::new(
         format!("{name}: swimming velocity against field frequency"),
         if log_x {
@@ -180,7 +181,7 @@ pub(crate) fn emptiest_corner(points: &[(f64, f64)]) -> LegendCorner {
 pub fn write_sweep(
     dir: &Path,
     name: &str,
-    points: &[SweepPoint],
+    points: &[PointRecord],
     step_out: Option<&StepOut>,
 ) -> Result<SweepFiles, OutputError> {
     create_dir(dir)?;
@@ -197,29 +198,24 @@ pub fn write_sweep(
 mod tests {
     use super::*;
     use crate::campaign::sweep::step_out;
-    use std::f64::consts::TAU;
 
     /// A peaked curve V = −ω / (1 + (ω/300)²) on 50 … 2000 rad/s, the fourth point failed.
-    fn synthetic() -> Vec<SweepPoint> {
+    fn synthetic() -> Vec<PointRecord> {
         let count = 8;
         (0..count)
             .map(|i| {
                 let omega = 50.0 * 40f64.powf(i as f64 / (count - 1) as f64);
                 let failed = i == 3;
-                SweepPoint {
-                    index: i,
-                    omega,
-                    period: TAU / omega,
-                    velocity: (!failed).then(|| -omega / (1.0 + (omega / 300.0).powi(2)) * 0.03),
-                    m_n: Some(2.5),
-                    f_n: Some(0.01 * omega),
-                    steps: 200 + i,
-                    newton_iterations: 450 + i,
-                    wall_time_s: 3.5,
-                    error: failed.then(|| {
-                        "Newton did not converge at t = 0.1 s, \"cut\" below min_dt".to_string()
-                    }),
-                }
+                let mut p = PointRecord::new(i, vec![omega]);
+                p.velocity = (!failed).then(|| -omega / (1.0 + (omega / 300.0).powi(2)) * 0.03);
+                (p.m_n, p.f_n) = (Some(2.5), Some(0.01 * omega));
+                (p.steps, p.newton_iterations, p.wall_time_s) = (200 + i, 450 + i, 3.5);
+                p.status = if failed {
+                    "Newton did not converge at t = 0.1 s, \"cut\" below min_dt".to_string()
+                } else {
+                    "ok".to_string()
+                };
+                p
             })
             .collect()
     }
@@ -239,7 +235,7 @@ mod tests {
         let p = &points[0];
         let row = format!(
             "50.0,{:?},{:?},2.5,0.5,200,450,3.5,ok",
-            p.period,
+            period(p),
             p.velocity.unwrap()
         );
         assert_eq!(lines.next(), Some(row.as_str()));
@@ -256,10 +252,11 @@ mod tests {
         let expected = format!(
             "{:?},{:?},,,,203,453,3.5,\"Newton did not converge at t = 0.1 s, \"\"cut\"\" \
              below min_dt\"",
-            p.omega, p.period
+            omega(&p),
+            period(&p)
         );
         assert_eq!(row, expected);
-        p.error = Some("plain\nmessage".into());
+        p.status = "plain\nmessage".into();
         assert!(sweep_csv(&[p]).ends_with(",plain message\n"));
     }
 
@@ -277,7 +274,7 @@ mod tests {
         assert!(marker.label.starts_with("step-out ≈ "), "{}", marker.label);
         assert!(marker.points.iter().all(|p| p.0 == s.omega));
         assert_eq!(plot.series[0].points.len(), 7, "the failed point is no V");
-        assert_eq!(plot.series[2].points, vec![(points[3].omega, 0.0)]);
+        assert_eq!(plot.series[2].points, vec![(omega(&points[3]), 0.0)]);
         let edge = StepOut {
             interior: false,
             ..s

@@ -971,7 +971,13 @@ mod tests {
         for (arg, expected) in cases {
             assert_eq!(err(&[arg]), *expected, "override {arg}");
         }
-        let e = err(&["time.ramp_dt=1e-7"]);
+        // the step budget is the spec's, checked on the protocol as it will run
+        let p = with(PAPER_A, &["time.ramp_dt=1e-7"]).unwrap();
+        let e = p
+            .to_swimmer_spec()
+            .check_step_budget()
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("'time.ramp_dt' must be large enough"), "{e}");
     }
 

@@ -24,7 +24,7 @@ use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
 use nalgebra::Vector3;
 use std::f64::consts::FRAC_PI_6;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Which of the paper's field protocols drives the swimmer (design notes §2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -94,7 +94,7 @@ pub struct MagneticRegion {
 /// A shell body ready for the coupled solver: its reference mesh, hinge lines, magnetized
 /// regions, clamped nodes (all six DOFs fixed; none for a swimmer) and the node whose
 /// position is traced. Built from the swimmer generator or from a Gmsh file.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ShellBody {
     pub mesh: Mesh,
     pub hinges: Vec<HingeLine>,
@@ -137,7 +137,7 @@ impl ShellBody {
 }
 
 /// Where a run's shell body comes from.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum BodySource {
     /// The paper's swimmer from its geometric parameters.
     Generator(SwimmerGeometry),
@@ -146,7 +146,7 @@ pub enum BodySource {
 }
 
 /// Everything a swimmer run needs (units mm, N, s).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SwimmerSpec {
     pub body: BodySource,
     /// E (N/mm²), ν.
@@ -226,6 +226,22 @@ impl SwimmerSpec {
             Some(period) => period / self.time.steps_per_period as f64,
             None => self.time.ramp_dt.min(phase.duration()),
         }
+    }
+
+    /// The spec with only its first `n` phases: runs whose first `n` phases (and everything
+    /// else) are equal start alike, so they can share one run of them.
+    pub fn with_phases(&self, n: usize) -> SwimmerSpec {
+        let mut s = self.clone();
+        s.protocol.phases.truncate(n);
+        s
+    }
+
+    /// The spec of the phases before the first periodic one (protocol A's phase I), `None`
+    /// when there are none or no periodic phase follows: what the points of a frequency or
+    /// parameter sweep may share.
+    pub fn prefix_spec(&self) -> Option<SwimmerSpec> {
+        let n = self.protocol.prefix().len();
+        (n > 0).then(|| self.with_phases(n))
     }
 
     /// Refuses a protocol that would take more than [`MAX_SWIMMER_STEPS`] steps: a tiny
@@ -341,6 +357,8 @@ pub struct SwimmerRun {
     pub self_intersection: Option<SelfIntersection>,
     /// Wall time of the self-intersection tests after every step (s).
     pub self_intersection_check_s: f64,
+    /// When a [`run_until`] stopped the run early (s), `None` when it ran to the end.
+    pub stopped_at: Option<f64>,
 }
 
 impl SwimmerRun {
@@ -486,11 +504,8 @@ impl Checkpoint {
     /// spec the checkpoint was run from) in nothing but its later phases.
     pub fn fits(&self, base: &SwimmerSpec, spec: &SwimmerSpec) -> bool {
         let n = self.phases.len();
-        let mut a = base.clone();
-        let mut b = spec.clone();
-        a.protocol.phases.truncate(n);
-        b.protocol.phases.truncate(n);
-        b.protocol.phases == self.phases && format!("{a:?}") == format!("{b:?}")
+        spec.protocol.phases.get(..n) == Some(&self.phases[..])
+            && base.with_phases(n) == spec.with_phases(n)
     }
 }
 
@@ -509,6 +524,7 @@ pub fn run_prefix(
         &prefix,
         None,
         progress,
+        &mut |_| false,
         &mut |m| state = Some(m.snapshot()),
         cancel,
     )?;
@@ -532,7 +548,24 @@ pub fn run(
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<SwimmerRun, TransientError> {
-    run_phases(spec, None, progress, &mut |_| {}, cancel)
+    run_phases(spec, None, progress, &mut |_| false, &mut |_| {}, cancel)
+}
+
+/// Runs `spec` (from `start` when given, see [`run_from`]) until `stop` says so after a
+/// converged step: the run then ends there and comes back whole, its steps, statistics and
+/// self-intersection record up to that step, with [`SwimmerRun::stopped_at`] set. A campaign
+/// stops a point this way once its velocity has settled.
+pub fn run_until(
+    spec: &SwimmerSpec,
+    start: Option<&Checkpoint>,
+    progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
+    stop: &mut dyn FnMut(&TimeStepReport) -> bool,
+    cancel: &AtomicBool,
+) -> Result<SwimmerRun, TransientError> {
+    if let Some(c) = start {
+        check_start(spec, c)?;
+    }
+    run_phases(spec, start, progress, stop, &mut |_| {}, cancel)
 }
 
 /// Runs `spec` from `start` (its phases, state, steps and statistics taken as run; `spec`
@@ -544,21 +577,35 @@ pub fn run_from(
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<SwimmerRun, TransientError> {
+    check_start(spec, start)?;
+    run_phases(
+        spec,
+        Some(start),
+        progress,
+        &mut |_| false,
+        &mut |_| {},
+        cancel,
+    )
+}
+
+/// A run may start from a checkpoint only if it begins with the checkpoint's phases.
+fn check_start(spec: &SwimmerSpec, start: &Checkpoint) -> Result<(), TransientError> {
     let n = start.phases.len();
     if spec.protocol.phases.get(..n) != Some(&start.phases[..]) {
         return Err(TransientError::Setup(
             "the run does not begin with the checkpoint's phases".into(),
         ));
     }
-    run_phases(spec, Some(start), progress, &mut |_| {}, cancel)
+    Ok(())
 }
 
-/// The phases of `spec` after those of `start` (all without one); `at_end` sees the model
-/// after the last phase.
+/// The phases of `spec` after those of `start` (all without one), until `stop` says so after
+/// a step; `at_end` sees the model after the last phase.
 fn run_phases(
     spec: &SwimmerSpec,
     start: Option<&Checkpoint>,
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
+    stop: &mut dyn FnMut(&TimeStepReport) -> bool,
     at_end: &mut dyn FnMut(&ShellModel),
     cancel: &AtomicBool,
 ) -> Result<SwimmerRun, TransientError> {
@@ -600,6 +647,8 @@ fn run_phases(
         skip = c.phases.len();
     }
     let loads = LoadCase::default();
+    // the solver's stop flag: the caller's cancel, or `stop` after a step
+    let halt = AtomicBool::new(cancel.load(Ordering::Relaxed));
     for phase in &spec.protocol.phases[skip..] {
         let t1 = t0 + phase.duration();
         let dt = spec.phase_dt(phase);
@@ -632,12 +681,21 @@ fn run_phases(
                 r.step += step0;
                 monitor.observe(r.time, &m.x);
                 progress(&r, m);
+                if stop(&r) {
+                    out.stopped_at = Some(r.time);
+                }
+                if out.stopped_at.is_some() || cancel.load(Ordering::Relaxed) {
+                    halt.store(true, Ordering::Relaxed);
+                }
                 steps.push(r);
             },
-            cancel,
-        )?;
+            &halt,
+        );
         out.steps.extend(steps);
-        out.phase_stats.push(stats);
+        match stats {
+            Err(TransientError::Cancelled { .. }) if out.stopped_at.is_some() => break,
+            stats => out.phase_stats.push(stats?),
+        }
         t0 = t1;
     }
     at_end(&model);

@@ -5,7 +5,8 @@
 use super::files::{self, PresetEntry, TraceExport};
 use super::form::{Form, Kind};
 use super::worker::{Job, JobKind, RunTotals, WorkerMsg};
-use crate::campaign::sweep::{FrequencySweep, SweepPoint};
+use crate::campaign::runner::PointRecord;
+use crate::campaign::sweep::{omega, FrequencySweep};
 use crate::magnet::protocol::Protocol;
 use crate::output::sweep::SweepFiles;
 use crate::preset::swimmer::SwimmerPreset;
@@ -32,7 +33,7 @@ pub enum Effect {
     ExportSweep {
         dir: PathBuf,
         name: String,
-        points: Vec<SweepPoint>,
+        points: Vec<PointRecord>,
     },
 }
 
@@ -125,7 +126,7 @@ pub struct SweepView {
     pub name: String,
     pub sweep: FrequencySweep,
     /// The points finished so far, sorted by ω.
-    pub points: Vec<SweepPoint>,
+    pub points: Vec<PointRecord>,
     pub state: SweepState,
 }
 
@@ -825,7 +826,7 @@ impl App {
         };
         match msg {
             WorkerMsg::SweepPoint { point, .. } => {
-                let at = sw.points.partition_point(|p| p.omega < point.omega);
+                let at = sw.points.partition_point(|p| omega(p) < omega(&point));
                 sw.points.insert(at, point);
             }
             WorkerMsg::SweepDone { points, files, .. } => {

@@ -2,7 +2,8 @@
 //! (atomically, never over an existing file unless asked), and the z(t) export.
 
 use super::worker::error_chain;
-use crate::campaign::sweep::{step_out, SweepPoint};
+use crate::campaign::runner::PointRecord;
+use crate::campaign::sweep::step_out;
 use crate::output::atomic::write_atomic;
 use crate::output::csv::write_csv;
 use crate::output::plot::{write_png, Series};
@@ -150,7 +151,11 @@ pub fn export_trace(e: &TraceExport) -> Result<Vec<PathBuf>, String> {
 }
 
 /// Writes a sweep's `sweep.csv` and `sweep.png` into `dir`; their paths.
-pub fn export_sweep(dir: &Path, name: &str, points: &[SweepPoint]) -> Result<Vec<PathBuf>, String> {
+pub fn export_sweep(
+    dir: &Path,
+    name: &str,
+    points: &[PointRecord],
+) -> Result<Vec<PathBuf>, String> {
     let files =
         write_sweep(dir, name, points, step_out(points).as_ref()).map_err(|e| error_chain(&e))?;
     Ok(vec![files.png, files.csv])

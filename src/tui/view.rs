@@ -528,7 +528,7 @@ fn run_status(app: &App) -> Line<'static> {
 fn sweep_status(sw: &SweepView) -> Line<'static> {
     let done = sw.points.len();
     let total = sw.sweep.count;
-    let failed = sw.points.iter().filter(|p| p.error.is_some()).count();
+    let failed = sw.points.iter().filter(|p| p.error().is_some()).count();
     let failed = if failed > 0 {
         format!(", {failed} failed")
     } else {

@@ -7,9 +7,8 @@
 //! the solver is caught and reported as a failed job: the explorer keeps running.
 
 use super::Event;
-use crate::campaign::sweep::{
-    run_frequency_sweep, step_out, FrequencySweep, SweepError, SweepPoint,
-};
+use crate::campaign::runner::PointRecord;
+use crate::campaign::sweep::{run_frequency_sweep, step_out, FrequencySweep, SweepError};
 use crate::output::sweep::{write_sweep, SweepFiles};
 use crate::preset::swimmer::SwimmerPreset;
 use crate::scene::self_intersection::{Monitor, SelfIntersection};
@@ -95,11 +94,11 @@ pub enum WorkerMsg {
     /// The run failed (bad input, Newton divergence, a solver panic): the message.
     Failed { id: u64, message: String },
     /// A frequency of the sweep finished (successfully or with its error).
-    SweepPoint { id: u64, point: SweepPoint },
+    SweepPoint { id: u64, point: PointRecord },
     /// The sweep ended: every point, sorted by ω, and the files written (or why not).
     SweepDone {
         id: u64,
-        points: Vec<SweepPoint>,
+        points: Vec<PointRecord>,
         files: Result<SweepFiles, String>,
     },
 }
@@ -203,7 +202,7 @@ fn run_sweep(
             })
         }
     };
-    let on_point = |p: &SweepPoint| {
+    let on_point = |p: &PointRecord| {
         send(WorkerMsg::SweepPoint {
             id,
             point: p.clone(),
