@@ -27,7 +27,8 @@ use crate::shell::model::Snapshot;
 use crate::shell::ShellModel;
 use crate::stokes::assembly::{assemble_h, Surface};
 use crate::stokes::quadrature::Quadrature;
-use crate::stokes::BemOptions;
+use crate::stokes::scene::solve_dense;
+use crate::stokes::{BemOptions, StokesError};
 use faer::linalg::solvers::Solve;
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -160,25 +161,72 @@ pub enum TransientError {
     Cancelled { time: f64 },
 }
 
-/// The fluid operator of one step: `K_f = M H⁻¹ / Δt` over the translations (row-major,
-/// 3N × 3N), and the result of `beside`, which runs on one core while the other factors H
-/// (the LU runs on one thread, see below).
-fn fluid_stiffness<R: Send>(
-    triangles: Vec<[usize; 3]>,
-    geometry: &[Vector3<f64>],
-    fluid: &Fluid,
+/// The configuration a step assembles H and M on: x_n for backward Euler (the paper's
+/// choice, a first-order lag), and for BDF2 the linear extrapolation to the step's end,
+/// 2x_n − x_{n−1}, which is second order like its velocity (Eq. 43). `previous` is x_{n−1}
+/// when the step uses BDF2.
+pub fn fluid_geometry(
+    x_n: &[Vector3<f64>],
+    previous: Option<&[Vector3<f64>]>,
+) -> Vec<Vector3<f64>> {
+    match previous {
+        Some(prev) => x_n.iter().zip(prev).map(|(x, p)| 2.0 * x - p).collect(),
+        None => x_n.to_vec(),
+    }
+}
+
+/// The structural velocity U̇ the fluid sees over a step from x_n to x_{n+1} (Eq. 43):
+/// `(x_{n+1} − x_n)/Δt`, or with x_{n−1} (`previous`, BDF2) `(3x_{n+1} − 4x_n + x_{n−1})/(2Δt)`.
+/// The Newton iterations use the same U̇ in the form of [`velocity_reference`].
+pub fn structural_velocity(
+    x_n: &[Vector3<f64>],
+    x_end: &[Vector3<f64>],
+    previous: Option<&[Vector3<f64>]>,
     dt: f64,
-    stats: &mut TransientStats,
-    beside: impl FnOnce() -> R + Send,
-) -> Result<(Vec<f64>, R), TransientError> {
-    let current = Mesh {
-        nodes: geometry.to_vec(),
-        triangles,
+) -> Vec<Vector3<f64>> {
+    match previous {
+        Some(prev) => (0..x_n.len())
+            .map(|k| (3.0 * x_end[k] - 4.0 * x_n[k] + prev[k]) / (2.0 * dt))
+            .collect(),
+        None => x_n.iter().zip(x_end).map(|(a, b)| (b - a) / dt).collect(),
+    }
+}
+
+/// Eq. 43's U̇ as `w (x − x_ref)/Δt`, linear in the unknown end positions x, for the fluid
+/// force `f_f = w K_f (x − x_ref)` of the Newton iterations: backward Euler w = 1, x_ref =
+/// x_n; BDF2 (`previous` = x_{n−1}) w = 3/2, x_ref = x_n + (x_n − x_{n−1})/3, since
+/// (3x − 4x_n + x_{n−1})/(2Δt) = (3/2)(x − x_ref)/Δt.
+fn velocity_reference(
+    x_n: &[Vector3<f64>],
+    previous: Option<&[Vector3<f64>]>,
+) -> (f64, Vec<Vector3<f64>>) {
+    match previous {
+        Some(prev) => (
+            1.5,
+            x_n.iter()
+                .zip(prev)
+                .map(|(x, p)| x + (x - p) / 3.0)
+                .collect(),
+        ),
+        None => (1.0, x_n.to_vec()),
+    }
+}
+
+/// The fluid surface of a configuration: the shell's mid-surface triangles on `geometry`.
+pub fn fluid_surface(triangles: &[[usize; 3]], geometry: Vec<Vector3<f64>>) -> Mesh {
+    Mesh {
+        nodes: geometry,
+        triangles: triangles.to_vec(),
         ..Default::default()
-    };
-    let surface = Surface::new([&current]);
+    }
+}
+
+/// The single-layer matrix H of Eq. 29 on `mesh` (row-major, 3N × 3N, with the minus sign
+/// of Eq. 25), with the fluid's viscosity and quadrature: the one assembly behind both the
+/// step's K_f and its tractions.
+fn assemble_fluid_h(mesh: &Mesh, fluid: &Fluid) -> (Vec<f64>, usize) {
+    let surface = Surface::new([mesh]);
     let n3 = 3 * surface.node_count();
-    let start = Instant::now();
     let mut h = vec![0.0; n3 * n3];
     assemble_h(
         &surface,
@@ -187,12 +235,44 @@ fn fluid_stiffness<R: Send>(
         &mut h,
         n3,
     );
+    (h, n3)
+}
+
+/// The fluid tractions `t = H⁻¹ U̇` (Eq. 31) on `surface` for the nodal velocities
+/// `velocity` (mm/s): what a step's fluid force `f_f = M t` (Eq. 33) is made of, when the
+/// surface is the step's [`fluid_geometry`] and the velocity its [`structural_velocity`].
+/// The tractions (N/mm²) are force-free like the step's fluid force.
+pub fn fluid_tractions(
+    surface: &Mesh,
+    velocity: &[Vector3<f64>],
+    fluid: &Fluid,
+) -> Result<Vec<Vector3<f64>>, StokesError> {
+    let (h, n3) = assemble_fluid_h(surface, fluid);
+    let rhs: Vec<f64> = velocity.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+    let t = solve_dense(&h, n3, &rhs)?;
+    Ok(t.chunks(3)
+        .map(|c| Vector3::new(c[0], c[1], c[2]))
+        .collect())
+}
+
+/// The fluid operator of one step: `K_f = M H⁻¹ / Δt` over the translations (row-major,
+/// 3N × 3N) on the surface `current`, and the result of `beside`, which runs on one core
+/// while the other factors H (the LU runs on one thread, see below).
+fn fluid_stiffness<R: Send>(
+    current: &Mesh,
+    fluid: &Fluid,
+    dt: f64,
+    stats: &mut TransientStats,
+    beside: impl FnOnce() -> R + Send,
+) -> Result<(Vec<f64>, R), TransientError> {
+    let start = Instant::now();
+    let (h, n3) = assemble_fluid_h(current, fluid);
     stats.h_assembly_s += start.elapsed().as_secs_f64();
     let start = Instant::now();
     // the right-hand sides: M / Δt with the consistent M_kl = A (1 + δ_kl)/12 (Eq. 33) per
     // component, column 3l + c holding M_kl / Δt in rows 3k + c (column-major)
     let mut kf = vec![0.0; n3 * n3];
-    for (l, neighbours) in node_mass(&current, dt).iter().enumerate() {
+    for (l, neighbours) in node_mass(current, dt).iter().enumerate() {
         for c in 0..3 {
             for &(k, m) in neighbours {
                 kf[(3 * l + c) * n3 + 3 * k + c] = m;
@@ -470,27 +550,9 @@ fn time_step(
 ) -> Result<(usize, f64, Vec<Vector3<f64>>), f64> {
     model.set_field(b);
     let nn = model.node_count();
-    // BDF2: f_f = M H⁻¹ (3(x − x_n) − (x_n − x_{n−1}))/(2Δt) = (3/2) K_f (x − x_ref) with
-    // x_ref = x_n + (x_n − x_{n−1})/3; backward Euler: K_f (x − x_n)
-    let (weight, x_start) = match previous {
-        Some(prev) => (
-            1.5,
-            model
-                .x
-                .iter()
-                .zip(prev)
-                .map(|(x, p)| x + (x - p) / 3.0)
-                .collect(),
-        ),
-        None => (1.0, model.x.clone()),
-    };
-    // backward Euler assembles H and M on the configuration at the start of the step (the
-    // paper's choice, a first-order lag); BDF2 on the linear extrapolation to its end,
-    // 2 x_n − x_{n−1}, which is second order like the velocity
-    let geometry: Vec<Vector3<f64>> = match previous {
-        Some(prev) => model.x.iter().zip(prev).map(|(x, p)| 2.0 * x - p).collect(),
-        None => model.x.clone(),
-    };
+    // f_f = M H⁻¹ U̇ = weight · K_f (x − x_start), K_f on the step's fluid geometry
+    let (weight, x_start) = velocity_reference(&model.x, previous);
+    let geometry = fluid_geometry(&model.x, previous);
     // the Newton iterations start from the prediction, whose assembly runs beside the LU of H
     let start_iterations = |model: &mut ShellModel| {
         if let Some((a, b)) = guess {
@@ -500,12 +562,11 @@ fn time_step(
     };
     let (kf, first) = match fluid {
         Some(f) => {
-            // the triangles are copied out: the model is lent to the assembly beside the LU
-            let triangles = model.mesh.triangles.clone();
-            let (kf, first) = fluid_stiffness(triangles, &geometry, f, dt / weight, stats, || {
-                start_iterations(model)
-            })
-            .map_err(|_| f64::INFINITY)?;
+            // the surface is built first: the model is lent to the assembly beside the LU
+            let current = fluid_surface(&model.mesh.triangles, geometry);
+            let (kf, first) =
+                fluid_stiffness(&current, f, dt / weight, stats, || start_iterations(model))
+                    .map_err(|_| f64::INFINITY)?;
             (Some(kf), first)
         }
         None => {
@@ -645,4 +706,56 @@ fn time_step(
         model.update_directors();
     }
     Err(last_residual)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::stokes_drag;
+    use crate::stokes::assembly::nodal_forces;
+
+    /// Positions of three nodes on a curved path, at t_{n−1}, t_n and t_{n+1}.
+    fn path(t: f64) -> Vec<Vector3<f64>> {
+        (0..3)
+            .map(|k| Vector3::new(k as f64 + t * t, (k as f64 * t).sin(), 2.0 * t))
+            .collect()
+    }
+
+    #[test]
+    fn the_newton_form_of_the_velocity_is_eq_43s() {
+        let dt = 0.1;
+        let (before, start, end) = (path(0.0), path(dt), path(2.0 * dt));
+        for previous in [None, Some(before.as_slice())] {
+            let velocity = structural_velocity(&start, &end, previous, dt);
+            let (weight, x_ref) = velocity_reference(&start, previous);
+            for ((v, x), r) in velocity.iter().zip(&end).zip(&x_ref) {
+                let newton = weight * (x - r) / dt;
+                assert!((v - newton).norm() <= 1e-12 * v.norm(), "{v} vs {newton}");
+            }
+        }
+        // BDF2 is exact on a quadratic path: d/dt (t², ·, 2t) at 2Δt
+        let bdf2 = structural_velocity(&start, &end, Some(&before), dt);
+        assert!((bdf2[0].x - 4.0 * dt).abs() < 1e-12 && (bdf2[0].z - 2.0).abs() < 1e-12);
+        let extrapolated = fluid_geometry(&start, Some(&before));
+        assert!((extrapolated[1] - (2.0 * start[1] - before[1])).norm() == 0.0);
+        assert_eq!(fluid_geometry(&start, None), start);
+    }
+
+    #[test]
+    fn a_translating_sphere_feels_stokes_drag() {
+        let (mu, radius, speed) = (2.0, 0.5, 3.0);
+        let fluid = Fluid {
+            viscosity: mu,
+            bem: BemOptions::default(),
+        };
+        let sphere = Mesh::icosphere(Vector3::zeros(), radius, 2);
+        let velocity = vec![Vector3::new(0.0, 0.0, speed); sphere.nodes.len()];
+        let t = fluid_tractions(&sphere, &velocity, &fluid).unwrap();
+        let force: Vector3<f64> = nodal_forces(&sphere, &t).iter().sum();
+        let drag = stokes_drag(mu, radius, speed);
+        assert!(
+            (force.z + drag).abs() < 0.02 * drag && force.xy().norm() < 1e-6 * drag,
+            "{force} vs −{drag}"
+        );
+    }
 }

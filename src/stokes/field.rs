@@ -4,6 +4,8 @@ use super::assembly::Surface;
 use super::kernel;
 use super::quadrature::Quadrature;
 use super::scene::{ResistanceScene, ResistanceSolution};
+use super::BemOptions;
+use crate::mesh::Mesh;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -19,13 +21,32 @@ pub fn velocity(
     solution: &ResistanceSolution,
     points: &[Vector3<f64>],
 ) -> Vec<Vector3<f64>> {
-    let surface = Surface::new(scene.bodies.iter().map(|b| &b.mesh));
     let tractions: Vec<Vector3<f64>> = solution.tractions.iter().flatten().copied().collect();
-    let quad = Quadrature::new(scene.options);
-    let scale = -kernel::scale(scene.viscosity);
+    flow_of_tractions(
+        scene.bodies.iter().map(|b| &b.mesh),
+        &tractions,
+        scene.viscosity,
+        scene.options,
+        points,
+    )
+}
+
+/// Eq. 25's `u(x) = −∫ G t dA` at each of `points` (mm) for nodal tractions `tractions`
+/// (N/mm², the meshes' nodes in order) on `meshes`, with the quadrature of [`velocity`]:
+/// the flow of tractions that were not solved by a resistance scene (a swimmer's step).
+pub fn flow_of_tractions<'a>(
+    meshes: impl IntoIterator<Item = &'a Mesh>,
+    tractions: &[Vector3<f64>],
+    viscosity: f64,
+    options: BemOptions,
+    points: &[Vector3<f64>],
+) -> Vec<Vector3<f64>> {
+    let surface = Surface::new(meshes);
+    let quad = Quadrature::new(options);
+    let scale = -kernel::scale(viscosity);
     points
         .par_iter()
-        .map(|x| velocity_at(&surface, &tractions, &quad, x) * scale)
+        .map(|x| velocity_at(&surface, tractions, &quad, x) * scale)
         .collect()
 }
 
