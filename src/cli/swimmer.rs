@@ -2,15 +2,12 @@
 //! post-processing (tractions of the VTK frames, the flow slice) and the output files.
 
 use super::ProgressLine;
-use crate::output::swimmer::{
-    flow_slice, step_tractions, write_run, FlowSlice, Recorder, RunOutput, StepShapes,
-    SwimmerSummary, Timings,
-};
+use crate::output::swimmer::{write_run, RunOutput, SwimmerSummary, Timings};
 use crate::preset::{Scene, SwimmerPreset};
 use crate::scene::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
+use crate::scene::swimmer_post::{flow_slice, step_tractions, FlowSlice, Frame, Recorder};
 use crate::solver::coupled::TimeStepReport;
 use anyhow::{Context, Result};
-use nalgebra::Vector3;
 use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -57,7 +54,7 @@ pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &P
     let velocity = swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods);
 
     let post = Instant::now();
-    let (frame_tractions, flow) = post_process(preset, &spec, &body, &recorder)?;
+    let (frames, flow) = post_process(preset, &spec, &body, &recorder)?;
     let post_processing_s = post.elapsed().as_secs_f64();
     let mut resolved = preset.clone();
     if let Some(f) = &flow {
@@ -72,8 +69,8 @@ pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &P
         run: &run,
         velocity: velocity.as_ref(),
         body: &body,
-        recorder: &recorder,
-        frame_tractions: &frame_tractions,
+        snapshots: &recorder.snapshots,
+        frames: &frames,
         summary: &summary,
     };
     let files = write_run(dir, &output).context("writing the results")?;
@@ -82,22 +79,18 @@ pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &P
     Ok(())
 }
 
-/// Nodal tractions of one step (N/mm²).
-type Tractions = Vec<Vector3<f64>>;
-
-/// The tractions of every recorded VTK frame and the flow slice at the final step (each a
-/// dense BEM solve on the step-start surface).
+/// The VTK frames and the flow slice at the final step, computed beside the solver
+/// ([`crate::scene::swimmer_post`]: one dense BEM solve per frame, and one for the slice
+/// unless the last frame is the final step).
 fn post_process(
     preset: &SwimmerPreset,
     spec: &SwimmerSpec,
     body: &ShellBody,
     recorder: &Recorder,
-) -> Result<(Vec<Tractions>, Option<FlowSlice>)> {
-    let triangles = &body.mesh.triangles;
-    let tractions = |s: &StepShapes| {
-        step_tractions(s, triangles, spec.viscosity, spec.bem)
-            .with_context(|| format!("the fluid tractions of step {} (t = {} s)", s.step, s.time))
-    };
+) -> Result<(Vec<Frame>, Option<FlowSlice>)> {
+    let fluid = spec.fluid();
+    let context =
+        |step: usize, time: f64| format!("the fluid tractions of step {step} (t = {time} s)");
     if !recorder.frames.is_empty() {
         eprintln!(
             "tractions of {} VTK frames (one BEM solve each)",
@@ -107,24 +100,24 @@ fn post_process(
     let frames = recorder
         .frames
         .iter()
-        .map(&tractions)
+        .map(|s| Frame::solve(s, body, &fluid).with_context(|| context(s.step, s.time)))
         .collect::<Result<Vec<_>>>()?;
     let out = &preset.output;
+    let triangles = &body.mesh.triangles;
     let flow = match (&recorder.last, out.flow_slice) {
         (Some(last), true) => {
             let n = out.flow_points;
             eprintln!("flow slice: v_z on {n} x {n} points of the plane x = 0 at the final step");
-            let reuse = recorder.frames.last().filter(|f| f.step == last.step);
-            let t = match reuse {
-                Some(_) => frames.last().cloned().unwrap_or_default(),
-                None => tractions(last)?,
+            let t = match frames.last().filter(|f| f.step == last.step) {
+                Some(f) => f.tractions.clone(),
+                None => step_tractions(last, triangles, &fluid)
+                    .with_context(|| context(last.step, last.time))?,
             };
             Some(flow_slice(
                 last,
                 triangles,
                 &t,
-                spec.viscosity,
-                spec.bem,
+                &fluid,
                 n,
                 out.flow_half_width,
             ))

@@ -6,8 +6,8 @@
 
 use super::atomic::write_atomic_with;
 use super::plot::ensure_font;
-use super::swimmer::Shape;
 use super::OutputError;
+use crate::scene::swimmer_post::Shape;
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::Path;

@@ -5,7 +5,9 @@
 //! - [`drag`]: the rigid sphere in an unbounded fluid and near a wall (resistance problems);
 //! - [`magnetic_strip`]: a clamped strip with a magnetized tip in a field;
 //! - [`swimmer`]: the foldable swimmer driven by a field protocol (paper §3), with its
-//!   [`dimensionless`] numbers (Eq. 42) and its pass-through [`self_intersection`] monitor;
+//!   [`dimensionless`] numbers (Eq. 42), its pass-through [`self_intersection`] monitor and
+//!   its post-processing [`swimmer_post`] (the shapes recorded during a run, the tractions,
+//!   fluid forces and velocities of the VTK frames, the flow slice);
 //! - [`mesh_body`]: shell bodies read from Gmsh meshes;
 //! - [`schema`]: the documented keys of a scene's specification.
 
@@ -17,6 +19,7 @@ pub mod mesh_body;
 pub mod schema;
 pub mod self_intersection;
 pub mod swimmer;
+pub mod swimmer_post;
 
 use serde::{Deserialize, Serialize};
 

@@ -288,6 +288,15 @@ impl SwimmerSpec {
         ))
     }
 
+    /// The fluid of the coupled solve (μ and the BEM quadrature), which the post-processing
+    /// ([`super::swimmer_post`]) uses too.
+    pub fn fluid(&self) -> Fluid {
+        Fluid {
+            viscosity: self.viscosity,
+            bem: self.bem,
+        }
+    }
+
     /// The protocol cut off at `t_end` (s): phases after it dropped, the one across it
     /// shortened. For short test runs.
     pub fn truncate(&mut self, t_end: f64) {
@@ -558,10 +567,7 @@ fn run_phases(
     }
     let (mut model, tracked, body_length) = build(spec)?;
     let field = |t: f64| spec.protocol.field_at(t);
-    let fluid = Fluid {
-        viscosity: spec.viscosity,
-        bem: spec.bem,
-    };
+    let fluid = spec.fluid();
     let mut out = SwimmerRun {
         elements: model.element_count(),
         nodes: model.node_count(),
