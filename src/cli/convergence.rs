@@ -108,7 +108,7 @@ fn announce(preset: &Preset, plan: &crate::campaign::convergence::Plan, options:
     );
     if let Some(t) = swimmer_t_final(preset, options.periods) {
         eprintln!(
-            "  protocol cut to {} periods of its first oscillation: t_final = {t} s",
+            "  protocol cut to {} periods of its first periodic phase: t_final = {t} s",
             options.periods
         );
     }

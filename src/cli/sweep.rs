@@ -42,12 +42,12 @@ pub struct SweepArgs {
     /// Override a preset field for every point (repeatable), e.g. --set protocol.t_final=2.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Give every oscillation phase N periods of its period (so a sweep of protocol.period
+    /// Give every periodic phase (oscillation, rotation) N periods of its period (so a sweep of protocol.period
     /// runs as many periods at every point); default the preset's durations.
     #[arg(long, value_name = "N")]
     pub periods: Option<usize>,
     /// Run every point from scratch; by default points that share phase I (everything
-    /// before the first oscillation) start from one run of it.
+    /// before the first periodic phase) start from one run of it.
     #[arg(long)]
     pub from_scratch: bool,
     /// Stop each point once its swimming velocity has settled: changed by at most TOL·|V|
