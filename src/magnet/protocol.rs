@@ -52,6 +52,24 @@ pub enum Phase {
         #[serde(default)]
         mirror_z: bool,
     },
+    /// A field of constant intensity turning in the y–z plane at a constant rate, one turn
+    /// per period: `b = amplitude (0, cos θ, −sin θ)`, `θ(τ) = start_angle + 2π τ / period`
+    /// (from +y towards −z; start_angle = π/2 starts along −z, where protocol A's ramp
+    /// ends). The rotating field that drives most magnetic micro-swimmers. With `mirror_z`
+    /// the z component changes sign.
+    Rotation {
+        /// Duration (s, > 0).
+        duration: f64,
+        /// Field intensity b (N/(mm·A)).
+        amplitude: f64,
+        /// Angle of the field direction at the start, from +y towards −z (rad).
+        start_angle: f64,
+        /// Period T of one turn (s, > 0).
+        period: f64,
+        /// Mirror the field in z (default false).
+        #[serde(default)]
+        mirror_z: bool,
+    },
 }
 
 impl Phase {
@@ -60,7 +78,8 @@ impl Phase {
         match *self {
             Phase::Ramp { duration, .. }
             | Phase::Hold { duration, .. }
-            | Phase::Oscillation { duration, .. } => duration,
+            | Phase::Oscillation { duration, .. }
+            | Phase::Rotation { duration, .. } => duration,
         }
     }
 
@@ -83,9 +102,15 @@ impl Phase {
                 ..
             } => {
                 let theta = mean_angle + angle_amplitude * (2.0 * PI * tau / period).sin();
-                let z = if mirror_z { theta.sin() } else { -theta.sin() };
-                Vector3::new(0.0, amplitude * theta.cos(), amplitude * z)
+                in_yz_plane(amplitude, theta, mirror_z)
             }
+            Phase::Rotation {
+                amplitude,
+                start_angle,
+                period,
+                mirror_z,
+                ..
+            } => in_yz_plane(amplitude, start_angle + 2.0 * PI * tau / period, mirror_z),
         }
     }
 
@@ -95,7 +120,7 @@ impl Phase {
     /// frequency sweeps.
     pub fn period(&self) -> Option<f64> {
         match *self {
-            Phase::Oscillation { period, .. } => Some(period),
+            Phase::Oscillation { period, .. } | Phase::Rotation { period, .. } => Some(period),
             Phase::Ramp { .. } | Phase::Hold { .. } => None,
         }
     }
@@ -109,7 +134,7 @@ impl Phase {
     /// change) for a phase that has none.
     pub fn set_period(&mut self, new: f64) -> bool {
         match self {
-            Phase::Oscillation { period, .. } => {
+            Phase::Oscillation { period, .. } | Phase::Rotation { period, .. } => {
                 *period = new;
                 true
             }
@@ -131,6 +156,15 @@ impl Phase {
                 period,
                 angle_amplitude,
             }),
+            // a field turning through every direction pulls with its full strength:
+            // sin α_rot = 1 in M_n
+            Phase::Rotation {
+                amplitude, period, ..
+            } => Some(Swing {
+                intensity: amplitude,
+                period,
+                angle_amplitude: FRAC_PI_2,
+            }),
             Phase::Ramp { .. } | Phase::Hold { .. } => None,
         }
     }
@@ -144,7 +178,9 @@ impl Phase {
                 *duration = new;
                 *to = [end.x, end.y, end.z];
             }
-            Phase::Hold { duration, .. } | Phase::Oscillation { duration, .. } => *duration = new,
+            Phase::Hold { duration, .. }
+            | Phase::Oscillation { duration, .. }
+            | Phase::Rotation { duration, .. } => *duration = new,
         }
     }
 
@@ -176,8 +212,28 @@ impl Phase {
                 period,
                 mirror_z: !mirror_z,
             },
+            Phase::Rotation {
+                duration,
+                amplitude,
+                start_angle,
+                period,
+                mirror_z,
+            } => Phase::Rotation {
+                duration,
+                amplitude,
+                start_angle,
+                period,
+                mirror_z: !mirror_z,
+            },
         }
     }
+}
+
+/// `amplitude (0, cos θ, ∓sin θ)`: a field of that intensity in the y–z plane at angle θ
+/// from +y towards −z (towards +z when mirrored).
+fn in_yz_plane(amplitude: f64, theta: f64, mirror_z: bool) -> Vector3<f64> {
+    let z = if mirror_z { theta.sin() } else { -theta.sin() };
+    Vector3::new(0.0, amplitude * theta.cos(), amplitude * z)
 }
 
 /// The field intensity, period and swing amplitude of a periodic phase (Eq. 42's b, T and
@@ -434,6 +490,23 @@ impl Protocol {
                     }
                     Vec::new()
                 }
+                Phase::Rotation {
+                    amplitude,
+                    start_angle,
+                    period,
+                    ..
+                } => {
+                    if !amplitude.is_finite() {
+                        return bad(i, "amplitude", FIELD, *amplitude);
+                    }
+                    if !start_angle.is_finite() {
+                        return bad(i, "start_angle", ANGLE, *start_angle);
+                    }
+                    if !(period.is_finite() && *period > 0.0) {
+                        return bad(i, "period", POSITIVE, *period);
+                    }
+                    Vec::new()
+                }
             };
             for (name, v) in vectors {
                 for (k, &c) in v.iter().enumerate() {
@@ -642,6 +715,43 @@ mod tests {
             (swing.intensity, swing.period, swing.angle_amplitude),
             (B, T, ALPHA)
         );
+    }
+
+    #[test]
+    fn a_rotation_turns_the_field_once_per_period_at_constant_intensity() {
+        let turn = Phase::Rotation {
+            duration: 2.0 * T,
+            amplitude: B,
+            start_angle: FRAC_PI_2,
+            period: T,
+            mirror_z: false,
+        };
+        // starts along −z, where protocol A's ramp ends; a quarter turn later along −y
+        assert_near(turn.field_at(0.0), Vector3::new(0.0, 0.0, -B));
+        assert_near(turn.field_at(0.25 * T), Vector3::new(0.0, -B, 0.0));
+        assert_near(turn.field_at(0.5 * T), Vector3::new(0.0, 0.0, B));
+        for k in 0..40 {
+            let tau = k as f64 * T / 20.0;
+            assert!((turn.field_at(tau).norm() - B).abs() < 1e-15 * B);
+            assert_near(turn.field_at(tau + T), turn.field_at(tau));
+            let m = turn.mirrored_z().field_at(tau);
+            let f = turn.field_at(tau);
+            assert_near(m, Vector3::new(f.x, f.y, -f.z));
+        }
+        assert_eq!(turn.period(), Some(T));
+        assert_eq!(turn.swing().unwrap().angle_amplitude, FRAC_PI_2);
+        let mut still = turn.clone();
+        still.set_period(0.0);
+        let bad = Protocol {
+            phases: vec![still],
+        };
+        assert_eq!(
+            message(&bad),
+            "'phases.0.period' must be finite and > 0 (s), got 0"
+        );
+        let text = "kind = \"rotation\"\nduration = 1.0\namplitude = 1e-4\nstart_angle = 0.0\nperiod = 0.1\n";
+        let read: Phase = toml::from_str(text).unwrap();
+        assert_eq!(read.period(), Some(0.1));
     }
 
     fn message(p: &Protocol) -> String {

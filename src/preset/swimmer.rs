@@ -127,7 +127,7 @@ pub const SWIMMER_FIELDS: &[FieldDoc] = &[
     field(
         "protocol.phases.<i>.kind",
         "",
-        "\"ramp\", \"hold\" or \"oscillation\" (custom)",
+        "\"ramp\", \"hold\", \"oscillation\" or \"rotation\" (custom)",
     ),
     field("protocol.phases.<i>.duration", "s", "> 0 (custom)"),
     field(
@@ -148,7 +148,7 @@ pub const SWIMMER_FIELDS: &[FieldDoc] = &[
     field(
         "protocol.phases.<i>.amplitude",
         "N/(mm·A)",
-        "finite: the field intensity (oscillation)",
+        "finite: the field intensity (oscillation, rotation)",
     ),
     field(
         "protocol.phases.<i>.mean_angle",
@@ -161,14 +161,19 @@ pub const SWIMMER_FIELDS: &[FieldDoc] = &[
         "finite: the swing α_rot (oscillation)",
     ),
     field(
+        "protocol.phases.<i>.start_angle",
+        "rad",
+        "finite: the direction at the start from +y towards −z; π/2 is −z (rotation)",
+    ),
+    field(
         "protocol.phases.<i>.period",
         "s",
-        "> 0: the swing period T (oscillation)",
+        "> 0: the swing period T, or one turn's (oscillation, rotation)",
     ),
     field(
         "protocol.phases.<i>.mirror_z",
         "",
-        "true or false; default false (oscillation)",
+        "true or false; default false (oscillation, rotation)",
     ),
     field("time.ramp_dt", "s", "> 0; default 0.025"),
     field(
