@@ -537,17 +537,12 @@ mod tests {
     use super::*;
     use std::time::{Duration, UNIX_EPOCH};
 
-    fn at(secs: i64) -> SystemTime {
-        if secs >= 0 {
-            UNIX_EPOCH + Duration::from_secs(secs as u64)
-        } else {
-            UNIX_EPOCH - Duration::from_secs((-secs) as u64)
-        }
-    }
-
     #[test]
     fn default_output_dir_is_under_output_and_named_after_the_preset() {
-        let dir = default_output_dir("cantilever-end-moment", at(1_797_089_400));
+        let dir = default_output_dir(
+            "cantilever-end-moment",
+            UNIX_EPOCH + Duration::from_secs(1_797_089_400),
+        );
         assert!(
             dir.starts_with("output/cantilever-end-moment/20261212T153000Z"),
             "{dir:?}"

@@ -256,6 +256,10 @@ pub struct Protocol {
     pub phases: Vec<Phase>,
 }
 
+/// A phase's number as validation sees it: its key, value, allowed range in words, and
+/// whether it must also be > 0.
+type Scalar = (&'static str, f64, &'static str, bool);
+
 /// An invalid protocol: the message names the field (`phases.<i>.<field>`) and its range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ProtocolError {
@@ -466,48 +470,43 @@ impl Protocol {
             if !(duration.is_finite() && duration > 0.0) {
                 return bad(i, "duration", POSITIVE, duration);
             }
-            let vectors: Vec<(&str, [f64; 3])> = match phase {
-                Phase::Ramp { from, to, .. } => vec![("from", *from), ("to", *to)],
-                Phase::Hold { field, .. } => vec![("field", *field)],
+            let (vectors, scalars): (Vec<(&str, [f64; 3])>, Vec<Scalar>) = match *phase {
+                Phase::Ramp { from, to, .. } => (vec![("from", from), ("to", to)], vec![]),
+                Phase::Hold { field, .. } => (vec![("field", field)], vec![]),
                 Phase::Oscillation {
                     amplitude,
                     mean_angle,
                     angle_amplitude,
                     period,
                     ..
-                } => {
-                    if !amplitude.is_finite() {
-                        return bad(i, "amplitude", FIELD, *amplitude);
-                    }
-                    if !mean_angle.is_finite() {
-                        return bad(i, "mean_angle", ANGLE, *mean_angle);
-                    }
-                    if !angle_amplitude.is_finite() {
-                        return bad(i, "angle_amplitude", ANGLE, *angle_amplitude);
-                    }
-                    if !(period.is_finite() && *period > 0.0) {
-                        return bad(i, "period", POSITIVE, *period);
-                    }
-                    Vec::new()
-                }
+                } => (
+                    vec![],
+                    vec![
+                        ("amplitude", amplitude, FIELD, false),
+                        ("mean_angle", mean_angle, ANGLE, false),
+                        ("angle_amplitude", angle_amplitude, ANGLE, false),
+                        ("period", period, POSITIVE, true),
+                    ],
+                ),
                 Phase::Rotation {
                     amplitude,
                     start_angle,
                     period,
                     ..
-                } => {
-                    if !amplitude.is_finite() {
-                        return bad(i, "amplitude", FIELD, *amplitude);
-                    }
-                    if !start_angle.is_finite() {
-                        return bad(i, "start_angle", ANGLE, *start_angle);
-                    }
-                    if !(period.is_finite() && *period > 0.0) {
-                        return bad(i, "period", POSITIVE, *period);
-                    }
-                    Vec::new()
-                }
+                } => (
+                    vec![],
+                    vec![
+                        ("amplitude", amplitude, FIELD, false),
+                        ("start_angle", start_angle, ANGLE, false),
+                        ("period", period, POSITIVE, true),
+                    ],
+                ),
             };
+            for (name, x, allowed, positive) in scalars {
+                if !x.is_finite() || (positive && x <= 0.0) {
+                    return bad(i, name, allowed, x);
+                }
+            }
             for (name, v) in vectors {
                 for (k, &c) in v.iter().enumerate() {
                     if !c.is_finite() {

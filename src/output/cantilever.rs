@@ -117,13 +117,7 @@ pub fn write_run(
         trace: dir.join("trace.csv"),
         plot: dir.join("tip.png"),
     };
-    let toml = preset
-        .to_toml_string()
-        .map_err(|e| OutputError::Serialize {
-            path: files.preset.clone(),
-            message: e.to_string(),
-        })?;
-    super::atomic::write_atomic(&files.preset, toml.as_bytes())?;
+    super::write_preset_toml(&files.preset, preset.to_toml_string())?;
     write_json(&files.summary, summary)?;
     write_csv(&files.trace, &TRACE_HEADER, &trace_rows(run))?;
     write_png(&tip_plot(&preset.to_cantilever_spec(), run), &files.plot)?;

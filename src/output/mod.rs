@@ -63,3 +63,16 @@ pub enum OutputError {
     #[error("invalid data for '{path}': {message}")]
     Data { path: PathBuf, message: String },
 }
+
+/// Writes a run's resolved preset (`preset.toml`: the TOML text, or why it has none)
+/// atomically, so that the run can be repeated from its own directory.
+pub fn write_preset_toml(
+    path: &std::path::Path,
+    toml: Result<String, impl std::fmt::Display>,
+) -> Result<(), OutputError> {
+    let text = toml.map_err(|e| OutputError::Serialize {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    atomic::write_atomic(path, text.as_bytes())
+}

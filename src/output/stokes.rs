@@ -134,13 +134,7 @@ pub fn write_run(
         field_csv: dir.join("field.csv"),
         field_png: dir.join("field.png"),
     };
-    let toml = preset
-        .to_toml_string()
-        .map_err(|e| OutputError::Serialize {
-            path: files.preset.clone(),
-            message: e.to_string(),
-        })?;
-    super::atomic::write_atomic(&files.preset, toml.as_bytes())?;
+    super::write_preset_toml(&files.preset, preset.to_toml_string())?;
     write_json(&files.summary, summary)?;
     let surface = surface_grid(scene, solution).map_err(|message| OutputError::Data {
         path: files.surface.clone(),

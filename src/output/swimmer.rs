@@ -7,7 +7,6 @@
 //! Formats only: the shapes, the frames' tractions, forces and velocities and the flow slice
 //! are computed beside the solver, in [`crate::scene::swimmer_post`].
 
-use super::atomic::write_atomic;
 use super::csv::write_csv;
 use super::heatmap::{write_heatmap_png, Heatmap};
 use super::json::write_json;
@@ -308,11 +307,7 @@ pub fn write_run(dir: &Path, out: &RunOutput) -> Result<RunFiles, OutputError> {
             .map(|_| dir.join("flow_vz.png")),
         pvd: (!out.frames.is_empty()).then(|| dir.join("swimmer.pvd")),
     };
-    let toml = p.to_toml_string().map_err(|e| OutputError::Serialize {
-        path: files.preset.clone(),
-        message: e.to_string(),
-    })?;
-    write_atomic(&files.preset, toml.as_bytes())?;
+    super::write_preset_toml(&files.preset, p.to_toml_string())?;
     write_csv(&files.trace, &TRACE_HEADER, &trace_rows(&out.run.steps))?;
     let plot = z_plot(
         &p.name,
