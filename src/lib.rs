@@ -6,29 +6,31 @@
 //! The layers, in dependency order: each module imports only from the modules listed above
 //! it (`tests/layers.rs` reads the sources and fails on an upward or cyclic import).
 //!
-//! 1. [`mesh`]: triangle meshes, generators (strip, spheres, plate, swimmer), hinge lines,
+//! 1. [`table1`]: Table 1 of Özdemir 2019, the swimmer's parameters (numbers only, the one
+//!    place they are written);
+//! 2. [`mesh`]: triangle meshes, generators (strip, spheres, plate, swimmer), hinge lines,
 //!    Gmsh import and export, selections, self-intersection (geometry only);
-//! 2. [`numerics`]: quadrature rules, the sparse and dense factorizations, heap settings;
-//! 3. [`reference`]: analytic and published solutions (elastica, roll-up, Stokes' law,
+//! 3. [`numerics`]: quadrature rules, the sparse and dense factorizations, heap settings;
+//! 4. [`reference`]: analytic and published solutions (elastica, roll-up, Stokes' law,
 //!    Goldman–Cox–Brenner, the magnetized strip, …);
-//! 4. [`shell`]: the geometrically nonlinear MITC3+ shell: material, element, triads,
+//! 5. [`shell`]: the geometrically nonlinear MITC3+ shell: material, element, triads,
 //!    supports and loads, element loads, and the assembled shell model;
-//! 5. [`stokes`]: the boundary element fluid: Stokeslet kernel, regular / singular /
+//! 6. [`stokes`]: the boundary element fluid: Stokeslet kernel, regular / singular /
 //!    near-singular quadrature, H assembly, resistance scenes, flow field;
-//! 6. [`magnet`]: field protocols and the magnetic body couples with their tangent;
-//! 7. [`solver`]: Newton–Raphson load stepping over faer's sparse factorizations, and the
+//! 7. [`magnet`]: field protocols and the magnetic body couples with their tangent;
+//! 8. [`solver`]: Newton–Raphson load stepping over faer's sparse factorizations, and the
 //!    monolithic fluid–structure time stepping;
-//! 8. [`scene`]: one problem each, its specification, build, run and post-processing
+//! 9. [`scene`]: one problem each, its specification, build, run and post-processing
 //!    (cantilever, sphere drag and near-wall, magnetized strip, swimmer, Gmsh shell bodies),
 //!    and the keys of a scene's specification (`schema`);
-//! 9. [`preset`]: TOML presets ↔ scene specifications, with validation and `--set`;
-//! 10. [`campaign`]: anything that runs many scenes: sweeps, the paper's studies,
+//! 10. [`preset`]: TOML presets ↔ scene specifications, with validation and `--set`;
+//! 11. [`campaign`]: anything that runs many scenes: sweeps, the paper's studies,
 //!     convergence studies, the validation suite;
-//! 11. [`output`]: CSV, JSON, VTK (`.vtu`, `.pvd`) and PNG writers (atomic), and the files
+//! 12. [`output`]: CSV, JSON, VTK (`.vtu`, `.pvd`) and PNG writers (atomic), and the files
 //!     of each scene's run and campaign (formats only, no solves);
-//! 12. [`tui`]: the interactive design explorer (ratatui + crossterm), a client of the
+//! 13. [`tui`]: the interactive design explorer (ratatui + crossterm), a client of the
 //!     library;
-//! 13. [`cli`]: the command-line front end (`magswim run`, `validate`, `study`, `sweep`,
+//! 14. [`cli`]: the command-line front end (`magswim run`, `validate`, `study`, `sweep`,
 //!     `convergence`, `tui`).
 
 pub mod campaign;
@@ -43,4 +45,5 @@ pub mod scene;
 pub mod shell;
 pub mod solver;
 pub mod stokes;
+pub mod table1;
 pub mod tui;

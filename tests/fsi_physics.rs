@@ -9,6 +9,7 @@ use magswim::solver::coupled::TimeScheme;
 use magswim::solver::coupled::{solve_transient, Fluid, TimeOptions};
 use magswim::solver::NewtonOptions;
 use magswim::stokes::{BemOptions, Body, Motion, ResistanceScene};
+use magswim::table1::TABLE1;
 use nalgebra::Vector3;
 use std::sync::atomic::AtomicBool;
 
@@ -99,7 +100,7 @@ fn force_free_and_mirrored(scheme: TimeScheme) {
     let run = |kind| {
         let mut spec = SwimmerSpec::paper(kind, 0.15, 16);
         spec.time.scheme = scheme;
-        spec.truncate(1.5 + 4.0 * 0.0375 / 16.0);
+        spec.truncate(TABLE1.t_p1 + 4.0 * TABLE1.period / 16.0);
         swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
     };
     let (a, b) = (run(ProtocolKind::A), run(ProtocolKind::B));
@@ -147,7 +148,7 @@ fn periodic_predictor_keeps_the_solution_and_saves_iterations() {
         }
         spec.time.scheme = TimeScheme::Bdf2;
         spec.time.periodic_predictor = predict;
-        spec.truncate(1.5 + 6.0 * 0.0375);
+        spec.truncate(TABLE1.t_p1 + 6.0 * TABLE1.period);
         swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
     };
     let (with, without) = (run(true), run(false));

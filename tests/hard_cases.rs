@@ -44,6 +44,7 @@ use magswim::scene::drag::{self, NearWallMesh};
 use magswim::scene::swimmer::{self, swimming_velocity, SwimmerRun, SwimmerSpec};
 use magswim::solver::{solve_static, SolveError};
 use magswim::stokes::{BemOptions, Body, Motion, ResistanceScene};
+use magswim::table1::TABLE1;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -150,13 +151,13 @@ fn assert_sane(label: &[String], s: &Short) {
 /// Table 1's swimmer in the short run, shared by the cases that compare with it.
 fn baseline() -> &'static Short {
     static BASELINE: OnceLock<Short> = OnceLock::new();
-    BASELINE.get_or_init(|| short_swimmer(swimmer::PAPER_PERIOD, &[]))
+    BASELINE.get_or_init(|| short_swimmer(TABLE1.period, &[]))
 }
 
 #[test]
 fn hard_case_2_field_ten_times_table_1() {
     let base = baseline();
-    let strong = short_swimmer(swimmer::PAPER_PERIOD, &["protocol.field=2.65e-3"]);
+    let strong = short_swimmer(TABLE1.period, &["protocol.field=2.65e-3"]);
     assert!(
         base.velocity < 0.0 && strong.velocity < 0.0,
         "{} {}",
@@ -178,14 +179,14 @@ fn hard_case_2_field_ten_times_table_1() {
 
 #[test]
 fn hard_case_3_frequency_ten_times_table_1() {
-    let period = swimmer::PAPER_PERIOD / 10.0;
+    let period = TABLE1.period / 10.0;
     let fast = short_swimmer(period, &[]);
     let base = baseline();
     assert!(fast.velocity < 0.0, "V = {}", fast.velocity);
     // ten times the viscous load against the same elastic and magnetic couples: the arms swing
     // less, so each period covers less ground
     let stroke = (fast.velocity * period).abs();
-    let base_stroke = (base.velocity * swimmer::PAPER_PERIOD).abs();
+    let base_stroke = (base.velocity * TABLE1.period).abs();
     assert!(
         stroke < base_stroke,
         "{stroke} mm vs {base_stroke} mm per period"
@@ -194,12 +195,12 @@ fn hard_case_3_frequency_ten_times_table_1() {
 
 #[test]
 fn hard_case_4_arms_half_a_millimetre_apart() {
-    let close = short_swimmer(swimmer::PAPER_PERIOD, &["geometry.middle_length=0.5"]);
+    let close = short_swimmer(TABLE1.period, &["geometry.middle_length=0.5"]);
     assert!(close.velocity < 0.0, "V = {}", close.velocity);
     // the folded arms face each other 0.5 mm apart, closer than an arm cell (1 × 0.67 mm):
     // near-singular quadrature throughout; a finer rule must not change the answer
     let fine = short_swimmer(
-        swimmer::PAPER_PERIOD,
+        TABLE1.period,
         &[
             "geometry.middle_length=0.5",
             "bem.far_ratio=6",
@@ -224,7 +225,7 @@ fn hard_case_5_fully_magnetic_arms() {
             5.0,
         ),
     ] {
-        let magnet = short_swimmer(swimmer::PAPER_PERIOD, &extra);
+        let magnet = short_swimmer(TABLE1.period, &extra);
         // arms magnetic throughout align with the field on their free hinges and stay nearly
         // straight: the shape is (nearly) a function of the field angle alone, a reciprocal
         // stroke, which cannot swim (Purcell's scallop theorem)
@@ -245,8 +246,8 @@ fn hard_case_5_fully_magnetic_arms() {
 #[test]
 fn hard_case_6_time_steps_of_a_quarter_and_a_400th_period() {
     // the long run first: the baseline is meanwhile computed by the other cases
-    let fine = short_swimmer(swimmer::PAPER_PERIOD, &["time.steps_per_period=400"]);
-    let coarse = short_swimmer(swimmer::PAPER_PERIOD, &["time.steps_per_period=4"]);
+    let fine = short_swimmer(TABLE1.period, &["time.steps_per_period=400"]);
+    let coarse = short_swimmer(TABLE1.period, &["time.steps_per_period=4"]);
     let base = baseline();
     // BDF2 at T/32 is about 4% from the converged velocity (docs/validation.md, Swimmer convergence)
     let fine_error = (base.velocity / fine.velocity - 1.0).abs();

@@ -11,6 +11,7 @@ use magswim::preset::Preset;
 use magswim::scene::self_intersection::SelfIntersection;
 use magswim::scene::swimmer::{ShellBody, SwimVelocity};
 use magswim::solver::coupled::TimeStepReport;
+use magswim::table1::TABLE1;
 use magswim::tui::app::{App, ChartKind, Effect, Mode, Question, RunState, Start, SweepState};
 use magswim::tui::form::Form;
 use magswim::tui::worker::{self, edges, Job, JobKind, RunTotals, WorkerMsg};
@@ -430,7 +431,7 @@ fn sweeping() -> App {
 /// A synthetic run history shaped like protocol A (rise in phase I, then swimming at about
 /// −5.8 mm/s), for drawing; not a solver result.
 fn fake_steps(n: usize, scale: f64) -> Vec<(TimeStepReport, f64)> {
-    let period = 0.0375;
+    let period = TABLE1.period;
     (1..=n)
         .map(|k| {
             let (t, dt) = if k <= 60 {
@@ -451,7 +452,7 @@ fn fake_steps(n: usize, scale: f64) -> Vec<(TimeStepReport, f64)> {
                 iterations: if k <= 60 { 4 } else { 2 },
                 residual: 2.5e-4,
                 tracked: [0.0, 0.0, z],
-                field: [0.0, 0.0, -2.65e-4],
+                field: [0.0, 0.0, -TABLE1.field],
                 net_fluid_force: 0.0,
                 max_nodal_fluid_force: 0.0,
                 bdf2: true,
@@ -535,7 +536,7 @@ fn finished() -> App {
                     mm_per_s: -5.8,
                     points: vec![[1.575, 6.365], [3.0, -1.9]],
                 }),
-                body_lengths_per_period: Some(-5.8 * 0.0375 / 22.0),
+                body_lengths_per_period: Some(-5.8 * TABLE1.period / 22.0),
             },
         },
     );

@@ -8,11 +8,9 @@
 //! captions; the studies are named by what they vary.
 
 use super::param_sweep::PointDef;
+use crate::table1::TABLE1;
 use std::f64::consts::TAU;
 
-/// The paper's Table 1 values the studies vary about.
-const TABLE1_FIELD: f64 = 2.65e-4;
-const TABLE1_ARM_LENGTH: f64 = 10.0;
 /// Fig. 9's caption (L* study): ω = 628.3185 rad/s.
 const FIG9_OMEGA: f64 = 628.3185307179587;
 
@@ -155,7 +153,8 @@ fn numbered(points: Vec<(Vec<f64>, Vec<String>)>) -> Vec<PointDef> {
 /// magnetic tips, 1 mm long, follow the field up to ω of order 10⁴ rad/s per 0.01 × Table 1's
 /// b, the step-out rising in proportion to b (docs/studies.md).
 fn step_out() -> StudyPlan {
-    let fields = [0.01 * TABLE1_FIELD, 0.1 * TABLE1_FIELD, TABLE1_FIELD];
+    let b = TABLE1.field;
+    let fields = [0.01 * b, 0.1 * b, b];
     let omegas = log_space(1.0e2, 10f64.powf(5.5), 15);
     let mut points = Vec::new();
     for (s, &b) in fields.iter().enumerate() {
@@ -187,8 +186,8 @@ fn step_out() -> StudyPlan {
 /// all below the step-out of the weakest field (Fig. 8 study): Table 1's ω, Fig. 9's
 /// 628.3 rad/s and 4× that.
 fn field() -> StudyPlan {
-    let omegas = [TAU / 0.0375, FIG9_OMEGA, 4.0 * FIG9_OMEGA];
-    let fields = log_space(0.01 * TABLE1_FIELD, 10.0 * TABLE1_FIELD, 10);
+    let omegas = [TAU / TABLE1.period, FIG9_OMEGA, 4.0 * FIG9_OMEGA];
+    let fields = log_space(0.01 * TABLE1.field, 10.0 * TABLE1.field, 10);
     let mut points = Vec::new();
     for (s, &w) in omegas.iter().enumerate() {
         for &b in &fields {
@@ -220,13 +219,13 @@ fn magnetic_length() -> StudyPlan {
     let points = l_stars
         .iter()
         .map(|&l| {
-            let lm = l * TABLE1_ARM_LENGTH;
+            let lm = l * TABLE1.arm_length();
             (
                 vec![l, 0.0, lm],
                 vec![
                     format!("protocol.period={:?}", TAU / FIG9_OMEGA),
                     format!("geometry.arm_magnetic_length={lm:?}"),
-                    format!("geometry.arm_elastic_length={:?}", TABLE1_ARM_LENGTH - lm),
+                    format!("geometry.arm_elastic_length={:?}", TABLE1.arm_length() - lm),
                 ],
             )
         })
@@ -247,7 +246,7 @@ fn magnetic_length() -> StudyPlan {
 /// Fig. 11: set 1 B = 0.5, 1, 2, 4 mm with S = 2/3 mm; set 2 B = 2 mm with S = 1/6, 1/3,
 /// 2/3, 4/3 mm; case k of both sets has the same middle-piece area B·S.
 fn arm_spacing() -> StudyPlan {
-    let s0 = 2.0 / 3.0;
+    let s0 = TABLE1.middle_width;
     let mut points = Vec::new();
     for (set, pairs) in [
         [(0.5, s0), (1.0, s0), (2.0, s0), (4.0, s0)],

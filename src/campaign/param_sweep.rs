@@ -11,7 +11,8 @@ use super::sweep::{measure_swimmer, shared_prefix};
 use crate::magnet::protocol::Phase;
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
-use crate::scene::swimmer::{Checkpoint, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1};
+use crate::scene::swimmer::{Checkpoint, SwimmerSpec};
+use crate::table1::TABLE1;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -404,7 +405,7 @@ fn end_paper_protocol_after(table: &mut toml::Table, n: usize) {
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
             .unwrap_or(default)
     };
-    let t_final = number("t_p1", PAPER_T_P1) + n as f64 * number("period", PAPER_PERIOD);
+    let t_final = number("t_p1", TABLE1.t_p1) + n as f64 * number("period", TABLE1.period);
     p.insert("t_final".into(), toml::Value::Float(t_final));
 }
 

@@ -513,7 +513,8 @@ pub fn step_out(points: &[SweepPoint]) -> Option<StepOut> {
 mod tests {
     use super::*;
     use crate::magnet::protocol::Protocol;
-    use crate::scene::swimmer::{BodySource, ProtocolKind, PAPER_FIELD};
+    use crate::scene::swimmer::{BodySource, ProtocolKind};
+    use crate::table1::TABLE1;
     use std::sync::Mutex;
 
     /// A trace z(t) sampled at every step of the paper protocol (T/8 steps in phase II).
@@ -696,7 +697,7 @@ mod tests {
         let mut base = SwimmerSpec::recommended(ProtocolKind::A);
         base.protocol.phases.push(Phase::Hold {
             duration: 0.2,
-            field: [0.0, 0.0, -PAPER_FIELD],
+            field: [0.0, 0.0, -TABLE1.field],
         });
         let omega = 400.0;
         let spec = point_spec(&base, omega, 7).unwrap();
@@ -735,7 +736,7 @@ mod tests {
         base.protocol = Protocol {
             phases: vec![Phase::Hold {
                 duration: 1.0,
-                field: [0.0, 0.0, -PAPER_FIELD],
+                field: [0.0, 0.0, -TABLE1.field],
             }],
         };
         let err = point_spec(&base, 100.0, 6).unwrap_err();
@@ -800,7 +801,7 @@ mod tests {
         base.protocol.phases[0] = Phase::Ramp {
             duration: 0.1,
             from: [0.0; 3],
-            to: [0.0, 0.0, -PAPER_FIELD],
+            to: [0.0, 0.0, -TABLE1.field],
         };
         base
     }

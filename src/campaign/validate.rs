@@ -13,6 +13,7 @@ use crate::scene::drag::{self, SphereMesh};
 use crate::scene::magnetic_strip;
 use crate::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use crate::stokes::BemOptions;
+use crate::table1::TABLE1;
 use std::time::Instant;
 
 /// The end-moment preset text, embedded so the suite runs from any directory.
@@ -375,14 +376,14 @@ fn swimmer_cases(quick: bool) -> Vec<CaseResult> {
     let run = |kind| {
         let mut spec = SwimmerSpec::paper(kind, 0.15, 16);
         let periods = if quick { 0.0 } else { 3.0 };
-        spec.truncate(swimmer::PAPER_T_P1 + periods * swimmer::PAPER_PERIOD);
+        spec.truncate(TABLE1.t_p1 + periods * TABLE1.period);
         spec.time.skip_periods = 0;
         let mut fold = None;
         let start = std::time::Instant::now();
         let out = swimmer::run(
             &spec,
             &mut |r, m| {
-                if (r.time - swimmer::PAPER_T_P1).abs() < 1e-9 {
+                if (r.time - TABLE1.t_p1).abs() < 1e-9 {
                     fold = swimmer::max_misalignment(m);
                 }
             },

@@ -22,11 +22,12 @@ use crate::output::studies::{
 };
 use crate::scene::drag::{self, DragResult, NearWallMesh, NearWallResult, SphereMesh};
 use crate::scene::swimmer::{
-    ProtocolKind, SwimmerSpec, PAPER_PERIOD, PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
+    ProtocolKind, SwimmerSpec, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
     RECOMMENDED_STEPS_PER_PERIOD,
 };
 use crate::solver::coupled::TimeScheme;
 use crate::stokes::BemOptions;
+use crate::table1::TABLE1;
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -286,7 +287,7 @@ fn swimmer_base(periods: Option<usize>) -> SwimmerSpec {
     spec.time.steps_per_period = RECOMMENDED_STEPS_PER_PERIOD;
     spec.time.ramp_dt = RECOMMENDED_RAMP_DT;
     if let Some(p) = periods {
-        spec.truncate(PAPER_T_P1 + p as f64 * PAPER_PERIOD);
+        spec.truncate(TABLE1.t_p1 + p as f64 * TABLE1.period);
     }
     spec
 }
@@ -348,7 +349,7 @@ fn study_swimmer_dt(args: &StudyArgs, dir: &std::path::Path) -> Result<Vec<PathB
         "dt",
         &rows,
         "phase II time step Δt (ms)",
-        &|r| 1e3 * PAPER_PERIOD / r.steps_per_period as f64,
+        &|r| 1e3 * TABLE1.period / r.steps_per_period as f64,
     )?)
 }
 
@@ -380,7 +381,7 @@ pub fn swimmer_table(name: &str, rows: &[ConvergenceRow]) -> String {
             "| {:?} | {} | {:.4} | {} × {} | {} | {} | {:.5} | {} | {} | {} | {} | {:.1} | {:.3} |\n",
             r.scheme,
             r.steps_per_period,
-            1e3 * PAPER_PERIOD / r.steps_per_period as f64,
+            1e3 * TABLE1.period / r.steps_per_period as f64,
             r.arm_divisions_length,
             r.arm_divisions_width,
             r.elements,

@@ -253,8 +253,9 @@ mod tests {
     #[test]
     fn tangent_matches_finite_differences() {
         let kin = kin();
-        let me = MagneticElement::new(kin.x, Vector3::new(0.3, 1.0, 0.0), 62.9).unwrap();
-        let b = Vector3::new(0.1, -0.3, 0.7) * 2.65e-4;
+        let m_r = crate::table1::TABLE1.remanence;
+        let me = MagneticElement::new(kin.x, Vector3::new(0.3, 1.0, 0.0), m_r).unwrap();
+        let b = Vector3::new(0.1, -0.3, 0.7) * crate::table1::TABLE1.field;
         let mut q = EVec::zeros();
         for i in 0..17 {
             q[i] = 0.01 * ((i * 7 % 5) as f64 - 2.0);

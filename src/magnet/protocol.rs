@@ -325,13 +325,13 @@ impl Protocol {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::table1::TABLE1;
 
-    // Table 1
-    const B: f64 = 2.65e-4;
-    const T_P1: f64 = 1.5;
-    const T_FINAL: f64 = 3.0;
-    const T: f64 = 0.0375;
-    const ALPHA: f64 = PI / 6.0;
+    const B: f64 = TABLE1.field;
+    const T_P1: f64 = TABLE1.t_p1;
+    const T_FINAL: f64 = TABLE1.t_final;
+    const T: f64 = TABLE1.period;
+    const ALPHA: f64 = TABLE1.alpha_rot;
 
     fn a() -> Protocol {
         Protocol::paper_protocol_a(B, T_P1, T_FINAL, T, ALPHA)
@@ -549,7 +549,7 @@ mod tests {
             duration = 1.5
             amplitude = 2.65e-4
             mean_angle = 1.5707963267948966
-            angle_amplitude = 0.5235987755982988
+            angle_amplitude = 0.5235987755982989
             period = 0.0375
         "#;
         let p: Protocol = toml::from_str(text).unwrap();

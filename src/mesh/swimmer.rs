@@ -67,30 +67,32 @@
 
 use super::hinge::HingeLine;
 use super::Mesh;
+use crate::table1::TABLE1;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Largest mesh division count accepted per direction.
-const MAX_DIVISIONS: usize = 1000;
+pub const MAX_DIVISIONS: usize = 1000;
 
-/// Geometry and mesh of the foldable swimmer; the defaults are the paper's Table 1 and mesh
-/// (§3: 3 × 20 divisions per arm, 1 × 2 for the middle piece). Lengths in mm.
+/// Geometry and mesh of the foldable swimmer; the defaults are the paper's Table 1
+/// ([`TABLE1`]) and mesh (§3: 3 × 20 divisions per arm, 1 × 2 for the middle piece). Lengths
+/// in mm; the preset schema (`preset::swimmer::SWIMMER_FIELDS`) lists each field's range and
+/// default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SwimmerGeometry {
     /// Elastic (non-magnetic) length of each arm L_e (mm, ≥ 0; 0 makes the whole arm
-    /// magnetic, L* = 1); default 9.
+    /// magnetic, L* = 1).
     pub arm_elastic_length: f64,
-    /// Magnetic length of each arm L_m (mm, > 0); default 1. The arm length is L = L_e + L_m.
+    /// Magnetic length of each arm L_m (mm, > 0). The arm length is L = L_e + L_m.
     pub arm_magnetic_length: f64,
-    /// Arm width W, the arm's extent along x (mm, > 0); default 2.
+    /// Arm width W, the arm's extent along x (mm, > 0).
     pub arm_width: f64,
-    /// Middle-piece length B, its extent along y and the arm spacing (mm, > 0); default 2.
+    /// Middle-piece length B, its extent along y and the arm spacing (mm, > 0).
     pub middle_length: f64,
-    /// Middle-piece width S, its extent along x and the hinge length (mm, > 0, ≤ W);
-    /// default 2/3.
+    /// Middle-piece width S, its extent along x and the hinge length (mm, > 0, ≤ W).
     pub middle_width: f64,
-    /// Shell thickness t0 (mm, > 0, < W); default 0.1.
+    /// Shell thickness t0 (mm, > 0, < W).
     pub thickness: f64,
     /// Cells across each arm's width (x): `middle_divisions_width` + 2k, k ≥ 1 (equal to
     /// `middle_divisions_width` when S = W); 1..=1000; default 3.
@@ -119,13 +121,14 @@ pub struct SwimmerGeometry {
 
 impl Default for SwimmerGeometry {
     fn default() -> Self {
+        let t = &TABLE1;
         SwimmerGeometry {
-            arm_elastic_length: 9.0,
-            arm_magnetic_length: 1.0,
-            arm_width: 2.0,
-            middle_length: 2.0,
-            middle_width: 2.0 / 3.0,
-            thickness: 0.1,
+            arm_elastic_length: t.arm_elastic_length,
+            arm_magnetic_length: t.arm_magnetic_length,
+            arm_width: t.arm_width,
+            middle_length: t.middle_length,
+            middle_width: t.middle_width,
+            thickness: t.thickness,
             arm_divisions_width: 3,
             arm_divisions_length: 20,
             middle_divisions_width: 1,

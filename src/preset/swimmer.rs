@@ -17,12 +17,13 @@ use crate::mesh::{SwimmerError, SwimmerGeometry};
 use crate::scene::mesh_body::{MeshBodyError, MeshBodySpec, FILE_ALLOWED};
 use crate::scene::swimmer::BodySource;
 use crate::scene::swimmer::{
-    SwimmerSpec, TimeStepping, PAPER_ALPHA_ROT, PAPER_FIELD, PAPER_PERIOD, PAPER_T_FINAL,
-    PAPER_T_P1, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME, RECOMMENDED_STEPS_PER_PERIOD,
+    SwimmerSpec, TimeStepping, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
+    RECOMMENDED_STEPS_PER_PERIOD,
 };
 use crate::solver::coupled::TimeScheme;
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
+use crate::table1::TABLE1;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -245,11 +246,10 @@ pub struct SwimmerMaterial {
 
 impl Default for SwimmerMaterial {
     fn default() -> Self {
-        // Table 1
         SwimmerMaterial {
-            youngs_modulus: 0.5,
-            poisson_ratio: 0.3,
-            remanence: 62.9,
+            youngs_modulus: TABLE1.youngs_modulus,
+            poisson_ratio: TABLE1.poisson_ratio,
+            remanence: TABLE1.remanence,
         }
     }
 }
@@ -264,7 +264,9 @@ pub struct SwimmerFluid {
 
 impl Default for SwimmerFluid {
     fn default() -> Self {
-        SwimmerFluid { viscosity: 1e-9 }
+        SwimmerFluid {
+            viscosity: TABLE1.viscosity,
+        }
     }
 }
 
@@ -287,11 +289,11 @@ pub struct PaperProtocol {
 impl Default for PaperProtocol {
     fn default() -> Self {
         PaperProtocol {
-            field: PAPER_FIELD,
-            t_p1: PAPER_T_P1,
-            t_final: PAPER_T_FINAL,
-            period: PAPER_PERIOD,
-            alpha_rot: PAPER_ALPHA_ROT,
+            field: TABLE1.field,
+            t_p1: TABLE1.t_p1,
+            t_final: TABLE1.t_final,
+            period: TABLE1.period,
+            alpha_rot: TABLE1.alpha_rot,
         }
     }
 }

@@ -12,6 +12,7 @@ use crate::reference;
 use crate::shell::loads::{clamp_dofs, LoadCase};
 use crate::shell::{Material, ShellModel};
 use crate::solver::{solve_static, NewtonOptions, SolveError};
+use crate::table1::TABLE1;
 use nalgebra::Vector3;
 use std::time::Instant;
 
@@ -37,16 +38,16 @@ pub struct MagneticStripSpec {
 }
 
 impl MagneticStripSpec {
-    /// The paper's material and arm thickness (E = 0.5 N/mm², m_r = 62.9 A/mm, t = 0.1 mm) on
-    /// a 10 × 1 mm strip, 80 × 1 cells (grid lines at every tenth of the length, so a magnetized
-    /// tip of 0.1 L … 0.9 L is resolved exactly), 20 steps.
+    /// The paper's material and arm thickness (Table 1's E, m_r and t0) on a 10 × 1 mm strip,
+    /// 80 × 1 cells (grid lines at every tenth of the length, so a magnetized tip of
+    /// 0.1 L … 0.9 L is resolved exactly), 20 steps.
     pub fn paper_like(lambda: f64, fraction: f64, field_angle: f64) -> Self {
         MagneticStripSpec {
             length: 10.0,
             width: 1.0,
-            thickness: 0.1,
-            youngs_modulus: 0.5,
-            remanence: 62.9,
+            thickness: TABLE1.thickness,
+            youngs_modulus: TABLE1.youngs_modulus,
+            remanence: TABLE1.remanence,
             fraction,
             field_angle,
             lambda,

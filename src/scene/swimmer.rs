@@ -22,8 +22,8 @@ use crate::solver::coupled::{
 };
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
+use crate::table1::TABLE1;
 use nalgebra::Vector3;
-use std::f64::consts::FRAC_PI_6;
 use std::sync::atomic::AtomicBool;
 
 /// Which of the paper's field protocols drives the swimmer (design notes §2).
@@ -36,13 +36,6 @@ pub enum ProtocolKind {
     B,
 }
 
-/// Table 1's field: b (N/(mm·A)), t_p1, t_final, T (s) and α_rot (rad).
-pub const PAPER_FIELD: f64 = 2.65e-4;
-pub const PAPER_T_P1: f64 = 1.5;
-pub const PAPER_T_FINAL: f64 = 3.0;
-pub const PAPER_PERIOD: f64 = 0.0375;
-pub const PAPER_ALPHA_ROT: f64 = FRAC_PI_6;
-
 /// The time stepping the presets use, chosen by `magswim study swimmer-dt` (docs/validation.md,
 /// Swimmer convergence): BDF2 with 32 steps per field period and a 0.025 s ramp step.
 pub const RECOMMENDED_SCHEME: TimeScheme = TimeScheme::Bdf2;
@@ -51,13 +44,8 @@ pub const RECOMMENDED_RAMP_DT: f64 = 0.025;
 
 /// The paper's protocol A or B with Table 1's numbers.
 pub fn paper_protocol(kind: ProtocolKind) -> Protocol {
-    let a = Protocol::paper_protocol_a(
-        PAPER_FIELD,
-        PAPER_T_P1,
-        PAPER_T_FINAL,
-        PAPER_PERIOD,
-        PAPER_ALPHA_ROT,
-    );
+    let t = &TABLE1;
+    let a = Protocol::paper_protocol_a(t.field, t.t_p1, t.t_final, t.period, t.alpha_rot);
     match kind {
         ProtocolKind::A => a,
         ProtocolKind::B => a.mirrored_z(),
@@ -196,10 +184,10 @@ impl SwimmerSpec {
         let geometry = SwimmerGeometry::default();
         SwimmerSpec {
             body: BodySource::Generator(geometry),
-            youngs_modulus: 0.5,
-            poisson_ratio: 0.3,
-            viscosity: 1e-9,
-            remanence: 62.9,
+            youngs_modulus: TABLE1.youngs_modulus,
+            poisson_ratio: TABLE1.poisson_ratio,
+            viscosity: TABLE1.viscosity,
+            remanence: TABLE1.remanence,
             protocol: paper_protocol(kind),
             time: TimeStepping {
                 ramp_dt,

@@ -523,11 +523,14 @@ mod tests {
     /// condensed solve equals a dense LU of the whole tangent.
     #[test]
     fn condensed_solve_matches_the_full_system() {
+        let t = crate::table1::TABLE1;
         let sw = SwimmerGeometry::default().build().unwrap();
+        let material = Material::new(t.youngs_modulus, t.poisson_ratio);
         let mut model =
-            ShellModel::new(sw.mesh.clone(), Material::new(0.5, 0.3), 0.1, &sw.hinges).unwrap();
+            ShellModel::new(sw.mesh.clone(), material, t.thickness, &sw.hinges).unwrap();
         model.set_fixed(&[]).unwrap();
-        crate::magnet::couple::magnetize(&mut model, &sw.magnetic_plus, sw.m0_plus, 62.9).unwrap();
+        crate::magnet::couple::magnetize(&mut model, &sw.magnetic_plus, sw.m0_plus, t.remanence)
+            .unwrap();
         model.set_field(Vector3::new(0.0, 1e-4, -2e-4));
         let asm = model.assemble();
         let k = model.dense_tangent(&asm);
