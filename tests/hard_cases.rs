@@ -498,7 +498,7 @@ fn hard_case_10_bad_presets_name_the_field() {
     let cases = [
         (
             "swimmer-zero-thickness",
-            "'geometry.thickness' must be finite and > 0 (mm), got 0",
+            "'geometry.thickness' must be > 0 mm, got 0.0",
         ),
         (
             "zero-thickness",
@@ -516,8 +516,7 @@ fn hard_case_10_bad_presets_name_the_field() {
         ),
         (
             "swimmer-negative-elastic-length",
-            "'geometry.arm_elastic_length' must be finite and ≥ 0 (mm; 0 makes the whole arm \
-             magnetic), got -2",
+            "'geometry.arm_elastic_length' must be ≥ 0 mm, got -2.0",
         ),
         (
             "swimmer-unknown-key",

@@ -119,10 +119,7 @@ fn an_invalid_value_is_flagged_and_cannot_be_run() {
     typ(&mut a, "-0.1");
     press(&mut a, KeyCode::Enter);
     let e = a.form.rows[a.selected].error.clone().unwrap();
-    assert!(
-        e.contains("'geometry.thickness' must be finite and > 0"),
-        "{e}"
-    );
+    assert!(e.contains("'geometry.thickness' must be > 0 mm"), "{e}");
     press(&mut a, KeyCode::Char('r'));
     assert!(submitted(&mut a).is_empty(), "an invalid design is not run");
     let m = a.message.clone().unwrap();

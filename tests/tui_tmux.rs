@@ -6,7 +6,7 @@
 //! It also measures, while a run is active, how long a key press takes to show on the
 //! screen (the help overlay opening), as seen from outside through tmux.
 
-use magswim::tui::form::FIELDS;
+use magswim::tui::form::fields;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -73,7 +73,7 @@ impl Drop for Tmux {
 }
 
 fn row(key: &str) -> usize {
-    FIELDS.iter().position(|f| f.key == key).unwrap()
+    fields().iter().position(|f| f.field.key == key).unwrap()
 }
 
 /// The step count in the status line (`▶ step 123/1340 …`).

@@ -11,6 +11,7 @@ use super::sweep::{measure_swimmer, shared_prefix};
 use crate::magnet::protocol::Phase;
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
+use crate::scene::schema::Check;
 use crate::scene::swimmer::{Checkpoint, SwimmerSpec};
 use crate::table1::TABLE1;
 use rayon::prelude::*;
@@ -98,7 +99,7 @@ impl Axis {
     /// The value of a point as `--set` text: an integer for the preset's integer fields.
     fn override_text(&self, value: f64) -> String {
         let integer = field_doc(swimmer_fields(), &doc_key(&self.key))
-            .is_some_and(|d| d.allowed.contains("integer"));
+            .is_some_and(|d| matches!(d.check, Check::Integers(..)));
         if integer {
             format!("{}={}", self.key, value.round() as i64)
         } else {
@@ -562,8 +563,7 @@ mod tests {
         };
         let r = run_point(&base, Path::new("."), &g, 0, &AtomicBool::new(false)).unwrap();
         assert!(
-            r.status
-                .contains("'geometry.thickness' must be finite and > 0"),
+            r.status.contains("'geometry.thickness' must be > 0 mm"),
             "{}",
             r.status
         );

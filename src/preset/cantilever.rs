@@ -2,14 +2,16 @@
 //! ([`crate::scene::cantilever`]), solved by load stepping.
 //!
 //! Units: mm, N, s (moduli in N/mm², moments in N·mm). [`CANTILEVER_FIELDS`] lists every key
-//! with its unit and allowed values.
+//! with its unit, default, check and help.
 
 use super::{
-    check, deserialize_at, field, finite, fmt_f64, in_range_usize, positive, validate_name,
-    FieldDoc, PresetError, Scene, HEADER_FIELDS,
+    check, deserialize_at, invalid, resolved_table, schema_field, validate_name, verify_table,
+    Field, PresetError, Scene, GEOMETRY, HEADER_FIELDS, MATERIAL, TOP,
 };
 use crate::mesh::Diagonal;
 use crate::scene::cantilever::{CantileverSpec, EndLoad};
+use crate::scene::schema::DefaultValue::{Num, Str};
+use crate::scene::schema::{closed, field, open, Check};
 use crate::shell::element::ThicknessStrain;
 use crate::solver::NewtonOptions;
 use serde::{Deserialize, Serialize};
@@ -23,49 +25,108 @@ pub const MAX_NEWTON_ITERATIONS: usize = 1000;
 /// Largest accepted `newton.max_rotation_increment` (rad).
 pub const MAX_ROTATION_INCREMENT: f64 = 1.5;
 
+const MESH: &str = "Mesh";
+const LOAD: &str = "Load";
+const ELEMENT: &str = "Element";
+const NEWTON: &str = "Newton";
+
 /// Every key a cantilever preset may hold (and `--set` may override), in file order. The
 /// `element.*` and `newton.*` keys are optional; their defaults are those of
 /// [`ThicknessStrain::default`] and [`NewtonOptions::default`].
-pub const CANTILEVER_FIELDS: &[FieldDoc] = &[
+pub const CANTILEVER_FIELDS: &[Field] = &[
     HEADER_FIELDS[0],
     HEADER_FIELDS[1],
     HEADER_FIELDS[2],
-    field("steps", "", "an integer in 1..=100000"),
-    field("geometry.length", "mm", "> 0"),
-    field("geometry.width", "mm", "> 0"),
-    field("geometry.thickness", "mm", "> 0 and < min(length, width)"),
-    field("mesh.nx", "", "an integer in 1..=2000"),
-    field("mesh.ny", "", "an integer in 1..=2000"),
+    field(TOP, "steps", "", Check::Integers(1, MAX_STEPS))
+        .help("equal load steps from 0 to the full load"),
+    field(GEOMETRY, "geometry.length", "mm", Check::Above(0.0))
+        .help("strip length along x (clamped at x = 0, loaded at x = length)"),
+    field(GEOMETRY, "geometry.width", "mm", Check::Above(0.0)).help("strip width along y"),
+    field(GEOMETRY, "geometry.thickness", "mm", Check::Above(0.0))
+        .rule("< min(length, width)")
+        .help("shell thickness"),
+    field(MESH, "mesh.nx", "", Check::Integers(1, MAX_DIVISIONS))
+        .help("divisions along the length"),
+    field(MESH, "mesh.ny", "", Check::Integers(1, MAX_DIVISIONS))
+        .help("divisions across the width (2·nx·ny triangles)"),
     field(
+        MESH,
         "mesh.diagonal",
         "",
-        "\"right\", \"left\" or \"alternate\"; default \"alternate\"",
-    ),
-    field("material.youngs_modulus", "N/mm²", "> 0"),
-    field("material.poisson_ratio", "", "in [0, 0.5)"),
-    field("load.kind", "", "\"shear\" or \"moment\""),
+        Check::OneOf(&["right", "left", "alternate"]),
+    )
+    .or(Str("alternate"))
+    .help("how each quad cell is split"),
     field(
+        MATERIAL,
+        "material.youngs_modulus",
+        "N/mm²",
+        Check::Above(0.0),
+    )
+    .help("Young's modulus E"),
+    field(
+        MATERIAL,
+        "material.poisson_ratio",
+        "",
+        Check::Range(closed(0.0), open(0.5)),
+    )
+    .help("Poisson's ratio ν"),
+    field(LOAD, "load.kind", "", Check::OneOf(&["shear", "moment"]))
+        .help("total tip force in +z, or total end moment rolling the strip towards +z"),
+    field(
+        LOAD,
         "load.magnitude",
         "N (shear) or N·mm (moment)",
-        "a finite number",
-    ),
+        Check::Finite,
+    )
+    .help("the total force (shear) or moment (moment) at the last step"),
     field(
+        ELEMENT,
         "element.thickness_strain",
         "",
-        "\"linear\" or \"full\"; default \"linear\"",
-    ),
-    field("newton.max_iterations", "", "an integer in 1..=1000"),
-    field("newton.tol_residual", "", "> 0 and finite"),
-    field("newton.tol_displacement", "", "> 0 and finite"),
-    field("newton.tol_rotation", "rad", "> 0 and finite"),
-    field("newton.max_rotation_increment", "rad", "in (0, 1.5]"),
+        Check::OneOf(&["linear", "full"]),
+    )
+    .or(Str("linear"))
+    .help("in-plane Green–Lagrange strain first order in ξ (shell theory) or complete (Eq. 10)"),
+    NEWTON_FIELDS[0],
+    NEWTON_FIELDS[1],
+    NEWTON_FIELDS[2],
+    NEWTON_FIELDS[3],
     field(
+        NEWTON,
+        "newton.max_rotation_increment",
+        "rad",
+        Check::Range(open(0.0), closed(MAX_ROTATION_INCREMENT)),
+    )
+    .or(Num(1.0))
+    .help(
+        "rotation guard: with \"iteration\" updates a correction rotating a node by more than \
+         half of it is shortened to that; with \"increment\" an increment rotating a node by \
+         more is cut",
+    ),
+    field(
+        NEWTON,
         "newton.director_update",
         "",
-        "\"iteration\" or \"increment\"",
+        Check::OneOf(&["iteration", "increment"]),
+    )
+    .or(Str("iteration"))
+    .help(
+        "when the directors are rotated and the triads rebuilt: after every Newton iteration, \
+         or only after a converged increment (the paper's scheme)",
     ),
-    field("newton.min_step_fraction", "", "in (0, 1]"),
+    field(
+        NEWTON,
+        "newton.min_step_fraction",
+        "",
+        Check::Range(open(0.0), closed(1.0)),
+    )
+    .or(Num(1e-4))
+    .help("smallest increment, as a fraction of one load step, before giving up"),
 ];
+
+/// The `[newton]` tolerances: [`NewtonOptions`]' defaults.
+const NEWTON_FIELDS: [Field; 4] = super::newton_fields(NEWTON, [1e-7, 1e-7, 1e-7]);
 
 /// Strip dimensions (mm). The strip spans x ∈ [0, length], y ∈ [0, width] and is clamped at x = 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -188,7 +249,8 @@ impl CantileverPreset {
         }
     }
 
-    /// Checks every value against its allowed range; the first violation is returned.
+    /// Checks every value against its allowed range ([`CANTILEVER_FIELDS`]' checks, then the
+    /// rules between keys); the first violation is returned.
     pub fn validate(&self) -> Result<(), PresetError> {
         validate_name("name", &self.name)?;
         check(
@@ -197,64 +259,15 @@ impl CantileverPreset {
             "\"cantilever\" for a cantilever preset",
             format!("\"{}\"", self.scene.as_str()),
         )?;
-        in_range_usize("steps", self.steps, 1, MAX_STEPS)?;
-        validate_geometry(&self.geometry)?;
-        in_range_usize("mesh.nx", self.mesh.nx, 1, MAX_DIVISIONS)?;
-        in_range_usize("mesh.ny", self.mesh.ny, 1, MAX_DIVISIONS)?;
-        positive(
-            "material.youngs_modulus",
-            "N/mm²",
-            self.material.youngs_modulus,
-        )?;
-        let nu = self.material.poisson_ratio;
-        check(
-            (0.0..0.5).contains(&nu),
-            "material.poisson_ratio",
-            "in [0, 0.5)",
-            fmt_f64(nu),
-        )?;
-        finite("load.magnitude", self.load.magnitude)?;
-        validate_newton(&self.newton)
+        verify_table(CANTILEVER_FIELDS, resolved_table(self)?)?;
+        let g = &self.geometry;
+        let limit = g.length.min(g.width);
+        if g.thickness >= limit {
+            let f = schema_field(CANTILEVER_FIELDS, "geometry.thickness");
+            return Err(invalid(f.key, f.rule_violation(limit, g.thickness)));
+        }
+        Ok(())
     }
-}
-
-fn validate_geometry(g: &Geometry) -> Result<(), PresetError> {
-    positive("geometry.length", "mm", g.length)?;
-    positive("geometry.width", "mm", g.width)?;
-    positive("geometry.thickness", "mm", g.thickness)?;
-    let limit = g.length.min(g.width);
-    check(
-        g.thickness < limit,
-        "geometry.thickness",
-        format!("< min(length, width) = {} mm", fmt_f64(limit)),
-        fmt_f64(g.thickness),
-    )
-}
-
-fn validate_newton(n: &NewtonOptions) -> Result<(), PresetError> {
-    in_range_usize(
-        "newton.max_iterations",
-        n.max_iterations,
-        1,
-        MAX_NEWTON_ITERATIONS,
-    )?;
-    positive("newton.tol_residual", "", n.tol_residual)?;
-    positive("newton.tol_displacement", "", n.tol_displacement)?;
-    positive("newton.tol_rotation", "rad", n.tol_rotation)?;
-    let r = n.max_rotation_increment;
-    check(
-        r > 0.0 && r <= MAX_ROTATION_INCREMENT,
-        "newton.max_rotation_increment",
-        "in (0, 1.5] rad",
-        fmt_f64(r),
-    )?;
-    let f = n.min_step_fraction;
-    check(
-        f > 0.0 && f <= 1.0,
-        "newton.min_step_fraction",
-        "in (0, 1]",
-        fmt_f64(f),
-    )
 }
 
 #[cfg(test)]
@@ -286,11 +299,7 @@ mod tests {
     /// All dotted leaf keys of a table.
     fn leaf_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
         for (k, v) in t {
-            let key = if prefix.is_empty() {
-                k.clone()
-            } else {
-                format!("{prefix}.{k}")
-            };
+            let key = super::super::dotted(prefix, k);
             match v.as_table() {
                 Some(sub) => leaf_keys(sub, &key, out),
                 None => out.push(key),

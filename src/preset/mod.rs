@@ -11,11 +11,12 @@
 //! `'bodies.0.mesh.radius' must be > 0 mm, got -1.0`.
 //!
 //! Array entries are addressed by their 0-based index as a path segment (`bodies.0.name`);
-//! [`FieldDoc`] keys write it as `<i>` (`bodies.<i>.name`).
+//! [`Field`] keys write it as `<i>` (`bodies.<i>.name`).
 //!
 //! Units: mm, N, s (moduli in N/mm², moments in N·mm, viscosity in N·s/mm²). [`fields`]
-//! lists every key of a scene with its unit and allowed values; the preset reference,
-//! docs/presets.md, is written from it.
+//! lists every key of a scene with its unit, default, check and help: the numeric checks of
+//! validation ([`verify_table`]), the keys `--set` knows and the explorer's rows are read
+//! from it.
 
 pub mod cantilever;
 pub mod resistance;
@@ -31,16 +32,17 @@ pub use resistance::{
 };
 pub use swimmer::{ProtocolSpec, SwimmerPreset, SWIMMER_FIELDS};
 
-pub(crate) use crate::scene::schema::field;
-pub use crate::scene::schema::{doc_key, field_doc, fmt_f64, is_index, FieldDoc, INDEX};
+pub use crate::scene::schema::{doc_key, field_doc, fmt_f64, is_index, Field, INDEX};
+use crate::scene::schema::{field, Check, DefaultValue, Value, Violation};
 pub use crate::scene::Scene;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::fmt::Display;
 use std::path::{Path, PathBuf};
 
-/// Every key a preset of `scene` may hold (and `--set` may override), in file order.
-pub fn fields(scene: Scene) -> &'static [FieldDoc] {
+/// Every key a preset of `scene` may hold (and `--set` may override), grouped as the
+/// explorer and the docs show them.
+pub fn fields(scene: Scene) -> &'static [Field] {
     match scene {
         Scene::Cantilever => CANTILEVER_FIELDS,
         Scene::Resistance => RESISTANCE_FIELDS,
@@ -200,18 +202,88 @@ fn scene_of(table: &toml::Table) -> Result<Scene, PresetError> {
         return Err(PresetError::Schema("missing field `scene`".into()));
     };
     value.clone().try_into().map_err(|e: toml::de::Error| {
-        let doc = describe(&HEADER_FIELDS[2]);
+        let doc = HEADER_FIELDS[2].describe();
         let message = e.to_string();
         PresetError::Schema(format!("'scene': {} (allowed: {doc})", message.trim_end()))
     })
 }
 
+/// What names of presets and bodies allow.
+const NAME: &str = "a non-empty string of [A-Za-z0-9_-]";
+
+/// The groups (the explorer's headings and the docs' tables) several scenes share: the keys
+/// at a preset's top level, and the usual tables.
+pub(crate) const TOP: &str = "Preset";
+pub(crate) const GEOMETRY: &str = "Geometry";
+pub(crate) const MATERIAL: &str = "Material";
+pub(crate) const FLUID: &str = "Fluid";
+pub(crate) const NUMERICS: &str = "Numerics";
+
 /// The keys every scene has, first in every preset.
-pub(crate) const HEADER_FIELDS: [FieldDoc; 3] = [
-    field("name", "", "a non-empty string of [A-Za-z0-9_-]"),
-    field("description", "", "any string; default empty"),
-    field("scene", "", "\"cantilever\", \"resistance\" or \"swimmer\""),
+pub(crate) const HEADER_FIELDS: [Field; 3] = [
+    field(TOP, "name", "", Check::Code(NAME)).help("identifier; the output directory name"),
+    field(TOP, "description", "", Check::Code("any string"))
+        .or(DefaultValue::Text("empty"))
+        .help("free text"),
+    field(
+        TOP,
+        "scene",
+        "",
+        Check::OneOf(&["cantilever", "resistance", "swimmer"]),
+    )
+    .help("the problem type: chooses the schema"),
 ];
+
+/// The `[newton]` keys every solve has, with the scene's default tolerances: relative
+/// residual, translation correction (relative to the model size) and rotation correction
+/// (rad).
+pub(crate) const fn newton_fields(group: &'static str, tolerances: [f64; 3]) -> [Field; 4] {
+    let [residual, displacement, rotation] = tolerances;
+    [
+        field(
+            group,
+            "newton.max_iterations",
+            "",
+            Check::Integers(1, MAX_NEWTON_ITERATIONS),
+        )
+        .or(DefaultValue::Int(20))
+        .help("Newton iterations per step before the step is cut"),
+        field(group, "newton.tol_residual", "", Check::Above(0.0))
+            .or(DefaultValue::Num(residual))
+            .help("relative residual tolerance (forces, and moments divided by the model size)"),
+        field(group, "newton.tol_displacement", "", Check::Above(0.0))
+            .or(DefaultValue::Num(displacement))
+            .help("translation correction tolerance, relative to the model size"),
+        field(group, "newton.tol_rotation", "rad", Check::Above(0.0))
+            .or(DefaultValue::Num(rotation))
+            .help("rotation correction tolerance"),
+    ]
+}
+
+/// The `[bem]` keys of a scene whose `bem.far_ratio` defaults to `far_ratio`
+/// ([`crate::stokes::BemOptions`]).
+pub(crate) const fn bem_fields(group: &'static str, far_ratio: f64) -> [Field; 3] {
+    let (lo, hi) = resistance::SINGULAR_POINTS;
+    [
+        field(group, "bem.far_ratio", "", Check::Above(1.0))
+            .or(DefaultValue::Num(far_ratio))
+            .help(
+                "regular 7-point rule when the centroid of a (sub)triangle is at least this many \
+                 of its radii from the evaluation point, otherwise split into four",
+            ),
+        field(
+            group,
+            "bem.max_depth",
+            "",
+            Check::Integers(0, resistance::MAX_BEM_DEPTH),
+        )
+        .or(DefaultValue::Int(10))
+        .help("deepest near-singular subdivision level"),
+        field(group, "bem.singular_points", "", Check::Integers(lo, hi))
+            .or(DefaultValue::Int(16))
+            .help("Gauss points across the angle of the singular rule at the collocation node"),
+    ]
+}
 
 pub(crate) fn to_toml<T: Serialize>(value: &T) -> Result<String, PresetError> {
     toml::to_string(value).map_err(|e| PresetError::Serialize(e.to_string()))
@@ -259,8 +331,8 @@ pub fn apply_overrides<S: AsRef<str>>(
 }
 
 /// The keys of every scene, without repeats.
-fn all_fields() -> Vec<FieldDoc> {
-    let mut out: Vec<FieldDoc> = Vec::new();
+fn all_fields() -> Vec<Field> {
+    let mut out: Vec<Field> = Vec::new();
     for doc in CANTILEVER_FIELDS
         .iter()
         .chain(RESISTANCE_FIELDS)
@@ -275,7 +347,7 @@ fn all_fields() -> Vec<FieldDoc> {
 
 /// Splits `KEY=VALUE` and parses the value; the key must be a known field, or a table that
 /// holds known fields when the value is a table or an array.
-fn parse_override(arg: &str, docs: &[FieldDoc]) -> Result<(String, toml::Value), PresetError> {
+fn parse_override(arg: &str, docs: &[Field]) -> Result<(String, toml::Value), PresetError> {
     let Some((key, raw)) = arg.split_once('=') else {
         return Err(PresetError::OverrideSyntax { arg: arg.into() });
     };
@@ -402,7 +474,7 @@ pub fn in_file(path: &Path, e: PresetError) -> PresetError {
 pub(crate) fn deserialize_at<T: DeserializeOwned>(
     table: toml::Table,
     prefix: &str,
-    docs: &[FieldDoc],
+    docs: &[Field],
 ) -> Result<T, PresetError> {
     toml::Value::Table(table)
         .try_into()
@@ -411,7 +483,7 @@ pub(crate) fn deserialize_at<T: DeserializeOwned>(
 
 /// Rewrites a deserialization error as `'key': message (allowed: ...)` when it names a field,
 /// `in 'table': message` when it names a table; `prefix` is prepended to toml's path.
-fn schema_error(e: toml::de::Error, prefix: &str, docs: &[FieldDoc]) -> PresetError {
+fn schema_error(e: toml::de::Error, prefix: &str, docs: &[Field]) -> PresetError {
     let text = e.to_string();
     let text = text.trim_end();
     let (message, path) = match text.rsplit_once("\nin `") {
@@ -428,24 +500,98 @@ fn schema_error(e: toml::de::Error, prefix: &str, docs: &[FieldDoc]) -> PresetEr
     }
     match field_doc(docs, &path) {
         Some(doc) => {
-            PresetError::Schema(format!("'{path}': {message} (allowed: {})", describe(doc)))
+            PresetError::Schema(format!("'{path}': {message} (allowed: {})", doc.describe()))
         }
         None => PresetError::Schema(format!("in '{path}': {message}")),
-    }
-}
-
-/// "allowed values [unit]" for messages.
-pub(crate) fn describe(doc: &FieldDoc) -> String {
-    if doc.unit.is_empty() {
-        doc.allowed.to_string()
-    } else {
-        format!("{}, in {}", doc.allowed, doc.unit)
     }
 }
 
 /// `[x, y, z]` for messages, each in [`fmt_f64`] form.
 pub(crate) fn fmt_vec3(v: &[f64; 3]) -> String {
     format!("[{}, {}, {}]", fmt_f64(v[0]), fmt_f64(v[1]), fmt_f64(v[2]))
+}
+
+/// Checks every value of `preset` (serialized to its resolved table) against the machine
+/// check of its key in `fields`, in the order of `fields` and of array entries; the first
+/// violation is returned as `'key' must be ALLOWED, got VALUE`, the key with its indices.
+/// Rules that involve other keys, names and strings are checked in code.
+pub fn verify_table(fields: &[Field], table: toml::Table) -> Result<(), PresetError> {
+    let root = toml::Value::Table(table);
+    for f in fields {
+        if matches!(f.check, Check::Code(_) | Check::OneOf(_) | Check::Boolean) {
+            continue;
+        }
+        let parts: Vec<&str> = f.key.split('.').collect();
+        verify_at(f, &parts, &root, "")?;
+    }
+    Ok(())
+}
+
+/// [`verify_table`] below `node`, the value at the dotted path `path`; `parts` are the rest
+/// of the key.
+fn verify_at(f: &Field, parts: &[&str], node: &toml::Value, path: &str) -> Result<(), PresetError> {
+    let Some((first, rest)) = parts.split_first() else {
+        return verify_value(f, path, node);
+    };
+    match node {
+        toml::Value::Array(items) if *first == INDEX => {
+            for (i, item) in items.iter().enumerate() {
+                verify_at(f, rest, item, &dotted(path, &i.to_string()))?;
+            }
+            Ok(())
+        }
+        toml::Value::Table(t) => match t.get(*first) {
+            Some(v) => verify_at(f, rest, v, &dotted(path, first)),
+            None => Ok(()),
+        },
+        _ => Ok(()),
+    }
+}
+
+/// The check of `f` on the value `v` at `key`.
+fn verify_value(f: &Field, key: &str, v: &toml::Value) -> Result<(), PresetError> {
+    let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|n| n as f64));
+    let floats: Vec<f64>;
+    let value = match v {
+        toml::Value::Integer(n) if matches!(f.check, Check::Integers(..)) => Value::Int(*n),
+        toml::Value::Array(items) => {
+            floats = items.iter().filter_map(number).collect();
+            Value::Vector(&floats)
+        }
+        other => match number(other) {
+            Some(x) => Value::Float(x),
+            None => return Ok(()),
+        },
+    };
+    f.verify(value).map_err(|e| invalid(key, e))
+}
+
+/// The dotted path `prefix.segment` (`segment` alone at the top level).
+pub(crate) fn dotted(prefix: &str, segment: &str) -> String {
+    if prefix.is_empty() {
+        segment.to_string()
+    } else {
+        format!("{prefix}.{segment}")
+    }
+}
+
+/// A violation of the key `key` as a preset error.
+pub(crate) fn invalid(key: &str, v: Violation) -> PresetError {
+    PresetError::Invalid {
+        key: key.into(),
+        allowed: v.allowed,
+        got: v.got,
+    }
+}
+
+/// `preset` as its resolved TOML table, for [`verify_table`].
+pub(crate) fn resolved_table<T: Serialize>(preset: &T) -> Result<toml::Table, PresetError> {
+    toml::Table::try_from(preset).map_err(|e| PresetError::Serialize(e.to_string()))
+}
+
+/// The entry of `key` in `fields` (a key of the schema: a missing one is a bug).
+pub(crate) fn schema_field(fields: &'static [Field], key: &str) -> &'static Field {
+    field_doc(fields, key).unwrap_or_else(|| panic!("'{key}' is not in the schema"))
 }
 
 pub(crate) fn check(
@@ -464,27 +610,6 @@ pub(crate) fn check(
     })
 }
 
-pub(crate) fn finite(key: &str, x: f64) -> Result<(), PresetError> {
-    check(x.is_finite(), key, "finite", fmt_f64(x))
-}
-
-/// Every component finite.
-pub(crate) fn finite_vec3(key: &str, v: &[f64; 3]) -> Result<(), PresetError> {
-    check(
-        v.iter().all(|x| x.is_finite()),
-        key,
-        "three finite numbers",
-        fmt_vec3(v),
-    )
-}
-
-/// `x` finite and > 0 (`unit` for the message, may be empty).
-pub(crate) fn positive(key: &str, unit: &str, x: f64) -> Result<(), PresetError> {
-    finite(key, x)?;
-    let allowed = format!("> 0 {unit}");
-    check(x > 0.0, key, allowed.trim_end(), fmt_f64(x))
-}
-
 pub(crate) fn in_range_usize(key: &str, x: usize, lo: usize, hi: usize) -> Result<(), PresetError> {
     check((lo..=hi).contains(&x), key, format!("in {lo}..={hi}"), x)
 }
@@ -495,12 +620,7 @@ pub(crate) fn validate_name(key: &str, name: &str) -> Result<(), PresetError> {
         && name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-    check(
-        ok,
-        key,
-        "a non-empty string of [A-Za-z0-9_-]",
-        format!("'{name}'"),
-    )
+    check(ok, key, NAME, format!("'{name}'"))
 }
 
 #[cfg(test)]
@@ -509,11 +629,142 @@ mod tests {
 
     const END_MOMENT: &str = include_str!("../../presets/cantilever-end-moment.toml");
     const SPHERE_DRAG: &str = include_str!("../../presets/sphere-drag.toml");
+    const PAPER_A: &str = include_str!("../../presets/paper-protocol-a.toml");
 
     fn overridden(text: &str, overrides: &[&str]) -> Result<toml::Table, PresetError> {
         let mut t = parse_table(text).unwrap();
         apply_overrides(&mut t, overrides)?;
         Ok(t)
+    }
+
+    /// The values at the dotted key `parts` below `v` (`<i>` over every entry).
+    fn values_at<'a>(v: &'a toml::Value, parts: &[&str], out: &mut Vec<&'a toml::Value>) {
+        let Some((first, rest)) = parts.split_first() else {
+            out.push(v);
+            return;
+        };
+        match v {
+            toml::Value::Array(items) if *first == INDEX => {
+                items.iter().for_each(|item| values_at(item, rest, out))
+            }
+            toml::Value::Table(t) => {
+                if let Some(next) = t.get(*first) {
+                    values_at(next, rest, out)
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// Removes the leaf at the dotted key `parts` below `v` (`<i>` over every entry).
+    fn remove_at(v: &mut toml::Value, parts: &[&str]) {
+        match (v, parts) {
+            (toml::Value::Table(t), [last]) => {
+                t.remove(*last);
+            }
+            (toml::Value::Array(items), [first, rest @ ..]) if *first == INDEX => {
+                items.iter_mut().for_each(|item| remove_at(item, rest))
+            }
+            (toml::Value::Table(t), [first, rest @ ..]) => {
+                if let Some(next) = t.get_mut(*first) {
+                    remove_at(next, rest)
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// A schema default as the TOML value a resolved preset holds; `None` for required keys
+    /// and defaults in words.
+    fn as_toml(d: DefaultValue) -> Option<toml::Value> {
+        match d {
+            DefaultValue::Num(x) => Some(toml::Value::Float(x)),
+            DefaultValue::Int(n) => Some(toml::Value::Integer(n)),
+            DefaultValue::Flag(b) => Some(toml::Value::Boolean(b)),
+            DefaultValue::Str(s) => Some(toml::Value::String(s.into())),
+            DefaultValue::Required | DefaultValue::Text(_) => None,
+        }
+    }
+
+    /// Every default the schema states as a value is the one a preset resolves to when the
+    /// key is left out: the schema (and so the docs and messages) and the `Default` impls
+    /// agree. Table 1's come from `TABLE1` on both sides; this holds the rest together.
+    #[test]
+    fn schema_defaults_are_the_resolved_defaults() {
+        let custom = [
+            "protocol={kind=\"custom\"}",
+            "protocol.phases.0={kind=\"oscillation\", duration=0.3, amplitude=1e-4, \
+             mean_angle=1.5, angle_amplitude=0.5, period=0.05}",
+        ];
+        let perturbed = [
+            "bodies.0.mesh={kind=\"perturbed-sphere\", radius=0.1, subdivisions=1, \
+                          amplitude=0.1}",
+        ];
+        let samples: [(Scene, &str, &[&str]); 5] = [
+            (Scene::Cantilever, END_MOMENT, &[]),
+            (Scene::Resistance, SPHERE_DRAG, &[]),
+            (Scene::Resistance, SPHERE_DRAG, &perturbed),
+            (Scene::Swimmer, PAPER_A, &[]),
+            (Scene::Swimmer, PAPER_A, &custom),
+        ];
+        let mut seen = std::collections::BTreeSet::new();
+        for (scene, text, overrides) in samples {
+            let mut root = toml::Value::Table(overridden(text, overrides).unwrap());
+            let defaulted: Vec<(&Field, toml::Value)> = fields(scene)
+                .iter()
+                .filter_map(|f| Some((f, as_toml(f.default)?)))
+                .collect();
+            for (f, _) in &defaulted {
+                remove_at(&mut root, &f.key.split('.').collect::<Vec<_>>());
+            }
+            let toml::Value::Table(table) = root else {
+                unreachable!()
+            };
+            let resolved = Preset::from_table(table).unwrap().to_toml_string().unwrap();
+            let resolved = toml::Value::Table(parse_table(&resolved).unwrap());
+            for (f, default) in &defaulted {
+                let mut found = Vec::new();
+                values_at(&resolved, &f.key.split('.').collect::<Vec<_>>(), &mut found);
+                for value in found {
+                    assert_eq!(value, default, "{}: {}", scene.as_str(), f.key);
+                    seen.insert(f.key);
+                }
+            }
+        }
+        // The slice's plane and points are filled in when the slice is built
+        // (`ResistancePreset::field_slice`), not in the resolved preset.
+        for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
+            for f in fields(scene) {
+                if as_toml(f.default).is_some() && !f.key.starts_with("field.") {
+                    assert!(
+                        seen.contains(f.key),
+                        "{}: {} not resolved",
+                        scene.as_str(),
+                        f.key
+                    );
+                }
+            }
+        }
+    }
+
+    /// The explorer and the docs show a scene's keys group by group.
+    #[test]
+    fn each_group_is_listed_together() {
+        for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
+            let mut done: Vec<&str> = Vec::new();
+            for f in fields(scene) {
+                if done.last() != Some(&f.group) {
+                    assert!(
+                        !done.contains(&f.group),
+                        "{}: {} split",
+                        scene.as_str(),
+                        f.key
+                    );
+                    done.push(f.group);
+                }
+                assert!(!f.help.is_empty(), "{} has no help", f.key);
+            }
+        }
     }
 
     #[test]

@@ -5,15 +5,17 @@
 //! A preset holds `[fluid]`, one `[[bodies]]` entry per surface (each with a `[bodies.mesh]`
 //! table whose `kind` chooses the generator or a gmsh file), and the optional `[bem]`
 //! (quadrature) and `[field]` (flow-field slice) tables. [`RESISTANCE_FIELDS`] lists every key
-//! with its unit and allowed values. Units: mm, N, s; viscosity N·s/mm², velocity mm/s,
+//! with its unit, default, check and help. Units: mm, N, s; viscosity N·s/mm², velocity mm/s,
 //! angular velocity rad/s.
 
 use super::{
-    check, deserialize_at, field, finite_vec3, fmt_f64, fmt_vec3, in_range_usize, positive,
-    validate_name, FieldDoc, PresetError, Scene, HEADER_FIELDS,
+    check, deserialize_at, fmt_vec3, in_range_usize, resolved_table, schema_field, validate_name,
+    verify_table, Field, PresetError, Scene, FLUID, HEADER_FIELDS, NUMERICS,
 };
 use crate::mesh::{Mesh, MeshError};
 use crate::reference::{stokes_law_reference, StokesReference};
+use crate::scene::schema::DefaultValue::{Int, Str, Text};
+use crate::scene::schema::{closed, field, open, Check};
 pub use crate::stokes::field::{FieldPlane, FieldSlice};
 use crate::stokes::{BemOptions, Body, Motion, ResistanceScene};
 use nalgebra::Vector3;
@@ -45,129 +47,164 @@ pub const DEFAULT_FIELD_POINTS: usize = 81;
 /// distance from its centre: the radius of a sphere).
 pub const DEFAULT_FIELD_SIZE: f64 = 3.0;
 
+const BODIES: &str = "Bodies";
+const SLICE: &str = "Flow field";
+
 /// Every key a resistance preset may hold (and `--set` may override), in file order.
 /// `bodies.<i>` is the 0-based index of a `[[bodies]]` entry (`bodies.0.mesh.radius`).
-pub const RESISTANCE_FIELDS: &[FieldDoc] = &[
+pub const RESISTANCE_FIELDS: &[Field] = &[
     HEADER_FIELDS[0],
     HEADER_FIELDS[1],
     HEADER_FIELDS[2],
-    field("fluid.viscosity", "N·s/mm²", "> 0"),
+    field(FLUID, "fluid.viscosity", "N·s/mm²", Check::Above(0.0)).help("dynamic viscosity μ"),
+    field(BODIES, "bodies.<i>.name", "", Check::Code(super::NAME))
+        .rule("unique among the bodies")
+        .help("the body's name in the outputs"),
     field(
-        "bodies.<i>.name",
-        "",
-        "a non-empty string of [A-Za-z0-9_-], unique among the bodies",
-    ),
-    field(
+        BODIES,
         "bodies.<i>.motion",
         "",
-        "\"rigid\" (moves with velocity and angular_velocity about center) or \"still\" \
-         (a no-slip wall)",
+        Check::OneOf(&["rigid", "still"]),
+    )
+    .help(
+        "rigid: moves with u(x) = velocity + angular_velocity × (x − center); still: a no-slip \
+         wall (u = 0)",
     ),
+    field(BODIES, "bodies.<i>.velocity", "mm/s", Check::Vector)
+        .rule("required with motion = \"rigid\", absent with \"still\"")
+        .help("translational velocity U"),
     field(
-        "bodies.<i>.velocity",
-        "mm/s",
-        "[x, y, z], finite; required with motion = \"rigid\", absent with \"still\"",
-    ),
-    field(
+        BODIES,
         "bodies.<i>.angular_velocity",
         "rad/s",
-        "[x, y, z], finite; rigid only; default [0, 0, 0]",
-    ),
+        Check::Vector,
+    )
+    .rule("rigid only")
+    .or(Text("[0, 0, 0]"))
+    .help("angular velocity Ω"),
+    field(BODIES, "bodies.<i>.center", "mm", Check::Vector)
+        .rule("rigid only")
+        .or(Text("the mesh's center ([0, 0, 0] for gmsh)"))
+        .help(
+            "rotation centre and the point torques are taken about (a still body's torque is \
+             about the origin)",
+        ),
     field(
-        "bodies.<i>.center",
-        "mm",
-        "[x, y, z], finite; rigid only: the rotation centre and torque point; default the \
-         mesh's center ([0, 0, 0] for gmsh)",
-    ),
-    field(
+        BODIES,
         "bodies.<i>.mesh.kind",
         "",
-        "\"icosphere\", \"cube-sphere\", \"perturbed-sphere\", \"graded-sphere\", \"plate\" \
-         or \"gmsh\"",
-    ),
+        Check::OneOf(&[
+            "icosphere",
+            "cube-sphere",
+            "perturbed-sphere",
+            "graded-sphere",
+            "plate",
+            "gmsh",
+        ]),
+    )
+    .help("the surface: a generator of `magswim::mesh` or a gmsh file"),
+    field(BODIES, "bodies.<i>.mesh.center", "mm", Check::Vector)
+        .or(Text("[0, 0, 0]"))
+        .help("the sphere's or the plate's centre (every kind but gmsh)"),
+    field(BODIES, "bodies.<i>.mesh.radius", "mm", Check::Above(0.0))
+        .help("sphere radius (sphere kinds)"),
     field(
-        "bodies.<i>.mesh.center",
-        "mm",
-        "[x, y, z], finite; default [0, 0, 0] (every kind but gmsh)",
-    ),
-    field("bodies.<i>.mesh.radius", "mm", "> 0 (sphere kinds)"),
-    field(
+        BODIES,
         "bodies.<i>.mesh.subdivisions",
         "",
-        "an integer in 0..=7: 20·4^k triangles (icosphere, perturbed-sphere, graded-sphere)",
+        Check::Integers(0, MAX_SUBDIVISIONS),
+    )
+    .help(
+        "icosahedron subdivision level k: 20·4^k triangles, 10·4^k + 2 nodes (icosphere, \
+         perturbed-sphere, graded-sphere)",
+    ),
+    field(BODIES, "bodies.<i>.mesh.n", "", Check::Code(MESH_N)).help(
+        "cube-sphere: cells per cube-face edge, 12·n² triangles, 6·n² + 2 nodes; plate: cells \
+         per side, 2·n² triangles, (n + 1)² nodes",
     ),
     field(
-        "bodies.<i>.mesh.n",
-        "",
-        "an integer in 1..=100 for cube-sphere (12·n² triangles), 1..=1000 for plate \
-         (2·n² triangles)",
-    ),
-    field(
+        BODIES,
         "bodies.<i>.mesh.amplitude",
         "",
-        "in [0, 0.3]: random tangential node offsets as a fraction of the local edge length \
-         (perturbed-sphere)",
+        Check::Range(closed(0.0), closed(MAX_AMPLITUDE)),
+    )
+    .help(
+        "random tangential node offsets as a fraction of the local edge length, an \
+         unstructured sphere mesh (perturbed-sphere)",
     ),
     field(
+        BODIES,
         "bodies.<i>.mesh.seed",
         "",
-        "an integer >= 0; default 0 (perturbed-sphere)",
-    ),
+        Check::Code("an integer ≥ 0"),
+    )
+    .or(Int(0))
+    .help("random seed of the offsets (perturbed-sphere)"),
+    field(BODIES, "bodies.<i>.mesh.pole", "", Check::Vector)
+        .rule("non-zero")
+        .help("the direction the sphere mesh is refined towards (graded-sphere)"),
     field(
-        "bodies.<i>.mesh.pole",
-        "",
-        "[x, y, z], finite and non-zero: the direction refined (graded-sphere)",
-    ),
-    field(
+        BODIES,
         "bodies.<i>.mesh.ratio",
         "",
-        "in (0, 1]: element size at the pole / the icosphere's (graded-sphere), central cell \
-         size / the uniform side/n (plate; default 1)",
+        Check::Range(open(0.0), closed(1.0)),
+    )
+    .or(Text("1 for plate (required for graded-sphere)"))
+    .help(
+        "element size at the pole relative to the icosphere's (graded-sphere); central cell \
+         size relative to the uniform side/n (plate)",
     ),
+    field(BODIES, "bodies.<i>.mesh.side", "mm", Check::Above(0.0))
+        .help("side of the square plate, which lies in the plane z = center.z (plate)"),
     field(
-        "bodies.<i>.mesh.side",
-        "mm",
-        "> 0: the square's side, in the plane z = center.z (plate)",
-    ),
-    field(
+        BODIES,
         "bodies.<i>.mesh.path",
         "",
-        "a gmsh .msh file, relative to the preset file's directory (gmsh)",
+        Check::Code("a gmsh .msh file"),
+    )
+    .help(
+        "ASCII 4.1 or 2.2, linear triangles, relative to the preset file's directory (also \
+         when given by --set; the resolved preset holds the absolute path); a closed surface \
+         is oriented outward (gmsh)",
     ),
     field(
+        BODIES,
         "bodies.<i>.mesh.region",
         "",
-        "a physical group name in the file; default every triangle (gmsh)",
-    ),
-    field("bem.far_ratio", "", "> 1 and finite; default 4"),
-    field("bem.max_depth", "", "an integer in 0..=20; default 10"),
+        Check::Code("a physical group name of the file"),
+    )
+    .or(Text("every triangle"))
+    .help("keep only the triangles of this physical surface (gmsh)"),
+    BEM_FIELDS[0],
+    BEM_FIELDS[1],
+    BEM_FIELDS[2],
+    field(SLICE, "field.plane", "", Check::OneOf(&["xy", "xz", "yz"]))
+        .or(Str("xz"))
+        .help("the coordinate plane of the flow-field slice"),
+    field(SLICE, "field.center", "mm", Check::Vector)
+        .or(Text("the first rigid body's center"))
+        .help("centre of the square slice"),
+    field(SLICE, "field.half_width", "mm", Check::Above(0.0))
+        .or(Text(
+            "3 × the first rigid body's size (its largest node distance from its centre: 3a for \
+             a sphere)",
+        ))
+        .help("half the side of the slice"),
     field(
-        "bem.singular_points",
-        "",
-        "an integer in 2..=64; default 16",
-    ),
-    field(
-        "field.plane",
-        "",
-        "\"xy\", \"xz\" or \"yz\"; default \"xz\"",
-    ),
-    field(
-        "field.center",
-        "mm",
-        "[x, y, z], finite; default the first rigid body's center",
-    ),
-    field(
-        "field.half_width",
-        "mm",
-        "> 0; default 3 × the first rigid body's size (its largest node distance from its \
-         center)",
-    ),
-    field(
+        SLICE,
         "field.points",
         "",
-        "an integer in 2..=400 per side; default 81",
-    ),
+        Check::Integers(FIELD_POINTS.0, FIELD_POINTS.1),
+    )
+    .or(Int(DEFAULT_FIELD_POINTS as i64))
+    .help("grid points per side of the slice"),
 ];
+
+/// The resistance scenes' `[bem]` keys: [`BemOptions`]' defaults.
+const BEM_FIELDS: [Field; 3] = super::bem_fields(NUMERICS, 4.0);
+
+/// What `bodies.<i>.mesh.n` allows (checked in code: the range depends on the kind).
+const MESH_N: &str = "an integer in 1..=100 (cube-sphere), 1..=1000 (plate)";
 
 /// The fluid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -592,20 +629,21 @@ impl ResistancePreset {
             "\"resistance\" for a resistance preset",
             format!("\"{}\"", self.scene.as_str()),
         )?;
-        positive("fluid.viscosity", "N·s/mm²", self.fluid.viscosity)?;
+        verify_table(RESISTANCE_FIELDS, resolved_table(self)?)?;
         check(
             !self.bodies.is_empty(),
             "bodies",
             "at least one [[bodies]] entry",
             "none",
         )?;
+        let unique = schema_field(RESISTANCE_FIELDS, "bodies.<i>.name").rule;
         for (i, body) in self.bodies.iter().enumerate() {
             validate_body(i, body)?;
             if let Some(j) = self.bodies[..i].iter().position(|b| b.name == body.name) {
                 check(
                     false,
                     &format!("bodies.{i}.name"),
-                    "unique among the bodies",
+                    unique,
                     format!("'{}', the name of bodies.{j}", body.name),
                 )?;
             }
@@ -616,9 +654,7 @@ impl ResistancePreset {
             "a list with at least one body of motion = \"rigid\" and a non-zero velocity or \
              angular_velocity",
             "no moving body",
-        )?;
-        validate_bem(&self.bem)?;
-        validate_field(&self.field)
+        )
     }
 
     /// Builds every body's mesh (checked with [`Mesh::check`]) and the BEM scene. Errors name
@@ -789,60 +825,25 @@ fn mesh_from_table(prefix: &str, mut table: toml::Table) -> Result<BodyMesh, Pre
     })
 }
 
+/// The rules of body `i` that [`RESISTANCE_FIELDS`]' checks do not make: its name and the
+/// mesh kind's own.
 fn validate_body(i: usize, body: &BodySpec) -> Result<(), PresetError> {
     let key = |k: &str| format!("bodies.{i}.{k}");
     validate_name(&key("name"), &body.name)?;
-    if let BodyMotion::Rigid {
-        velocity,
-        angular_velocity,
-        center,
-    } = &body.motion
-    {
-        finite_vec3(&key("velocity"), velocity)?;
-        finite_vec3(&key("angular_velocity"), angular_velocity)?;
-        finite_vec3(&key("center"), center)?;
-    }
     validate_mesh(&key("mesh"), &body.mesh)
 }
 
 fn validate_mesh(prefix: &str, mesh: &BodyMesh) -> Result<(), PresetError> {
     let key = |k: &str| format!("{prefix}.{k}");
-    let subdivisions = |k: usize| in_range_usize(&key("subdivisions"), k, 0, MAX_SUBDIVISIONS);
-    let ratio = |r: f64| check(r > 0.0 && r <= 1.0, &key("ratio"), "in (0, 1]", fmt_f64(r));
-    if let Some(center) = mesh.center() {
-        finite_vec3(&key("center"), &center)?;
-    }
-    if let Some((_, radius)) = mesh.sphere() {
-        positive(&key("radius"), "mm", radius)?;
-    }
     match mesh {
-        BodyMesh::Icosphere(m) => subdivisions(m.subdivisions),
         BodyMesh::CubeSphere(m) => in_range_usize(&key("n"), m.n, 1, MAX_CUBE_SPHERE_N),
-        BodyMesh::PerturbedSphere(m) => {
-            subdivisions(m.subdivisions)?;
-            check(
-                (0.0..=MAX_AMPLITUDE).contains(&m.amplitude),
-                &key("amplitude"),
-                "in [0, 0.3]",
-                fmt_f64(m.amplitude),
-            )
-        }
-        BodyMesh::GradedSphere(m) => {
-            subdivisions(m.subdivisions)?;
-            finite_vec3(&key("pole"), &m.pole)?;
-            check(
-                m.pole.iter().any(|&p| p != 0.0),
-                &key("pole"),
-                "a non-zero vector",
-                fmt_vec3(&m.pole),
-            )?;
-            ratio(m.ratio)
-        }
-        BodyMesh::Plate(m) => {
-            positive(&key("side"), "mm", m.side)?;
-            in_range_usize(&key("n"), m.n, 1, MAX_PLATE_N)?;
-            ratio(m.ratio)
-        }
+        BodyMesh::GradedSphere(m) => check(
+            m.pole.iter().any(|&p| p != 0.0),
+            &key("pole"),
+            "a non-zero vector",
+            fmt_vec3(&m.pole),
+        ),
+        BodyMesh::Plate(m) => in_range_usize(&key("n"), m.n, 1, MAX_PLATE_N),
         BodyMesh::Gmsh(m) => {
             check(
                 !m.path.as_os_str().is_empty(),
@@ -860,33 +861,8 @@ fn validate_mesh(prefix: &str, mesh: &BodyMesh) -> Result<(), PresetError> {
                 None => Ok(()),
             }
         }
+        BodyMesh::Icosphere(_) | BodyMesh::PerturbedSphere(_) => Ok(()),
     }
-}
-
-pub(crate) fn validate_bem(b: &BemOptions) -> Result<(), PresetError> {
-    check(
-        b.far_ratio.is_finite() && b.far_ratio > 1.0,
-        "bem.far_ratio",
-        "> 1 and finite",
-        fmt_f64(b.far_ratio),
-    )?;
-    in_range_usize("bem.max_depth", b.max_depth, 0, MAX_BEM_DEPTH)?;
-    let (lo, hi) = SINGULAR_POINTS;
-    in_range_usize("bem.singular_points", b.singular_points, lo, hi)
-}
-
-fn validate_field(f: &FieldSpec) -> Result<(), PresetError> {
-    if let Some(center) = &f.center {
-        finite_vec3("field.center", center)?;
-    }
-    if let Some(h) = f.half_width {
-        positive("field.half_width", "mm", h)?;
-    }
-    if let Some(n) = f.points {
-        let (lo, hi) = FIELD_POINTS;
-        in_range_usize("field.points", n, lo, hi)?;
-    }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -993,13 +969,7 @@ points = 11
 
     /// All dotted leaf keys of a value, array-of-table indices written `<i>`.
     fn leaf_keys(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
-        let join = |k: &str| {
-            if prefix.is_empty() {
-                k.to_string()
-            } else {
-                format!("{prefix}.{k}")
-            }
-        };
+        let join = |k: &str| super::super::dotted(prefix, k);
         match v {
             toml::Value::Table(t) => t.iter().for_each(|(k, v)| leaf_keys(v, &join(k), out)),
             toml::Value::Array(a) if a.iter().all(|x| x.is_table()) && !a.is_empty() => {
@@ -1247,7 +1217,7 @@ mesh = { kind = "plate", side = 9.0, n = 3 }
             ),
             (
                 "bem.far_ratio=1",
-                "'bem.far_ratio' must be > 1 and finite, got 1.0",
+                "'bem.far_ratio' must be > 1, got 1.0",
             ),
             (
                 "bem.max_depth=21",
@@ -1290,8 +1260,8 @@ mesh = { kind = "plate", side = 9.0, n = 3 }
             (
                 &["bodies.0.velocity=[1, 0]"],
                 "'bodies.0.velocity': invalid length 2, expected an array of length 3 \
-                 (allowed: [x, y, z], finite; required with motion = \"rigid\", absent with \
-                 \"still\", in mm/s)",
+                 (allowed: three finite numbers, required with motion = \"rigid\", absent \
+                 with \"still\", in mm/s)",
             ),
             (
                 &["bodies.0.mesh.subdivisions=2.5"],

@@ -4,17 +4,20 @@
 //! A preset holds `[geometry]` (every [`SwimmerGeometry`] field), `[material]`, `[fluid]`,
 //! `[protocol]` (the paper's protocol A or B with its numbers, or a custom list of
 //! `[[protocol.phases]]`), `[time]`, and the optional `[newton]`, `[bem]` and `[output]`
-//! tables. Every number not given takes Table 1's value. [`SWIMMER_FIELDS`] lists every key
-//! with its unit and allowed values. Units: mm, N, s; E in N/mm², μ in N·s/mm², the field b
-//! in N/(mm·A), m_r in A/mm, angles in rad.
+//! tables. Every number not given takes Table 1's value ([`TABLE1`]). [`SWIMMER_FIELDS`]
+//! lists every key with its unit, default, check, the explorer's label and group, and help.
+//! Units: mm, N, s; E in N/mm², μ in N·s/mm², the field b in N/(mm·A), m_r in A/mm, angles
+//! in rad.
 
 use super::{
-    check, deserialize_at, field, fmt_f64, in_range_usize, positive, resistance::validate_bem,
-    validate_name, FieldDoc, PresetError, Scene, HEADER_FIELDS,
+    check, deserialize_at, fmt_f64, invalid, resolved_table, schema_field, validate_name,
+    verify_table, Field, PresetError, Scene, FLUID, GEOMETRY, HEADER_FIELDS, MATERIAL, NUMERICS,
 };
 use crate::magnet::protocol::{Phase, Protocol, ProtocolError};
-use crate::mesh::{SwimmerError, SwimmerGeometry};
+use crate::mesh::{SwimmerError, SwimmerGeometry, MAX_SWIMMER_DIVISIONS};
 use crate::scene::mesh_body::{MeshBodyError, MeshBodySpec, FILE_ALLOWED};
+use crate::scene::schema::DefaultValue::{Flag, Int, Num, Str, Text};
+use crate::scene::schema::{closed, field, open, Check};
 use crate::scene::swimmer::BodySource;
 use crate::scene::swimmer::{
     SwimmerSpec, TimeStepping, RECOMMENDED_RAMP_DT, RECOMMENDED_SCHEME,
@@ -25,6 +28,7 @@ use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
 use crate::table1::TABLE1;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
 use std::path::Path;
 
 /// Largest number of steps a run may plan (ramp and hold steps plus oscillation steps).
@@ -44,203 +48,273 @@ pub const MAX_VTK_FRAMES: usize = 10_000;
 /// Allowed `output.flow_points` (grid points per side of the flow slice).
 pub const FLOW_POINTS: (usize, usize) = (2, 400);
 
-/// Every key a swimmer preset may hold (and `--set` may override), in file order.
-/// `protocol.phases.<i>` is the 0-based index of a `[[protocol.phases]]` entry.
-pub const SWIMMER_FIELDS: &[FieldDoc] = &[
+/// The swimmer's own groups (the explorer's headings, and the docs' tables).
+const FIELD: &str = "Field";
+const CUSTOM: &str = "Custom protocol";
+const OUTPUT: &str = "Output";
+
+const T: crate::table1::Table1 = TABLE1;
+const DIVISIONS: Check = Check::Integers(1, MAX_SWIMMER_DIVISIONS);
+
+/// Every key a swimmer preset may hold (and `--set` may override), in the explorer's order
+/// (a key with a label is one of its rows); `protocol.phases.<i>` is the 0-based index of a
+/// `[[protocol.phases]]` entry. The Gmsh body's keys follow in [`swimmer_fields`].
+pub const SWIMMER_FIELDS: &[Field] = &[
     HEADER_FIELDS[0],
     HEADER_FIELDS[1],
     HEADER_FIELDS[2],
+    field(GEOMETRY, "geometry.arm_elastic_length", "mm", Check::AtLeast(0.0))
+        .or(Num(T.arm_elastic_length))
+        .label("L_e")
+        .help("elastic length of each arm (0: all magnetic, L* = 1)"),
+    field(GEOMETRY, "geometry.arm_magnetic_length", "mm", Check::Above(0.0))
+        .or(Num(T.arm_magnetic_length))
+        .label("L_m")
+        .help("magnetic length of each arm; the arm length is L = L_e + L_m"),
+    field(GEOMETRY, "geometry.arm_width", "mm", Check::Above(0.0))
+        .or(Num(T.arm_width))
+        .label("W")
+        .help("arm width, along x"),
+    field(GEOMETRY, "geometry.middle_length", "mm", Check::Above(0.0))
+        .or(Num(T.middle_length))
+        .label("B")
+        .help("middle-piece length, along y: the arm spacing"),
+    field(GEOMETRY, "geometry.middle_width", "mm", Check::Above(0.0))
+        .rule("≤ arm_width")
+        .or(Num(T.middle_width))
+        .label("S")
+        .help("middle-piece width, along x: the hinge length"),
+    field(GEOMETRY, "geometry.thickness", "mm", Check::Above(0.0))
+        .rule("< arm_width")
+        .or(Num(T.thickness))
+        .label("t0")
+        .help("shell thickness"),
+    field(GEOMETRY, "geometry.hinge_offset", "mm", Check::AtLeast(0.0))
+        .rule("< L, outside the magnetic segment")
+        .or(Num(0.0))
+        .label("hinge at")
+        .help("hinge lines' distance from the junction into the arms"),
+    field(GEOMETRY, "geometry.hinge_plus", "", Check::Boolean)
+        .or(Flag(true))
+        .label("hinge +")
+        .help("arm + (y > 0) hinged (false: rigidly joined)"),
+    field(GEOMETRY, "geometry.hinge_minus", "", Check::Boolean)
+        .or(Flag(true))
+        .label("hinge −")
+        .help("arm − (y < 0) hinged (false: rigidly joined)"),
+    field(GEOMETRY, "geometry.magnetic_start", "mm", Check::AtLeast(0.0))
+        .rule("≤ arm_elastic_length")
+        .or(Text("the tip, L_e"))
+        .label("mag. at")
+        .help("start of the magnetic segment from the arm root (empty: the tip, L_e)"),
+    field(GEOMETRY, "geometry.arm_divisions_width", "", DIVISIONS)
+        .rule("middle_divisions_width + 2k with k ≥ 1 (equal to it when middle_width = arm_width)")
+        .or(Int(3))
+        .label("arm nx")
+        .help("cells across each arm"),
+    field(GEOMETRY, "geometry.arm_divisions_length", "", DIVISIONS)
+        .rule(NODES_RULE)
+        .or(Int(20))
+        .label("arm ny")
+        .help(
+            "cells along each arm (grid lines are added at the hinge offset and the \
+             magnetic-segment ends, keeping the total)",
+        ),
+    field(GEOMETRY, "geometry.middle_divisions_width", "", DIVISIONS)
+        .or(Int(1))
+        .label("mid nx")
+        .help("cells across the middle piece"),
     field(
-        "geometry.arm_elastic_length",
-        "mm",
-        "finite and ≥ 0; default 9 (L_e; 0 makes the whole arm magnetic)",
-    ),
-    field(
-        "geometry.arm_magnetic_length",
-        "mm",
-        "> 0; default 1 (L_m; the arm length is L = L_e + L_m)",
-    ),
-    field("geometry.arm_width", "mm", "> 0; default 2 (W)"),
-    field("geometry.middle_length", "mm", "> 0; default 2 (B)"),
-    field(
-        "geometry.middle_width",
-        "mm",
-        "> 0 and ≤ arm_width; default 2/3 (S)",
-    ),
-    field(
-        "geometry.thickness",
-        "mm",
-        "> 0 and < arm_width; default 0.1 (t0)",
-    ),
-    field(
-        "geometry.arm_divisions_width",
-        "",
-        "an integer in 1..=1000, middle_divisions_width + 2k with k ≥ 1 (equal to it when \
-         middle_width = arm_width); default 3",
-    ),
-    field(
-        "geometry.arm_divisions_length",
-        "",
-        "an integer in 1..=1000, with the other divisions at most 3000 nodes; default 20",
-    ),
-    field(
-        "geometry.middle_divisions_width",
-        "",
-        "an integer in 1..=1000; default 1",
-    ),
-    field(
+        GEOMETRY,
         "geometry.middle_divisions_length",
         "",
-        "an even integer in 2..=1000; default 2",
-    ),
-    field("geometry.hinge_plus", "", "true or false; default true"),
-    field("geometry.hinge_minus", "", "true or false; default true"),
+        Check::Integers(2, MAX_SWIMMER_DIVISIONS),
+    )
+    .rule("even")
+    .or(Int(2))
+    .label("mid ny")
+    .help("cells along the middle piece (y = 0, the tracked centre, is a grid line)"),
+    field(MATERIAL, "material.youngs_modulus", "N/mm²", Check::Above(0.0))
+        .or(Num(T.youngs_modulus))
+        .label("E")
+        .help("Young's modulus"),
     field(
-        "geometry.hinge_offset",
-        "mm",
-        "in [0, L), outside the magnetic segment; default 0",
-    ),
+        MATERIAL,
+        "material.poisson_ratio",
+        "",
+        Check::Range(closed(0.0), open(0.5)),
+    )
+    .or(Num(T.poisson_ratio))
+    .label("ν")
+    .help("Poisson's ratio"),
+    field(FLUID, "fluid.viscosity", "N·s/mm²", Check::Above(0.0))
+        .or(Num(T.viscosity))
+        .label("μ")
+        .help("dynamic viscosity (1 mPa·s, water, = 1e-9)"),
     field(
-        "geometry.magnetic_start",
-        "mm",
-        "in [0, arm_elastic_length]; default arm_elastic_length (the tip)",
-    ),
-    field("material.youngs_modulus", "N/mm²", "> 0; default 0.5"),
-    field("material.poisson_ratio", "", "in [0, 0.5); default 0.3"),
-    field("material.remanence", "A/mm", "finite and ≥ 0; default 62.9"),
-    field("fluid.viscosity", "N·s/mm²", "> 0; default 1e-9"),
-    field(
+        FIELD,
         "protocol.kind",
         "",
-        "\"paper-a\", \"paper-b\" or \"custom\"",
+        Check::OneOf(&["paper-a", "paper-b", "custom"]),
+    )
+    .label("protocol")
+    .help(
+        "loading protocol: A (Eqs. 39–41: ramp to b(0, 0, −1) until t_p1, then swing about −z \
+         until t_final) swims −z, B (A mirrored in z) swims +z; custom: a list of phases",
     ),
+    field(FIELD, "protocol.field", "N/(mm·A)", Check::AtLeast(0.0))
+        .or(Num(T.field))
+        .label("b")
+        .help("field intensity (1 T = 1e-3 N/(mm·A)); paper kinds"),
+    field(FIELD, "material.remanence", "A/mm", Check::AtLeast(0.0))
+        .or(Num(T.remanence))
+        .label("m_r")
+        .help("remanent magnetization of the magnetic segments"),
+    field(FIELD, PERIOD_KEY, "s", Check::Above(0.0))
+        .or(Num(T.period))
+        .label("T")
+        .help("oscillation period (ω = 2π/T); paper kinds"),
     field(
-        "protocol.field",
-        "N/(mm·A)",
-        "finite and ≥ 0; default 2.65e-4 (paper kinds)",
-    ),
-    field("protocol.t_p1", "s", "> 0; default 1.5 (paper kinds)"),
-    field("protocol.t_final", "s", "> t_p1; default 3.0 (paper kinds)"),
-    field("protocol.period", "s", "> 0; default 0.0375 (paper kinds)"),
-    field(
+        FIELD,
         "protocol.alpha_rot",
         "rad",
-        "in [0, π/2]; default π/6 (paper kinds)",
-    ),
+        Check::Range(closed(0.0), closed(FRAC_PI_2).named("π/2")),
+    )
+    .or(Num(T.alpha_rot))
+    .label("α_rot")
+    .help("oscillation amplitude (π/6 = 0.5236); paper kinds"),
+    field(FIELD, "protocol.t_p1", "s", Check::Above(0.0))
+        .or(Num(T.t_p1))
+        .label("t_p1")
+        .help("end of phase I, the ramp; paper kinds"),
+    field(FIELD, "protocol.t_final", "s", Check::Finite)
+        .rule("> t_p1")
+        .or(Num(T.t_final))
+        .label("t_final")
+        .help("end of phase II, the oscillation; paper kinds"),
     field(
+        CUSTOM,
         "protocol.phases.<i>.kind",
         "",
-        "\"ramp\", \"hold\" or \"oscillation\" (custom)",
+        Check::OneOf(&["ramp", "hold", "oscillation"]),
+    )
+    .help("one [[protocol.phases]] entry of kind = \"custom\"; phases run back to back from t = 0"),
+    field(CUSTOM, "protocol.phases.<i>.duration", "s", Check::Above(0.0))
+        .help("the phase's duration"),
+    field(CUSTOM, "protocol.phases.<i>.from", "N/(mm·A)", Check::Vector)
+        .help("the field at the ramp's start, moving linearly to `to` (ramp)"),
+    field(CUSTOM, "protocol.phases.<i>.to", "N/(mm·A)", Check::Vector)
+        .help("the field at the ramp's end (ramp)"),
+    field(CUSTOM, "protocol.phases.<i>.field", "N/(mm·A)", Check::Vector)
+        .help("the constant field (hold)"),
+    field(CUSTOM, "protocol.phases.<i>.amplitude", "N/(mm·A)", Check::Finite).help(
+        "field intensity: b = amplitude (0, cos θ, −sin θ), θ = mean_angle + angle_amplitude \
+         sin(2πτ/period) (oscillation)",
     ),
-    field("protocol.phases.<i>.duration", "s", "> 0 (custom)"),
+    field(CUSTOM, "protocol.phases.<i>.mean_angle", "rad", Check::Finite)
+        .help("mean direction, from +y towards −z; π/2: along −z (oscillation)"),
+    field(CUSTOM, "protocol.phases.<i>.angle_amplitude", "rad", Check::Finite)
+        .help("the swing α_rot (oscillation)"),
+    field(CUSTOM, "protocol.phases.<i>.period", "s", Check::Above(0.0))
+        .help("the swing period T (oscillation)"),
+    field(CUSTOM, "protocol.phases.<i>.mirror_z", "", Check::Boolean)
+        .or(Flag(false))
+        .help("flip the field's z component, as protocol B's phase II does (oscillation)"),
+    field(NUMERICS, "time.ramp_dt", "s", Check::Above(0.0))
+        .rule(STEPS_RULE)
+        .or(Num(RECOMMENDED_RAMP_DT))
+        .label("Δt ramp")
+        .help("time step of ramp and hold phases (shortened to the phase when longer)"),
     field(
-        "protocol.phases.<i>.from",
-        "N/(mm·A)",
-        "[x, y, z], finite: the field at the ramp's start (ramp)",
-    ),
-    field(
-        "protocol.phases.<i>.to",
-        "N/(mm·A)",
-        "[x, y, z], finite: the field at the ramp's end (ramp)",
-    ),
-    field(
-        "protocol.phases.<i>.field",
-        "N/(mm·A)",
-        "[x, y, z], finite (hold)",
-    ),
-    field(
-        "protocol.phases.<i>.amplitude",
-        "N/(mm·A)",
-        "finite: the field intensity (oscillation)",
-    ),
-    field(
-        "protocol.phases.<i>.mean_angle",
-        "rad",
-        "finite: the mean direction from +y towards −z (oscillation)",
-    ),
-    field(
-        "protocol.phases.<i>.angle_amplitude",
-        "rad",
-        "finite: the swing α_rot (oscillation)",
-    ),
-    field(
-        "protocol.phases.<i>.period",
-        "s",
-        "> 0: the swing period T (oscillation)",
-    ),
-    field(
-        "protocol.phases.<i>.mirror_z",
-        "",
-        "true or false; default false (oscillation)",
-    ),
-    field("time.ramp_dt", "s", "> 0; default 0.025"),
-    field(
+        NUMERICS,
         "time.steps_per_period",
         "",
-        "an integer in 1..=10000; default 32",
-    ),
+        Check::Integers(1, MAX_STEPS_PER_PERIOD),
+    )
+    .or(Int(RECOMMENDED_STEPS_PER_PERIOD as i64))
+    .label("steps/T")
+    .help("time steps per period in oscillation phases: Δt = T/steps, so every periodic point is a step end"),
     field(
+        NUMERICS,
         "time.skip_periods",
         "",
-        "an integer in 0..=100000; default 2",
-    ),
+        Check::Integers(0, MAX_SKIP_PERIODS),
+    )
+    .or(Int(2))
+    .label("skip T")
+    .help("periods of each oscillation left out of the velocity fit (the start-up transient)"),
     field(
+        NUMERICS,
         "time.scheme",
         "",
-        "\"backward-euler\" (the paper's) or \"bdf2\"; default \"bdf2\"",
+        Check::OneOf(&["backward-euler", "bdf2"]),
+    )
+    .or(Str("bdf2"))
+    .label("scheme")
+    .help(
+        "fluid-force velocity: bdf2 (second order, H on the shape extrapolated to the step's \
+         end) or backward-euler (the paper's, first order)",
     ),
-    field("time.periodic_predictor", "", "true or false; default true"),
+    field(NUMERICS, "time.periodic_predictor", "", Check::Boolean)
+        .or(Flag(true))
+        .help(
+            "whether each oscillation step starts Newton from the state moved as it moved over \
+             the same step one period earlier, instead of from the state at the step's start",
+        ),
+    NEWTON_FIELDS[0],
+    NEWTON_FIELDS[1],
+    NEWTON_FIELDS[2],
+    NEWTON_FIELDS[3],
+    BEM_FIELDS[0],
+    BEM_FIELDS[1],
+    BEM_FIELDS[2],
+    field(OUTPUT, "output.snapshots", "", Check::Integers(0, MAX_SNAPSHOTS))
+        .or(Int(8))
+        .help("shapes in snapshots.png, evenly spaced in time from t = 0 (0: no file)"),
+    field(OUTPUT, "output.vtk_frames", "", Check::Integers(0, MAX_VTK_FRAMES))
+        .or(Int(60))
+        .help("frames of the VTK series, evenly spaced in time (0: none)"),
+    field(OUTPUT, "output.flow_slice", "", Check::Boolean)
+        .or(Flag(true))
+        .help("whether to write flow_vz.png (v_z on the plane x = 0 at the final step)"),
     field(
-        "newton.max_iterations",
-        "",
-        "an integer in 1..=1000; default 20",
-    ),
-    field("newton.tol_residual", "", "> 0 and finite; default 1e-3"),
-    field(
-        "newton.tol_displacement",
-        "",
-        "> 0 and finite; default 1e-5",
-    ),
-    field("newton.tol_rotation", "rad", "> 0 and finite; default 1e-4"),
-    field("bem.far_ratio", "", "> 1 and finite; default 3"),
-    field("bem.max_depth", "", "an integer in 0..=20; default 10"),
-    field(
-        "bem.singular_points",
-        "",
-        "an integer in 2..=64; default 16",
-    ),
-    field(
-        "output.snapshots",
-        "",
-        "an integer in 0..=24; default 8 (0: no snapshots.png)",
-    ),
-    field(
-        "output.vtk_frames",
-        "",
-        "an integer in 0..=10000; default 60 (0: no VTK series)",
-    ),
-    field("output.flow_slice", "", "true or false; default true"),
-    field(
+        OUTPUT,
         "output.flow_points",
         "",
-        "an integer in 2..=400 per side; default 81",
-    ),
-    field(
-        "output.flow_half_width",
-        "mm",
-        "> 0; default 0.6 × the final swimmer's larger y–z extent",
-    ),
+        Check::Integers(FLOW_POINTS.0, FLOW_POINTS.1),
+    )
+    .or(Int(81))
+    .help("grid points per side of the flow slice"),
+    field(OUTPUT, "output.flow_half_width", "mm", Check::Above(0.0))
+        .or(Text("0.6 × the final swimmer's larger extent in y and z"))
+        .help("half the side of the square flow slice (the resolved preset.toml holds the value used)"),
 ];
 
-/// E, ν and the remanence; Table 1 by default.
+/// The swimmer runs' `[newton]` tolerances: those of [`crate::scene::swimmer::swimmer_newton`].
+const NEWTON_FIELDS: [Field; 4] = super::newton_fields(NUMERICS, [1e-3, 1e-5, 1e-4]);
+
+/// The swimmer scenes' `[bem]` keys: those of [`crate::scene::swimmer::swimmer_bem`].
+const BEM_FIELDS: [Field; 3] = super::bem_fields(NUMERICS, 3.0);
+
+/// The key of the oscillation period (the explorer's T row, which its ω row writes).
+pub const PERIOD_KEY: &str = "protocol.period";
+
+/// `time.ramp_dt`'s rule with the other keys: the number of steps a run plans.
+const STEPS_RULE: &str =
+    "large enough (with time.steps_per_period) for at most 1000000 steps over the protocol";
+
+/// `geometry.arm_divisions_length`'s rule with the other divisions: the mesh size.
+const NODES_RULE: &str = "small enough, with the other divisions, for at most 3000 nodes";
+
+/// E, ν and the remanence; Table 1 by default ([`SWIMMER_FIELDS`] gives the ranges).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SwimmerMaterial {
-    /// Young's modulus E (N/mm², > 0); default 0.5.
+    /// Young's modulus E (N/mm²).
     pub youngs_modulus: f64,
-    /// Poisson's ratio ν, in [0, 0.5); default 0.3.
+    /// Poisson's ratio ν.
     pub poisson_ratio: f64,
-    /// Remanent magnetization m_r of the magnetic segments (A/mm, ≥ 0); default 62.9.
+    /// Remanent magnetization m_r of the magnetic segments (A/mm).
     pub remanence: f64,
 }
 
@@ -258,7 +332,7 @@ impl Default for SwimmerMaterial {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SwimmerFluid {
-    /// Dynamic viscosity μ (N·s/mm², > 0); default 1e-9 (1 mPa·s, Table 1).
+    /// Dynamic viscosity μ (N·s/mm²).
     pub viscosity: f64,
 }
 
@@ -270,19 +344,20 @@ impl Default for SwimmerFluid {
     }
 }
 
-/// The numbers of the paper's protocols A and B (Eqs. 39–41); Table 1 by default.
+/// The numbers of the paper's protocols A and B (Eqs. 39–41); Table 1 by default
+/// ([`SWIMMER_FIELDS`] gives the ranges).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PaperProtocol {
-    /// Field intensity b (N/(mm·A), ≥ 0); default 2.65e-4.
+    /// Field intensity b (N/(mm·A)).
     pub field: f64,
-    /// End of phase I, the ramp (s, > 0); default 1.5.
+    /// End of phase I, the ramp (s).
     pub t_p1: f64,
-    /// End of phase II, the oscillation (s, > t_p1); default 3.0.
+    /// End of phase II, the oscillation (s).
     pub t_final: f64,
-    /// Oscillation period T (s, > 0); default 0.0375.
+    /// Oscillation period T (s).
     pub period: f64,
-    /// Oscillation amplitude α_rot (rad, in [0, π/2]); default π/6.
+    /// Oscillation amplitude α_rot (rad).
     pub alpha_rot: f64,
 }
 
@@ -356,8 +431,7 @@ impl ProtocolSpec {
 
 /// Reads `[protocol]`: its `kind` first, then the rest against that kind's schema.
 fn protocol_from_table(mut table: toml::Table) -> Result<ProtocolSpec, PresetError> {
-    let doc = super::field_doc(SWIMMER_FIELDS, "protocol.kind").map(super::describe);
-    let allowed = doc.unwrap_or_default();
+    let allowed = schema_field(SWIMMER_FIELDS, "protocol.kind").describe();
     let Some(kind) = table.remove("kind") else {
         return Err(PresetError::Schema(format!(
             "'protocol.kind': missing (allowed: {allowed})"
@@ -389,20 +463,21 @@ fn protocol_from_table(mut table: toml::Table) -> Result<ProtocolSpec, PresetErr
     }
 }
 
-/// How the run steps through the protocol.
+/// How the run steps through the protocol ([`SWIMMER_FIELDS`] gives the ranges and
+/// defaults).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimeSpec {
-    /// Step of ramp and hold phases (s, > 0); default 0.025.
+    /// Step of ramp and hold phases (s).
     pub ramp_dt: f64,
-    /// Steps per field period in oscillation phases (1..=10000); default 32.
+    /// Steps per field period in oscillation phases.
     pub steps_per_period: usize,
-    /// Periods skipped before the velocity fit (the start-up transient); default 2.
+    /// Periods skipped before the velocity fit (the start-up transient).
     pub skip_periods: usize,
     /// The structural velocity in the fluid force: "backward-euler" (the paper's, first
-    /// order) or "bdf2" (second order); default "bdf2".
+    /// order) or "bdf2" (second order).
     pub scheme: TimeScheme,
-    /// Whether oscillation steps start Newton from the periodic prediction; default true.
+    /// Whether oscillation steps start Newton from the periodic prediction.
     pub periodic_predictor: bool,
 }
 
@@ -424,13 +499,13 @@ impl Default for TimeSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SwimmerNewton {
-    /// Iterations per step before it is cut (1..=1000); default 20.
+    /// Iterations per step before it is cut.
     pub max_iterations: usize,
-    /// Relative residual tolerance; default 1e-3.
+    /// Relative residual tolerance.
     pub tol_residual: f64,
-    /// Translation correction tolerance relative to the model size; default 1e-5.
+    /// Translation correction tolerance relative to the model size.
     pub tol_displacement: f64,
-    /// Rotation correction tolerance (rad); default 1e-4.
+    /// Rotation correction tolerance (rad).
     pub tol_rotation: f64,
 }
 
@@ -452,11 +527,11 @@ impl Default for SwimmerNewton {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SwimmerBem {
-    /// See [`BemOptions::far_ratio`]; default 3.
+    /// See [`BemOptions::far_ratio`].
     pub far_ratio: f64,
-    /// See [`BemOptions::max_depth`]; default 10.
+    /// See [`BemOptions::max_depth`].
     pub max_depth: usize,
-    /// See [`BemOptions::singular_points`]; default 16.
+    /// See [`BemOptions::singular_points`].
     pub singular_points: usize,
 }
 
@@ -481,20 +556,21 @@ impl SwimmerBem {
     }
 }
 
-/// What a run writes besides the trace and the summary.
+/// What a run writes besides the trace and the summary ([`SWIMMER_FIELDS`] gives the ranges
+/// and defaults).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SwimmerOutput {
-    /// Deformed shapes drawn in snapshots.png, evenly spaced in time from 0 (0..=24; 0 = none).
+    /// Deformed shapes drawn in snapshots.png, evenly spaced in time from 0 (0 = none).
     pub snapshots: usize,
-    /// Frames of the VTK series, evenly spaced in time (0..=10000; 0 = none).
+    /// Frames of the VTK series, evenly spaced in time (0 = none).
     pub vtk_frames: usize,
     /// Whether to write flow_vz.png (v_z on the plane x = 0 at the final step).
     pub flow_slice: bool,
-    /// Grid points per side of the flow slice (2..=400).
+    /// Grid points per side of the flow slice.
     pub flow_points: usize,
-    /// Half the side of the square flow slice (mm, > 0); default (absent) 0.6 × the final
-    /// swimmer's larger extent in y and z.
+    /// Half the side of the square flow slice (mm); absent: 0.6 × the final swimmer's larger
+    /// extent in y and z.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub flow_half_width: Option<f64>,
 }
@@ -536,8 +612,8 @@ pub struct SwimmerPreset {
 
 /// Every key of the swimmer scene: [`SWIMMER_FIELDS`] and the Gmsh body's
 /// (`scene::mesh_body::MESH_BODY_FIELDS`).
-pub fn swimmer_fields() -> &'static [FieldDoc] {
-    static ALL: std::sync::OnceLock<Vec<FieldDoc>> = std::sync::OnceLock::new();
+pub fn swimmer_fields() -> &'static [Field] {
+    static ALL: std::sync::OnceLock<Vec<Field>> = std::sync::OnceLock::new();
     ALL.get_or_init(|| {
         SWIMMER_FIELDS
             .iter()
@@ -653,7 +729,8 @@ impl SwimmerPreset {
         }
     }
 
-    /// Checks every value against its allowed range; the first violation is returned.
+    /// Checks every value against its allowed range ([`swimmer_fields`]' checks, then the
+    /// rules between keys); the first violation is returned.
     pub fn validate(&self) -> Result<(), PresetError> {
         validate_name("name", &self.name)?;
         check(
@@ -662,6 +739,12 @@ impl SwimmerPreset {
             "\"swimmer\" for a swimmer preset",
             format!("\"{}\"", self.scene.as_str()),
         )?;
+        let mut table = resolved_table(self)?;
+        if self.body.is_some() {
+            // A Gmsh body does not use the generator's geometry.
+            table.remove("geometry");
+        }
+        verify_table(swimmer_fields(), table)?;
         match self.body.as_deref() {
             Some(BodySpec::Gmsh(b)) => b.validate()?,
             None => {
@@ -669,35 +752,14 @@ impl SwimmerPreset {
                 validate_mesh_size(&self.geometry)?;
             }
         }
-        validate_material(&self.material)?;
-        positive("fluid.viscosity", "N·s/mm²", self.fluid.viscosity)?;
         validate_protocol(&self.protocol)?;
-        self.validate_time()?;
-        validate_newton(&self.newton)?;
-        validate_bem(&self.bem.options())?;
-        validate_output(&self.output)
-    }
-
-    fn validate_time(&self) -> Result<(), PresetError> {
-        let t = &self.time;
-        positive("time.ramp_dt", "s", t.ramp_dt)?;
-        in_range_usize(
-            "time.steps_per_period",
-            t.steps_per_period,
-            1,
-            MAX_STEPS_PER_PERIOD,
-        )?;
-        in_range_usize("time.skip_periods", t.skip_periods, 0, MAX_SKIP_PERIODS)?;
         // A tiny step over a long protocol would run for days: refuse it up front.
         let planned = self.to_swimmer_spec().planned_steps();
         check(
             planned <= MAX_SWIMMER_STEPS,
             "time.ramp_dt",
-            format!(
-                "large enough (with time.steps_per_period) for at most {MAX_SWIMMER_STEPS} \
-                 steps over the protocol"
-            ),
-            format!("{} s, giving {planned} steps", fmt_f64(t.ramp_dt)),
+            STEPS_RULE,
+            format!("{} s, giving {planned} steps", fmt_f64(self.time.ramp_dt)),
         )
     }
 }
@@ -727,28 +789,10 @@ fn validate_mesh_size(g: &SwimmerGeometry) -> Result<(), PresetError> {
         nodes <= MAX_SWIMMER_NODES,
         "geometry.arm_divisions_length",
         format!(
-            "small enough, with the other divisions, for at most {MAX_SWIMMER_NODES} nodes (the \
-             coupled solve holds dense matrices of about 0.4 kB·N²: 3.6 GB at \
+            "{NODES_RULE} (the coupled solve holds dense matrices of about 0.4 kB·N²: 3.6 GB at \
              {MAX_SWIMMER_NODES})"
         ),
         format!("{} (about {nodes} nodes)", g.arm_divisions_length),
-    )
-}
-
-fn validate_material(m: &SwimmerMaterial) -> Result<(), PresetError> {
-    positive("material.youngs_modulus", "N/mm²", m.youngs_modulus)?;
-    let nu = m.poisson_ratio;
-    check(
-        (0.0..0.5).contains(&nu),
-        "material.poisson_ratio",
-        "in [0, 0.5)",
-        fmt_f64(nu),
-    )?;
-    check(
-        m.remanence.is_finite() && m.remanence >= 0.0,
-        "material.remanence",
-        "finite and ≥ 0 A/mm",
-        fmt_f64(m.remanence),
     )
 }
 
@@ -775,50 +819,13 @@ fn validate_protocol(p: &ProtocolSpec) -> Result<(), PresetError> {
     }
 }
 
+/// The paper kinds' rule between keys: t_final > t_p1 (the numbers are checked already).
 fn validate_paper_protocol(p: &PaperProtocol) -> Result<(), PresetError> {
-    check(
-        p.field.is_finite() && p.field >= 0.0,
-        "protocol.field",
-        "finite and ≥ 0 N/(mm·A)",
-        fmt_f64(p.field),
-    )?;
-    positive("protocol.t_p1", "s", p.t_p1)?;
-    check(
-        p.t_final.is_finite() && p.t_final > p.t_p1,
-        "protocol.t_final",
-        format!("> t_p1 = {} s", fmt_f64(p.t_p1)),
-        fmt_f64(p.t_final),
-    )?;
-    positive("protocol.period", "s", p.period)?;
-    check(
-        (0.0..=std::f64::consts::FRAC_PI_2).contains(&p.alpha_rot),
-        "protocol.alpha_rot",
-        "in [0, π/2] rad",
-        fmt_f64(p.alpha_rot),
-    )
-}
-
-fn validate_newton(n: &SwimmerNewton) -> Result<(), PresetError> {
-    in_range_usize(
-        "newton.max_iterations",
-        n.max_iterations,
-        1,
-        super::MAX_NEWTON_ITERATIONS,
-    )?;
-    positive("newton.tol_residual", "", n.tol_residual)?;
-    positive("newton.tol_displacement", "", n.tol_displacement)?;
-    positive("newton.tol_rotation", "rad", n.tol_rotation)
-}
-
-fn validate_output(o: &SwimmerOutput) -> Result<(), PresetError> {
-    in_range_usize("output.snapshots", o.snapshots, 0, MAX_SNAPSHOTS)?;
-    in_range_usize("output.vtk_frames", o.vtk_frames, 0, MAX_VTK_FRAMES)?;
-    let (lo, hi) = FLOW_POINTS;
-    in_range_usize("output.flow_points", o.flow_points, lo, hi)?;
-    match o.flow_half_width {
-        Some(h) => positive("output.flow_half_width", "mm", h),
-        None => Ok(()),
+    if p.t_final > p.t_p1 {
+        return Ok(());
     }
+    let f = schema_field(SWIMMER_FIELDS, "protocol.t_final");
+    Err(invalid(f.key, f.rule_violation(p.t_p1, p.t_final)))
 }
 
 /// A mesh body's error as a preset error, its message kept.
@@ -931,7 +938,7 @@ mod tests {
         let cases: &[(&str, &str)] = &[
             (
                 "geometry.thickness=-0.1",
-                "'geometry.thickness' must be finite and > 0 (mm), got -0.1",
+                "'geometry.thickness' must be > 0 mm, got -0.1",
             ),
             (
                 "geometry.thickness=3",
@@ -955,7 +962,7 @@ mod tests {
             ),
             (
                 "material.remanence=-1",
-                "'material.remanence' must be finite and ≥ 0 A/mm, got -1.0",
+                "'material.remanence' must be ≥ 0 A/mm, got -1.0",
             ),
             (
                 "fluid.viscosity=0",
@@ -974,10 +981,7 @@ mod tests {
                 "output.flow_points=1",
                 "'output.flow_points' must be in 2..=400, got 1",
             ),
-            (
-                "bem.far_ratio=1",
-                "'bem.far_ratio' must be > 1 and finite, got 1.0",
-            ),
+            ("bem.far_ratio=1", "'bem.far_ratio' must be > 1, got 1.0"),
             (
                 "newton.max_iterations=0",
                 "'newton.max_iterations' must be in 1..=1000, got 0",
@@ -1006,10 +1010,7 @@ mod tests {
             "protocol={kind=\"custom\"}",
             "protocol.phases.0={kind=\"hold\", duration=-1, field=[0, 0, 1]}",
         ]);
-        assert_eq!(
-            e,
-            "'protocol.phases.0.duration' must be finite and > 0 (s), got -1"
-        );
+        assert_eq!(e, "'protocol.phases.0.duration' must be > 0 s, got -1.0");
         let e = err(&[
             "protocol={kind=\"custom\"}",
             "protocol.phases.0={kind=\"hold\", duration=1, feld=[0, 0, 1]}",

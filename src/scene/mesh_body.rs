@@ -23,10 +23,11 @@
 //!                                          # tangent to every triangle of the group
 //! ```
 //!
-//! [`MESH_BODY_FIELDS`] documents every key. Every error names the dotted key (`body.file`,
+//! [`MESH_BODY_FIELDS`] is the schema of every key. Every error names the dotted key (`body.file`,
 //! `body.magnetic.<i>.group`, `body.hinges.<i>`, …) and the allowed values.
 
-use super::schema::{field, fmt_f64, FieldDoc};
+use super::schema::DefaultValue::Text;
+use super::schema::{field, field_doc, fmt_f64, Check, Field, Value};
 use crate::mesh::HingeLine;
 use crate::mesh::{Mesh, MeshError};
 use crate::scene::swimmer::{MagneticRegion, ShellBody};
@@ -71,33 +72,46 @@ pub struct MagnetSpec {
     pub m0: [f64; 3],
 }
 
-/// The keys of a Gmsh body, as the `swimmer` scene's `[body]` table will hold them.
-pub const MESH_BODY_FIELDS: &[FieldDoc] = &[
-    field("body.kind", "", "\"gmsh\" (a shell body from a Gmsh mesh)"),
-    field("body.file", "", FILE_ALLOWED),
-    field("body.thickness", "mm", "> 0"),
+/// The group of a Gmsh body's keys.
+const BODY: &str = "Gmsh body";
+
+/// The keys of a Gmsh body, as the `swimmer` scene's `[body]` table holds them.
+pub const MESH_BODY_FIELDS: &[Field] = &[
+    field(BODY, "body.kind", "", Check::OneOf(&["gmsh"]))
+        .or(Text("no [body]: the generator's swimmer"))
+        .help(
+            "a shell body from a Gmsh mesh instead of the generator's swimmer ([geometry] is \
+             then not used); see presets/gmsh-swimmer.toml",
+        ),
+    field(BODY, "body.file", "", Check::Code(FILE_ALLOWED))
+        .help("physical surfaces and lines name the regions below"),
+    field(BODY, "body.thickness", "mm", Check::Above(0.0)).help("shell thickness t0"),
     field(
+        BODY,
         "body.magnetic.<i>.group",
         "",
-        "a physical surface of the mesh",
-    ),
-    field("body.magnetic.<i>.m0", "", M0_ALLOWED),
-    field("body.hinges.<i>", "", HINGE_ALLOWED),
+        Check::Code("a physical surface of the mesh"),
+    )
+    .or(Text("none"))
+    .help("a magnetized region (remanence material.remanence)"),
+    field(BODY, "body.magnetic.<i>.m0", "", Check::Code(M0_ALLOWED))
+        .help("initial magnetization direction (normalised)"),
+    field(BODY, "body.hinges.<i>", "", Check::Code(HINGE_ALLOWED))
+        .or(Text("none"))
+        .help("a hinge line"),
     field(
+        BODY,
         "body.clamped.<i>",
         "",
-        "a physical line of the mesh, listed once",
-    ),
-    field(
-        "body.tracked_point",
-        "mm",
-        "three finite numbers; the nearest mesh node is traced",
-    ),
-    field(
-        "body.body_length",
-        "mm",
-        "> 0; default the mesh's bounding-box diagonal",
-    ),
+        Check::Code("a physical line of the mesh, listed once"),
+    )
+    .or(Text("none"))
+    .help("a clamped edge: all six DOFs of its nodes fixed"),
+    field(BODY, "body.tracked_point", "mm", Check::Vector)
+        .help("the nearest mesh node is traced (z(t), velocity)"),
+    field(BODY, "body.body_length", "mm", Check::Above(0.0))
+        .or(Text("the mesh's bounding-box diagonal"))
+        .help("length for body lengths per period"),
 ];
 
 pub const FILE_ALLOWED: &str = "a Gmsh MSH 4.1 or 2.2 ASCII file of linear triangles, relative to \
@@ -197,20 +211,11 @@ fn fmt3(v: &[f64; 3]) -> String {
 impl MeshBodySpec {
     /// Checks the values that do not need the mesh (for preset validation before a run).
     pub fn validate(&self) -> Res<()> {
-        let t = self.thickness;
-        if !(t.is_finite() && t > 0.0) {
-            return Err(invalid("body.thickness", "> 0 mm", fmt_f64(t)));
+        verify("body.thickness", Value::Float(self.thickness))?;
+        if let Some(l) = self.body_length {
+            verify("body.body_length", Value::Float(l))?;
         }
-        if let Some(l) = self.body_length.filter(|l| !(l.is_finite() && *l > 0.0)) {
-            return Err(invalid("body.body_length", "> 0 mm", fmt_f64(l)));
-        }
-        if !self.tracked_point.iter().all(|x| x.is_finite()) {
-            return Err(invalid(
-                "body.tracked_point",
-                "three finite numbers (mm)",
-                fmt3(&self.tracked_point),
-            ));
-        }
+        verify("body.tracked_point", Value::Vector(&self.tracked_point))?;
         for (i, m) in self.magnetic.iter().enumerate() {
             let v = Vector3::from(m.m0);
             if !(v.iter().all(|x| x.is_finite()) && v.norm() > 0.0) {
@@ -282,6 +287,14 @@ impl MeshBodySpec {
         nodes.sort_unstable();
         nodes.dedup();
         Ok(nodes)
+    }
+}
+
+/// The check of [`MESH_BODY_FIELDS`]' `key` on `value`.
+fn verify(key: &str, value: Value) -> Res<()> {
+    match field_doc(MESH_BODY_FIELDS, key) {
+        Some(f) => f.verify(value).map_err(|v| invalid(key, v.allowed, v.got)),
+        None => Ok(()),
     }
 }
 
@@ -424,7 +437,6 @@ fn nearest_node(mesh: &Mesh, p: Vector3<f64>) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::schema::field_doc;
 
     const TOML: &str = r#"
         file = "meshes/paper-swimmer.msh"

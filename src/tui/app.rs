@@ -409,7 +409,7 @@ impl App {
         if !row.enabled {
             self.error(format!(
                 "{} is not used by this preset (its body comes from a mesh file or its protocol is custom)",
-                row.def.label
+                row.def.field.label
             ));
             return;
         }

@@ -7,37 +7,16 @@
 
 use super::worker::edges;
 use crate::mesh::SwimmerGeometry;
-use crate::preset::swimmer::{swimmer_fields, BodySpec, ProtocolSpec, SwimmerPreset};
-use crate::preset::{describe, field_doc, PresetError};
+use crate::preset::swimmer::{swimmer_fields, BodySpec, ProtocolSpec, SwimmerPreset, PERIOD_KEY};
+use crate::preset::{field_doc, Field, PresetError};
 use crate::scene::dimensionless::Dimensionless;
+pub use crate::scene::schema::short;
+use crate::scene::schema::{field, Check, DefaultValue};
 use crate::scene::swimmer::ShellBody;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-/// The panel's groups, in display order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Group {
-    Geometry,
-    Material,
-    Fluid,
-    Field,
-    Numerics,
-}
-
-impl Group {
-    /// The heading shown above the group's rows.
-    pub fn title(self) -> &'static str {
-        match self {
-            Group::Geometry => "Geometry",
-            Group::Material => "Material",
-            Group::Fluid => "Fluid",
-            Group::Field => "Field",
-            Group::Numerics => "Numerics",
-        }
-    }
-}
-
-/// How a row's text becomes a TOML value.
+/// How a row's text becomes a TOML value (from its key's check).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
     /// A real number.
@@ -54,279 +33,63 @@ pub enum Kind {
     Omega,
 }
 
-/// One editable field of a swimmer preset.
+/// One row of the panel: a key of the swimmer schema (its label, unit, group and help) and
+/// how its text is parsed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FieldDef {
-    pub group: Group,
-    /// The symbol shown in the panel (the paper's notation).
-    pub label: &'static str,
-    /// The preset key (as `--set` takes it).
-    pub key: &'static str,
-    pub unit: &'static str,
+    pub field: &'static Field,
     pub kind: Kind,
-    /// What the field is, in a few words.
-    pub what: &'static str,
 }
 
-const fn def(
-    group: Group,
-    label: &'static str,
-    key: &'static str,
-    unit: &'static str,
-    kind: Kind,
-    what: &'static str,
-) -> FieldDef {
-    FieldDef {
-        group,
-        label,
-        key,
-        unit,
-        kind,
-        what,
-    }
-}
-
-/// The key of the period row, which the ω row writes.
-const PERIOD_KEY: &str = "protocol.period";
 /// The pseudo-key of the ω row (not a preset field).
 pub const OMEGA_KEY: &str = "protocol.omega";
 
-use Group::{Field as Fld, Fluid as Flu, Geometry as Geo, Material as Mat, Numerics as Num};
-use Kind::{Bool, Choice, Float, Integer, Omega, OptionalFloat};
+/// The ω row, shown after the period's: not a preset key, it writes T = 2π/ω.
+static OMEGA: Field = field("Field", OMEGA_KEY, "rad/s", Check::Above(0.0))
+    .label("ω")
+    .help("oscillation frequency 2π/T (edits T)");
 
-/// Every row of the panel, in display order (paper Fig. 1 and Table 1 symbols).
-pub const FIELDS: &[FieldDef] = &[
-    def(
-        Geo,
-        "L_e",
-        "geometry.arm_elastic_length",
-        "mm",
-        Float,
-        "elastic length of each arm",
-    ),
-    def(
-        Geo,
-        "L_m",
-        "geometry.arm_magnetic_length",
-        "mm",
-        Float,
-        "magnetic length of each arm",
-    ),
-    def(
-        Geo,
-        "W",
-        "geometry.arm_width",
-        "mm",
-        Float,
-        "arm width (along x)",
-    ),
-    def(
-        Geo,
-        "B",
-        "geometry.middle_length",
-        "mm",
-        Float,
-        "middle-piece length: the arm spacing",
-    ),
-    def(
-        Geo,
-        "S",
-        "geometry.middle_width",
-        "mm",
-        Float,
-        "middle-piece width: the hinge length",
-    ),
-    def(
-        Geo,
-        "t0",
-        "geometry.thickness",
-        "mm",
-        Float,
-        "shell thickness",
-    ),
-    def(
-        Geo,
-        "hinge at",
-        "geometry.hinge_offset",
-        "mm",
-        Float,
-        "hinge lines' distance from the junction into the arms",
-    ),
-    def(
-        Geo,
-        "hinge +",
-        "geometry.hinge_plus",
-        "",
-        Bool,
-        "arm + hinged (false: rigidly joined)",
-    ),
-    def(
-        Geo,
-        "hinge −",
-        "geometry.hinge_minus",
-        "",
-        Bool,
-        "arm − hinged (false: rigidly joined)",
-    ),
-    def(
-        Geo,
-        "mag. at",
-        "geometry.magnetic_start",
-        "mm",
-        OptionalFloat,
-        "start of the magnetic segment from the arm root (empty: the tip, L_e)",
-    ),
-    def(
-        Geo,
-        "arm nx",
-        "geometry.arm_divisions_width",
-        "",
-        Integer,
-        "cells across each arm",
-    ),
-    def(
-        Geo,
-        "arm ny",
-        "geometry.arm_divisions_length",
-        "",
-        Integer,
-        "cells along each arm",
-    ),
-    def(
-        Geo,
-        "mid nx",
-        "geometry.middle_divisions_width",
-        "",
-        Integer,
-        "cells across the middle piece",
-    ),
-    def(
-        Geo,
-        "mid ny",
-        "geometry.middle_divisions_length",
-        "",
-        Integer,
-        "cells along the middle piece",
-    ),
-    def(
-        Mat,
-        "E",
-        "material.youngs_modulus",
-        "N/mm²",
-        Float,
-        "Young's modulus",
-    ),
-    def(
-        Mat,
-        "ν",
-        "material.poisson_ratio",
-        "",
-        Float,
-        "Poisson's ratio",
-    ),
-    def(
-        Flu,
-        "μ",
-        "fluid.viscosity",
-        "N·s/mm²",
-        Float,
-        "dynamic viscosity (1 mPa·s = 1e-9)",
-    ),
-    def(
-        Fld,
-        "protocol",
-        "protocol.kind",
-        "",
-        Choice(&["paper-a", "paper-b"]),
-        "loading protocol: A swims −z, B (mirrored) swims +z",
-    ),
-    def(
-        Fld,
-        "b",
-        "protocol.field",
-        "N/(mm·A)",
-        Float,
-        "field intensity (1 T = 1e-3 N/(mm·A))",
-    ),
-    def(
-        Fld,
-        "m_r",
-        "material.remanence",
-        "A/mm",
-        Float,
-        "remanent magnetization of the magnetic segments",
-    ),
-    def(Fld, "T", PERIOD_KEY, "s", Float, "oscillation period"),
-    def(
-        Fld,
-        "ω",
-        OMEGA_KEY,
-        "rad/s",
-        Omega,
-        "oscillation frequency 2π/T (edits T)",
-    ),
-    def(
-        Fld,
-        "α_rot",
-        "protocol.alpha_rot",
-        "rad",
-        Float,
-        "oscillation amplitude (π/6 = 0.5236)",
-    ),
-    def(
-        Fld,
-        "t_p1",
-        "protocol.t_p1",
-        "s",
-        Float,
-        "end of phase I, the ramp",
-    ),
-    def(
-        Fld,
-        "t_final",
-        "protocol.t_final",
-        "s",
-        Float,
-        "end of phase II, the oscillation",
-    ),
-    def(
-        Num,
-        "Δt ramp",
-        "time.ramp_dt",
-        "s",
-        Float,
-        "time step of phase I",
-    ),
-    def(
-        Num,
-        "steps/T",
-        "time.steps_per_period",
-        "",
-        Integer,
-        "time steps per period in phase II: Δt = T/steps",
-    ),
-    def(
-        Num,
-        "skip T",
-        "time.skip_periods",
-        "",
-        Integer,
-        "periods skipped before the velocity fit",
-    ),
-    def(
-        Num,
-        "scheme",
-        "time.scheme",
-        "",
-        Choice(&["bdf2", "backward-euler"]),
-        "fluid-force velocity: bdf2 (2nd order) or backward-euler (the paper's)",
-    ),
-];
+/// The protocol kind the panel cannot cycle to: a custom protocol needs a phase list.
+const NOT_CYCLED: &str = "custom";
+
+/// Every row of the panel, in display order: the swimmer schema's keys that have an
+/// explorer label (paper Fig. 1 and Table 1 symbols), and ω after T.
+pub fn fields() -> &'static [FieldDef] {
+    static ROWS: std::sync::OnceLock<Vec<FieldDef>> = std::sync::OnceLock::new();
+    ROWS.get_or_init(|| {
+        let mut rows = Vec::new();
+        for f in swimmer_fields().iter().filter(|f| !f.label.is_empty()) {
+            rows.push(FieldDef {
+                field: f,
+                kind: kind_of(f),
+            });
+            if f.key == PERIOD_KEY {
+                rows.push(FieldDef {
+                    field: &OMEGA,
+                    kind: Kind::Omega,
+                });
+            }
+        }
+        rows
+    })
+}
+
+/// How the text of `f`'s row is parsed: from its check (a number with a computed default
+/// may be left empty).
+fn kind_of(f: &Field) -> Kind {
+    match f.check {
+        Check::Boolean => Kind::Bool,
+        Check::OneOf(options) => Kind::Choice(options),
+        Check::Integers(..) => Kind::Integer,
+        _ if matches!(f.default, DefaultValue::Text(_)) => Kind::OptionalFloat,
+        _ => Kind::Float,
+    }
+}
 
 /// One row: its definition and the text it holds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
-    pub def: &'static FieldDef,
+    pub def: FieldDef,
     /// What the panel shows and the user edits.
     pub text: String,
     /// The text as loaded: a row still equal to it is not written back.
@@ -403,14 +166,15 @@ impl Form {
         let table = preset_table(&preset);
         let custom = matches!(preset.protocol, ProtocolSpec::Custom { .. });
         let gmsh = matches!(preset.body.as_deref(), Some(BodySpec::Gmsh(_)));
-        let rows = FIELDS
+        let rows = fields()
             .iter()
-            .map(|d| {
-                let text = initial_text(d, &table);
-                let enabled = match d.group {
-                    Group::Geometry => !gmsh,
-                    Group::Field if d.key != "material.remanence" => !custom,
-                    _ => true,
+            .map(|&d| {
+                let text = initial_text(&d, &table);
+                let key = d.field.key;
+                let enabled = if key.starts_with("geometry.") {
+                    !gmsh
+                } else {
+                    !(key.starts_with("protocol.") && custom)
                 };
                 Row {
                     def: d,
@@ -438,7 +202,7 @@ impl Form {
         let Some(row) = self.rows.get_mut(i) else {
             return;
         };
-        let key = row.def.key;
+        let key = row.def.field.key;
         row.text = text;
         let value = row.text.trim().parse::<f64>().ok();
         let other = match key {
@@ -464,6 +228,11 @@ impl Form {
         let next = match row.def.kind {
             Kind::Bool => if row.text == "true" { "false" } else { "true" }.to_string(),
             Kind::Choice(options) => {
+                let options: Vec<&str> = options
+                    .iter()
+                    .copied()
+                    .filter(|o| *o != NOT_CYCLED)
+                    .collect();
                 let at = options.iter().position(|o| *o == row.text).unwrap_or(0);
                 options[(at + 1) % options.len()].to_string()
             }
@@ -483,7 +252,7 @@ impl Form {
 
     /// The index of the row of `key`.
     pub fn index_of(&self, key: &str) -> Option<usize> {
-        self.rows.iter().position(|r| r.def.key == key)
+        self.rows.iter().position(|r| r.def.field.key == key)
     }
 
     /// Re-reads every row into the preset and validates it: row errors for text that is not
@@ -496,7 +265,7 @@ impl Form {
                 continue;
             }
             match parse_row(row) {
-                Ok(value) => set_value(&mut table, row.def.key, value),
+                Ok(value) => set_value(&mut table, row.def.field.key, value),
                 Err(message) => row.error = Some(message),
             }
         }
@@ -530,7 +299,8 @@ impl Form {
             _ => None,
         };
         let row = self.rows.iter_mut().find(|r| {
-            key.as_deref() == Some(r.def.key) || message.contains(&format!("'{}'", r.def.key))
+            let k = r.def.field.key;
+            key.as_deref() == Some(k) || message.contains(&format!("'{k}'"))
         });
         if let Some(row) = row {
             row.error = Some(message.clone());
@@ -583,8 +353,8 @@ impl Form {
         if row.def.kind == Kind::Omega {
             return "> 0 rad/s; sets T = 2π/ω".into();
         }
-        field_doc(swimmer_fields(), row.def.key)
-            .map(describe)
+        field_doc(swimmer_fields(), row.def.field.key)
+            .map(Field::describe)
             .unwrap_or_default()
     }
 }
@@ -606,7 +376,7 @@ fn initial_text(d: &FieldDef, table: &toml::Table) -> String {
             _ => String::new(),
         };
     }
-    match get_value(table, d.key) {
+    match get_value(table, d.field.key) {
         Some(toml::Value::Float(x)) => short(*x),
         Some(toml::Value::Integer(n)) => n.to_string(),
         Some(toml::Value::Boolean(b)) => b.to_string(),
@@ -615,44 +385,14 @@ fn initial_text(d: &FieldDef, table: &toml::Table) -> String {
     }
 }
 
-/// A number in at most six significant digits, the shortest way (`0.666667`, `2.65e-4`).
-pub fn short(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let exact = format!("{x}");
-    if exact.len() <= 8 {
-        return exact;
-    }
-    let magnitude = x.abs().log10().floor() as i32;
-    if (-3..6).contains(&magnitude) {
-        let decimals = (5 - magnitude).max(0) as usize;
-        let s = format!("{x:.decimals$}");
-        let s = if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        };
-        return s;
-    }
-    let s = format!("{x:.5e}");
-    match s.split_once('e') {
-        Some((m, e)) => {
-            let m = m.trim_end_matches('0').trim_end_matches('.');
-            format!("{m}e{e}")
-        }
-        None => s,
-    }
-}
-
 /// The TOML value of a row's text; `None` leaves the key out (an empty optional number).
 fn parse_row(row: &Row) -> Result<Option<toml::Value>, String> {
-    let d = row.def;
+    let (d, key) = (row.def, row.def.field.key);
     let text = row.text.trim();
-    let unit = if d.unit.is_empty() {
+    let unit = if d.field.unit.is_empty() {
         String::new()
     } else {
-        format!(" {}", d.unit)
+        format!(" {}", d.field.unit)
     };
     match d.kind {
         Kind::Float | Kind::OptionalFloat | Kind::Omega => {
@@ -662,17 +402,13 @@ fn parse_row(row: &Row) -> Result<Option<toml::Value>, String> {
             match text.parse::<f64>() {
                 Ok(x) if x.is_finite() => Ok(Some(toml::Value::Float(x))),
                 _ => Err(format!(
-                    "'{}' must be a finite number{unit}, got '{text}'",
-                    d.key
+                    "'{key}' must be a finite number{unit}, got '{text}'"
                 )),
             }
         }
         Kind::Integer => match text.parse::<i64>() {
             Ok(n) if n >= 0 => Ok(Some(toml::Value::Integer(n))),
-            _ => Err(format!(
-                "'{}' must be a whole number ≥ 0, got '{text}'",
-                d.key
-            )),
+            _ => Err(format!("'{key}' must be a whole number ≥ 0, got '{text}'")),
         },
         Kind::Bool => Ok(Some(toml::Value::Boolean(text == "true"))),
         Kind::Choice(_) => Ok(Some(toml::Value::String(text.to_string()))),
@@ -832,16 +568,5 @@ mod tests {
         );
         f.set_text(i, String::new());
         assert_eq!(f.candidate.as_ref().unwrap().geometry.magnetic_start, None);
-    }
-
-    #[test]
-    fn short_numbers() {
-        assert_eq!(short(0.0375), "0.0375");
-        assert_eq!(short(2.0 / 3.0), "0.666667");
-        assert_eq!(short(1e-9), "1e-9");
-        assert_eq!(short(2.65e-4), "0.000265");
-        assert_eq!(short(std::f64::consts::FRAC_PI_6), "0.523599");
-        assert_eq!(short(62.9), "62.9");
-        assert_eq!(short(1.234_567_8e-7), "1.23457e-7");
     }
 }

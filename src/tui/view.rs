@@ -5,7 +5,7 @@
 //! (red) and finished runs (green) are coloured.
 
 use super::app::{App, ChartKind, Mode, RunState, RunView, SweepState, SweepView, SWEEP_FIELDS};
-use super::form::{Group, Kind, Row};
+use super::form::{Kind, Row};
 use crate::campaign::sweep::{measured, step_out};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
@@ -91,12 +91,13 @@ fn render_panel(frame: &mut Frame, area: Rect, app: &App) {
     let editing = matches!(app.mode, Mode::Editing { .. });
     let mut lines = Vec::new();
     let mut selected_line = 0;
-    let mut group: Option<Group> = None;
+    let mut group: Option<&str> = None;
     let value_width = if area.width >= 40 { 14 } else { 10 };
     for (i, row) in app.form.rows.iter().enumerate() {
-        if group != Some(row.def.group) {
-            group = Some(row.def.group);
-            lines.push(Line::from(Span::styled(row.def.group.title(), BOLD)));
+        let heading = row.def.field.group;
+        if group != Some(heading) {
+            group = Some(heading);
+            lines.push(Line::from(Span::styled(heading, BOLD)));
         }
         if i == app.selected {
             selected_line = lines.len();
@@ -141,7 +142,7 @@ fn row_line(row: &Row, selected: bool, editing: bool, width: usize) -> Line<'sta
     }
     let text = format!(
         "{mark}{:<8} {value:>width$} {}",
-        row.def.label, row.def.unit
+        row.def.field.label, row.def.field.unit
     );
     let mut style = Style::new();
     if !row.enabled {
@@ -576,9 +577,9 @@ fn hint_line(app: &App) -> Line<'static> {
     let text = match app.mode {
         Mode::Editing { .. } => format!(
             "editing {} ({}): Enter keeps, Esc restores; allowed: {allowed}",
-            row.def.label, row.def.key
+            row.def.field.label, row.def.field.key
         ),
-        _ => format!("{}: {}; {allowed}", row.def.label, row.def.what),
+        _ => format!("{}: {}; {allowed}", row.def.field.label, row.def.field.help),
     };
     Line::from(Span::styled(text, FAINT))
 }
