@@ -785,6 +785,39 @@ fn link_targets(text: &str) -> Vec<&str> {
 /// two commands, stays short and links every page of docs/; docs/presets.md names every
 /// preset key of every scene and every shipped preset, docs/manual.md every command, flag
 /// and output file, docs/validation.md the validation suite. Reads files only.
+/// docs/presets.md's key tables are rendered from the schema
+/// (`magswim::preset::reference_markdown`), each scene's between `<!-- schema:SCENE begin -->`
+/// and `<!-- schema:SCENE end -->`. With `MAGSWIM_BLESS=1` the test writes the rendering into
+/// the file instead of comparing.
+#[test]
+fn the_preset_reference_is_generated_from_the_schema() {
+    let path = Path::new(ROOT).join("docs/presets.md");
+    let text = read_doc("docs/presets.md");
+    let mut rendered = text.clone();
+    for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
+        let begin = format!("<!-- schema:{} begin -->\n", scene.as_str());
+        let end = format!("<!-- schema:{} end -->", scene.as_str());
+        let a = rendered
+            .find(&begin)
+            .unwrap_or_else(|| panic!("no {begin:?}"))
+            + begin.len();
+        let b = a + rendered[a..]
+            .find(&end)
+            .unwrap_or_else(|| panic!("no {end:?}"));
+        let table = magswim::preset::reference_markdown(scene);
+        rendered.replace_range(a..b, &format!("\n{table}\n"));
+    }
+    if std::env::var_os("MAGSWIM_BLESS").is_some() {
+        std::fs::write(&path, &rendered).unwrap();
+        return;
+    }
+    assert!(
+        text == rendered,
+        "docs/presets.md's key tables differ from the schema; regenerate them with \
+         `MAGSWIM_BLESS=1 cargo test --release --test cli preset_reference`"
+    );
+}
+
 #[test]
 fn readme_and_docs_document_every_preset_field_and_command() {
     let readme = read_doc("README.md");

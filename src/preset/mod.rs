@@ -15,8 +15,8 @@
 //!
 //! Units: mm, N, s (moduli in N/mm², moments in N·mm, viscosity in N·s/mm²). [`fields`]
 //! lists every key of a scene with its unit, default, check and help: the numeric checks of
-//! validation ([`verify_table`]), the keys `--set` knows and the explorer's rows are read
-//! from it.
+//! validation ([`verify_table`]), the keys `--set` knows, the explorer's rows and the preset
+//! reference in docs/presets.md ([`reference_markdown`]) are all read from it.
 
 pub mod cantilever;
 pub mod resistance;
@@ -194,6 +194,12 @@ impl Preset {
             Preset::Swimmer(_) => Scene::Swimmer,
         }
     }
+}
+
+/// The preset reference of `scene` as Markdown, one table per group: what docs/presets.md
+/// holds between `<!-- schema:SCENE begin -->` and `<!-- schema:SCENE end -->`.
+pub fn reference_markdown(scene: Scene) -> String {
+    crate::scene::schema::markdown(fields(scene))
 }
 
 /// The `scene` of a preset table, with the usual field-naming errors.

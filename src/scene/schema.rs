@@ -1,7 +1,8 @@
 //! The keys of a scene's specification, one list per scene: each key's dotted path, unit,
 //! default, check (in words and as a machine check), the explorer's label and group, and a
 //! line of help. That list is the single source which validation ([`Field::verify`] and its
-//! messages), `--set` (the known keys) and the explorer's rows read.
+//! messages), `--set` (the known keys), the explorer's rows and the preset reference in
+//! docs/presets.md ([`markdown`]) read.
 
 /// One preset key: its dotted path, unit, default, check, the explorer's label and group, and
 /// its help. Build it with [`field`] and the `const` setters.
@@ -365,6 +366,37 @@ pub fn short(x: f64) -> String {
     }
 }
 
+/// The preset reference of `fields` as Markdown: one table per group, in order, with each
+/// key's unit, default, allowed values and help (docs/presets.md holds this text between
+/// `<!-- schema:SCENE begin -->` and `<!-- schema:SCENE end -->`).
+pub fn markdown(fields: &[Field]) -> String {
+    let cell = |s: &str| s.replace('|', "\\|");
+    let mut out = String::new();
+    let mut group = None;
+    for f in fields {
+        if group != Some(f.group) {
+            group = Some(f.group);
+            if !out.is_empty() {
+                out.push('\n');
+            }
+            out.push_str(&format!(
+                "**{}**\n\n| key | unit | default | allowed | help |\n|---|---|---|---|---|\n",
+                f.group
+            ));
+        }
+        let default = f.default.text().unwrap_or_else(|| "required".into());
+        out.push_str(&format!(
+            "| `{}` | {} | {} | {} | {} |\n",
+            f.key,
+            cell(f.unit),
+            cell(&default),
+            cell(&f.allowed()),
+            cell(f.help)
+        ));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -429,6 +461,24 @@ mod tests {
             "\"right\", \"left\" or \"alternate\"; default \"alternate\""
         );
         assert_eq!(T.rule_violation(2.0, 3.0).allowed, "< arm_width = 2.0 mm");
+    }
+
+    #[test]
+    fn markdown_has_a_table_per_group() {
+        let fields = [
+            T,
+            field("Material", "material.x", "", Check::Finite).help("a | b"),
+        ];
+        let md = markdown(&fields);
+        assert!(md.starts_with("**Geometry**\n\n| key |"), "{md}");
+        assert!(
+            md.contains("| `geometry.thickness` | mm | 0.1 | > 0, < arm_width | shell thickness |")
+        );
+        assert!(md.contains("\n\n**Material**\n\n"), "{md}");
+        assert!(
+            md.contains("| `material.x` |  | required | finite | a \\| b |"),
+            "{md}"
+        );
     }
 
     #[test]
