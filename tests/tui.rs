@@ -12,6 +12,7 @@ use magswim::preset::Preset;
 use magswim::scene::self_intersection::SelfIntersection;
 use magswim::scene::swimmer::{ShellBody, SwimVelocity};
 use magswim::solver::coupled::TimeStepReport;
+use magswim::table1::TABLE1;
 use magswim::tui::app::{App, ChartKind, Effect, Mode, Question, RunState, Start, SweepState};
 use magswim::tui::form::Form;
 use magswim::tui::worker::{self, edges, Job, JobKind, RunTotals, WorkerMsg};
@@ -119,10 +120,7 @@ fn an_invalid_value_is_flagged_and_cannot_be_run() {
     typ(&mut a, "-0.1");
     press(&mut a, KeyCode::Enter);
     let e = a.form.rows[a.selected].error.clone().unwrap();
-    assert!(
-        e.contains("'geometry.thickness' must be finite and > 0"),
-        "{e}"
-    );
+    assert!(e.contains("'geometry.thickness' must be > 0 mm"), "{e}");
     press(&mut a, KeyCode::Char('r'));
     assert!(submitted(&mut a).is_empty(), "an invalid design is not run");
     let m = a.message.clone().unwrap();
@@ -429,7 +427,7 @@ fn sweeping() -> App {
 /// A synthetic run history shaped like protocol A (rise in phase I, then swimming at about
 /// −5.8 mm/s), for drawing; not a solver result.
 fn fake_steps(n: usize, scale: f64) -> Vec<(TimeStepReport, f64)> {
-    let period = 0.0375;
+    let period = TABLE1.period;
     (1..=n)
         .map(|k| {
             let (t, dt) = if k <= 60 {
@@ -450,7 +448,7 @@ fn fake_steps(n: usize, scale: f64) -> Vec<(TimeStepReport, f64)> {
                 iterations: if k <= 60 { 4 } else { 2 },
                 residual: 2.5e-4,
                 tracked: [0.0, 0.0, z],
-                field: [0.0, 0.0, -2.65e-4],
+                field: [0.0, 0.0, -TABLE1.field],
                 net_fluid_force: 0.0,
                 max_nodal_fluid_force: 0.0,
                 bdf2: true,
@@ -534,7 +532,7 @@ fn finished() -> App {
                     mm_per_s: -5.8,
                     points: vec![[1.575, 6.365], [3.0, -1.9]],
                 }),
-                body_lengths_per_period: Some(-5.8 * 0.0375 / 22.0),
+                body_lengths_per_period: Some(-5.8 * TABLE1.period / 22.0),
             },
         },
     );

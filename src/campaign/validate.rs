@@ -13,6 +13,7 @@ use crate::scene::drag::{self, SphereMesh};
 use crate::scene::magnetic_strip;
 use crate::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use crate::stokes::BemOptions;
+use crate::table1::TABLE1;
 use std::time::Instant;
 
 /// The end-moment preset text, embedded so the suite runs from any directory.
@@ -381,7 +382,7 @@ fn swimmer_cases(quick: bool) -> Vec<CaseResult> {
         let out = swimmer::run(
             &spec,
             &mut |r, m| {
-                if (r.time - swimmer::PAPER_T_P1).abs() < 1e-9 {
+                if (r.time - TABLE1.t_p1).abs() < 1e-9 {
                     fold = swimmer::max_misalignment(m);
                 }
             },
