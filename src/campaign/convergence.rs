@@ -527,7 +527,7 @@ pub fn run_study(
         })
         .collect();
     let jobs = match options.jobs {
-        0 | 1 => Jobs::Current,
+        0 | 1 => Jobs::Sequential,
         n => Jobs::Threads(n),
     };
     let runner_options = runner::Options {

@@ -131,9 +131,12 @@ pub struct Point<'a> {
 /// How many points run at once.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Jobs {
-    /// On the current rayon pool (the caller's, e.g. the explorer's worker pool).
+    /// In parallel on the current rayon pool (the caller's, e.g. the explorer's worker pool).
     #[default]
     Current,
+    /// One after another, in order, on the current pool: each run's own parallel loops use
+    /// all of it and its wall time is its own (convergence studies).
+    Sequential,
     /// On a pool of this many threads built for the campaign.
     Threads(usize),
 }
@@ -177,18 +180,20 @@ pub fn run(
         } else {
             shared_prefixes(points, cancel)
         };
-        let mut done: Vec<PointRecord> = points
-            .iter()
-            .par_bridge()
-            .filter_map(|point| {
-                if cancel.load(Ordering::Relaxed) {
-                    return None;
-                }
-                let record = measure(point, &shared, options.converge, cancel)?;
-                on_point(&record);
-                Some(record)
-            })
-            .collect();
+        let one = |point: &Point<'_>| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            let record = measure(point, &shared, options.converge, cancel)?;
+            on_point(&record);
+            Some(record)
+        };
+        let mut done: Vec<PointRecord> = match options.jobs {
+            Jobs::Sequential => points.iter().filter_map(one).collect(),
+            Jobs::Current | Jobs::Threads(_) => {
+                points.iter().par_bridge().filter_map(one).collect()
+            }
+        };
         done.sort_by_key(|r| r.index);
         done
     })
@@ -197,7 +202,7 @@ pub fn run(
 /// Runs `f` on the pool `jobs` asks for.
 pub fn in_pool<R: Send>(jobs: Jobs, f: impl FnOnce() -> R + Send) -> Result<R, PoolError> {
     match jobs {
-        Jobs::Current => Ok(f()),
+        Jobs::Current | Jobs::Sequential => Ok(f()),
         Jobs::Threads(threads) => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads.max(1))

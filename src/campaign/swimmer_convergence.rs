@@ -3,9 +3,11 @@
 //! time step (steps per field period, the ramp step halved alike) and in the mesh (cells
 //! along and across the arms), each run to the end of the protocol.
 
+use super::runner::{self, Job, Jobs, Options, Point, PointRecord, SceneMeasure};
 use crate::scene::swimmer::{self, swimming_velocity, BodySource, SwimmerSpec};
 use crate::solver::coupled::{TimeScheme, TransientError, TransientStats};
 use std::sync::atomic::AtomicBool;
+use std::sync::Mutex;
 
 /// One run of a study.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -119,33 +121,32 @@ fn relative_changes(rows: &mut [ConvergenceRow]) {
     }
 }
 
+/// Reports a run's progress: the spec, its planned steps, t (s) and z (mm) after each step.
+pub type Progress<'a> = dyn FnMut(&SwimmerSpec, usize, f64, f64) + Send + 'a;
+
 /// The time-step study: `base` with each number of steps per period, the ramp step scaled
 /// alike (`base.time.ramp_dt` belongs to `base.time.steps_per_period`).
 pub fn dt_convergence(
     base: &SwimmerSpec,
     steps_per_period: &[usize],
-    progress: &mut dyn FnMut(&SwimmerSpec, usize, f64, f64),
-    done: &mut dyn FnMut(&ConvergenceRow),
+    progress: &mut Progress<'_>,
+    done: &mut (dyn FnMut(&ConvergenceRow) + Send),
 ) -> Result<Vec<ConvergenceRow>, TransientError> {
-    let mut rows = Vec::new();
-    for &n in steps_per_period {
+    let specs = steps_per_period.iter().map(|&n| {
         let mut spec = base.clone();
         spec.time.steps_per_period = n;
         spec.time.ramp_dt = base.time.ramp_dt * base.time.steps_per_period as f64 / n.max(1) as f64;
-        let row = measure(&spec, &mut |p, t, z| progress(&spec, p, t, z))?;
-        done(&row);
-        rows.push(row);
-    }
-    relative_changes(&mut rows);
-    Ok(rows)
+        spec
+    });
+    measure_all(specs.collect(), progress, done)
 }
 
 /// The mesh study: `base` (a generator body) at each level.
 pub fn mesh_convergence(
     base: &SwimmerSpec,
     levels: &[MeshLevel],
-    progress: &mut dyn FnMut(&SwimmerSpec, usize, f64, f64),
-    done: &mut dyn FnMut(&ConvergenceRow),
+    progress: &mut Progress<'_>,
+    done: &mut (dyn FnMut(&ConvergenceRow) + Send),
 ) -> Result<Vec<ConvergenceRow>, TransientError> {
     let BodySource::Generator(geometry) = &base.body else {
         return Err(TransientError::Setup(
@@ -163,21 +164,79 @@ pub fn mesh_convergence(
             ..base.clone()
         }
     });
-    measure_all(specs, progress, done)
+    measure_all(specs.collect(), progress, done)
 }
 
-/// Runs each spec in turn (coarse to fine) and fills in the changes between rows.
+/// Runs each spec in turn (coarse to fine, one at a time so that each run's wall time is its
+/// own) through the campaign runner, and fills in the changes between rows. The runner's
+/// record carries V and the counts; the row keeps the study's timing split beside it.
 fn measure_all(
-    specs: impl Iterator<Item = SwimmerSpec>,
-    progress: &mut dyn FnMut(&SwimmerSpec, usize, f64, f64),
-    done: &mut dyn FnMut(&ConvergenceRow),
+    specs: Vec<SwimmerSpec>,
+    progress: &mut Progress<'_>,
+    done: &mut (dyn FnMut(&ConvergenceRow) + Send),
 ) -> Result<Vec<ConvergenceRow>, TransientError> {
-    let mut rows = Vec::new();
-    for spec in specs {
-        let row = measure(&spec, &mut |p, t, z| progress(&spec, p, t, z))?;
-        done(&row);
-        rows.push(row);
+    let progress = Mutex::new(progress);
+    let rows: Vec<Mutex<Option<Result<ConvergenceRow, TransientError>>>> =
+        specs.iter().map(|_| Mutex::new(None)).collect();
+    let points: Vec<Point> = specs
+        .iter()
+        .enumerate()
+        .map(|(index, spec)| {
+            let slot = &rows[index];
+            let progress = &progress;
+            let job = move || {
+                let mut report = |p, t, z| {
+                    if let Ok(mut f) = progress.lock() {
+                        f(spec, p, t, z);
+                    }
+                };
+                let row = measure(spec, &mut report);
+                let measured = row
+                    .as_ref()
+                    .map(SceneMeasure::from)
+                    .map_err(|e| e.to_string());
+                *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(row);
+                measured
+            };
+            Point {
+                index,
+                values: vec![index as f64],
+                job: Job::Scene(Box::new(job)),
+            }
+        })
+        .collect();
+    let options = Options {
+        jobs: Jobs::Sequential,
+        ..Options::default()
+    };
+    let done = Mutex::new(done);
+    let on_point = |r: &PointRecord| {
+        let row = rows[r.index].lock().unwrap_or_else(|e| e.into_inner());
+        if let (Some(Ok(row)), Ok(mut done)) = (row.as_ref(), done.lock()) {
+            done(row);
+        }
+    };
+    runner::run(&points, &options, &on_point, &AtomicBool::new(false))
+        .map_err(|e| TransientError::Setup(e.to_string()))?;
+    drop(points);
+    let mut out = Vec::new();
+    for slot in rows {
+        let row = slot.into_inner().unwrap_or_else(|e| e.into_inner());
+        out.push(row.ok_or_else(|| TransientError::Setup("a run did not finish".into()))??);
     }
-    relative_changes(&mut rows);
-    Ok(rows)
+    relative_changes(&mut out);
+    Ok(out)
+}
+
+impl From<&ConvergenceRow> for SceneMeasure {
+    fn from(row: &ConvergenceRow) -> SceneMeasure {
+        SceneMeasure {
+            quantity: vec![row.velocity_mm_per_s],
+            elements: row.elements,
+            nodes: row.nodes,
+            dofs: row.dofs,
+            steps: row.steps,
+            newton_iterations: row.newton_iterations,
+        }
+    }
 }
