@@ -3,6 +3,7 @@
 //! estimate marked).
 
 use super::atomic::{create_dir, write_atomic};
+use super::param_sweep::{result_cells, RESULT_COLUMNS};
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
 use crate::campaign::runner::PointRecord;
@@ -10,19 +11,10 @@ use crate::campaign::sweep::{measured, omega, period, StepOut};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Header of `sweep.csv`: ω (rad/s), T (s), V (mm/s), Eq. 42's M_n and F_n, the run's
-/// steps, Newton iterations and wall time (s), and `ok` or the point's error.
-pub const SWEEP_HEADER: [&str; 9] = [
-    "omega_rad_s",
-    "period_s",
-    "velocity_mm_s",
-    "m_n",
-    "f_n",
-    "steps",
-    "newton_iterations",
-    "wall_time_s",
-    "status",
-];
+/// The leading columns of a frequency sweep's `sweep.csv`: ω (rad/s) and T = 2π/ω (s); the
+/// point's results follow under [`super::param_sweep::RESULT_COLUMNS`], as in every sweep
+/// and study table.
+pub const SWEEP_KEYS: [&str; 2] = ["omega_rad_s", "period_s"];
 
 /// Paths of the files [`write_sweep`] wrote.
 #[derive(Clone, Debug)]
@@ -47,23 +39,15 @@ pub(crate) fn number_cell(value: Option<f64>) -> String {
     value.map(|v| format!("{v:?}")).unwrap_or_default()
 }
 
-/// The CSV text of `sweep.csv`: [`SWEEP_HEADER`], then one row per point in the given order.
+/// The CSV text of `sweep.csv`: [`SWEEP_KEYS`] and the result columns, then one row per
+/// point in the given order.
 pub fn sweep_csv(points: &[PointRecord]) -> String {
-    let mut text = SWEEP_HEADER.join(",");
+    let header: Vec<&str> = SWEEP_KEYS.iter().chain(&RESULT_COLUMNS).copied().collect();
+    let mut text = header.join(",");
     text.push('\n');
     for p in points {
-        let status = p.error().map_or("ok".to_string(), text_cell);
-        let cells = [
-            number_cell(Some(omega(p))),
-            number_cell(Some(period(p))),
-            number_cell(p.velocity),
-            number_cell(p.m_n),
-            number_cell(p.f_n),
-            p.steps.to_string(),
-            p.newton_iterations.to_string(),
-            number_cell(Some(p.wall_time_s)),
-            status,
-        ];
+        let mut cells = vec![number_cell(Some(omega(p))), number_cell(Some(period(p)))];
+        cells.extend(result_cells(p));
         let _ = writeln!(text, "{}", cells.join(","));
     }
     text
@@ -228,13 +212,13 @@ mod tests {
         assert_eq!(
             lines.next(),
             Some(
-                "omega_rad_s,period_s,velocity_mm_s,m_n,f_n,steps,newton_iterations,\
-                 wall_time_s,status"
+                "omega_rad_s,period_s,velocity_mm_s,l_star,m_n,f_n,steps,newton_iterations,\
+                 self_intersection_from_s,wall_time_s,status"
             )
         );
         let p = &points[0];
         let row = format!(
-            "50.0,{:?},{:?},2.5,0.5,200,450,3.5,ok",
+            "50.0,{:?},{:?},,2.5,0.5,200,450,,3.5,ok",
             period(p),
             p.velocity.unwrap()
         );
@@ -250,7 +234,7 @@ mod tests {
         let text = sweep_csv(&[p.clone()]);
         let row = text.lines().nth(1).unwrap();
         let expected = format!(
-            "{:?},{:?},,,,203,453,3.5,\"Newton did not converge at t = 0.1 s, \"\"cut\"\" \
+            "{:?},{:?},,,,,203,453,,3.5,\"Newton did not converge at t = 0.1 s, \"\"cut\"\" \
              below min_dt\"",
             omega(&p),
             period(&p)
