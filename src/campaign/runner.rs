@@ -21,6 +21,7 @@ use crate::solver::coupled::{TimeStepReport, TransientError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// What a campaign records of one point: the same record for every campaign, written as a
@@ -197,6 +198,71 @@ pub fn run(
         done.sort_by_key(|r| r.index);
         done
     })
+}
+
+/// A run of a study that yields its own row (a convergence table's line).
+pub type RowJob<'a, R, E> = Box<dyn Fn() -> Result<R, E> + Send + Sync + 'a>;
+
+/// Runs `jobs` one after another, in order, through [`run`] ([`Jobs::Sequential`]: each run's
+/// own parallel loops use the whole current pool, its wall time is its own) and returns their
+/// rows; `done` sees each row as it finishes. The first failure stops the study and is
+/// returned.
+pub fn run_rows<R: Send, E: Send>(
+    jobs: Vec<RowJob<'_, R, E>>,
+    done: &mut (dyn FnMut(&R) + Send),
+) -> Result<Vec<R>, E> {
+    let slots: Vec<Mutex<Option<Result<R, E>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+    let failed = AtomicBool::new(false);
+    let points: Vec<Point<'_>> = jobs
+        .iter()
+        .enumerate()
+        .map(|(index, job)| {
+            let (slot, failed) = (&slots[index], &failed);
+            let measure = move || {
+                let row = job();
+                let status = match &row {
+                    Ok(_) => Ok(SceneMeasure::default()),
+                    Err(_) => {
+                        failed.store(true, Ordering::Relaxed);
+                        Err("failed".to_string())
+                    }
+                };
+                *lock(slot) = Some(row);
+                status
+            };
+            Point {
+                index,
+                values: vec![index as f64],
+                job: Job::Scene(Box::new(measure)),
+            }
+        })
+        .collect();
+    let done = Mutex::new(done);
+    let on_point = |r: &PointRecord| {
+        if let Some(Ok(row)) = lock(&slots[r.index]).as_ref() {
+            (lock(&done))(row);
+        }
+    };
+    let options = Options {
+        jobs: Jobs::Sequential,
+        ..Options::default()
+    };
+    // a sequential run builds no pool, so it cannot fail to start one
+    let _ = run(&points, &options, &on_point, &failed);
+    drop(points);
+    let mut rows = Vec::new();
+    for slot in slots {
+        match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(row) => rows.push(row?),
+            None => break,
+        }
+    }
+    Ok(rows)
+}
+
+/// The mutex's value, also after a panic elsewhere (the data is a finished row).
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// Runs `f` on the pool `jobs` asks for.

@@ -3,7 +3,7 @@
 //! time step (steps per field period, the ramp step halved alike) and in the mesh (cells
 //! along and across the arms), each run to the end of the protocol.
 
-use super::runner::{self, Job, Jobs, Options, Point, PointRecord, SceneMeasure};
+use super::runner::{run_rows, RowJob};
 use crate::scene::swimmer::{self, swimming_velocity, BodySource, SwimmerSpec};
 use crate::solver::coupled::{TimeScheme, TransientError, TransientStats};
 use std::sync::atomic::AtomicBool;
@@ -167,76 +167,29 @@ pub fn mesh_convergence(
     measure_all(specs.collect(), progress, done)
 }
 
-/// Runs each spec in turn (coarse to fine, one at a time so that each run's wall time is its
-/// own) through the campaign runner, and fills in the changes between rows. The runner's
-/// record carries V and the counts; the row keeps the study's timing split beside it.
+/// Runs each spec in turn (coarse to fine) through the campaign runner and fills in the
+/// changes between rows.
 fn measure_all(
     specs: Vec<SwimmerSpec>,
     progress: &mut Progress<'_>,
     done: &mut (dyn FnMut(&ConvergenceRow) + Send),
 ) -> Result<Vec<ConvergenceRow>, TransientError> {
     let progress = Mutex::new(progress);
-    let rows: Vec<Mutex<Option<Result<ConvergenceRow, TransientError>>>> =
-        specs.iter().map(|_| Mutex::new(None)).collect();
-    let points: Vec<Point> = specs
+    let jobs: Vec<RowJob<'_, ConvergenceRow, TransientError>> = specs
         .iter()
-        .enumerate()
-        .map(|(index, spec)| {
-            let slot = &rows[index];
+        .map(|spec| {
             let progress = &progress;
             let job = move || {
-                let mut report = |p, t, z| {
+                measure(spec, &mut |p, t, z| {
                     if let Ok(mut f) = progress.lock() {
                         f(spec, p, t, z);
                     }
-                };
-                let row = measure(spec, &mut report);
-                let measured = row
-                    .as_ref()
-                    .map(SceneMeasure::from)
-                    .map_err(|e| e.to_string());
-                *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(row);
-                measured
+                })
             };
-            Point {
-                index,
-                values: vec![index as f64],
-                job: Job::Scene(Box::new(job)),
-            }
+            Box::new(job) as RowJob<'_, ConvergenceRow, TransientError>
         })
         .collect();
-    let options = Options {
-        jobs: Jobs::Sequential,
-        ..Options::default()
-    };
-    let done = Mutex::new(done);
-    let on_point = |r: &PointRecord| {
-        let row = rows[r.index].lock().unwrap_or_else(|e| e.into_inner());
-        if let (Some(Ok(row)), Ok(mut done)) = (row.as_ref(), done.lock()) {
-            done(row);
-        }
-    };
-    runner::run(&points, &options, &on_point, &AtomicBool::new(false))
-        .map_err(|e| TransientError::Setup(e.to_string()))?;
-    drop(points);
-    let mut out = Vec::new();
-    for slot in rows {
-        let row = slot.into_inner().unwrap_or_else(|e| e.into_inner());
-        out.push(row.ok_or_else(|| TransientError::Setup("a run did not finish".into()))??);
-    }
-    relative_changes(&mut out);
-    Ok(out)
-}
-
-impl From<&ConvergenceRow> for SceneMeasure {
-    fn from(row: &ConvergenceRow) -> SceneMeasure {
-        SceneMeasure {
-            quantity: vec![row.velocity_mm_per_s],
-            elements: row.elements,
-            nodes: row.nodes,
-            dofs: row.dofs,
-            steps: row.steps,
-            newton_iterations: row.newton_iterations,
-        }
-    }
+    let mut rows = run_rows(jobs, done)?;
+    relative_changes(&mut rows);
+    Ok(rows)
 }

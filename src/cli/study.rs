@@ -15,6 +15,7 @@
 //!   phase II.
 
 use super::{default_output_dir, paper};
+use crate::campaign::drag_studies;
 use crate::campaign::paper::PaperStudy;
 use crate::campaign::swimmer_convergence::{self as conv, ConvergenceRow, MESH_LEVELS};
 use crate::output::studies::{
@@ -129,17 +130,18 @@ fn study_drag(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
         SphereMesh::CubeSphere,
         SphereMesh::Perturbed,
     ] {
-        let mut levels = drag::default_levels(mesh);
+        let mut levels = drag_studies::default_levels(mesh);
         if quick {
             levels.truncate(3);
         }
         eprintln!("sphere drag, {} mesh, levels {levels:?}", mesh_name(mesh));
-        let rows = drag::drag_convergence(mesh, &levels, BemOptions::default(), &mut |r| {
-            eprintln!(
-                "  {} triangles: error {:.3e} ({:.2} s)",
-                r.elements, r.rel_error, r.wall_time_s
-            )
-        })?;
+        let rows =
+            drag_studies::drag_convergence(mesh, &levels, BemOptions::default(), &mut |r| {
+                eprintln!(
+                    "  {} triangles: error {:.3e} ({:.2} s)",
+                    r.elements, r.rel_error, r.wall_time_s
+                )
+            })?;
         tables.push((mesh, rows));
     }
     for (mesh, rows) in &tables {
@@ -209,7 +211,7 @@ fn study_near_wall(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
     } else {
         &[1.0, 0.5, 0.25, 0.1, 0.05]
     };
-    let refinement = drag::near_wall_refinement(
+    let refinement = drag_studies::near_wall_refinement(
         heights[0],
         base,
         ratios,
@@ -222,8 +224,13 @@ fn study_near_wall(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
     } else {
         &[16.0, 32.0, 64.0, 128.0]
     };
-    let truncation =
-        drag::near_wall_truncation(1.54308, base, sides, BemOptions::default(), &mut progress)?;
+    let truncation = drag_studies::near_wall_truncation(
+        1.54308,
+        base,
+        sides,
+        BemOptions::default(),
+        &mut progress,
+    )?;
     eprintln!("near-singular rule off and on");
     // on the graded mesh and on uniform meshes like the paper's (cells larger than the gap)
     let uniform = NearWallMesh {
@@ -231,8 +238,8 @@ fn study_near_wall(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
         wall_ratio: 1.0,
         ..base
     };
-    let mut quadrature = drag::near_wall_quadrature(&heights[..2], uniform, &mut progress)?;
-    quadrature.extend(drag::near_wall_quadrature(
+    let mut quadrature = drag_studies::near_wall_quadrature(&heights[..2], uniform, &mut progress)?;
+    quadrature.extend(drag_studies::near_wall_quadrature(
         &heights[..2],
         base,
         &mut progress,

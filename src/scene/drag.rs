@@ -208,31 +208,6 @@ pub fn sphere_near_wall(
     })
 }
 
-/// The drag convergence table of one mesh family over `levels` (paper Fig. 17).
-pub fn drag_convergence(
-    mesh: SphereMesh,
-    levels: &[usize],
-    options: BemOptions,
-    progress: &mut dyn FnMut(&DragResult),
-) -> Result<Vec<DragResult>, StokesError> {
-    let mut rows = Vec::with_capacity(levels.len());
-    for &level in levels {
-        let r = sphere_drag(mesh, level, options)?;
-        progress(&r);
-        rows.push(r);
-    }
-    Ok(rows)
-}
-
-/// The levels of the drag tables: about 80 to 5,000 triangles in each family
-/// (icosphere 80–5120, cube-sphere 192–4800 with n = 4…20, perturbed as the icosphere).
-pub fn default_levels(mesh: SphereMesh) -> Vec<usize> {
-    match mesh {
-        SphereMesh::Icosphere | SphereMesh::Perturbed => vec![1, 2, 3, 4],
-        SphereMesh::CubeSphere => vec![4, 7, 10, 14, 20],
-    }
-}
-
 /// The tabulated heights h/a of the near-wall study, closest first (GCB; `reference-data.md` §4).
 pub const NEAR_WALL_HEIGHTS: [f64; 4] = [1.04534, 1.12763, 1.54308, 2.35241];
 
@@ -256,75 +231,3 @@ pub const NEAR_WALL_MESH_COARSE: NearWallMesh = NearWallMesh {
     wall_n: 30,
     wall_ratio: 0.2,
 };
-
-/// Wall refinement under the sphere at fixed wall size and sphere mesh: the central wall cell
-/// `ratio × side/n` for each ratio (1 = uniform).
-pub fn near_wall_refinement(
-    h_over_a: f64,
-    base: NearWallMesh,
-    ratios: &[f64],
-    options: BemOptions,
-    progress: &mut dyn FnMut(&NearWallResult),
-) -> Result<Vec<NearWallResult>, StokesError> {
-    let mut rows = Vec::new();
-    for &ratio in ratios {
-        let r = sphere_near_wall(
-            h_over_a,
-            NearWallMesh {
-                wall_ratio: ratio,
-                ..base
-            },
-            options,
-        )?;
-        progress(&r);
-        rows.push(r);
-    }
-    Ok(rows)
-}
-
-/// Wall truncation: wall sides (in radii) at a fixed central cell size, `base`'s
-/// `wall_ratio · wall_side / wall_n`, and fixed division count.
-pub fn near_wall_truncation(
-    h_over_a: f64,
-    base: NearWallMesh,
-    sides: &[f64],
-    options: BemOptions,
-    progress: &mut dyn FnMut(&NearWallResult),
-) -> Result<Vec<NearWallResult>, StokesError> {
-    let centre_cell = base.wall_ratio * base.wall_side / base.wall_n as f64;
-    let mut rows = Vec::new();
-    for &side in sides {
-        let ratio = (centre_cell * base.wall_n as f64 / side).min(1.0);
-        let mesh = NearWallMesh {
-            wall_side: side,
-            wall_ratio: ratio,
-            ..base
-        };
-        let r = sphere_near_wall(h_over_a, mesh, options)?;
-        progress(&r);
-        rows.push(r);
-    }
-    Ok(rows)
-}
-
-/// The near-singular rule's worth: the same solve with subdivision off (`max_depth = 0`,
-/// the paper's scheme: 7-point rule for every pair that is not singular) and on.
-pub fn near_wall_quadrature(
-    heights: &[f64],
-    mesh: NearWallMesh,
-    progress: &mut dyn FnMut(&NearWallResult),
-) -> Result<Vec<NearWallResult>, StokesError> {
-    let mut rows = Vec::new();
-    for &h in heights {
-        for max_depth in [0, BemOptions::default().max_depth] {
-            let options = BemOptions {
-                max_depth,
-                ..BemOptions::default()
-            };
-            let r = sphere_near_wall(h, mesh, options)?;
-            progress(&r);
-            rows.push(r);
-        }
-    }
-    Ok(rows)
-}
