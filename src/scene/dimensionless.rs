@@ -1,5 +1,11 @@
 //! The paper's dimensionless numbers of the foldable swimmer (Eq. 42): how magnetic and how
 //! viscous a design is against its elasticity.
+//!
+//! M_n is Eq. 42 as printed, evaluated in mm: it carries a unit (1/mm). The Appendix's
+//! Eq. 52 (magnetic over elastic pre-multiplier of Eq. 51) is dimensionless and L/(1 mm)
+//! times larger (1000.1 against 100.01 for Table 1); the paper's quoted values (M_n ≈ 100,
+//! Fig. 8's three curves) are Eq. 42's, so that is the one reported (docs/theory.md, "What
+//! the model assumes").
 
 use crate::mesh::SwimmerGeometry;
 use serde::{Deserialize, Serialize};
