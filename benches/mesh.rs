@@ -5,7 +5,6 @@
 //! intersects) and with both arms folded through each other (many candidate and real pairs).
 
 use magswim::mesh::{Mesh, SwimmerGeometry};
-use nalgebra::{Rotation3, Unit, Vector3};
 
 fn main() {
     divan::main();
@@ -28,15 +27,7 @@ fn swimmer(fine: bool) -> (SwimmerGeometry, Mesh) {
 /// from their roots.
 fn folded(fine: bool) -> Mesh {
     let (g, mut mesh) = swimmer(fine);
-    let half = g.middle_length / 2.0;
-    for p in &mut mesh.nodes {
-        let side = p.y.signum();
-        if p.y.abs() > half + 1e-9 {
-            let axis = Unit::new_normalize(Vector3::new(-side, 0.0, 0.0));
-            let hinge = Vector3::new(0.0, side * half, 0.0);
-            *p = hinge + Rotation3::from_axis_angle(&axis, (-4.0_f64 / 9.0).acos()) * (*p - hinge);
-        }
-    }
+    g.fold_arms(&mut mesh, (-4.0_f64 / 9.0).acos());
     mesh
 }
 

@@ -587,19 +587,13 @@ fn run_point(plan: &Plan, options: &Options, m: usize, t: usize) -> Result<Scene
     let dir = options.preset.parent().unwrap_or(Path::new(""));
     match &preset {
         Preset::Swimmer(p) => {
-            let spec = p.to_swimmer_spec_in(dir).map_err(|e| e.to_string())?;
-            measure_swimmer(cut_to_periods(spec, options.periods))
+            let mut spec = p.to_swimmer_spec_in(dir).map_err(|e| e.to_string())?;
+            spec.cut_to_periods(options.periods);
+            measure_swimmer(spec)
         }
         Preset::Cantilever(p) => measure_cantilever(p),
         Preset::Resistance(p) => measure_resistance(p),
     }
-}
-
-/// The protocol cut to `periods` periods of its first oscillation (the phases before it
-/// kept): enough to fit V after the start-up transient, a fraction of the paper's 40.
-pub fn cut_to_periods(mut spec: SwimmerSpec, periods: usize) -> SwimmerSpec {
-    spec.cut_to_periods(periods);
-    spec
 }
 
 /// The protocol end after the cut, for the report.
@@ -607,7 +601,8 @@ pub fn swimmer_t_final(preset: &Preset, periods: usize) -> Option<f64> {
     let Preset::Swimmer(p) = preset else {
         return None;
     };
-    let spec = cut_to_periods(p.to_swimmer_spec(), periods);
+    let mut spec = p.to_swimmer_spec();
+    spec.cut_to_periods(periods);
     Some(spec.protocol.duration())
 }
 

@@ -369,6 +369,23 @@ impl SwimmerGeometry {
         s
     }
 
+    /// `mesh`, a mesh of this swimmer, with each arm's nodes (y beyond the junction) rotated
+    /// about the hinge line y = ±B/2 (along x) by `angle` (rad) towards −z: both arms fold
+    /// down, and past π/2 they lean towards each other. A posed shape for geometric checks
+    /// (self-intersection), not a solved one; the hinges are taken at the junction.
+    pub fn fold_arms(&self, mesh: &mut super::Mesh, angle: f64) {
+        let half = self.middle_length / 2.0;
+        for p in &mut mesh.nodes {
+            let side = p.y.signum();
+            if p.y.abs() > half + 1e-9 {
+                // +y arm: rotating about −x takes +y towards −z; the −y arm mirrors it
+                let axis = nalgebra::Unit::new_normalize(Vector3::new(-side, 0.0, 0.0));
+                let hinge = Vector3::new(0.0, side * half, 0.0);
+                *p = hinge + nalgebra::Rotation3::from_axis_angle(&axis, angle) * (*p - hinge);
+            }
+        }
+    }
+
     /// Validates the geometry and meshes the swimmer (see the module docs).
     pub fn build(&self) -> Result<Swimmer, SwimmerError> {
         self.validate()?;

@@ -150,7 +150,6 @@ fn part_names(mesh: &Mesh) -> Vec<String> {
 mod tests {
     use super::*;
     use crate::mesh::SwimmerGeometry;
-    use nalgebra::{Rotation3, Unit};
 
     /// Table 1's swimmer with each arm's nodes (y beyond the hinge) rotated about its hinge
     /// line (y = ±B/2, along x) by `angle` towards −z: both arms fold down, and past π/2
@@ -158,16 +157,7 @@ mod tests {
     fn folded_swimmer(angle: f64) -> Mesh {
         let geometry = SwimmerGeometry::default();
         let mut mesh = geometry.build().unwrap().mesh;
-        let half = geometry.middle_length / 2.0;
-        for p in &mut mesh.nodes {
-            let side = p.y.signum();
-            if p.y.abs() > half + 1e-9 {
-                // +y arm: rotating about −x takes +y towards −z; the −y arm mirrors it
-                let axis = Unit::new_normalize(Vector3::new(-side, 0.0, 0.0));
-                let hinge = Vector3::new(0.0, side * half, 0.0);
-                *p = hinge + Rotation3::from_axis_angle(&axis, angle) * (*p - hinge);
-            }
-        }
+        geometry.fold_arms(&mut mesh, angle);
         mesh
     }
 
