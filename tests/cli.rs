@@ -343,12 +343,20 @@ fn run_swimmer_writes_trace_summary_plots_and_frames() {
         .collect();
     assert!(phase_one.len() >= 10);
     assert!(phase_one[0] > 0.0, "z rises from the start: {phase_one:?}");
-    assert!(phase_one.windows(2).all(|w| w[1] > w[0]), "{phase_one:?}");
+    // z rises while the arms fold and settles as they reach their folded shape; BDF2 at
+    // Δt = 0.15 s may overshoot the settled z by its own (second-order) error, a few 1e-5 mm
+    let settle = 1e-4 * phase_one.last().unwrap().abs();
+    assert!(
+        phase_one.windows(2).all(|w| w[1] > w[0] - settle),
+        "{phase_one:?}"
+    );
 
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     for key in [
         "velocity_mm_per_s",
+        "velocity_error_estimate_mm_per_s",
+        "velocity_error",
         "body_lengths_per_period",
         "M_n",
         "F_n",
@@ -386,8 +394,22 @@ fn run_swimmer_writes_trace_summary_plots_and_frames() {
         assert!(summary["timings"].get(key).is_some(), "timings lack {key}");
     }
     assert_eq!(summary["steps"], rows.len());
-    assert_eq!(summary["elements"], 244);
+    // Table 1's mesh with the mirror pattern (crossed cells on x = 0)
+    assert_eq!(summary["elements"], 324);
     assert!(summary["velocity_mm_per_s"].is_f64(), "{summary}");
+    // the error estimate: positive, and its terms add up to it
+    let error = summary["velocity_error_estimate_mm_per_s"]
+        .as_f64()
+        .unwrap();
+    let terms = &summary["velocity_error"];
+    let sum = ["time_mm_per_s", "mesh_mm_per_s", "fit_mm_per_s"]
+        .iter()
+        .map(|k| terms[k].as_f64().unwrap())
+        .sum::<f64>();
+    assert!(
+        error > 0.0 && (error - sum).abs() <= 1e-12 * error,
+        "{terms}"
+    );
     assert!((summary["L_star"].as_f64().unwrap() - 0.1).abs() < 1e-12);
 
     let resolved = std::fs::read_to_string(dir.join("preset.toml")).unwrap();
@@ -590,7 +612,8 @@ fn a_sweep_resumes_and_its_shards_merge_into_the_same_table() {
     let table = sweep_table(&full);
     assert_eq!(table.len(), 3, "{table:?}");
     assert!(
-        table[0].starts_with("index,protocol.period,velocity_mm_s,l_star,m_n,f_n"),
+        table[0]
+            .starts_with("index,protocol.period,velocity_mm_s,velocity_error_mm_s,l_star,m_n,f_n"),
         "{table:?}"
     );
     for row in &table[1..] {

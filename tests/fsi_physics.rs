@@ -73,6 +73,7 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
         Some(&fluid),
         &opts,
         0,
+        &mut None,
         &mut |_, _| {},
         &AtomicBool::new(false),
     )
@@ -178,5 +179,78 @@ fn periodic_predictor_keeps_the_solution_and_saves_iterations() {
         "last two periods: {} iterations with the predictor, {} without",
         iterations(&with),
         iterations(&without)
+    );
+}
+
+/// A short hinged run on a coarse arm (10 cells; the mirror pattern unless `checker`):
+/// phase I at Δt = 0.15 s and four periods at T/16, BDF2, with the given predictor and
+/// Newton tolerances divided by `tighten`.
+fn short_hinged_run(predict: bool, tighten: f64, checker: bool) -> swimmer::SwimmerRun {
+    let mut spec = SwimmerSpec::paper(ProtocolKind::A, 0.15, 16);
+    if let swimmer::BodySource::Generator(g) = &mut spec.body {
+        g.arm_divisions_length = 10;
+        if checker {
+            g.mesh_pattern = magswim::mesh::MeshPattern::Checker;
+        }
+    }
+    spec.time.scheme = TimeScheme::Bdf2;
+    spec.time.skip_periods = 1;
+    spec.time.periodic_predictor = predict;
+    spec.newton.tol_residual /= tighten;
+    spec.newton.tol_displacement /= tighten;
+    spec.newton.tol_rotation /= tighten;
+    spec.truncate(TABLE1.t_p1 + 4.0 * TABLE1.period);
+    swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
+}
+
+fn velocity_of(run: &swimmer::SwimmerRun) -> f64 {
+    let spec = {
+        let mut s = SwimmerSpec::paper(ProtocolKind::A, 0.15, 16);
+        s.time.skip_periods = 1;
+        s.truncate(TABLE1.t_p1 + 4.0 * TABLE1.period);
+        s
+    };
+    swimmer::swimming_velocity(&run.steps, &spec.protocol, 1)
+        .expect("three periodic points")
+        .mm_per_s
+}
+
+/// The swimmer and its field are mirror symmetric in x (the field lies in the y–z plane,
+/// the arms' mesh is mirrored about x = 0), so the tracked point, on the mirror plane, must
+/// stay there: to round-off, |x| ≤ 1e-9 mm at every step. The checkerboard mesh, which is
+/// not mirror symmetric, lets it drift by far more (the test can fail).
+#[test]
+fn the_mirror_symmetric_swimmer_stays_on_its_mirror_plane() {
+    let max_x = |r: &swimmer::SwimmerRun| {
+        r.steps
+            .iter()
+            .map(|s| s.tracked[0].abs())
+            .fold(0.0, f64::max)
+    };
+    let mirror = short_hinged_run(true, 1.0, false);
+    assert!(max_x(&mirror) <= 1e-9, "max |x| = {:e} mm", max_x(&mirror));
+    let checker = short_hinged_run(true, 1.0, true);
+    assert!(
+        max_x(&checker) >= 1e-6,
+        "the checkerboard stayed at max |x| = {:e} mm",
+        max_x(&checker)
+    );
+}
+
+/// The converged state of a hinged swimmer does not depend on where Newton started: V with
+/// the periodic predictor and without it agree within ten times the Newton tolerance's own
+/// effect on V (V at the preset's tolerances against V at tolerances ten times tighter).
+/// The hinge update (Eq. 18, the shared α on each side's own V1) is path-dependent at second
+/// order; on the mirror-symmetric mesh that no longer feeds a sideways drift, and it stays
+/// below the tolerance's effect.
+#[test]
+fn hinged_velocity_does_not_depend_on_the_predictor() {
+    let v = |predict, tighten| velocity_of(&short_hinged_run(predict, tighten, false));
+    let (on, off) = (v(true, 1.0), v(false, 1.0));
+    let (on_tight, off_tight) = (v(true, 10.0), v(false, 10.0));
+    let tolerance_effect = (on - on_tight).abs().max((off - off_tight).abs());
+    assert!(
+        (on - off).abs() <= 10.0 * tolerance_effect.max(1e-12 * on.abs()),
+        "V = {on} mm/s with the predictor, {off} without; the tolerance moves V by {tolerance_effect:e}"
     );
 }

@@ -26,7 +26,17 @@ fn meshes_dir() -> PathBuf {
 
 /// The paper swimmer's mesh (Table 1 geometry) with all its sets.
 fn paper_swimmer_mesh() -> Mesh {
-    SwimmerGeometry::default().build().unwrap().mesh
+    paper_geometry().build().unwrap().mesh
+}
+
+/// The paper's §3 mesh, which the fixtures hold: Table 1 with 3 × 20 cells per arm split
+/// by the checkerboard pattern (the generator's default, the mirror pattern, adds a centre
+/// node to each cell on x = 0; the Gmsh-saved copies of the fixture were made before it).
+fn paper_geometry() -> SwimmerGeometry {
+    SwimmerGeometry {
+        mesh_pattern: magswim::mesh::MeshPattern::Checker,
+        ..Default::default()
+    }
 }
 
 /// The magnetized-strip study's mesh (10 × 1 mm, 80 × 1 cells) with a physical surface
@@ -98,7 +108,7 @@ fn ends(a: Vector3<f64>, b: Vector3<f64>) -> [[f64; 3]; 2] {
 #[test]
 fn paper_swimmer_from_gmsh_is_the_generators_swimmer() {
     let body = paper_swimmer_spec().build(&meshes_dir()).unwrap();
-    let reference = ShellBody::from_geometry(&SwimmerGeometry::default()).unwrap();
+    let reference = ShellBody::from_geometry(&paper_geometry()).unwrap();
     assert_eq!(body.mesh.nodes, reference.mesh.nodes);
     assert_eq!(body.mesh.triangles, reference.mesh.triangles);
     assert_eq!(body.magnetic, reference.magnetic);
@@ -126,7 +136,7 @@ fn paper_swimmer_from_gmsh_is_the_generators_swimmer() {
 /// body is the generator's up to the order of its triangles.
 #[test]
 fn paper_swimmer_saved_by_gmsh_is_the_generators_swimmer() {
-    let reference = ShellBody::from_geometry(&SwimmerGeometry::default()).unwrap();
+    let reference = ShellBody::from_geometry(&paper_geometry()).unwrap();
     let corners = |b: &ShellBody, elements: &[usize]| {
         let mut t: Vec<[usize; 3]> = elements.iter().map(|&e| b.mesh.triangles[e]).collect();
         t.sort_unstable();
@@ -167,6 +177,7 @@ fn paper_swimmer_saved_by_gmsh_is_the_generators_swimmer() {
 fn paper_swimmer_from_gmsh_swims_like_the_generators() {
     let run = |body: Option<ShellBody>| {
         let mut spec = SwimmerSpec::paper(ProtocolKind::A, 0.3, 16);
+        spec.body = BodySource::Generator(paper_geometry());
         spec.truncate(0.9);
         if let Some(body) = body {
             spec.body = BodySource::Body(Box::new(body));

@@ -364,7 +364,7 @@ fn the_sweep_dialog_names_a_bad_field_then_starts_a_sweep_job() {
             &mut a,
             WorkerMsg::SweepPoint {
                 id: job.id,
-                point: point(i, omega, -1.0),
+                point: Box::new(point(i, omega, -1.0)),
             },
         );
     }
@@ -415,7 +415,7 @@ fn sweeping() -> App {
             &mut a,
             WorkerMsg::SweepPoint {
                 id,
-                point: point(i, w, v),
+                point: Box::new(point(i, w, v)),
             },
         );
     }

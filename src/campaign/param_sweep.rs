@@ -207,6 +207,9 @@ pub struct SweepOptions {
     /// Stop a point's run once its V has settled to this relative tolerance
     /// ([`super::runner::VelocityWatch`]); `None` runs every point to its end.
     pub converge: Option<f64>,
+    /// Estimate every point's velocity error by its companion runs
+    /// ([`crate::scene::velocity_error`]).
+    pub error_estimate: bool,
     /// How many points run at once.
     pub jobs: Jobs,
 }
@@ -267,6 +270,7 @@ pub fn run_defs(
         jobs: opts.jobs,
         from_scratch: opts.from_scratch,
         converge: opts.converge,
+        error_estimate: opts.error_estimate,
     };
     runner::run(&points, &options, on_point, cancel)
 }
@@ -309,20 +313,23 @@ fn prepare(
     Ok(spec)
 }
 
-/// One point from scratch: the preset with its values, run and measured; `None` when
-/// cancelled.
+/// One point from scratch: the preset with its values, run and measured (with its error
+/// estimate when asked); `None` when cancelled.
 pub fn run_point(
     base: &toml::Table,
     base_dir: &Path,
     grid: &Grid,
     index: usize,
+    error_estimate: bool,
     cancel: &AtomicBool,
 ) -> Option<PointRecord> {
     let def = grid.def(index);
     let spec = prepare(base, base_dir, &def.overrides, None);
     let mut record = PointRecord::new(def.index, def.values.clone());
     match spec {
-        Ok(spec) => runner::measure_swimmer(&spec, None, None, cancel, &mut record)?,
+        Ok(spec) => {
+            runner::measure_swimmer(&spec, None, None, error_estimate, cancel, &mut record)?
+        }
         Err(message) => record.status = message,
     }
     Some(record)
@@ -425,7 +432,7 @@ mod tests {
                 log: false,
             }],
         };
-        let r = run_point(&base, Path::new("."), &g, 0, &AtomicBool::new(false)).unwrap();
+        let r = run_point(&base, Path::new("."), &g, 0, false, &AtomicBool::new(false)).unwrap();
         assert!(
             r.status.contains("'geometry.thickness' must be > 0 mm"),
             "{}",

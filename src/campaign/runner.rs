@@ -17,6 +17,7 @@
 //!   `on_point` sees it.
 
 use crate::scene::swimmer::{self, swimming_velocity, Checkpoint, SwimmerRun, SwimmerSpec};
+use crate::scene::velocity_error;
 use crate::solver::coupled::{TimeStepReport, TransientError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -33,6 +34,9 @@ pub struct PointRecord {
     pub values: Vec<f64>,
     /// The swimming velocity (mm/s), `None` when the point failed or is not a swimmer run.
     pub velocity: Option<f64>,
+    /// Its estimated error (mm/s, [`velocity_error`]), `None` when not estimated.
+    #[serde(default)]
+    pub velocity_error: Option<f64>,
     /// The measured quantity: `[V]` (mm/s) for a swimmer, otherwise the scene's (a
     /// cantilever's tip (u_x, u_z) in mm, a body's force in N).
     #[serde(default)]
@@ -71,6 +75,7 @@ impl PointRecord {
             index,
             values,
             velocity: None,
+            velocity_error: None,
             quantity: Vec::new(),
             l_star: None,
             m_n: None,
@@ -150,6 +155,9 @@ pub struct Options {
     pub from_scratch: bool,
     /// Stop a swimmer point once its V has settled to this relative tolerance.
     pub converge: Option<f64>,
+    /// Estimate each swimmer point's velocity error by its companion runs
+    /// ([`crate::scene::velocity_error`]; about 1.7× the point's cost).
+    pub error_estimate: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -185,7 +193,7 @@ pub fn run(
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
-            let record = measure(point, &shared, options.converge, cancel)?;
+            let record = measure(point, &shared, options, cancel)?;
             on_point(&record);
             Some(record)
         };
@@ -319,7 +327,7 @@ fn shared_prefixes(points: &[Point<'_>], cancel: &AtomicBool) -> Vec<Shared> {
 fn measure(
     point: &Point<'_>,
     shared: &[Shared],
-    converge: Option<f64>,
+    options: &Options,
     cancel: &AtomicBool,
 ) -> Option<PointRecord> {
     let mut record = PointRecord::new(point.index, point.values.clone());
@@ -345,7 +353,8 @@ fn measure(
                     .find(|s| s.prefix == prefix)
                     .map(|s| &s.checkpoint)
             });
-            measure_swimmer(spec, start, converge, cancel, &mut record)?;
+            let (converge, estimate) = (options.converge, options.error_estimate);
+            measure_swimmer(spec, start, converge, estimate, cancel, &mut record)?;
         }
     }
     Some(record)
@@ -355,11 +364,14 @@ fn measure(
 /// its swimming velocity after its `skip_periods` into `record`; `None` when cancelled. A
 /// failed run is recorded with its error and the counts up to it. With `converge = Some(tol)`
 /// the run stops once the fitted V has changed by at most `tol · |V|` over each of two
-/// successive periods ([`VelocityWatch`]).
+/// successive periods ([`VelocityWatch`]). With `error_estimate` the velocity's error is
+/// estimated by its companion runs ([`velocity_error`]) into `record.velocity_error`, which
+/// stays `None` if they fail.
 pub fn measure_swimmer(
     spec: &SwimmerSpec,
     start: Option<&Checkpoint>,
     converge: Option<f64>,
+    error_estimate: bool,
     cancel: &AtomicBool,
     record: &mut PointRecord,
 ) -> Option<()> {
@@ -382,9 +394,36 @@ pub fn measure_swimmer(
     match result {
         Err(TransientError::Cancelled { .. }) => return None,
         Err(e) => record.status = e.to_string(),
-        Ok(run) => record_run(spec, &run, watch.and_then(|w| w.velocity), record),
+        Ok(run) => {
+            record_run(spec, &run, watch.and_then(|w| w.velocity), record);
+            if error_estimate && record.velocity.is_some() {
+                estimate_error(spec, &run, cancel, record)?;
+            }
+        }
     }
     record.wall_time_s = clock.elapsed().as_secs_f64();
+    Some(())
+}
+
+/// The companion runs of a measured point (over the same time span as its run, which may
+/// have stopped early), their estimate into `record`; `None` when cancelled.
+fn estimate_error(
+    spec: &SwimmerSpec,
+    run: &SwimmerRun,
+    cancel: &AtomicBool,
+    record: &mut PointRecord,
+) -> Option<()> {
+    let mut span = spec.clone();
+    if let Some(t) = run.stopped_at {
+        span.truncate(t);
+    }
+    let fit = swimming_velocity(&run.steps, &span.protocol, span.time.skip_periods)?;
+    match velocity_error::estimate(&span, &fit, &mut |_, _, _| {}, cancel) {
+        Err(TransientError::Cancelled { .. }) => return None,
+        // V stands without its error bar (an empty cell) when a companion fails
+        Err(_) => {}
+        Ok(estimate) => record.velocity_error = estimate.map(|e| e.total_mm_per_s),
+    }
     Some(())
 }
 

@@ -25,6 +25,9 @@ pub struct FrequencySweep {
     /// Oscillation periods simulated per point: phase II lasts `periods`·T (at least
     /// `skip_periods` + 2, at most 1000). Default 6.
     pub periods: usize,
+    /// Estimate every point's velocity error by its companion runs
+    /// ([`crate::scene::velocity_error`], about 1.7× the cost). Default true.
+    pub error_estimate: bool,
 }
 
 impl Default for FrequencySweep {
@@ -36,6 +39,7 @@ impl Default for FrequencySweep {
             omega_max: 2000.0,
             count: 8,
             periods: 6,
+            error_estimate: true,
         }
     }
 }
@@ -187,7 +191,11 @@ pub fn run_frequency_sweep(
             })
         })
         .collect::<Result<Vec<_>, SweepError>>()?;
-    let mut records = runner::run(&points, &Options::default(), on_point, cancel)
+    let options = Options {
+        error_estimate: sweep.error_estimate,
+        ..Options::default()
+    };
+    let mut records = runner::run(&points, &options, on_point, cancel)
         .map_err(|e| SweepError::Pool(e.to_string()))?;
     if records.len() < points.len() {
         return Err(SweepError::Cancelled);
@@ -525,6 +533,7 @@ mod tests {
             omega_max: 2.0 * paper_omega,
             count: 2,
             periods: base.time.skip_periods + 2,
+            error_estimate: false,
         };
         let run_on = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()

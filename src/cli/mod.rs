@@ -89,6 +89,10 @@ pub struct RunArgs {
         help = "Output directory [default: output/<preset name>/<UTC timestamp>/]"
     )]
     pub out: Option<PathBuf>,
+    /// A swimmer: skip the velocity error estimate (its two companion runs, at half the
+    /// steps per period and with half the cells along each arm: about 1.7× the run's cost).
+    #[arg(long)]
+    pub no_error_estimate: bool,
 }
 
 /// Arguments of `magswim validate`.
@@ -168,7 +172,12 @@ pub fn exit_code(err: &anyhow::Error) -> ExitCode {
 
 fn command_run(args: &RunArgs) -> Result<()> {
     let preset = Preset::load_with_overrides(&args.preset, &args.set)?;
-    run_preset(&preset, Some(&args.preset), args.out.as_deref())
+    run_preset(
+        &preset,
+        Some(&args.preset),
+        args.out.as_deref(),
+        !args.no_error_estimate,
+    )
 }
 
 /// Opens the explorer; a terminal that is not interactive or a preset that cannot be opened
@@ -185,8 +194,14 @@ fn command_tui(preset: Option<&Path>) -> Result<ExitCode> {
 }
 
 /// Runs `preset` (read from the file `source`, if any, which errors then name) and writes its
-/// files into `out` (default [`default_output_dir`]).
-fn run_preset(preset: &Preset, source: Option<&Path>, out: Option<&Path>) -> Result<()> {
+/// files into `out` (default [`default_output_dir`]); a swimmer's velocity with its error
+/// estimate when `error_estimate`.
+fn run_preset(
+    preset: &Preset,
+    source: Option<&Path>,
+    out: Option<&Path>,
+    error_estimate: bool,
+) -> Result<()> {
     let dir = match out {
         Some(dir) => dir.to_path_buf(),
         None => default_output_dir(preset.name(), SystemTime::now()),
@@ -194,7 +209,7 @@ fn run_preset(preset: &Preset, source: Option<&Path>, out: Option<&Path>) -> Res
     match preset {
         Preset::Cantilever(p) => run_cantilever(p, &dir),
         Preset::Resistance(p) => run_resistance(p, source, &dir),
-        Preset::Swimmer(p) => swimmer::run_swimmer(p, source, &dir),
+        Preset::Swimmer(p) => swimmer::run_swimmer(p, source, &dir, error_estimate),
     }
 }
 

@@ -80,6 +80,7 @@ pub fn swept(study: PaperStudy, args: &StudyArgs, dir: &Path) -> Result<Vec<Path
         periods: Some(plan.periods),
         from_scratch: false,
         converge: None,
+        error_estimate: !args.no_error_estimate,
         jobs: Jobs::Threads(jobs),
     };
     let start = Instant::now();

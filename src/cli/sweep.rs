@@ -55,6 +55,10 @@ pub struct SweepArgs {
     /// point to its end.
     #[arg(long, value_name = "TOL")]
     pub converge: Option<f64>,
+    /// Skip the velocity error estimate (its two companion runs per point, about 1.7× the
+    /// cost); the velocity_error_mm_s column is then empty.
+    #[arg(long)]
+    pub no_error_estimate: bool,
     /// Points run at once (default: the number of cores).
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
@@ -337,6 +341,7 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
         periods: args.periods,
         from_scratch: args.from_scratch,
         converge: args.converge,
+        error_estimate: !args.no_error_estimate,
         jobs: Jobs::Threads(jobs),
     };
     let start = Instant::now();

@@ -6,6 +6,7 @@ use crate::output::swimmer::{write_run, RunOutput, SwimmerSummary, Timings};
 use crate::preset::{Scene, SwimmerPreset};
 use crate::scene::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
 use crate::scene::swimmer_post::{flow_slice, step_tractions, FlowSlice, Frame, Recorder};
+use crate::scene::velocity_error::{self, Companion, VelocityError};
 use crate::solver::coupled::TimeStepReport;
 use anyhow::{Context, Result};
 use std::io::IsTerminal;
@@ -13,8 +14,14 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-/// Solves a swimmer preset, writes its files into `dir` and prints a summary.
-pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &Path) -> Result<()> {
+/// Solves a swimmer preset (and, with `error_estimate`, the companion runs of its velocity's
+/// error estimate), writes its files into `dir` and prints a summary.
+pub(super) fn run_swimmer(
+    preset: &SwimmerPreset,
+    source: Option<&Path>,
+    dir: &Path,
+    error_estimate: bool,
+) -> Result<()> {
     let start = Instant::now();
     // a Gmsh body's file is relative to the preset's directory
     let base = source
@@ -56,6 +63,10 @@ pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &P
     let run = result.with_context(|| format!("solving preset '{}'", preset.name))?;
     let solve_time_s = start.elapsed().as_secs_f64();
     let velocity = swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods);
+    let error = match (&velocity, error_estimate) {
+        (Some(v), true) => estimate_error(&spec, v)?,
+        _ => None,
+    };
 
     let post = Instant::now();
     let (frames, flow) = post_process(preset, &spec, &body, &recorder)?;
@@ -65,6 +76,8 @@ pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &P
         resolved.output.flow_half_width = Some(f.half_width);
     }
     let mut summary = summarize(&resolved, &spec, &run, velocity.as_ref(), &recorder, flow);
+    summary.velocity_error_estimate_mm_per_s = error.as_ref().map(|e| e.total_mm_per_s);
+    summary.velocity_error = error;
     summary.solve_time_s = solve_time_s;
     summary.timings.post_processing_s = post_processing_s;
     summary.wall_time_s = start.elapsed().as_secs_f64();
@@ -81,6 +94,34 @@ pub(super) fn run_swimmer(preset: &SwimmerPreset, source: Option<&Path>, dir: &P
     print_summary(&summary, velocity.as_ref());
     println!("output: {}", files.dir.display());
     Ok(())
+}
+
+/// The velocity's error estimate by its companion runs ([`velocity_error`]), each with its
+/// progress line; `None` when the run has too few steps per period to halve.
+fn estimate_error(spec: &SwimmerSpec, velocity: &SwimVelocity) -> Result<Option<VelocityError>> {
+    let tty = std::io::stderr().is_terminal();
+    let mut current: Option<(Companion, Progress)> = None;
+    let estimate = velocity_error::estimate(
+        spec,
+        velocity,
+        &mut |which, r, _| {
+            if current.as_ref().is_none_or(|(c, _)| *c != which) {
+                if let Some((_, mut p)) = current.take() {
+                    p.finish();
+                }
+                eprintln!("error estimate: {}", which.describe());
+                current = Some((which, Progress::new(tty, spec)));
+            }
+            if let Some((_, p)) = current.as_mut() {
+                p.report(r);
+            }
+        },
+        &AtomicBool::new(false),
+    );
+    if let Some((_, mut p)) = current {
+        p.finish();
+    }
+    estimate.context("the velocity's error estimate")
 }
 
 /// The VTK frames and the flow slice at the final step, computed beside the solver
@@ -150,6 +191,8 @@ fn summarize(
         description: preset.description.clone(),
         scene: Scene::Swimmer,
         velocity_mm_per_s: velocity.map(|v| v.mm_per_s),
+        velocity_error_estimate_mm_per_s: None,
+        velocity_error: None,
         body_lengths_per_period: velocity
             .and_then(|v| spec.body_lengths_per_period(v.mm_per_s, run.body_length)),
         body_length_mm: run.body_length,
@@ -187,9 +230,12 @@ fn summarize(
 }
 
 fn print_summary(s: &SwimmerSummary, velocity: Option<&SwimVelocity>) {
+    let error = s
+        .velocity_error_estimate_mm_per_s
+        .map_or_else(String::new, |e| format!(" ± {e:.2e}"));
     match (s.velocity_mm_per_s, s.body_lengths_per_period) {
         (Some(v), Some(bl)) => println!(
-            "{}: V = {v:.6} mm/s = {bl:.6} body lengths per period ({} periodic points)",
+            "{}: V = {v:.6}{error} mm/s = {bl:.6} body lengths per period ({} periodic points)",
             s.preset,
             velocity.map_or(0, |v| v.points.len())
         ),

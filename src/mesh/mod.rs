@@ -32,7 +32,9 @@ mod swimmer;
 mod topology;
 
 pub use hinge::HingeLine;
-pub use swimmer::{Swimmer, SwimmerError, SwimmerGeometry, MAX_DIVISIONS as MAX_SWIMMER_DIVISIONS};
+pub use swimmer::{
+    MeshPattern, Swimmer, SwimmerError, SwimmerGeometry, MAX_DIVISIONS as MAX_SWIMMER_DIVISIONS,
+};
 
 /// How each structured quad cell is split into two triangles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -54,7 +54,15 @@
 //! * Cells outside the crossed band are split along alternating diagonals (a checkerboard
 //!   counted from the centre line y = 0 outwards), and the arm − and the lower half of the
 //!   middle piece are the mirror images (y → −y) of the arm + and the upper half, so the mesh
-//!   is mirror symmetric in y. Every triangle is counter-clockwise seen from +z.
+//!   is mirror symmetric in y. With [`MeshPattern::Mirror`] (the default) the checkerboard is
+//!   also counted outwards from x = 0 and mirrored onto x < 0, and when a piece has an odd
+//!   number of cells across, the column straddling x = 0 is split into four triangles around
+//!   a node at each cell's centre: the mesh is then mirror symmetric in x too, like the
+//!   swimmer and its field, so the solution keeps the tracked point on x = 0 (a plain
+//!   diagonal can only be mirrored into the other diagonal, and the one-sided pattern lets
+//!   the swimmer drift sideways). Table 1's arms gain one node and two triangles per row
+//!   (209 nodes and 324 triangles instead of 169 and 244). [`MeshPattern::Checker`] keeps the
+//!   x-asymmetric checkerboard. Every triangle is counter-clockwise seen from +z.
 //! * Arm-root nodes coinciding with middle-piece nodes (within 1e-9·L) are merged.
 //!
 //! # Hinges
@@ -117,6 +125,24 @@ pub struct SwimmerGeometry {
     /// the tip, which follows L_e when that changes.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub magnetic_start: Option<f64>,
+    /// How the grid cells are split into triangles (module docs, Mesh); default
+    /// [`MeshPattern::Mirror`].
+    pub mesh_pattern: MeshPattern,
+}
+
+/// How the swimmer's grid cells are split into triangles.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshPattern {
+    /// Mirror symmetric in x as well as in y: diagonals mirrored about x = 0, and the column
+    /// of cells that straddles x = 0 (an odd cell count across) split into four triangles
+    /// around a node at each cell's centre. The swimmer and its field are mirror symmetric
+    /// in x, so the solution is too, to round-off (default).
+    #[default]
+    Mirror,
+    /// A checkerboard of diagonals, mirror symmetric in y only (the meshes before the
+    /// mirror pattern; the solution drifts in x by about 0.2 mm over protocol A).
+    Checker,
 }
 
 impl Default for SwimmerGeometry {
@@ -137,6 +163,7 @@ impl Default for SwimmerGeometry {
             hinge_minus: true,
             hinge_offset: 0.0,
             magnetic_start: None,
+            mesh_pattern: MeshPattern::Mirror,
         }
     }
 }
@@ -487,7 +514,8 @@ impl SwimmerGeometry {
                     grid[j + 1][i + 1],
                     grid[j + 1][i],
                 ];
-                b.quad(corners, checker(i, r) == upper);
+                let split = split(self.mesh_pattern, i, nx, r);
+                b.cell(corners, if upper { split } else { split.mirrored() });
             }
         }
         MiddlePiece {
@@ -533,17 +561,19 @@ impl SwimmerGeometry {
             for i in 0..xs.len() - 1 {
                 // corners counter-clockwise from the cell's (−x, −y) corner; the − arm is
                 // the mirror image of the + arm, so its diagonals flip
-                let (corners, right) = if sign > 0.0 {
+                let split = split(self.mesh_pattern, i, xs.len() - 1, r);
+                let (corners, split) = if sign > 0.0 {
                     let c = [inner[i], inner[i + 1], outer[i + 1], outer[i]];
-                    (c, checker(i, r))
+                    (c, split)
                 } else {
                     let c = [outer[i], outer[i + 1], inner[i + 1], inner[i]];
-                    (c, !checker(i, r))
+                    (c, split.mirrored())
                 };
+                let before = b.triangles.len();
+                b.cell(corners, split);
                 if in_magnet {
-                    magnetic.extend([b.triangles.len(), b.triangles.len() + 1]);
+                    magnetic.extend(before..b.triangles.len());
                 }
-                b.quad(corners, right);
             }
         }
         // at the junction the hinge is the shared edge only, inside the arm the whole row
@@ -592,6 +622,45 @@ fn checker(i: usize, r: usize) -> bool {
     (i + r).is_multiple_of(2)
 }
 
+/// How a grid cell becomes triangles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Split {
+    /// Two triangles; true: along the (−x, −y) → (+x, +y) diagonal.
+    Diagonal(bool),
+    /// Four triangles around a node at the cell's centre (mirror symmetric in x and y).
+    Crossed,
+}
+
+impl Split {
+    /// The split of the cell's mirror image in y (or in x).
+    fn mirrored(self) -> Split {
+        match self {
+            Split::Diagonal(right) => Split::Diagonal(!right),
+            Split::Crossed => Split::Crossed,
+        }
+    }
+}
+
+/// The split of cell column `i` of `nx` in row `r` (counted away from y = 0) of the upper
+/// half of a piece. [`MeshPattern::Mirror`]: a checkerboard counted outwards from x = 0 on
+/// the right half, its mirror image on the left, and crossed cells in the column that
+/// straddles x = 0 when `nx` is odd.
+fn split(pattern: MeshPattern, i: usize, nx: usize, r: usize) -> Split {
+    match pattern {
+        MeshPattern::Checker => Split::Diagonal(checker(i, r)),
+        MeshPattern::Mirror if !nx.is_multiple_of(2) && 2 * i + 1 == nx => Split::Crossed,
+        MeshPattern::Mirror => {
+            let right_half = 2 * i >= nx;
+            let outwards = if right_half {
+                i - nx.div_ceil(2)
+            } else {
+                nx / 2 - 1 - i
+            };
+            Split::Diagonal(checker(outwards, r) == right_half)
+        }
+    }
+}
+
 /// `n + 1` points from `lo` to `hi` (both exact), equally spaced.
 fn segment(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..=n)
@@ -621,6 +690,21 @@ impl Builder {
     fn node(&mut self, x: f64, y: f64) -> usize {
         self.nodes.push(Vector3::new(x, y, 0.0));
         self.nodes.len() - 1
+    }
+
+    /// The triangles of the cell with corners counter-clockwise from its (−x, −y) corner.
+    fn cell(&mut self, corners: [usize; 4], split: Split) {
+        match split {
+            Split::Diagonal(right) => self.quad(corners, right),
+            Split::Crossed => {
+                let [bl, br, tr, tl] = corners;
+                let (lo, hi) = (self.nodes[bl], self.nodes[tr]);
+                let centre = self.node(0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y));
+                for [p, q] in [[bl, br], [br, tr], [tr, tl], [tl, bl]] {
+                    self.triangles.push([p, q, centre]);
+                }
+            }
+        }
     }
 
     /// Two triangles of the cell with corners counter-clockwise from its (−x, −y) corner;
@@ -716,16 +800,18 @@ mod tests {
         let sw = table1();
         let m = &sw.mesh;
         assert_eq!(m.triangle_set("middle").unwrap().len(), 4);
-        assert_eq!(m.triangle_set("arm-plus").unwrap().len(), 120);
-        assert_eq!(m.triangle_set("arm-minus").unwrap().len(), 120);
-        assert_eq!(m.triangles.len(), 244);
+        // per arm row: two diagonal cells (2 triangles each) and a crossed centre cell (4)
+        assert_eq!(m.triangle_set("arm-plus").unwrap().len(), 160);
+        assert_eq!(m.triangle_set("arm-minus").unwrap().len(), 160);
+        assert_eq!(m.triangles.len(), 324);
         // middle: 2 + 2 grid nodes at y = ±B/2 and the crossed centre node = 5;
-        // each arm: 4 × 21 grid nodes, 2 of them (x = ±S/2 at the root) shared: 82 new
-        assert_eq!(m.nodes.len(), 5 + 2 * (4 * 21 - 2));
-        assert_eq!(m.nodes.len(), 169);
-        // magnetic tip: 2 of 20 rows × 3 columns × 2 triangles
-        assert_eq!(sw.magnetic_plus.len(), 12);
-        assert_eq!(sw.magnetic_minus.len(), 12);
+        // each arm: 4 × 21 grid nodes, 2 of them (x = ±S/2 at the root) shared, and 20
+        // crossed-cell centres: 102 new
+        assert_eq!(m.nodes.len(), 5 + 2 * (4 * 21 - 2 + 20));
+        assert_eq!(m.nodes.len(), 209);
+        // magnetic tip: 2 of 20 rows × 8 triangles
+        assert_eq!(sw.magnetic_plus.len(), 16);
+        assert_eq!(sw.magnetic_minus.len(), 16);
         assert_eq!(sw.body_length, 22.0);
         assert_valid_flat_mesh(m);
         assert_no_duplicate_nodes(m, 1e-6);
@@ -734,6 +820,79 @@ mod tests {
             outline_length(&SwimmerGeometry::default()),
             1e-12
         ));
+    }
+
+    #[test]
+    fn the_checker_pattern_keeps_the_papers_counts() {
+        let g = SwimmerGeometry {
+            mesh_pattern: MeshPattern::Checker,
+            ..Default::default()
+        };
+        let sw = g.build().unwrap();
+        // §3: 3 × 20 cells per arm, 2 triangles each, and the 4-triangle middle piece
+        assert_eq!(sw.mesh.triangles.len(), 244);
+        assert_eq!(sw.mesh.nodes.len(), 169);
+        assert_eq!(sw.magnetic_plus.len(), 12);
+        assert_valid_flat_mesh(&sw.mesh);
+    }
+
+    /// Every triangle's mirror image under `mirror` (x → −x or y → −y) is a triangle of the
+    /// mesh.
+    fn assert_mirror_symmetric(m: &Mesh, flip: fn(&Vector3<f64>) -> Vector3<f64>) {
+        let key = |p: &Vector3<f64>| ((p.x * 1e9).round() as i64, (p.y * 1e9).round() as i64);
+        let index: std::collections::HashMap<_, _> = m
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (key(p), i))
+            .collect();
+        let mirror = |n: usize| index[&key(&flip(&m.nodes[n]))];
+        let mut tris: std::collections::HashSet<[usize; 3]> = Default::default();
+        for t in &m.triangles {
+            let mut s = *t;
+            s.sort();
+            tris.insert(s);
+        }
+        for t in &m.triangles {
+            let mut s = t.map(mirror);
+            s.sort();
+            assert!(tris.contains(&s), "mirror of {t:?} missing");
+        }
+        // exactly mirrored coordinates, not just within the key's 1e-9 mm
+        for p in &m.nodes {
+            let q = m.nodes[index[&key(&flip(p))]];
+            assert_eq!(q, flip(p));
+        }
+    }
+
+    #[test]
+    fn mesh_is_mirror_symmetric_in_x() {
+        for (mx, my, ax) in [(1, 2, 3), (3, 6, 5), (2, 4, 4), (1, 4, 5)] {
+            let g = SwimmerGeometry {
+                middle_divisions_width: mx,
+                middle_divisions_length: my,
+                arm_divisions_width: ax,
+                hinge_offset: if mx == 3 { 2.0 } else { 0.0 },
+                ..Default::default()
+            };
+            let sw = g.build().unwrap();
+            assert_mirror_symmetric(&sw.mesh, |p| Vector3::new(-p.x, p.y, p.z));
+            assert_valid_flat_mesh(&sw.mesh);
+            assert_eq!(sw.mesh.nodes[sw.tracked_node].x, 0.0);
+        }
+        // the checkerboard is not
+        let checker = SwimmerGeometry {
+            mesh_pattern: MeshPattern::Checker,
+            ..Default::default()
+        };
+        let m = checker.build().unwrap().mesh;
+        let result = std::panic::catch_unwind(|| {
+            assert_mirror_symmetric(&m, |p| Vector3::new(-p.x, p.y, p.z))
+        });
+        assert!(
+            result.is_err(),
+            "the checker pattern came out mirror symmetric in x"
+        );
     }
 
     #[test]
@@ -832,38 +991,23 @@ mod tests {
 
     #[test]
     fn mesh_is_mirror_symmetric_in_y() {
-        for g in [
-            SwimmerGeometry::default(),
-            SwimmerGeometry {
-                middle_divisions_width: 3,
-                middle_divisions_length: 6,
-                arm_divisions_width: 5,
-                hinge_offset: 2.0,
-                ..Default::default()
-            },
-        ] {
-            let m = g.build().unwrap().mesh;
-            let key = |p: &Vector3<f64>| ((p.x * 1e9).round() as i64, (p.y * 1e9).round() as i64);
-            let index: std::collections::HashMap<_, _> = m
-                .nodes
-                .iter()
-                .enumerate()
-                .map(|(i, p)| (key(p), i))
-                .collect();
-            let mirror = |n: usize| {
-                let p = m.nodes[n];
-                index[&key(&Vector3::new(p.x, -p.y, 0.0))]
-            };
-            let mut tris: std::collections::HashSet<[usize; 3]> = Default::default();
-            for t in &m.triangles {
-                let mut s = *t;
-                s.sort();
-                tris.insert(s);
-            }
-            for t in &m.triangles {
-                let mut s = t.map(mirror);
-                s.sort();
-                assert!(tris.contains(&s), "mirror of {t:?} missing");
+        for pattern in [MeshPattern::Mirror, MeshPattern::Checker] {
+            for g in [
+                SwimmerGeometry::default(),
+                SwimmerGeometry {
+                    middle_divisions_width: 3,
+                    middle_divisions_length: 6,
+                    arm_divisions_width: 5,
+                    hinge_offset: 2.0,
+                    ..Default::default()
+                },
+            ] {
+                let g = SwimmerGeometry {
+                    mesh_pattern: pattern,
+                    ..g
+                };
+                let m = g.build().unwrap().mesh;
+                assert_mirror_symmetric(&m, |p| Vector3::new(p.x, -p.y, p.z));
             }
         }
     }
@@ -896,7 +1040,7 @@ mod tests {
         };
         let sw = g.build().unwrap();
         let m = &sw.mesh;
-        assert_eq!(m.triangles.len(), 244);
+        assert_eq!(m.triangles.len(), 324);
         // 3 : 6 : 1 mm segments get 6 + 12 + 2 cells: still uniform
         let s = g.arm_s_grid();
         assert_eq!(s.len(), 21);
@@ -913,7 +1057,7 @@ mod tests {
         }
         // the junction stays shared (monolithic joint)
         assert_eq!(m.node_set("junction-plus").unwrap().len(), 2);
-        assert_eq!(m.nodes.len(), 169);
+        assert_eq!(m.nodes.len(), 209);
 
         // an offset that does not fall on the uniform grid gets its own line
         let g = SwimmerGeometry {
@@ -939,7 +1083,7 @@ mod tests {
         assert_eq!(sw.hinges[0].name, "hinge-minus");
         assert!(sw.mesh.node_set("hinge-plus").is_err());
         assert_eq!(sw.mesh.node_set("junction-plus").unwrap().len(), 2);
-        assert_eq!(sw.mesh.nodes.len(), 169);
+        assert_eq!(sw.mesh.nodes.len(), 209);
         let none = SwimmerGeometry {
             hinge_plus: false,
             hinge_minus: false,
@@ -956,7 +1100,7 @@ mod tests {
         };
         let sw = g.build().unwrap();
         let m = &sw.mesh;
-        assert_eq!(m.triangles.len(), 244);
+        assert_eq!(m.triangles.len(), 324);
         assert!(close(set_area(m, "magnetic-plus"), 2.0, 1e-13));
         assert!(close(set_area(m, "magnetic-minus"), 2.0, 1e-13));
         for (name, sign) in [("magnetic-plus", 1.0), ("magnetic-minus", -1.0)] {
@@ -995,8 +1139,8 @@ mod tests {
                 ..Default::default()
             };
             let sw = g.build().unwrap();
-            assert_eq!(sw.mesh.triangles.len(), 244);
-            assert_eq!(sw.magnetic_plus.len(), 6 * tip_cells);
+            assert_eq!(sw.mesh.triangles.len(), 324);
+            assert_eq!(sw.magnetic_plus.len(), 8 * tip_cells);
             assert!(close(
                 set_area(&sw.mesh, "magnetic-minus"),
                 2.0 * l_m,
@@ -1020,14 +1164,21 @@ mod tests {
             };
             let sw = g.build().unwrap();
             let m = &sw.mesh;
-            let middle_nodes = (nx + 1) * (ny + 1) - usize::from(!nx.is_multiple_of(2));
-            let arm_nodes = (ax + 1) * (ay + 1) - (nx + 1);
+            // odd counts across: a centre node in every crossed cell of the middle column
+            // (the middle piece's band about y = 0 has one already) and of the arms'
+            let odd = |n: usize| usize::from(!n.is_multiple_of(2));
+            let (middle_crossed, arm_crossed) = (odd(nx) * (ny - 2), odd(ax) * ay);
+            let middle_nodes = (nx + 1) * (ny + 1) - odd(nx) + middle_crossed;
+            let arm_nodes = (ax + 1) * (ay + 1) - (nx + 1) + arm_crossed;
             assert_eq!(
                 m.nodes.len(),
                 middle_nodes + 2 * arm_nodes,
                 "{nx} {ny} {ax} {ay}"
             );
-            assert_eq!(m.triangles.len(), 2 * nx * ny + 4 * ax * ay);
+            assert_eq!(
+                m.triangles.len(),
+                2 * nx * ny + 4 * ax * ay + 2 * middle_crossed + 4 * arm_crossed
+            );
             assert_eq!(m.node_set("hinge-plus").unwrap().len(), nx + 1);
             assert_valid_flat_mesh(m);
             assert_no_duplicate_nodes(m, 1e-6);
@@ -1049,7 +1200,7 @@ mod tests {
                 ..Default::default()
             };
             let sw = g.build().unwrap();
-            assert_eq!(sw.mesh.triangles.len(), 244);
+            assert_eq!(sw.mesh.triangles.len(), 324);
             assert!(close(set_area(&sw.mesh, "middle"), 2.0 * s, 1e-13));
         }
         for b in [0.5, 1.0, 2.0, 4.0] {

@@ -122,8 +122,9 @@ pub fn sweep_csv(grid: &Grid, points: &[PointRecord]) -> String {
 }
 
 /// The columns after a point's values, in sweep and study tables.
-pub const RESULT_COLUMNS: [&str; 9] = [
+pub const RESULT_COLUMNS: [&str; 10] = [
     "velocity_mm_s",
+    "velocity_error_mm_s",
     "l_star",
     "m_n",
     "f_n",
@@ -135,9 +136,10 @@ pub const RESULT_COLUMNS: [&str; 9] = [
 ];
 
 /// A point's cells under [`RESULT_COLUMNS`].
-pub fn result_cells(p: &PointRecord) -> [String; 9] {
+pub fn result_cells(p: &PointRecord) -> [String; 10] {
     [
         number_cell(p.velocity),
+        number_cell(p.velocity_error),
         number_cell(p.l_star),
         number_cell(p.m_n),
         number_cell(p.f_n),
@@ -260,9 +262,9 @@ mod tests {
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(
             lines[0],
-            "index,protocol.period,velocity_mm_s,l_star,m_n,f_n,steps,newton_iterations,self_intersection_from_s,wall_time_s,status"
+            "index,protocol.period,velocity_mm_s,velocity_error_mm_s,l_star,m_n,f_n,steps,newton_iterations,self_intersection_from_s,wall_time_s,status"
         );
-        assert_eq!(lines[1], "0,0.02,-5.0,0.1,100.0,20.0,10,30,,1.5,ok");
+        assert_eq!(lines[1], "0,0.02,-5.0,,0.1,100.0,20.0,10,30,,1.5,ok");
         assert!(
             lines[2].ends_with(",\"Newton did not converge, at t = 1 s\""),
             "{}",

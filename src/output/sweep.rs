@@ -212,13 +212,13 @@ mod tests {
         assert_eq!(
             lines.next(),
             Some(
-                "omega_rad_s,period_s,velocity_mm_s,l_star,m_n,f_n,steps,newton_iterations,\
+                "omega_rad_s,period_s,velocity_mm_s,velocity_error_mm_s,l_star,m_n,f_n,steps,newton_iterations,\
                  self_intersection_from_s,wall_time_s,status"
             )
         );
         let p = &points[0];
         let row = format!(
-            "50.0,{:?},{:?},,2.5,0.5,200,450,,3.5,ok",
+            "50.0,{:?},{:?},,,2.5,0.5,200,450,,3.5,ok",
             period(p),
             p.velocity.unwrap()
         );
@@ -234,7 +234,7 @@ mod tests {
         let text = sweep_csv(&[p.clone()]);
         let row = text.lines().nth(1).unwrap();
         let expected = format!(
-            "{:?},{:?},,,,,203,453,,3.5,\"Newton did not converge at t = 0.1 s, \"\"cut\"\" \
+            "{:?},{:?},,,,,,203,453,,3.5,\"Newton did not converge at t = 0.1 s, \"\"cut\"\" \
              below min_dt\"",
             omega(&p),
             period(&p)

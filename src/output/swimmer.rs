@@ -18,6 +18,7 @@ use crate::preset::{FieldPlane, Scene, SwimmerPreset};
 use crate::scene::self_intersection::SelfIntersection;
 use crate::scene::swimmer::{ShellBody, SwimVelocity, SwimmerRun};
 use crate::scene::swimmer_post::{FlowSlice, Frame, Shape};
+use crate::scene::velocity_error::VelocityError;
 use crate::solver::coupled::TimeStepReport;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -218,6 +219,11 @@ pub struct SwimmerSummary {
     /// Average swimming velocity dz/dt (mm/s) through the periodic points; `null` with
     /// fewer than two of them.
     pub velocity_mm_per_s: Option<f64>,
+    /// The estimated error of V (mm/s): the sum of the terms in `velocity_error`; `null`
+    /// when not estimated (`--no-error-estimate`, no velocity).
+    pub velocity_error_estimate_mm_per_s: Option<f64>,
+    /// The estimate's terms (time, mesh, fit) and its companion runs' velocities.
+    pub velocity_error: Option<VelocityError>,
     /// V·T / body_length; `null` without a velocity or an oscillation.
     pub body_lengths_per_period: Option<f64>,
     /// B + 2L (mm).

@@ -132,6 +132,18 @@ pub const SWIMMER_FIELDS: &[Field] = &[
     .or(Int(2))
     .label("mid ny")
     .help("cells along the middle piece (y = 0, the tracked centre, is a grid line)"),
+    field(
+        GEOMETRY,
+        "geometry.mesh_pattern",
+        "",
+        Check::OneOf(&["mirror", "checker"]),
+    )
+    .or(Text("mirror"))
+    .label("pattern")
+    .help(
+        "cell diagonals: mirror (mirror symmetric in x, crossed cells on x = 0) or checker \
+         (the old x-asymmetric pattern)",
+    ),
     field(MATERIAL, "material.youngs_modulus", "N/mm²", Check::Above(0.0))
         .or(Num(T.youngs_modulus))
         .label("E")
@@ -782,7 +794,8 @@ fn geometry_error(e: SwimmerError) -> PresetError {
 /// piece's grids; merging the junctions only removes nodes), so that a mistyped division
 /// count is refused before any mesh or matrix is built.
 fn validate_mesh_size(g: &SwimmerGeometry) -> Result<(), PresetError> {
-    let grid = |nx: usize, ny: usize| (nx + 1) * (ny + 1);
+    // grid nodes and a centre node per crossed cell (at most one column of ny per piece)
+    let grid = |nx: usize, ny: usize| (nx + 1) * (ny + 1) + ny;
     let nodes = 2 * grid(g.arm_divisions_width, g.arm_divisions_length)
         + grid(g.middle_divisions_width, g.middle_divisions_length);
     check(

@@ -8,6 +8,7 @@
 //!   [`dimensionless`] numbers (Eq. 42), its pass-through [`self_intersection`] monitor and
 //!   its post-processing [`swimmer_post`] (the shapes recorded during a run, the tractions,
 //!   fluid forces and velocities of the VTK frames, the flow slice);
+//! - [`velocity_error`]: the error estimate of a swimming velocity, by companion runs;
 //! - [`mesh_body`]: shell bodies read from Gmsh meshes;
 //! - [`schema`]: the documented keys of a scene's specification.
 
@@ -20,6 +21,7 @@ pub mod schema;
 pub mod self_intersection;
 pub mod swimmer;
 pub mod swimmer_post;
+pub mod velocity_error;
 
 use serde::{Deserialize, Serialize};
 

@@ -17,8 +17,8 @@ use crate::shell::loads::LoadCase;
 use crate::shell::model::Snapshot;
 use crate::shell::{Material, ShellModel};
 use crate::solver::coupled::{
-    solve_transient, Fluid, Predictor, TimeOptions, TimeScheme, TimeStepReport, TransientError,
-    TransientStats,
+    solve_transient, Fluid, Predictor, StepHistory, TimeOptions, TimeScheme, TimeStepReport,
+    TransientError, TransientStats,
 };
 use crate::solver::NewtonOptions;
 use crate::stokes::BemOptions;
@@ -488,6 +488,8 @@ pub struct Checkpoint {
     pub phases: Vec<Phase>,
     /// The model's state after them.
     pub state: Snapshot,
+    /// Their last step, which the next phase's BDF2 continues from.
+    pub history: Option<StepHistory>,
     /// Their steps and statistics.
     pub steps: Vec<TimeStepReport>,
     pub phase_stats: Vec<TransientStats>,
@@ -516,20 +518,21 @@ pub fn run_prefix(
 ) -> Result<Checkpoint, TransientError> {
     let mut prefix = spec.clone();
     prefix.protocol.phases.truncate(phases);
-    let mut state = None;
+    let mut end = None;
     let run = run_phases(
         &prefix,
         None,
         progress,
         &mut |_| false,
-        &mut |m| state = Some(m.snapshot()),
+        &mut |m, h| end = Some((m.snapshot(), h.cloned())),
         cancel,
     )?;
-    let state = state
-        .ok_or_else(|| TransientError::Setup("a checkpoint needs at least one phase".into()))?;
+    let (state, history) =
+        end.ok_or_else(|| TransientError::Setup("a checkpoint needs at least one phase".into()))?;
     Ok(Checkpoint {
         phases: prefix.protocol.phases,
         state,
+        history,
         steps: run.steps,
         phase_stats: run.phase_stats,
         self_intersection: run.self_intersection,
@@ -545,7 +548,7 @@ pub fn run(
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<SwimmerRun, TransientError> {
-    run_phases(spec, None, progress, &mut |_| false, &mut |_| {}, cancel)
+    run_phases(spec, None, progress, &mut |_| false, &mut |_, _| {}, cancel)
 }
 
 /// Runs `spec` (from `start` when given, see [`run_from`]) until `stop` says so after a
@@ -562,7 +565,7 @@ pub fn run_until(
     if let Some(c) = start {
         check_start(spec, c)?;
     }
-    run_phases(spec, start, progress, stop, &mut |_| {}, cancel)
+    run_phases(spec, start, progress, stop, &mut |_, _| {}, cancel)
 }
 
 /// Runs `spec` from `start` (its phases, state, steps and statistics taken as run; `spec`
@@ -580,7 +583,7 @@ pub fn run_from(
         Some(start),
         progress,
         &mut |_| false,
-        &mut |_| {},
+        &mut |_, _| {},
         cancel,
     )
 }
@@ -597,13 +600,13 @@ fn check_start(spec: &SwimmerSpec, start: &Checkpoint) -> Result<(), TransientEr
 }
 
 /// The phases of `spec` after those of `start` (all without one), until `stop` says so after
-/// a step; `at_end` sees the model after the last phase.
+/// a step; `at_end` sees the model and its last step after the last phase.
 fn run_phases(
     spec: &SwimmerSpec,
     start: Option<&Checkpoint>,
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
     stop: &mut dyn FnMut(&TimeStepReport) -> bool,
-    at_end: &mut dyn FnMut(&ShellModel),
+    at_end: &mut dyn FnMut(&ShellModel, Option<&StepHistory>),
     cancel: &AtomicBool,
 ) -> Result<SwimmerRun, TransientError> {
     spec.protocol
@@ -632,8 +635,11 @@ fn run_phases(
     let mut monitor = Monitor::new(&model.mesh);
     let mut t0 = 0.0;
     let mut skip = 0;
+    // BDF2 carries on from one phase into the next with variable steps
+    let mut history = None;
     if let Some(c) = start {
         model.restore(&c.state);
+        history.clone_from(&c.history);
         out.steps = c.steps.clone();
         out.phase_stats = c.phase_stats.clone();
         monitor.resume(c.self_intersection.clone(), c.self_intersection_check_s);
@@ -670,6 +676,7 @@ fn run_phases(
             Some(&fluid),
             &opts,
             tracked,
+            &mut history,
             &mut |r, m| {
                 let mut r = r.clone();
                 r.step += step0;
@@ -692,7 +699,7 @@ fn run_phases(
         }
         t0 = t1;
     }
-    at_end(&model);
+    at_end(&model, history.as_ref());
     out.self_intersection = monitor.record().cloned();
     out.self_intersection_check_s = monitor.cost_s();
     Ok(out)

@@ -13,7 +13,8 @@ use super::swimmer::ShellBody;
 use crate::mesh::Mesh;
 use crate::shell::ShellModel;
 use crate::solver::coupled::{
-    fluid_geometry, fluid_surface, fluid_tractions, structural_velocity, Fluid, TimeStepReport,
+    fluid_geometry, fluid_surface, fluid_tractions, structural_velocity, Fluid, Lookback,
+    TimeStepReport,
 };
 use crate::stokes::assembly::nodal_forces;
 use crate::stokes::field::{flow_of_tractions, plane_grid};
@@ -38,23 +39,26 @@ pub struct StepShapes {
     /// x_n and x_{n+1} (mm).
     pub start: Vec<Vector3<f64>>,
     pub end: Vec<Vector3<f64>>,
-    /// x_{n−1} (mm) when the step used BDF2.
-    pub before: Option<Vec<Vector3<f64>>>,
+    /// x_{n−1} (mm) and the step ratio ω = Δt_n/Δt_{n−1} when the step used BDF2.
+    pub before: Option<(Vec<Vector3<f64>>, f64)>,
 }
 
 impl StepShapes {
-    /// The surface the step assembled H on (x_n, or 2x_n − x_{n−1} for BDF2), with the
-    /// body's `triangles`.
+    /// The surface the step assembled H on (x_n, or x_n + ω(x_n − x_{n−1}) for BDF2), with
+    /// the body's `triangles`.
     pub fn fluid_surface(&self, triangles: &[[usize; 3]]) -> Mesh {
-        fluid_surface(
-            triangles,
-            fluid_geometry(&self.start, self.before.as_deref()),
-        )
+        fluid_surface(triangles, fluid_geometry(&self.start, self.lookback()))
     }
 
     /// The structural velocity the step's fluid saw (Eq. 43, mm/s).
     pub fn velocity(&self) -> Vec<Vector3<f64>> {
-        structural_velocity(&self.start, &self.end, self.before.as_deref(), self.dt)
+        structural_velocity(&self.start, &self.end, self.lookback(), self.dt)
+    }
+
+    fn lookback(&self) -> Option<Lookback<'_>> {
+        self.before
+            .as_ref()
+            .map(|(x, ratio)| Lookback { x, ratio: *ratio })
     }
 
     /// The mean velocity over the step, `(x_{n+1} − x_n)/Δt` (mm/s): backward Euler's U̇,
@@ -89,7 +93,8 @@ pub struct Recorder {
     /// The most recent step (the final one once the run is over).
     pub last: Option<StepShapes>,
     previous: Option<Vec<Vector3<f64>>>,
-    before_previous: Option<Vec<Vector3<f64>>>,
+    /// x_{n−1} and Δt_{n−1} of the step before the one being recorded.
+    before_previous: Option<(Vec<Vector3<f64>>, f64)>,
 }
 
 /// Moves `next` past every target that step `r` reaches; whether it reached any.
@@ -146,7 +151,7 @@ impl Recorder {
             start: start.clone(),
             end: model.x.clone(),
             before: if r.bdf2 {
-                self.before_previous.take()
+                self.before_previous.take().map(|(x, dt)| (x, r.dt / dt))
             } else {
                 None
             },
@@ -154,7 +159,7 @@ impl Recorder {
         if reach(&self.frame_times, &mut self.next_frame, r) {
             self.frames.push(shapes.clone());
         }
-        self.before_previous = Some(start);
+        self.before_previous = Some((start, r.dt));
         self.previous = Some(model.x.clone());
         self.last = Some(shapes);
     }

@@ -78,7 +78,8 @@ pub enum Predictor {
     /// the same step one period earlier (positions by that step's increments, triads by its
     /// rotations, hinge triads rebuilt on the moved axes), once a whole period of equal
     /// steps has been taken; the previous state
-    /// before that, and again if Newton fails from the prediction. In a periodic regime this
+    /// before that, and again if Newton does not converge from the prediction within half
+    /// its iteration budget (a start it can only correct slowly, and so loosely). In a periodic regime this
     /// guesses the arms' large rotation of each step without the stretch that a linearised
     /// rotation makes, which the first Newton iterations from the previous state spend
     /// undoing.
@@ -93,11 +94,33 @@ pub enum TimeScheme {
     #[default]
     BackwardEuler,
     /// Second-order backward differences: U̇ = (3U − 4U_n + U_{n−1})/(2Δt) after a step of
-    /// the same size (backward Euler on the first step and after a change of step), with H
-    /// and M assembled on the extrapolated end-of-step configuration 2U_n − U_{n−1}. The
+    /// the same size, the variable-step form after a change of step ([`structural_velocity`];
+    /// backward Euler on the first step of a motion and after a step growth beyond
+    /// [`BDF2_MAX_RATIO`]), with H and M assembled on the extrapolated end-of-step
+    /// configuration U_n + ω(U_n − U_{n−1}) (2U_n − U_{n−1} for equal steps). The
     /// structure has no inertia, so U̇ is the only time derivative of the problem, and the
     /// lagged geometry of H the other first-order error of backward Euler.
     Bdf2,
+}
+
+/// The last converged step of a run, which a following run's first step continues from
+/// with BDF2: its start positions x_{n−1} (mm) and its size (s).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepHistory {
+    pub start: Vec<Vector3<f64>>,
+    pub dt: f64,
+}
+
+impl StepHistory {
+    /// The BDF2 look-back of a step of size `dt` after this one, if the scheme and the step
+    /// ratio allow it.
+    fn lookback(&self, scheme: TimeScheme, dt: f64) -> Option<Lookback<'_>> {
+        let ratio = dt / self.dt;
+        (scheme == TimeScheme::Bdf2 && ratio <= BDF2_MAX_RATIO * (1.0 + 1e-9)).then_some(Lookback {
+            x: &self.start,
+            ratio,
+        })
+    }
 }
 
 /// One converged time step.
@@ -118,8 +141,8 @@ pub struct TimeStepReport {
     pub net_fluid_force: f64,
     /// max_k |f_f,k| (N).
     pub max_nodal_fluid_force: f64,
-    /// Whether the step used BDF2 (else backward Euler: the first step of a solve, after a
-    /// change of step size, or with `TimeScheme::BackwardEuler`).
+    /// Whether the step used BDF2 (else backward Euler: the first step of a motion, after a
+    /// step growth beyond [`BDF2_MAX_RATIO`], or with `TimeScheme::BackwardEuler`).
     pub bdf2: bool,
 }
 
@@ -161,53 +184,68 @@ pub enum TransientError {
     Cancelled { time: f64 },
 }
 
+/// The step before the current one, as BDF2 needs it: its start positions x_{n−1} (mm) and
+/// the ratio ω = Δt_n / Δt_{n−1} of the current step to it.
+#[derive(Clone, Copy, Debug)]
+pub struct Lookback<'a> {
+    pub x: &'a [Vector3<f64>],
+    pub ratio: f64,
+}
+
+/// The largest step growth ω = Δt_n/Δt_{n−1} that takes BDF2: variable-step BDF2 is
+/// zero-stable for ω < 1 + √2 (Grigorieff 1983); a larger jump restarts with backward Euler.
+pub const BDF2_MAX_RATIO: f64 = 2.0;
+
 /// The configuration a step assembles H and M on: x_n for backward Euler (the paper's
 /// choice, a first-order lag), and for BDF2 the linear extrapolation to the step's end,
-/// 2x_n − x_{n−1}, which is second order like its velocity (Eq. 43). `previous` is x_{n−1}
-/// when the step uses BDF2.
-pub fn fluid_geometry(
-    x_n: &[Vector3<f64>],
-    previous: Option<&[Vector3<f64>]>,
-) -> Vec<Vector3<f64>> {
+/// x_n + ω (x_n − x_{n−1}), which is second order like its velocity (Eq. 43).
+pub fn fluid_geometry(x_n: &[Vector3<f64>], previous: Option<Lookback>) -> Vec<Vector3<f64>> {
     match previous {
-        Some(prev) => x_n.iter().zip(prev).map(|(x, p)| 2.0 * x - p).collect(),
+        Some(p) => x_n
+            .iter()
+            .zip(p.x)
+            .map(|(x, b)| x + p.ratio * (x - b))
+            .collect(),
         None => x_n.to_vec(),
     }
 }
 
 /// The structural velocity U̇ the fluid sees over a step from x_n to x_{n+1} (Eq. 43):
-/// `(x_{n+1} − x_n)/Δt`, or with x_{n−1} (`previous`, BDF2) `(3x_{n+1} − 4x_n + x_{n−1})/(2Δt)`.
-/// The Newton iterations use the same U̇ in the form of [`velocity_reference`].
+/// `(x_{n+1} − x_n)/Δt`, or with x_{n−1} (BDF2 with step ratio ω) the variable-step form
+/// `[(1 + 2ω)/(1 + ω) x_{n+1} − (1 + ω) x_n + ω²/(1 + ω) x_{n−1}]/Δt`, which is
+/// `(3x_{n+1} − 4x_n + x_{n−1})/(2Δt)` for equal steps. The Newton iterations use the same
+/// U̇ in the form of [`velocity_reference`].
 pub fn structural_velocity(
     x_n: &[Vector3<f64>],
     x_end: &[Vector3<f64>],
-    previous: Option<&[Vector3<f64>]>,
+    previous: Option<Lookback>,
     dt: f64,
 ) -> Vec<Vector3<f64>> {
-    match previous {
-        Some(prev) => (0..x_n.len())
-            .map(|k| (3.0 * x_end[k] - 4.0 * x_n[k] + prev[k]) / (2.0 * dt))
-            .collect(),
-        None => x_n.iter().zip(x_end).map(|(a, b)| (b - a) / dt).collect(),
-    }
+    let (weight, reference) = velocity_reference(x_n, previous);
+    x_end
+        .iter()
+        .zip(&reference)
+        .map(|(x, r)| weight * (x - r) / dt)
+        .collect()
 }
 
 /// Eq. 43's U̇ as `w (x − x_ref)/Δt`, linear in the unknown end positions x, for the fluid
 /// force `f_f = w K_f (x − x_ref)` of the Newton iterations: backward Euler w = 1, x_ref =
-/// x_n; BDF2 (`previous` = x_{n−1}) w = 3/2, x_ref = x_n + (x_n − x_{n−1})/3, since
-/// (3x − 4x_n + x_{n−1})/(2Δt) = (3/2)(x − x_ref)/Δt.
+/// x_n; BDF2 with step ratio ω: w = (1 + 2ω)/(1 + ω) and
+/// x_ref = [(1 + ω) x_n − ω²/(1 + ω) x_{n−1}]/w (equal steps: w = 3/2,
+/// x_ref = x_n + (x_n − x_{n−1})/3).
 fn velocity_reference(
     x_n: &[Vector3<f64>],
-    previous: Option<&[Vector3<f64>]>,
+    previous: Option<Lookback>,
 ) -> (f64, Vec<Vector3<f64>>) {
     match previous {
-        Some(prev) => (
-            1.5,
-            x_n.iter()
-                .zip(prev)
-                .map(|(x, p)| x + (x - p) / 3.0)
-                .collect(),
-        ),
+        Some(p) => {
+            let w = p.ratio;
+            let weight = (1.0 + 2.0 * w) / (1.0 + w);
+            let (a, b) = ((1.0 + w) / weight, w * w / (1.0 + w) / weight);
+            let reference = x_n.iter().zip(p.x).map(|(x, y)| a * x - b * y).collect();
+            (weight, reference)
+        }
         None => (1.0, x_n.to_vec()),
     }
 }
@@ -333,8 +371,9 @@ fn node_mass(mesh: &Mesh, dt: f64) -> Vec<Vec<(usize, f64)>> {
 
 /// Integrates from `opts.t_start` to `opts.t_end`: the field `field(t)` (N/(mm·A)) acts on the
 /// model's magnetic regions, `loads` (at λ = 1) are held constant, and `fluid` (if any)
-/// resists the motion. `progress` sees every converged step; `cancel` stops the run between
-/// steps.
+/// resists the motion. `history` is the step before `opts.t_start` (None at the start of a
+/// motion) and holds the last converged step on return, for BDF2 to continue across runs.
+/// `progress` sees every converged step; `cancel` stops the run between steps.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_transient(
     model: &mut ShellModel,
@@ -343,6 +382,7 @@ pub fn solve_transient(
     fluid: Option<&Fluid>,
     opts: &TimeOptions,
     tracked_node: usize,
+    history: &mut Option<StepHistory>,
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<TransientStats, TransientError> {
@@ -365,8 +405,6 @@ pub fn solve_transient(
     }
     let wall = Instant::now();
     let condenser = Condenser::new(model);
-    // positions at the start of the last converged step and its size (for BDF2)
-    let mut history: Option<(Vec<Vector3<f64>>, f64)> = None;
     // end states of the last converged steps of equal size, oldest first (for the periodic
     // predictor), with the start state of the first of them
     let period = match opts.predictor {
@@ -386,14 +424,9 @@ pub fn solve_transient(
         let dt_step = dt.min(opts.t_end - t);
         let snapshot = model.snapshot();
         let b = field(t + dt_step);
-        let previous = match (&history, opts.scheme) {
-            (Some((x, dt_prev)), TimeScheme::Bdf2)
-                if (dt_prev - dt_step).abs() <= 1e-9 * dt_step =>
-            {
-                Some(x.as_slice())
-            }
-            _ => None,
-        };
+        let previous = history
+            .as_ref()
+            .and_then(|h| h.lookback(opts.scheme, dt_step));
         let x_n = model.x.clone();
         let bdf2 = previous.is_some();
         if period > 0 && (states_dt - dt_step).abs() > 1e-9 * dt_step {
@@ -407,17 +440,19 @@ pub fn solve_transient(
         let guess = (predict && period > 0 && states.len() == period + 2 && periodic(&states))
             .then(|| (&states[1], &states[2]));
         let predicted = guess.is_some();
+        // a prediction Newton cannot correct within half its iteration budget is a bad start
+        // (it converges slowly, and loosely, where the previous state converges at once):
+        // the step is then redone from the previous state
+        let newton = NewtonOptions {
+            max_iterations: if predicted {
+                (opts.newton.max_iterations / 2).max(1)
+            } else {
+                opts.newton.max_iterations
+            },
+            ..opts.newton.clone()
+        };
         match time_step(
-            model,
-            loads,
-            b,
-            fluid,
-            dt_step,
-            &opts.newton,
-            previous,
-            guess,
-            &condenser,
-            &mut stats,
+            model, loads, b, fluid, dt_step, &newton, previous, guess, &condenser, &mut stats,
         ) {
             Ok((iterations, residual, ff)) => {
                 predict = true;
@@ -427,7 +462,10 @@ pub fn solve_transient(
                         states.pop_front();
                     }
                 }
-                history = Some((x_n, dt_step));
+                *history = Some(StepHistory {
+                    start: x_n,
+                    dt: dt_step,
+                });
                 t += dt_step;
                 step += 1;
                 stats.steps += 1;
@@ -532,7 +570,7 @@ fn solve_full(model: &ShellModel, k: &mut [f64], kf: Option<&[f64]>, rhs: &[f64]
     (0..nfree).map(|i| x[(i, 0)]).collect()
 }
 
-/// One backward-Euler step by Newton on the dense system; the iterations, final residual and
+/// One time step (backward Euler, or BDF2 with `previous`) by Newton on the dense system; the iterations, final residual and
 /// nodal fluid forces, or the last residual on failure. Directors are updated after every
 /// iteration (the exact-rotation scheme of the static solver's default).
 #[allow(clippy::too_many_arguments)]
@@ -543,7 +581,7 @@ fn time_step(
     fluid: Option<&Fluid>,
     dt: f64,
     newton: &NewtonOptions,
-    previous: Option<&[Vector3<f64>]>,
+    previous: Option<Lookback>,
     guess: Option<(&Snapshot, &Snapshot)>,
     condenser: &Condenser,
     stats: &mut TransientStats,
@@ -723,21 +761,34 @@ mod tests {
 
     #[test]
     fn the_newton_form_of_the_velocity_is_eq_43s() {
-        let dt = 0.1;
-        let (before, start, end) = (path(0.0), path(dt), path(2.0 * dt));
-        for previous in [None, Some(before.as_slice())] {
-            let velocity = structural_velocity(&start, &end, previous, dt);
-            let (weight, x_ref) = velocity_reference(&start, previous);
-            for ((v, x), r) in velocity.iter().zip(&end).zip(&x_ref) {
-                let newton = weight * (x - r) / dt;
-                assert!((v - newton).norm() <= 1e-12 * v.norm(), "{v} vs {newton}");
+        // equal steps and unequal ones (a cut step, a step growing back, a phase change)
+        for (dt_prev, dt) in [(0.1, 0.1), (0.2, 0.1), (0.05, 0.1), (0.8, 0.1)] {
+            let (before, start, end) = (path(0.0), path(dt_prev), path(dt_prev + dt));
+            let lookback = Lookback {
+                x: &before,
+                ratio: dt / dt_prev,
+            };
+            for previous in [None, Some(lookback)] {
+                let velocity = structural_velocity(&start, &end, previous, dt);
+                let (weight, x_ref) = velocity_reference(&start, previous);
+                for ((v, x), r) in velocity.iter().zip(&end).zip(&x_ref) {
+                    let newton = weight * (x - r) / dt;
+                    assert!((v - newton).norm() <= 1e-12 * v.norm(), "{v} vs {newton}");
+                }
             }
+            // BDF2 with any step ratio is exact on a quadratic path: d/dt (t², ·, 2t) = (2t, ·, 2)
+            let t_end = dt_prev + dt;
+            let bdf2 = structural_velocity(&start, &end, Some(lookback), dt);
+            assert!(
+                (bdf2[0].x - 2.0 * t_end).abs() < 1e-12 && (bdf2[0].z - 2.0).abs() < 1e-12,
+                "{dt_prev} → {dt}: {}",
+                bdf2[0]
+            );
+            // and its geometry is the linear extrapolation, exact on the linear z = 2t
+            let extrapolated = fluid_geometry(&start, Some(lookback));
+            assert!((extrapolated[1].z - 2.0 * t_end).abs() < 1e-12);
         }
-        // BDF2 is exact on a quadratic path: d/dt (t², ·, 2t) at 2Δt
-        let bdf2 = structural_velocity(&start, &end, Some(&before), dt);
-        assert!((bdf2[0].x - 4.0 * dt).abs() < 1e-12 && (bdf2[0].z - 2.0).abs() < 1e-12);
-        let extrapolated = fluid_geometry(&start, Some(&before));
-        assert!((extrapolated[1] - (2.0 * start[1] - before[1])).norm() == 0.0);
+        let start = path(0.1);
         assert_eq!(fluid_geometry(&start, None), start);
     }
 

@@ -93,6 +93,7 @@ impl SweepSetup {
             omega_max: number(1)?,
             count: whole(2)?,
             periods: whole(3)?,
+            error_estimate: true,
         };
         sweep.validate(skip_periods).map_err(|e| e.to_string())?;
         Ok(sweep)
@@ -827,7 +828,7 @@ impl App {
         match msg {
             WorkerMsg::SweepPoint { point, .. } => {
                 let at = sw.points.partition_point(|p| omega(p) < omega(&point));
-                sw.points.insert(at, point);
+                sw.points.insert(at, *point);
             }
             WorkerMsg::SweepDone { points, files, .. } => {
                 sw.points = points;

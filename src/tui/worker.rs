@@ -94,7 +94,7 @@ pub enum WorkerMsg {
     /// The run failed (bad input, Newton divergence, a solver panic): the message.
     Failed { id: u64, message: String },
     /// A frequency of the sweep finished (successfully or with its error).
-    SweepPoint { id: u64, point: PointRecord },
+    SweepPoint { id: u64, point: Box<PointRecord> },
     /// The sweep ended: every point, sorted by ω, and the files written (or why not).
     SweepDone {
         id: u64,
@@ -205,7 +205,7 @@ fn run_sweep(
     let on_point = |p: &PointRecord| {
         send(WorkerMsg::SweepPoint {
             id,
-            point: p.clone(),
+            point: Box::new(p.clone()),
         })
     };
     match run_frequency_sweep(&spec, sweep, &on_point, &job.cancel) {

@@ -1,0 +1,226 @@
+//! An error estimate for the swimming velocity V, from two cheaper companion runs and the fit.
+//!
+//! V carries three errors a designer cannot see in V itself:
+//! - **time**: the step Δt = T/n. A companion run at n/2 steps per period (every other part
+//!   of the specification alike) gives V(2Δt); with the scheme's order p (BDF2 2, backward
+//!   Euler 1), Richardson's estimate of V(Δt)'s error is |V(Δt) − V(2Δt)|/(2^p − 1).
+//! - **mesh**: the arms are plates with free edges, where the fluid traction is singular
+//!   (∝ d^−1/2 at distance d from an edge), so V converges at first order in the cell size h
+//!   at best. A companion on the mesh with half the cells along each arm (the generator's
+//!   swimmers; a Gmsh body has no coarser mesh and no mesh term) gives V(2h), and
+//!   |V(h) − V(2h)|/(2¹ − 1) = |V(h) − V(2h)| is the first-order estimate; where the
+//!   convergence is faster it over-estimates.
+//! - **fit**: V is the slope of z through the periodic points after the skipped start-up
+//!   periods. If the start-up has not died out, the slope through the later half of those
+//!   points differs from the slope through all of them; that difference is the fit term.
+//!
+//! The estimate is their sum (each term taken as a magnitude: they are not independent and
+//! may have either sign). It is validated against converged references on five designs in
+//! docs/validation.md ("The velocity's error estimate").
+
+use super::swimmer::{self, swimming_velocity, BodySource, SwimVelocity, SwimmerSpec};
+use crate::shell::ShellModel;
+use crate::solver::coupled::{TimeScheme, TimeStepReport, TransientError};
+use std::sync::atomic::AtomicBool;
+
+/// Which companion run a progress report belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Companion {
+    /// Half the steps per period.
+    Time,
+    /// Half the cells along each arm.
+    Mesh,
+}
+
+impl Companion {
+    /// What the companion is, for progress lines.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Companion::Time => "the 2Δt companion run (half the steps per period)",
+            Companion::Mesh => "the coarse-mesh companion run (half the cells along each arm)",
+        }
+    }
+}
+
+/// The estimated error of a swimming velocity (all in mm/s, magnitudes).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct VelocityError {
+    /// time + mesh + fit.
+    pub total_mm_per_s: f64,
+    /// Richardson in Δt: |V − V(2Δt)|/(2^p − 1).
+    pub time_mm_per_s: f64,
+    /// First order in h: |V − V(2h)|; `None` without a coarser mesh (a Gmsh body, or arms of
+    /// one cell per segment).
+    pub mesh_mm_per_s: Option<f64>,
+    /// |V − V(later half of the periodic points)|.
+    pub fit_mm_per_s: f64,
+    /// The companions' velocities (mm/s).
+    pub coarse_dt_velocity_mm_per_s: f64,
+    pub coarse_mesh_velocity_mm_per_s: Option<f64>,
+    /// The companions' wall time (s).
+    pub wall_time_s: f64,
+}
+
+/// The order of `scheme` in Δt.
+pub fn order(scheme: TimeScheme) -> i32 {
+    match scheme {
+        TimeScheme::BackwardEuler => 1,
+        TimeScheme::Bdf2 => 2,
+    }
+}
+
+/// `spec` at half its steps per period (rounded up), or `None` when it has fewer than two.
+pub fn coarse_dt_spec(spec: &SwimmerSpec) -> Option<SwimmerSpec> {
+    let n = spec.time.steps_per_period;
+    (n >= 2).then(|| {
+        let mut coarse = spec.clone();
+        coarse.time.steps_per_period = n.div_ceil(2);
+        coarse
+    })
+}
+
+/// `spec` with half the cells along each arm (rounded up), or `None` for a body that is not
+/// the generator's or already has one cell per arm segment.
+pub fn coarse_mesh_spec(spec: &SwimmerSpec) -> Option<SwimmerSpec> {
+    let BodySource::Generator(g) = &spec.body else {
+        return None;
+    };
+    let cells = g.arm_divisions_length.div_ceil(2);
+    let mut coarse = g.clone();
+    coarse.arm_divisions_length = cells;
+    // the generator keeps at least one cell per segment between its grid lines, so a
+    // halved count can come out unchanged: then there is no coarser mesh
+    let nodes = |g: &crate::mesh::SwimmerGeometry| g.build().map(|s| s.mesh.nodes.len()).ok();
+    if cells == g.arm_divisions_length || nodes(&coarse)? >= nodes(g)? {
+        return None;
+    }
+    let mut out = spec.clone();
+    out.body = BodySource::Generator(coarse);
+    Some(out)
+}
+
+/// The slope of z through the later half of the fit's periodic points (at least two).
+fn later_half_slope(v: &SwimVelocity) -> Option<f64> {
+    let n = v.points.len();
+    let tail = &v.points[n.saturating_sub((n / 2).max(2))..];
+    (tail.len() >= 2).then(|| slope(tail))
+}
+
+/// The least-squares slope of `points` (t, z).
+fn slope(points: &[[f64; 2]]) -> f64 {
+    let n = points.len() as f64;
+    let (mt, mz) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
+    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), p| {
+        (a + (p[0] - mt) * (p[1] - mz), b + (p[0] - mt).powi(2))
+    });
+    sxy / sxx
+}
+
+/// The velocity of a companion run, or why it has none.
+fn companion_velocity(
+    spec: &SwimmerSpec,
+    which: Companion,
+    progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+) -> Result<f64, TransientError> {
+    let run = swimmer::run(spec, &mut |r, m| progress(which, r, m), cancel)?;
+    swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods)
+        .map(|v| v.mm_per_s)
+        .ok_or_else(|| {
+            TransientError::Setup(format!(
+                "{} has no velocity fit (fewer than two periodic points)",
+                which.describe()
+            ))
+        })
+}
+
+/// Estimates the error of `velocity`, the fitted V of a finished run of `spec`, by its
+/// companion runs (module docs). `None` when `spec` has fewer than two steps per period
+/// (no coarser Δt to compare with).
+pub fn estimate(
+    spec: &SwimmerSpec,
+    velocity: &SwimVelocity,
+    progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+) -> Result<Option<VelocityError>, TransientError> {
+    let clock = std::time::Instant::now();
+    let Some(coarse_dt) = coarse_dt_spec(spec) else {
+        return Ok(None);
+    };
+    let v = velocity.mm_per_s;
+    let v_dt = companion_velocity(&coarse_dt, Companion::Time, progress, cancel)?;
+    let ratio = spec.time.steps_per_period as f64 / coarse_dt.time.steps_per_period as f64;
+    let time = (v - v_dt).abs() / (ratio.powi(order(spec.time.scheme)) - 1.0);
+    let v_mesh = match coarse_mesh_spec(spec) {
+        Some(coarse) => Some(companion_velocity(
+            &coarse,
+            Companion::Mesh,
+            progress,
+            cancel,
+        )?),
+        None => None,
+    };
+    let mesh = v_mesh.map(|w| (v - w).abs());
+    let fit = later_half_slope(velocity).map_or(0.0, |w| (v - w).abs());
+    Ok(Some(VelocityError {
+        total_mm_per_s: time + mesh.unwrap_or(0.0) + fit,
+        time_mm_per_s: time,
+        mesh_mm_per_s: mesh,
+        fit_mm_per_s: fit,
+        coarse_dt_velocity_mm_per_s: v_dt,
+        coarse_mesh_velocity_mm_per_s: v_mesh,
+        wall_time_s: clock.elapsed().as_secs_f64(),
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_later_half_slope_sees_an_unsettled_start_up() {
+        // z = −5 t on a line: both slopes agree
+        let line: Vec<[f64; 2]> = (0..8).map(|k| [k as f64, -5.0 * k as f64]).collect();
+        let v = SwimVelocity {
+            mm_per_s: slope(&line),
+            points: line.clone(),
+        };
+        assert!((v.mm_per_s + 5.0).abs() < 1e-12);
+        assert!((later_half_slope(&v).unwrap() + 5.0).abs() < 1e-12);
+        // a start-up that decays: the later half is closer to the settled −5
+        let decaying: Vec<[f64; 2]> = (0..8)
+            .map(|k| {
+                let t = k as f64;
+                [t, -5.0 * t + 2.0 * (-t).exp()]
+            })
+            .collect();
+        let v = SwimVelocity {
+            mm_per_s: slope(&decaying),
+            points: decaying,
+        };
+        let later = later_half_slope(&v).unwrap();
+        assert!((later + 5.0).abs() < (v.mm_per_s + 5.0).abs());
+    }
+
+    #[test]
+    fn companions_halve_the_step_and_the_arm_cells() {
+        let spec = SwimmerSpec::paper(swimmer::ProtocolKind::A, 0.025, 32);
+        assert_eq!(coarse_dt_spec(&spec).unwrap().time.steps_per_period, 16);
+        let coarse = coarse_mesh_spec(&spec).unwrap();
+        let BodySource::Generator(g) = &coarse.body else {
+            panic!("a generator body")
+        };
+        assert_eq!(g.arm_divisions_length, 10);
+        let mut one = spec.clone();
+        one.time.steps_per_period = 1;
+        assert!(coarse_dt_spec(&one).is_none());
+    }
+
+    #[test]
+    fn richardson_orders_of_the_schemes() {
+        assert_eq!(order(TimeScheme::BackwardEuler), 1);
+        assert_eq!(order(TimeScheme::Bdf2), 2);
+    }
+}
