@@ -9,19 +9,21 @@
 //!   the (unnormalised) normal is `(b − a) × (c − a)`, whose length is twice the area.
 //! * Closed surfaces (spheres, [`Mesh::is_closed`]) are oriented with that normal pointing
 //!   **outward** from the enclosed body, so [`Mesh::signed_volume`] is positive.
-//! * Flat generators ([`Mesh::rectangle`], [`Mesh::square_plate`]) lie in a plane z = const
-//!   with normal +z.
+//! * Flat generators ([`Mesh::rectangle`], [`Mesh::square_plate`], [`Mesh::disk`]) lie in a
+//!   plane z = const with normal +z.
 //!
 //! Submodules add the generators and readers, most as further `impl Mesh` blocks:
 //! `sphere` (icosphere, cube sphere, perturbed and graded icospheres), `plate` (graded square
-//! plate), `swimmer` (the paper's foldable two-armed swimmer, [`SwimmerGeometry`]), `gmsh`
-//! (MSH 2.2 / 4.1 ASCII reader: triangles, physical surfaces and lines), `gmsh_writer` (MSH
-//! 4.1 ASCII writer, its inverse) and `topology` (edges, closedness, volume, validity checks).
+//! plate), `disk` (circular disk graded towards its rim), `swimmer` (the paper's foldable
+//! two-armed swimmer, [`SwimmerGeometry`]), `gmsh` (MSH 2.2 / 4.1 ASCII reader: triangles,
+//! physical surfaces and lines), `gmsh_writer` (MSH 4.1 ASCII writer, its inverse) and
+//! `topology` (edges, closedness, volume, validity checks).
 //! `intersection` finds the triangles of a deformed surface that pass through each other.
 
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 
+mod disk;
 mod gmsh;
 mod gmsh_writer;
 pub mod hinge;
@@ -31,6 +33,7 @@ mod sphere;
 mod swimmer;
 mod topology;
 
+pub use disk::{disk_ring_nodes, disk_ring_radii};
 pub use hinge::HingeLine;
 pub use swimmer::{Swimmer, SwimmerError, SwimmerGeometry, MAX_DIVISIONS as MAX_SWIMMER_DIVISIONS};
 
