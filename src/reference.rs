@@ -17,6 +17,8 @@
 //!   from the shallow-shell edge-zone analysis of Searle and Ashwell (derived here).
 //! - [`goldman_cox_brenner_lubrication`]: the lubrication asymptote of the sphere translating
 //!   parallel to a wall (Goldman, Cox & Brenner 1967), for gaps below the table's.
+//! - [`thin_disk_resistance`]: the closed-form force and torque on an infinitely thin disk
+//!   translating and rotating in Stokes flow (Lamb 1932 §339; Happel & Brenner 1965 §4.26).
 //!
 //! Everything here is a pure function; nothing depends on the rest of the crate.
 
@@ -461,7 +463,7 @@ fn bracketed_root(f: impl Fn(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64, m
 }
 
 // ---------------------------------------------------------------------------------------------
-// 4. Stokes flow: sphere drag, sphere near a wall
+// 4. Stokes flow: sphere drag, sphere near a wall, thin disk
 // ---------------------------------------------------------------------------------------------
 
 /// Stokes' law F = 6πμaU (N) for a sphere of radius a (mm) translating at U (mm/s) in
@@ -545,6 +547,86 @@ pub fn goldman_cox_brenner_lubrication(h_over_a: f64) -> f64 {
 pub fn faxen_wall_drag(h_over_a: f64) -> f64 {
     let s = 1.0 / h_over_a;
     1.0 / (1.0 - 9.0 / 16.0 * s + s.powi(3) / 8.0 - 45.0 / 256.0 * s.powi(4) - s.powi(5) / 16.0)
+}
+
+/// Broadside drag coefficient of an infinitely thin disk: F = 16 μ a U for a disk of radius a
+/// translating along its normal (Lamb 1932, *Hydrodynamics* §339; Happel & Brenner 1965, *Low
+/// Reynolds Number Hydrodynamics* §4.26; Kim & Karrila 1991, *Microhydrodynamics* §3.3, the
+/// oblate spheroid's limit of zero thickness).
+pub const DISK_BROADSIDE: f64 = 16.0;
+/// Edgewise drag coefficient of the thin disk: F = (32/3) μ a U for translation in its plane
+/// (same sources).
+pub const DISK_EDGEWISE: f64 = 32.0 / 3.0;
+/// Rotational coefficient of the thin disk: T = (32/3) μ a³ Ω about its axis (Jeffery 1915) and
+/// about any diameter (Kim & Karrila 1991 §3.3): the same value both ways.
+pub const DISK_ROTATION: f64 = 32.0 / 3.0;
+
+/// The closed-form resistance of an infinitely thin disk, against the computed force and
+/// torque on it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ThinDiskReference {
+    pub definition: String,
+    /// The disk's radius a (mm).
+    pub radius: f64,
+    /// −μ a (16 U_n n + (32/3) U_t) (N): U_n the velocity along the unit normal n, U_t the
+    /// rest; the fluid's force on the disk, as the bodies' `force`.
+    pub force_n: [f64; 3],
+    /// −(32/3) μ a³ Ω (N·mm), about the disk's centre.
+    pub torque_n_mm: [f64; 3],
+    /// |F − F_ref| / |F_ref|; `null` when the disk does not translate.
+    pub rel_error_force: Option<f64>,
+    /// |T − T_ref| / |T_ref|; `null` when the disk does not rotate.
+    pub rel_error_torque: Option<f64>,
+}
+
+/// The thin-disk resistance (N, N·mm) of a disk of radius `radius` (mm) with unit normal
+/// `normal`, translating at `velocity` (mm/s) and rotating at `angular_velocity` (rad/s)
+/// about its centre in a fluid of viscosity `viscosity` (N·s/mm²): the disk is
+/// centrosymmetric, so translation and rotation do not couple and the two superpose.
+pub fn thin_disk_resistance(
+    viscosity: f64,
+    radius: f64,
+    normal: [f64; 3],
+    velocity: [f64; 3],
+    angular_velocity: [f64; 3],
+) -> ([f64; 3], [f64; 3]) {
+    let n = nalgebra::Vector3::from(normal).normalize();
+    let u = nalgebra::Vector3::from(velocity);
+    let un = n * n.dot(&u);
+    let force = -viscosity * radius * (DISK_BROADSIDE * un + DISK_EDGEWISE * (u - un));
+    let torque =
+        -viscosity * radius.powi(3) * DISK_ROTATION * nalgebra::Vector3::from(angular_velocity);
+    // `+ 0.0` turns −0 (from zero components) into 0.
+    (force.map(|f| f + 0.0).into(), torque.map(|t| t + 0.0).into())
+}
+
+/// [`thin_disk_resistance`] against the computed `force` (N) and `torque` (N·mm, about the
+/// centre) on the disk.
+pub fn thin_disk_reference(
+    viscosity: f64,
+    radius: f64,
+    normal: [f64; 3],
+    velocity: [f64; 3],
+    angular_velocity: [f64; 3],
+    (force, torque): ([f64; 3], [f64; 3]),
+) -> ThinDiskReference {
+    let (force_ref, torque_ref) =
+        thin_disk_resistance(viscosity, radius, normal, velocity, angular_velocity);
+    let rel = |value: [f64; 3], reference: [f64; 3]| {
+        let r = nalgebra::Vector3::from(reference);
+        (r.norm() > 0.0).then(|| (nalgebra::Vector3::from(value) - r).norm() / r.norm())
+    };
+    ThinDiskReference {
+        definition: "infinitely thin disk of radius a in an unbounded Stokes fluid: F = -16 mu \
+                     a U broadside, -(32/3) mu a U edgewise, T = -(32/3) mu a^3 Omega about the \
+                     axis or a diameter (Lamb 1932 §339; Happel & Brenner 1965 §4.26)"
+            .into(),
+        radius,
+        force_n: force_ref,
+        torque_n_mm: torque_ref,
+        rel_error_force: rel(force, force_ref),
+        rel_error_torque: rel(torque, torque_ref),
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1067,5 +1149,22 @@ mod tests {
         // a strong field aligns the tip with it
         let tip = magnetic_strip_tip_angle(200.0, 1.0, 1.0);
         assert!((tip - 1.0).abs() < 1e-3, "{tip}");
+    }
+
+    #[test]
+    fn thin_disk_resistance_splits_normal_and_in_plane_motion() {
+        // μ = 2 N·s/mm², a = 0.5 mm, normal +z: broadside 16·2·0.5 = 16 N per mm/s, edgewise
+        // 32/3 N per mm/s, rotation (32/3)·2·0.125 = 8/3 N·mm per rad/s.
+        let (f, t) = thin_disk_resistance(2.0, 0.5, [0.0, 0.0, 3.0], [1.0, 0.0, 2.0], [0.0, 1.0, 3.0]);
+        let expect_f = [-32.0 / 3.0, 0.0, -32.0];
+        let expect_t = [0.0, -8.0 / 3.0, -8.0];
+        for k in 0..3 {
+            assert!((f[k] - expect_f[k]).abs() < 1e-12, "{f:?}");
+            assert!((t[k] - expect_t[k]).abs() < 1e-12, "{t:?}");
+        }
+        let r = thin_disk_reference(2.0, 0.5, [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0; 3], ([0.0, 0.0, -16.16], [0.0; 3]));
+        assert!((r.rel_error_force.unwrap() - 0.01).abs() < 1e-12, "{r:?}");
+        assert_eq!(r.rel_error_torque, None);
+        assert_eq!(r.torque_n_mm, [0.0; 3]);
     }
 }

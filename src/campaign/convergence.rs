@@ -198,7 +198,7 @@ fn cantilever_plan(p: &CantileverPreset, mesh_levels: usize, time_levels: usize)
 }
 
 /// Resistance: body 0's icosphere subdivisions (each halves the element size) or cube-sphere
-/// and plate divisions (doubled); a gmsh body cannot be refined.
+/// and plate divisions or disk rings (doubled); a gmsh body cannot be refined.
 fn resistance_plan(p: &ResistancePreset, mesh_levels: usize) -> Result<Plan, ConvergenceError> {
     let Some(body) = p.bodies.first() else {
         return Err(ConvergenceError::Levels("the preset has no bodies".into()));
@@ -216,17 +216,18 @@ fn resistance_plan(p: &ResistancePreset, mesh_levels: usize) -> Result<Plan, Con
             .collect();
         (key, levels, base - start)
     };
-    let doubled = |base: usize| {
+    let doubled_at = |key: &'static str, base: usize, unit: &str| {
         let (n, default) = doubling(base, 2, mesh_levels);
-        let key = "bodies.0.mesh.n";
-        (key, integer_levels(key, &n, " per side"), default)
+        (key, integer_levels(key, &n, unit), default)
     };
+    let doubled = |base: usize| doubled_at("bodies.0.mesh.n", base, " per side");
     let (key, mesh, default) = match &body.mesh {
         BodyMesh::Icosphere(m) => subdivided(m.subdivisions),
         BodyMesh::PerturbedSphere(m) => subdivided(m.subdivisions),
         BodyMesh::GradedSphere(m) => subdivided(m.subdivisions),
         BodyMesh::CubeSphere(m) => doubled(m.n),
         BodyMesh::Plate(m) => doubled(m.n),
+        BodyMesh::Disk(m) => doubled_at("bodies.0.mesh.rings", m.rings, " rings"),
         BodyMesh::Gmsh(_) => {
             return Err(ConvergenceError::Levels(
                 "body 0 is a gmsh mesh, which has no resolution key to refine".into(),
@@ -650,7 +651,7 @@ fn measure_resistance(p: &ResistancePreset) -> Result<SceneMeasure, String> {
 /// model's own closed form (`reference::end_moment_shell`: what the discretisation
 /// converges to) and Eqs. 46–47 (the inextensible beam, which the shell approaches as
 /// h/L → 0; they differ by κ²h²/6 ≈ 4.6e-4 L at the full roll-up with L/h = 120); for one
-/// translating sphere Stokes' law.
+/// translating sphere Stokes' law; for one translating thin disk its closed form.
 fn exact_solutions(preset: &Preset) -> Vec<Exact> {
     match preset {
         Preset::Cantilever(p) if p.load.kind == EndLoad::Moment => {
@@ -666,14 +667,20 @@ fn exact_solutions(preset: &Preset) -> Vec<Exact> {
                 },
             ]
         }
-        Preset::Resistance(p) => p
-            .stokes_reference([0.0; 3])
-            .map(|r| Exact {
+        Preset::Resistance(p) => {
+            let sphere = p.stokes_reference([0.0; 3]).map(|r| Exact {
                 name: "6 pi mu a U".into(),
                 value: r.stokes_drag_n.to_vec(),
-            })
-            .into_iter()
-            .collect(),
+            });
+            let disk = p
+                .disk_reference(([0.0; 3], [0.0; 3]))
+                .filter(|r| r.force_n != [0.0; 3])
+                .map(|r| Exact {
+                    name: "thin disk 16 mu a U_n + (32/3) mu a U_t".into(),
+                    value: r.force_n.to_vec(),
+                });
+            sphere.into_iter().chain(disk).collect()
+        }
         _ => Vec::new(),
     }
 }

@@ -1,5 +1,5 @@
 //! The output files of a resistance run: `preset.toml` (resolved), `summary.json` (forces,
-//! torques, sizes, timings, the Stokes-law reference when it applies), `surface.vtu` (every
+//! torques, sizes, timings, the Stokes-law or thin-disk reference when it applies), `surface.vtu` (every
 //! body's surface with tractions and velocities, for ParaView), `field.csv` and `field.png`
 //! (the flow speed on the field slice).
 
@@ -9,7 +9,7 @@ use super::json::write_json;
 use super::vtk::{write_vtu, DataArray, UnstructuredGrid};
 use super::OutputError;
 use crate::preset::{FieldPlane, FieldSlice, ResistancePreset, Scene};
-use crate::reference::StokesReference;
+use crate::reference::{StokesReference, ThinDiskReference};
 use crate::stokes::field::FieldValues;
 use crate::stokes::{BodyResult, ResistanceScene, ResistanceSolution};
 use std::path::{Path, PathBuf};
@@ -65,6 +65,10 @@ pub struct ResistanceSummary {
     pub bodies: Vec<BodyResult>,
     /// Stokes' law, for a single rigidly translating sphere mesh; `null` otherwise.
     pub reference: Option<StokesReference>,
+    /// The thin disk's closed-form force and torque, for a single rigid disk moving about its
+    /// centre; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub disk_reference: Option<ThinDiskReference>,
     pub field: FieldSummary,
 }
 
@@ -90,9 +94,12 @@ pub fn summary(
 ) -> ResistanceSummary {
     let elements = scene.bodies.iter().map(|b| b.mesh.triangles.len()).sum();
     let nodes = scene.bodies.iter().map(|b| b.mesh.nodes.len()).sum();
-    let reference = match solution.bodies.as_slice() {
-        [only] => preset.stokes_reference(only.force),
-        _ => None,
+    let (reference, disk_reference) = match solution.bodies.as_slice() {
+        [only] => (
+            preset.stokes_reference(only.force),
+            preset.disk_reference((only.force, only.torque)),
+        ),
+        _ => (None, None),
     };
     let masked = field.masked();
     ResistanceSummary {
@@ -107,6 +114,7 @@ pub fn summary(
         timings,
         bodies: solution.bodies.clone(),
         reference,
+        disk_reference,
         field: FieldSummary {
             slice: field.slice.clone(),
             evaluated: field.points.len() - masked,

@@ -27,8 +27,8 @@ pub use cantilever::{
     MAX_DIVISIONS, MAX_NEWTON_ITERATIONS, MAX_ROTATION_INCREMENT, MAX_STEPS,
 };
 pub use resistance::{
-    BodyMesh, BodyMotion, BodySpec, FieldPlane, FieldSlice, FieldSpec, Fluid, ResistancePreset,
-    MAX_NODES, RESISTANCE_FIELDS,
+    BodyMesh, BodyMotion, BodySpec, DiskMesh, FieldPlane, FieldSlice, FieldSpec, Fluid,
+    ResistancePreset, MAX_NODES, RESISTANCE_FIELDS,
 };
 pub use swimmer::{ProtocolSpec, SwimmerPreset, SWIMMER_FIELDS};
 
@@ -709,10 +709,12 @@ mod tests {
             "bodies.0.mesh={kind=\"perturbed-sphere\", radius=0.1, subdivisions=1, \
                           amplitude=0.1}",
         ];
-        let samples: [(Scene, &str, &[&str]); 5] = [
+        let disk = ["bodies.0.mesh={kind=\"disk\", radius=1.0, rings=2, grading=1.5}"];
+        let samples: [(Scene, &str, &[&str]); 6] = [
             (Scene::Cantilever, END_MOMENT, &[]),
             (Scene::Resistance, SPHERE_DRAG, &[]),
             (Scene::Resistance, SPHERE_DRAG, &perturbed),
+            (Scene::Resistance, SPHERE_DRAG, &disk),
             (Scene::Swimmer, PAPER_A, &[]),
             (Scene::Swimmer, PAPER_A, &custom),
         ];

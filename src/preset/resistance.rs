@@ -13,8 +13,10 @@ use super::{
     verify_table, Field, PresetError, Scene, FLUID, HEADER_FIELDS, NUMERICS,
 };
 use crate::mesh::{Mesh, MeshError};
-use crate::reference::{stokes_law_reference, StokesReference};
-use crate::scene::schema::DefaultValue::{Int, Str, Text};
+use crate::reference::{
+    stokes_law_reference, thin_disk_reference, StokesReference, ThinDiskReference,
+};
+use crate::scene::schema::DefaultValue::{Int, Num, Str, Text};
 use crate::scene::schema::{closed, field, open, Check};
 pub use crate::stokes::field::{FieldPlane, FieldSlice};
 use crate::stokes::{BemOptions, Body, Motion, ResistanceScene};
@@ -33,6 +35,14 @@ pub const MAX_SUBDIVISIONS: usize = 7;
 pub const MAX_CUBE_SPHERE_N: usize = 100;
 /// Largest plate divisions per side.
 pub const MAX_PLATE_N: usize = 1000;
+/// Largest number of disk rings (about 3·n² nodes: [`MAX_NODES`] binds near 57).
+pub const MAX_DISK_RINGS: usize = 500;
+/// Allowed disk grading exponents p (r_i = a·(1 − (1 − i/n)^p)): 1 is uniform; at 4 the rim
+/// strip is a·n^(−4) wide and its triangles are stretched ≈ n³ along the rim.
+pub const DISK_GRADING: (f64, f64) = (1.0, 4.0);
+/// Default disk grading exponent: rim strip a/n² (the convergence study of
+/// docs/validation.md, "Thin disk").
+pub const DEFAULT_DISK_GRADING: f64 = 2.0;
 /// Largest perturbed-sphere amplitude (fraction of the local edge length).
 pub const MAX_AMPLITUDE: f64 = 0.3;
 /// Deepest near-singular subdivision (`bem.max_depth`).
@@ -99,15 +109,16 @@ pub const RESISTANCE_FIELDS: &[Field] = &[
             "perturbed-sphere",
             "graded-sphere",
             "plate",
+            "disk",
             "gmsh",
         ]),
     )
     .help("the surface: a generator of `magswim::mesh` or a gmsh file"),
     field(BODIES, "bodies.<i>.mesh.center", "mm", Check::Vector)
         .or(Text("[0, 0, 0]"))
-        .help("the sphere's or the plate's centre (every kind but gmsh)"),
+        .help("the sphere's, the plate's or the disk's centre (every kind but gmsh)"),
     field(BODIES, "bodies.<i>.mesh.radius", "mm", Check::Above(0.0))
-        .help("sphere radius (sphere kinds)"),
+        .help("sphere radius (sphere kinds); disk radius a (disk)"),
     field(
         BODIES,
         "bodies.<i>.mesh.subdivisions",
@@ -156,6 +167,27 @@ pub const RESISTANCE_FIELDS: &[Field] = &[
     ),
     field(BODIES, "bodies.<i>.mesh.side", "mm", Check::Above(0.0))
         .help("side of the square plate, which lies in the plane z = center.z (plate)"),
+    field(
+        BODIES,
+        "bodies.<i>.mesh.rings",
+        "",
+        Check::Integers(1, MAX_DISK_RINGS),
+    )
+    .help(
+        "node rings around the centre of the disk, which lies in the plane z = center.z with \
+         normal +z; 6n nodes on the rim, 1 + 3n(n + 1) nodes in all when uniform (disk)",
+    ),
+    field(
+        BODIES,
+        "bodies.<i>.mesh.grading",
+        "",
+        Check::Range(closed(DISK_GRADING.0), closed(DISK_GRADING.1)),
+    )
+    .or(Num(DEFAULT_DISK_GRADING))
+    .help(
+        "exponent p of the ring radii r_i = a·(1 − (1 − i/n)^p): 1 uniform, larger packs the \
+         rings towards the rim, where the traction is singular (disk)",
+    ),
     field(
         BODIES,
         "bodies.<i>.mesh.path",
@@ -286,6 +318,8 @@ pub enum BodyMesh {
     GradedSphere(GradedSphereMesh),
     /// [`Mesh::square_plate`].
     Plate(PlateMesh),
+    /// [`Mesh::disk`].
+    Disk(DiskMesh),
     /// [`Mesh::read_gmsh`], optionally restricted to a physical group ([`Mesh::region`]).
     Gmsh(GmshMesh),
 }
@@ -371,6 +405,26 @@ fn one() -> f64 {
     1.0
 }
 
+/// Circular disk in the plane z = center.z, normal +z, its rings graded towards the rim.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiskMesh {
+    /// Centre (mm); default the origin.
+    #[serde(default)]
+    pub center: [f64; 3],
+    /// Radius a (mm), > 0.
+    pub radius: f64,
+    /// Node rings n around the centre, 1..=[`MAX_DISK_RINGS`].
+    pub rings: usize,
+    /// Ring-radius exponent p in [`DISK_GRADING`]; default [`DEFAULT_DISK_GRADING`].
+    #[serde(default = "default_disk_grading")]
+    pub grading: f64,
+}
+
+fn default_disk_grading() -> f64 {
+    DEFAULT_DISK_GRADING
+}
+
 /// A gmsh mesh file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -391,6 +445,7 @@ enum MeshKind {
     PerturbedSphere,
     GradedSphere,
     Plate,
+    Disk,
     Gmsh,
 }
 
@@ -409,18 +464,19 @@ impl BodyMesh {
             BodyMesh::PerturbedSphere(m) => Some(m.center),
             BodyMesh::GradedSphere(m) => Some(m.center),
             BodyMesh::Plate(m) => Some(m.center),
+            BodyMesh::Disk(m) => Some(m.center),
             BodyMesh::Gmsh(_) => None,
         }
     }
 
-    /// Centre (mm) and radius (mm) of a sphere mesh; `None` for plates and gmsh files.
+    /// Centre (mm) and radius (mm) of a sphere mesh; `None` for plates, disks and gmsh files.
     pub fn sphere(&self) -> Option<([f64; 3], f64)> {
         match self {
             BodyMesh::Icosphere(m) => Some((m.center, m.radius)),
             BodyMesh::CubeSphere(m) => Some((m.center, m.radius)),
             BodyMesh::PerturbedSphere(m) => Some((m.center, m.radius)),
             BodyMesh::GradedSphere(m) => Some((m.center, m.radius)),
-            BodyMesh::Plate(_) | BodyMesh::Gmsh(_) => None,
+            BodyMesh::Plate(_) | BodyMesh::Disk(_) | BodyMesh::Gmsh(_) => None,
         }
     }
 
@@ -432,6 +488,7 @@ impl BodyMesh {
             BodyMesh::PerturbedSphere(_) => "perturbed-sphere",
             BodyMesh::GradedSphere(_) => "graded-sphere",
             BodyMesh::Plate(_) => "plate",
+            BodyMesh::Disk(_) => "disk",
             BodyMesh::Gmsh(_) => "gmsh",
         }
     }
@@ -458,6 +515,7 @@ impl BodyMesh {
                 m.ratio,
             )),
             BodyMesh::Plate(m) => Ok(Mesh::square_plate(v(&m.center), m.side, m.n, m.ratio)),
+            BodyMesh::Disk(m) => Ok(Mesh::disk(v(&m.center), m.radius, m.rings, m.grading)),
             BodyMesh::Gmsh(m) => {
                 let mut mesh = Mesh::read_gmsh(&m.path)?;
                 if let Some(region) = &m.region {
@@ -724,6 +782,37 @@ impl ResistancePreset {
         ))
     }
 
+    /// The closed-form thin-disk resistance (`reference::thin_disk_resistance`) when the scene
+    /// is a single rigid disk moving about its own centre, against `computed`: the force (N)
+    /// and torque (N·mm, about the centre) on it.
+    pub fn disk_reference(&self, computed: ([f64; 3], [f64; 3])) -> Option<ThinDiskReference> {
+        let [body] = self.bodies.as_slice() else {
+            return None;
+        };
+        let BodyMesh::Disk(disk) = &body.mesh else {
+            return None;
+        };
+        let BodyMotion::Rigid {
+            velocity,
+            angular_velocity,
+            center,
+        } = body.motion
+        else {
+            return None;
+        };
+        if center != disk.center {
+            return None;
+        }
+        Some(thin_disk_reference(
+            self.fluid.viscosity,
+            disk.radius,
+            [0.0, 0.0, 1.0],
+            velocity,
+            angular_velocity,
+            computed,
+        ))
+    }
+
     /// The flow-field slice: the `[field]` values, the missing ones defaulted from the first
     /// rigid body of `scene` (built from this preset): the xz plane through its centre,
     /// half-width [`DEFAULT_FIELD_SIZE`] × its size, [`DEFAULT_FIELD_POINTS`] points per side.
@@ -821,6 +910,7 @@ fn mesh_from_table(prefix: &str, mut table: toml::Table) -> Result<BodyMesh, Pre
         MeshKind::PerturbedSphere => BodyMesh::PerturbedSphere(deserialize_at(table, prefix, d)?),
         MeshKind::GradedSphere => BodyMesh::GradedSphere(deserialize_at(table, prefix, d)?),
         MeshKind::Plate => BodyMesh::Plate(deserialize_at(table, prefix, d)?),
+        MeshKind::Disk => BodyMesh::Disk(deserialize_at(table, prefix, d)?),
         MeshKind::Gmsh => BodyMesh::Gmsh(deserialize_at(table, prefix, d)?),
     })
 }
@@ -861,7 +951,7 @@ fn validate_mesh(prefix: &str, mesh: &BodyMesh) -> Result<(), PresetError> {
                 None => Ok(()),
             }
         }
-        BodyMesh::Icosphere(_) | BodyMesh::PerturbedSphere(_) => Ok(()),
+        BodyMesh::Icosphere(_) | BodyMesh::PerturbedSphere(_) | BodyMesh::Disk(_) => Ok(()),
     }
 }
 
@@ -943,6 +1033,10 @@ mesh = { kind = "plate", center = [0.0, 0.0, -2.0], side = 4.0, n = 4, ratio = 0
 name = "file"
 motion = "still"
 mesh = { kind = "gmsh", path = "part.msh", region = "top" }
+[[bodies]]
+name = "disk"
+motion = "still"
+mesh = { kind = "disk", center = [0.0, 0.0, 4.0], radius = 1.0, rings = 3, grading = 2.5 }
 [bem]
 far_ratio = 3.0
 max_depth = 8
@@ -1203,6 +1297,30 @@ mesh = { kind = "plate", side = 9.0, n = 3 }
                 "'bodies.0.mesh.ratio' must be in (0, 1], got 1.5",
             ),
             (
+                "bodies.0.mesh={kind=\"disk\", radius=0, rings=2}",
+                "'bodies.0.mesh.radius' must be > 0 mm, got 0.0",
+            ),
+            (
+                "bodies.0.mesh={kind=\"disk\", radius=1, rings=0}",
+                "'bodies.0.mesh.rings' must be in 1..=500, got 0",
+            ),
+            (
+                "bodies.0.mesh={kind=\"disk\", radius=1, rings=501}",
+                "'bodies.0.mesh.rings' must be in 1..=500, got 501",
+            ),
+            (
+                "bodies.0.mesh={kind=\"disk\", radius=1, rings=2, grading=0.5}",
+                "'bodies.0.mesh.grading' must be in [1, 4], got 0.5",
+            ),
+            (
+                "bodies.0.mesh={kind=\"disk\", radius=1, rings=2, grading=4.5}",
+                "'bodies.0.mesh.grading' must be in [1, 4], got 4.5",
+            ),
+            (
+                "bodies.0.mesh={kind=\"disk\", radius=1, rings=2, grading=nan}",
+                "'bodies.0.mesh.grading' must be in [1, 4], got NaN",
+            ),
+            (
                 "bodies.0.mesh={kind=\"gmsh\", path=\"\"}",
                 "'bodies.0.mesh.path' must be a file name, got ''",
             ),
@@ -1270,7 +1388,7 @@ mesh = { kind = "plate", side = 9.0, n = 3 }
             (
                 &["bodies.0.mesh.kind=cube"],
                 "'bodies.0.mesh.kind': unknown variant `cube`, expected one of `icosphere`, \
-                 `cube-sphere`, `perturbed-sphere`, `graded-sphere`, `plate`, `gmsh`",
+                 `cube-sphere`, `perturbed-sphere`, `graded-sphere`, `plate`, `disk`, `gmsh`",
             ),
             (
                 &["bodies.0.motion=spinning"],
