@@ -597,7 +597,10 @@ pub fn thin_disk_resistance(
     let torque =
         -viscosity * radius.powi(3) * DISK_ROTATION * nalgebra::Vector3::from(angular_velocity);
     // `+ 0.0` turns −0 (from zero components) into 0.
-    (force.map(|f| f + 0.0).into(), torque.map(|t| t + 0.0).into())
+    (
+        force.map(|f| f + 0.0).into(),
+        torque.map(|t| t + 0.0).into(),
+    )
 }
 
 /// [`thin_disk_resistance`] against the computed `force` (N) and `torque` (N·mm, about the
@@ -1155,14 +1158,22 @@ mod tests {
     fn thin_disk_resistance_splits_normal_and_in_plane_motion() {
         // μ = 2 N·s/mm², a = 0.5 mm, normal +z: broadside 16·2·0.5 = 16 N per mm/s, edgewise
         // 32/3 N per mm/s, rotation (32/3)·2·0.125 = 8/3 N·mm per rad/s.
-        let (f, t) = thin_disk_resistance(2.0, 0.5, [0.0, 0.0, 3.0], [1.0, 0.0, 2.0], [0.0, 1.0, 3.0]);
+        let (f, t) =
+            thin_disk_resistance(2.0, 0.5, [0.0, 0.0, 3.0], [1.0, 0.0, 2.0], [0.0, 1.0, 3.0]);
         let expect_f = [-32.0 / 3.0, 0.0, -32.0];
         let expect_t = [0.0, -8.0 / 3.0, -8.0];
         for k in 0..3 {
             assert!((f[k] - expect_f[k]).abs() < 1e-12, "{f:?}");
             assert!((t[k] - expect_t[k]).abs() < 1e-12, "{t:?}");
         }
-        let r = thin_disk_reference(2.0, 0.5, [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0; 3], ([0.0, 0.0, -16.16], [0.0; 3]));
+        let r = thin_disk_reference(
+            2.0,
+            0.5,
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, 1.0],
+            [0.0; 3],
+            ([0.0, 0.0, -16.16], [0.0; 3]),
+        );
         assert!((r.rel_error_force.unwrap() - 0.01).abs() < 1e-12, "{r:?}");
         assert_eq!(r.rel_error_torque, None);
         assert_eq!(r.torque_n_mm, [0.0; 3]);

@@ -84,11 +84,14 @@ fn translations_and_rotations_match_the_closed_form() {
     let scale = DISK_EDGEWISE;
     let spurious = [
         broad[0], broad[1], edge[1], edge[2], axis_f[0], axis_f[1], axis_f[2], diam_f[0],
-        diam_f[1], diam_f[2], broad_t[0], broad_t[1], broad_t[2], edge_t[0], edge_t[1],
-        edge_t[2], axis[0], axis[1], diam[1], diam[2],
+        diam_f[1], diam_f[2], broad_t[0], broad_t[1], broad_t[2], edge_t[0], edge_t[1], edge_t[2],
+        axis[0], axis[1], diam[1], diam[2],
     ];
     let worst = spurious.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(worst < 1e-4 * scale, "spurious force/torque {worst:e}: {spurious:?}");
+    assert!(
+        worst < 1e-4 * scale,
+        "spurious force/torque {worst:e}: {spurious:?}"
+    );
 }
 
 /// The rim singularity makes the uniform disk first order in 1/n (the error halves from 8 to
@@ -100,7 +103,16 @@ fn rim_grading_turns_first_order_into_second() {
     let (u8, u16) = (broadside_error(8, 1.0), broadside_error(16, 1.0));
     let (g8, g16) = (broadside_error(8, 2.0), broadside_error(16, 2.0));
     let (uniform, graded) = (order(u8, u16), order(g8, g16));
-    assert!((0.8..1.2).contains(&uniform), "uniform order {uniform:.2} ({u8:e}, {u16:e})");
-    assert!((1.8..2.2).contains(&graded), "graded order {graded:.2} ({g8:e}, {g16:e})");
-    assert!(g16 < u16 / 10.0, "graded {g16:e} vs uniform {u16:e} at 16 rings");
+    assert!(
+        (0.8..1.2).contains(&uniform),
+        "uniform order {uniform:.2} ({u8:e}, {u16:e})"
+    );
+    assert!(
+        (1.8..2.2).contains(&graded),
+        "graded order {graded:.2} ({g8:e}, {g16:e})"
+    );
+    assert!(
+        g16 < u16 / 10.0,
+        "graded {g16:e} vs uniform {u16:e} at 16 rings"
+    );
 }

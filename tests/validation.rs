@@ -3,7 +3,8 @@
 //! References (see `magswim::reference`): Sze, Liu & Lo (2004) §3.1 table and the
 //! inextensible elastica (Mattiasson 1981) for the end shear; the closed-form roll-up of the
 //! shell model and the Euler–Bernoulli roll-up (paper Eqs. 46–47) for the end moment; Stokes'
-//! law for the sphere drag and Goldman, Cox & Brenner (1967) for the sphere near a wall.
+//! law for the sphere drag, Goldman, Cox & Brenner (1967) for the sphere near a wall and the
+//! thin disk's closed form (Lamb 1932 §339; Happel & Brenner 1965 §4.26).
 
 use magswim::campaign::validate;
 
@@ -11,7 +12,7 @@ use magswim::campaign::validate;
 fn every_validation_case_passes() {
     let results = validate::run(false);
     assert!(
-        results.len() >= 26,
+        results.len() >= 30,
         "the suite lost cases: {}",
         results.len()
     );

@@ -3,13 +3,14 @@
 //!
 //! References (see `reference`): Sze, Liu & Lo (2004) §3.1 table for the end shear, the
 //! inextensible elastica at P·L²/EI = 4, and the exact circular roll-up for the end moment
-//! (paper Eqs. 46–47); Stokes' law for the sphere drag and Goldman, Cox & Brenner (1967) for
-//! the sphere near a wall. The same comparisons feed `magswim run`'s `summary.json` and plots.
+//! (paper Eqs. 46–47); Stokes' law for the sphere drag, Goldman, Cox & Brenner (1967) for
+//! the sphere near a wall and the thin disk's closed form (Lamb 1932 §339) for a flat body.
+//! The same comparisons feed `magswim run`'s `summary.json` and plots.
 
 use crate::preset::{apply_overrides, parse_table, CantileverPreset, PresetError};
 use crate::reference;
 use crate::scene::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
-use crate::scene::drag::{self, SphereMesh};
+use crate::scene::drag::{self, DiskMotion, SphereMesh};
 use crate::scene::magnetic_strip;
 use crate::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use crate::stokes::BemOptions;
@@ -302,6 +303,7 @@ pub fn run(quick: bool) -> Vec<CaseResult> {
     results.extend(end_shear_cases());
     results.extend(drag_cases(SphereMesh::Icosphere, 3, DRAG_TOLERANCE));
     results.extend(near_wall_cases(quick));
+    results.extend(disk_cases(quick));
     results.extend(magnetic_strip_cases(quick));
     results.extend(swimmer_cases(quick));
     if !quick {
@@ -324,6 +326,55 @@ pub const NEAR_WALL_TOLERANCES: [(f64, f64); 4] = [
     (1.12763, 2e-2),
     (1.04534, 3e-2),
 ];
+
+/// Thin-disk translations against 16 μ a U and (32/3) μ a U on [`drag::DISK_RINGS`] rings
+/// (measured 0.048% both; the rim-graded mesh converges at second order).
+pub const DISK_TRANSLATION_TOLERANCE: f64 = 1e-3;
+/// Thin-disk rotations against (32/3) μ a³ Ω, same mesh (measured 0.14% both).
+pub const DISK_ROTATION_TOLERANCE: f64 = 2e-3;
+
+/// The thin disk in its four motions (`quick`: the two translations).
+fn disk_cases(quick: bool) -> Vec<CaseResult> {
+    let motions = if quick {
+        &DiskMotion::ALL[..2]
+    } else {
+        &DiskMotion::ALL[..]
+    };
+    motions
+        .iter()
+        .map(|&motion| {
+            let (quantity, tol) = match motion {
+                DiskMotion::Broadside => ("F_z vs 16 mu a U", DISK_TRANSLATION_TOLERANCE),
+                DiskMotion::Edgewise => ("F_x vs (32/3) mu a U", DISK_TRANSLATION_TOLERANCE),
+                DiskMotion::AxialRotation => {
+                    ("T_z vs (32/3) mu a^3 Omega", DISK_ROTATION_TOLERANCE)
+                }
+                DiskMotion::DiametralRotation => {
+                    ("T_x vs (32/3) mu a^3 Omega", DISK_ROTATION_TOLERANCE)
+                }
+            };
+            let name = format!("thin disk, {}", motion.label());
+            match drag::thin_disk(
+                motion,
+                drag::DISK_RINGS,
+                drag::DISK_GRADING,
+                BemOptions::default(),
+            ) {
+                Ok(r) => {
+                    let case = format!(
+                        "{name}, {} rings p = {}, {} tri",
+                        r.rings, r.grading, r.elements
+                    );
+                    let mut c =
+                        CaseResult::new(&case, quantity, r.value, r.reference, r.rel_error, tol);
+                    c.wall_time_s = r.wall_time_s;
+                    c
+                }
+                Err(e) => CaseResult::failed(&name, quantity, tol, e.to_string()),
+            }
+        })
+        .collect()
+}
 
 fn magnetic_strip_cases(quick: bool) -> Vec<CaseResult> {
     let cases: &[(f64, f64, f64)] = if quick {

@@ -180,7 +180,11 @@ mod tests {
         let counts = disk_ring_nodes(&radii);
         assert!(counts.iter().skip(1).all(|m| m % 6 == 0));
         assert!(counts.windows(2).all(|w| w[1] >= w[0]), "{counts:?}");
-        assert_eq!(counts[n], 6 * n, "the rim keeps the uniform disk's 6n nodes");
+        assert_eq!(
+            counts[n],
+            6 * n,
+            "the rim keeps the uniform disk's 6n nodes"
+        );
     }
 
     #[test]
@@ -239,8 +243,12 @@ mod tests {
         for grading in [1.0, 1.7, 2.0, 3.0] {
             let m = Mesh::disk(Vector3::zeros(), 1.0, 9, grading);
             let key = |p: Vector3<f64>| ((p.x * 1e9).round() as i64, (p.y * 1e9).round() as i64);
-            let index: std::collections::HashMap<_, _> =
-                m.nodes.iter().enumerate().map(|(i, &p)| (key(p), i)).collect();
+            let index: std::collections::HashMap<_, _> = m
+                .nodes
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| (key(p), i))
+                .collect();
             let mirror = |i: usize| {
                 let p = m.nodes[i];
                 index[&key(Vector3::new(p.x, -p.y, 0.0))]
