@@ -563,6 +563,40 @@ fn failed() -> App {
     a
 }
 
+/// A finished run's V shows its error once the worker's companion runs give it, and says so
+/// when they cannot; a run still going shows V as provisional.
+#[test]
+fn the_status_line_shows_the_velocitys_error_once_estimated() {
+    let mut a = finished();
+    assert!(screen_text(&a, 120, 40).contains("V=-5.8000±… mm/s"));
+    let id = a.run.as_ref().unwrap().id;
+    worker(
+        &mut a,
+        WorkerMsg::VelocityError {
+            id,
+            estimate: Ok(0.1),
+        },
+    );
+    let text = screen_text(&a, 120, 40);
+    assert!(text.contains("V=-5.8000±1.0e-1 mm/s"), "{text}");
+    assert!(text.contains("V = -5.8000 ± 1.00e-1 mm/s"), "{text}");
+    let mut b = finished();
+    let id = b.run.as_ref().unwrap().id;
+    worker(
+        &mut b,
+        WorkerMsg::VelocityError {
+            id,
+            estimate: Err("too few steps per period to halve".into()),
+        },
+    );
+    let text = screen_text(&b, 120, 40);
+    assert!(
+        text.contains("no error estimate for V: too few steps"),
+        "{text}"
+    );
+    assert!(screen_text(&rerun(), 120, 40).contains("(so far)"));
+}
+
 fn screen(app: &App, w: u16, h: u16) -> TestBackend {
     let mut terminal = Terminal::new(TestBackend::new(w, h)).unwrap();
     terminal.draw(|f| view::render(f, app)).unwrap();

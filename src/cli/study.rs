@@ -54,8 +54,9 @@ pub struct StudyArgs {
     /// The paper's studies: runs at once (default: the number of cores).
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
-    /// The paper's studies: skip the velocity error estimate (its two companion runs per
-    /// point, about 1.7× the cost); the tables' velocity_error_mm_s column is then empty.
+    /// The paper's studies: skip the velocity error estimate (its three companion runs per
+    /// point, about 1.9× the cost in all); the tables' velocity_error_mm_s column is then
+    /// empty.
     #[arg(long)]
     pub no_error_estimate: bool,
 }

@@ -55,8 +55,8 @@ pub struct SweepArgs {
     /// point to its end.
     #[arg(long, value_name = "TOL")]
     pub converge: Option<f64>,
-    /// Skip the velocity error estimate (its two companion runs per point, about 1.7× the
-    /// cost); the velocity_error_mm_s column is then empty.
+    /// Skip the velocity error estimate (its three companion runs per point, about 1.9× the
+    /// cost in all); the velocity_error_mm_s column is then empty.
     #[arg(long)]
     pub no_error_estimate: bool,
     /// Points run at once (default: the number of cores).

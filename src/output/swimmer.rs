@@ -134,9 +134,11 @@ pub fn z_plot(
     name: &str,
     steps: &[TimeStepReport],
     velocity: Option<&SwimVelocity>,
+    velocity_error: Option<f64>,
     boundaries: &[f64],
     body_lengths_per_period: Option<f64>,
 ) -> Plot {
+    let error = velocity_error.map_or_else(String::new, |e| format!(" ± {e:.2e}"));
     let mut points: Vec<(f64, f64)> = vec![(0.0, 0.0)];
     points.extend(steps.iter().map(|s| (s.time, s.tracked[2])));
     let (lo, hi) = points
@@ -146,7 +148,7 @@ pub fn z_plot(
         });
     let title = match (velocity, body_lengths_per_period) {
         (Some(v), Some(bl)) => format!(
-            "{name}: z(t) of the middle piece; V = {:.4} mm/s = {bl:.4} body lengths/period",
+            "{name}: z(t) of the middle piece; V = {:.4}{error} mm/s = {bl:.4} body lengths/period",
             v.mm_per_s
         ),
         _ => format!("{name}: z of the middle piece (no velocity fit: too few periods)"),
@@ -168,7 +170,7 @@ pub fn z_plot(
             1,
         ));
         plot.series.push(Series::line(
-            format!("fit: V = {:.4} mm/s", v.mm_per_s),
+            format!("fit: V = {:.4}{error} mm/s", v.mm_per_s),
             fitted_line(v),
             2,
         ));
@@ -319,6 +321,7 @@ pub fn write_run(dir: &Path, out: &RunOutput) -> Result<RunFiles, OutputError> {
         &p.name,
         &out.run.steps,
         out.velocity,
+        out.summary.velocity_error_estimate_mm_per_s,
         &p.protocol.phase_boundaries(),
         out.summary.body_lengths_per_period,
     );

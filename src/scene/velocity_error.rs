@@ -1,9 +1,14 @@
 //! An error estimate for the swimming velocity V, from two cheaper companion runs and the fit.
 //!
 //! V carries three errors a designer cannot see in V itself:
-//! - **time**: the step Δt = T/n. A companion run at n/2 steps per period (every other part
-//!   of the specification alike) gives V(2Δt); with the scheme's order p (BDF2 2, backward
-//!   Euler 1), Richardson's estimate of V(Δt)'s error is |V(Δt) − V(2Δt)|/(2^p − 1).
+//! - **time**: the step Δt = T/n. Companion runs at n/2 and n/4 steps per period (every
+//!   other part of the specification alike) give V(2Δt) and V(4Δt), and with them the
+//!   observed order p = log₂[(V(4Δt) − V(2Δt))/(V(2Δt) − V(Δt))], clamped to [1, the
+//!   scheme's order] (BDF2 2, backward Euler 1); Richardson's estimate of V(Δt)'s error is
+//!   then |V(Δt) − V(2Δt)|/(2^p − 1). The observed order matters: at 16 to 32 steps per
+//!   period BDF2 is not yet in its asymptotic range (observed 1.4 to 1.6 between 16 and 32
+//!   steps, 1.8 to 1.9 between 32 and 128), and assuming 2 would under-estimate the error by
+//!   a third. Without a monotone sequence of the three (or with n < 4) p = 1, the safe side.
 //! - **mesh**: the arms are plates with free edges, where the fluid traction is singular
 //!   (∝ d^−1/2 at distance d from an edge), so V converges at first order in the cell size h
 //!   at best. A companion on the mesh with half the cells along each arm (the generator's
@@ -28,6 +33,8 @@ use std::sync::atomic::AtomicBool;
 pub enum Companion {
     /// Half the steps per period.
     Time,
+    /// A quarter of the steps per period.
+    Time4,
     /// Half the cells along each arm.
     Mesh,
 }
@@ -37,6 +44,7 @@ impl Companion {
     pub fn describe(self) -> &'static str {
         match self {
             Companion::Time => "the 2Δt companion run (half the steps per period)",
+            Companion::Time4 => "the 4Δt companion run (a quarter of the steps per period)",
             Companion::Mesh => "the coarse-mesh companion run (half the cells along each arm)",
         }
     }
@@ -49,13 +57,17 @@ pub struct VelocityError {
     pub total_mm_per_s: f64,
     /// Richardson in Δt: |V − V(2Δt)|/(2^p − 1).
     pub time_mm_per_s: f64,
+    /// The order p it used (observed, clamped to [1, the scheme's]).
+    pub time_order: f64,
     /// First order in h: |V − V(2h)|; `None` without a coarser mesh (a Gmsh body, or arms of
     /// one cell per segment).
     pub mesh_mm_per_s: Option<f64>,
     /// |V − V(later half of the periodic points)|.
     pub fit_mm_per_s: f64,
-    /// The companions' velocities (mm/s).
+    /// The companions' velocities (mm/s): V(2Δt), V(4Δt) (`None` with fewer than four steps
+    /// per period) and V(2h).
     pub coarse_dt_velocity_mm_per_s: f64,
+    pub coarser_dt_velocity_mm_per_s: Option<f64>,
     pub coarse_mesh_velocity_mm_per_s: Option<f64>,
     /// The companions' wall time (s).
     pub wall_time_s: f64,
@@ -69,14 +81,29 @@ pub fn order(scheme: TimeScheme) -> i32 {
     }
 }
 
-/// `spec` at half its steps per period (rounded up), or `None` when it has fewer than two.
-pub fn coarse_dt_spec(spec: &SwimmerSpec) -> Option<SwimmerSpec> {
+/// `spec` at 1/`factor` of its steps per period (rounded up), or `None` when it has fewer
+/// than `factor` steps per period.
+pub fn coarse_dt_spec(spec: &SwimmerSpec, factor: usize) -> Option<SwimmerSpec> {
     let n = spec.time.steps_per_period;
-    (n >= 2).then(|| {
+    (n >= factor).then(|| {
         let mut coarse = spec.clone();
-        coarse.time.steps_per_period = n.div_ceil(2);
+        coarse.time.steps_per_period = n.div_ceil(factor);
         coarse
     })
+}
+
+/// The order of V's convergence in Δt observed from V(Δt), V(2Δt), V(4Δt) with step ratio
+/// `ratio`, clamped to [1, `max`]; 1 when the three are not monotone or there is no third.
+pub fn observed_order(v1: f64, v2: f64, v4: Option<f64>, ratio: f64, max: f64) -> f64 {
+    let Some(v4) = v4 else {
+        return 1.0;
+    };
+    let q = (v4 - v2) / (v2 - v1);
+    if q.is_finite() && q > 1.0 {
+        (q.ln() / ratio.ln()).clamp(1.0, max)
+    } else {
+        1.0
+    }
 }
 
 /// `spec` with half the cells along each arm (rounded up), or `None` for a body that is not
@@ -146,13 +173,26 @@ pub fn estimate(
     cancel: &AtomicBool,
 ) -> Result<Option<VelocityError>, TransientError> {
     let clock = std::time::Instant::now();
-    let Some(coarse_dt) = coarse_dt_spec(spec) else {
+    let Some(coarse_dt) = coarse_dt_spec(spec, 2) else {
         return Ok(None);
     };
     let v = velocity.mm_per_s;
     let v_dt = companion_velocity(&coarse_dt, Companion::Time, progress, cancel)?;
+    // the coarsest companion only sharpens the order: if it fails (Newton at Δt = 4T/n),
+    // the estimate goes on at first order
+    let v_dt4 = match coarse_dt_spec(spec, 4) {
+        Some(coarser) => match companion_velocity(&coarser, Companion::Time4, progress, cancel) {
+            Ok(v) => Some(v),
+            Err(TransientError::Cancelled { time }) => {
+                return Err(TransientError::Cancelled { time })
+            }
+            Err(_) => None,
+        },
+        None => None,
+    };
     let ratio = spec.time.steps_per_period as f64 / coarse_dt.time.steps_per_period as f64;
-    let time = (v - v_dt).abs() / (ratio.powi(order(spec.time.scheme)) - 1.0);
+    let p = observed_order(v, v_dt, v_dt4, ratio, f64::from(order(spec.time.scheme)));
+    let time = (v - v_dt).abs() / (ratio.powf(p) - 1.0);
     let v_mesh = match coarse_mesh_spec(spec) {
         Some(coarse) => Some(companion_velocity(
             &coarse,
@@ -167,9 +207,11 @@ pub fn estimate(
     Ok(Some(VelocityError {
         total_mm_per_s: time + mesh.unwrap_or(0.0) + fit,
         time_mm_per_s: time,
+        time_order: p,
         mesh_mm_per_s: mesh,
         fit_mm_per_s: fit,
         coarse_dt_velocity_mm_per_s: v_dt,
+        coarser_dt_velocity_mm_per_s: v_dt4,
         coarse_mesh_velocity_mm_per_s: v_mesh,
         wall_time_s: clock.elapsed().as_secs_f64(),
     }))
@@ -207,7 +249,8 @@ mod tests {
     #[test]
     fn companions_halve_the_step_and_the_arm_cells() {
         let spec = SwimmerSpec::paper(swimmer::ProtocolKind::A, 0.025, 32);
-        assert_eq!(coarse_dt_spec(&spec).unwrap().time.steps_per_period, 16);
+        assert_eq!(coarse_dt_spec(&spec, 2).unwrap().time.steps_per_period, 16);
+        assert_eq!(coarse_dt_spec(&spec, 4).unwrap().time.steps_per_period, 8);
         let coarse = coarse_mesh_spec(&spec).unwrap();
         let BodySource::Generator(g) = &coarse.body else {
             panic!("a generator body")
@@ -215,7 +258,22 @@ mod tests {
         assert_eq!(g.arm_divisions_length, 10);
         let mut one = spec.clone();
         one.time.steps_per_period = 1;
-        assert!(coarse_dt_spec(&one).is_none());
+        assert!(coarse_dt_spec(&one, 2).is_none());
+    }
+
+    #[test]
+    fn the_observed_order_is_the_richardson_order_clamped() {
+        // V(h) = V∞ + c h^p: V(Δt), V(2Δt), V(4Δt) give p back
+        for p in [1.0, 1.5, 2.0] {
+            let v = |h: f64| -5.0 + 0.3 * h.powf(p);
+            let got = observed_order(v(1.0), v(2.0), Some(v(4.0)), 2.0, 2.0);
+            assert!((got - p).abs() < 1e-12, "{got} vs {p}");
+        }
+        // faster than the scheme can be: clamped; not monotone or no third level: 1
+        let v = |h: f64| -5.0 + 0.3 * h.powi(3);
+        assert_eq!(observed_order(v(1.0), v(2.0), Some(v(4.0)), 2.0, 2.0), 2.0);
+        assert_eq!(observed_order(-5.0, -5.1, Some(-5.05), 2.0, 2.0), 1.0);
+        assert_eq!(observed_order(-5.0, -5.1, None, 2.0, 2.0), 1.0);
     }
 
     #[test]

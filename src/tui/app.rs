@@ -230,6 +230,9 @@ pub struct RunView {
     pub wall: Vec<f64>,
     /// The swimming velocity fit so far (mm/s), once phase II has two periodic points.
     pub velocity: Option<f64>,
+    /// Its estimated error (mm/s) once the run has finished and the companion runs have
+    /// given it, or why there is none; `None` while they run (or before the end).
+    pub velocity_error: Option<Result<f64, String>>,
     /// When the mid-surface first passed through itself, if it has (no contact model).
     pub self_intersection: Option<SelfIntersection>,
 }
@@ -713,6 +716,7 @@ impl App {
             steps: Vec::new(),
             wall: Vec::new(),
             velocity: None,
+            velocity_error: None,
             self_intersection: None,
         });
         self.effects.push(Effect::Submit(Job {
@@ -809,6 +813,20 @@ impl App {
                     None => self.info(text),
                 }
             }
+            WorkerMsg::VelocityError { estimate, .. } => {
+                let text = match (&estimate, run.velocity) {
+                    (Ok(e), Some(v)) => format!(
+                        "V = {v:.4} ± {e:.2e} mm/s (error estimated by companion runs at 2Δt, \
+                         4Δt and half the arm cells)"
+                    ),
+                    (Err(why), _) => format!("no error estimate for V: {why}"),
+                    _ => String::new(),
+                };
+                run.velocity_error = Some(estimate);
+                if run.self_intersection.is_none() && !text.is_empty() {
+                    self.info(text);
+                }
+            }
             WorkerMsg::Cancelled { time, .. } => {
                 run.state = RunState::Cancelled { time };
                 self.info(format!("cancelled at t = {time:.4} s"));
@@ -887,6 +905,7 @@ impl App {
             steps: run.steps.clone(),
             previous: self.previous.clone(),
             velocity,
+            velocity_error: run.velocity_error.clone().and_then(Result::ok),
             boundaries: run.preset.protocol.phase_boundaries(),
             body_lengths_per_period: per_period,
         };

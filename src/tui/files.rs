@@ -123,6 +123,8 @@ pub struct TraceExport {
     /// The previous run's (t, z), drawn faintly.
     pub previous: Option<Vec<(f64, f64)>>,
     pub velocity: Option<SwimVelocity>,
+    /// Its estimated error (mm/s), once the companion runs have given it.
+    pub velocity_error: Option<f64>,
     /// Phase boundaries (s).
     pub boundaries: Vec<f64>,
     pub body_lengths_per_period: Option<f64>,
@@ -135,6 +137,7 @@ pub fn export_trace(e: &TraceExport) -> Result<Vec<PathBuf>, String> {
         &e.name,
         &e.steps,
         e.velocity.as_ref(),
+        e.velocity_error,
         &e.boundaries,
         e.body_lengths_per_period,
     );

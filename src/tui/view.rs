@@ -479,9 +479,14 @@ fn run_status(app: &App) -> Line<'static> {
             FAINT,
         ));
     };
-    let velocity = run
-        .velocity
-        .map_or_else(String::new, |v| format!(" V={v:.4} mm/s"));
+    let velocity = match (run.velocity, &run.velocity_error, &run.state) {
+        (None, ..) => String::new(),
+        (Some(v), Some(Ok(e)), _) => format!(" V={v:.4}±{e:.1e} mm/s"),
+        (Some(v), Some(Err(_)), _) => format!(" V={v:.4} mm/s (no error)"),
+        // the companion runs of the error estimate are still on
+        (Some(v), None, RunState::Finished(_)) => format!(" V={v:.4}±… mm/s"),
+        (Some(v), None, _) => format!(" V≈{v:.4} mm/s (so far)"),
+    };
     match &run.state {
         RunState::Starting => Line::from("building the model…"),
         RunState::Running => {

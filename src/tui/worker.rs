@@ -12,7 +12,8 @@ use crate::campaign::sweep::{run_frequency_sweep, step_out, FrequencySweep, Swee
 use crate::output::sweep::{write_sweep, SweepFiles};
 use crate::preset::swimmer::SwimmerPreset;
 use crate::scene::self_intersection::{Monitor, SelfIntersection};
-use crate::scene::swimmer::{self, SwimVelocity};
+use crate::scene::swimmer::{self, SwimVelocity, SwimmerSpec};
+use crate::scene::velocity_error;
 use crate::solver::coupled::{TimeStepReport, TransientError};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -89,6 +90,12 @@ pub enum WorkerMsg {
     SelfIntersection { id: u64, record: SelfIntersection },
     /// The run reached the protocol's end.
     Finished { id: u64, totals: RunTotals },
+    /// The velocity's error estimate after a finished run, by its companion runs (mm/s), or
+    /// why there is none.
+    VelocityError {
+        id: u64,
+        estimate: Result<f64, String>,
+    },
     /// The run was cancelled at time `time` (s).
     Cancelled { id: u64, time: f64 },
     /// The run failed (bad input, Newton divergence, a solver panic): the message.
@@ -111,6 +118,7 @@ impl WorkerMsg {
             | WorkerMsg::Step { id, .. }
             | WorkerMsg::SelfIntersection { id, .. }
             | WorkerMsg::Finished { id, .. }
+            | WorkerMsg::VelocityError { id, .. }
             | WorkerMsg::Cancelled { id, .. }
             | WorkerMsg::Failed { id, .. }
             | WorkerMsg::SweepPoint { id, .. }
@@ -285,14 +293,35 @@ fn run_swimmer(
                     newton_iterations: totals.newton_iterations,
                     step_cuts: totals.step_cuts,
                     wall_time_s: start.elapsed().as_secs_f64(),
-                    velocity,
+                    velocity: velocity.clone(),
                     body_lengths_per_period: per_period,
                 },
             });
+            if let Some(v) = &velocity {
+                estimate_error(id, &spec, v, &job.cancel, send);
+            }
         }
         Err(TransientError::Cancelled { time }) => send(WorkerMsg::Cancelled { id, time }),
         Err(e) => fail(error_chain(&e)),
     }
+}
+
+/// The velocity's error estimate of a finished run by its companion runs
+/// ([`velocity_error`]); nothing is sent when the job is cancelled meanwhile (a new run).
+fn estimate_error(
+    id: u64,
+    spec: &SwimmerSpec,
+    velocity: &SwimVelocity,
+    cancel: &AtomicBool,
+    send: &(dyn Fn(WorkerMsg) + Sync),
+) {
+    let estimate = match velocity_error::estimate(spec, velocity, &mut |_, _, _| {}, cancel) {
+        Ok(Some(e)) => Ok(e.total_mm_per_s),
+        Ok(None) => Err("too few steps per period to halve".to_string()),
+        Err(TransientError::Cancelled { .. }) => return,
+        Err(e) => Err(error_chain(&e)),
+    };
+    send(WorkerMsg::VelocityError { id, estimate });
 }
 
 /// The message of `e` and of each of its causes, joined by ": ".
