@@ -36,7 +36,8 @@ mod topology;
 pub use disk::{disk_ring_nodes, disk_ring_radii};
 pub use hinge::HingeLine;
 pub use swimmer::{
-    MeshPattern, Swimmer, SwimmerError, SwimmerGeometry, MAX_DIVISIONS as MAX_SWIMMER_DIVISIONS,
+    MeshPattern, Swimmer, SwimmerError, SwimmerGeometry, EDGE_GRADING as SWIMMER_EDGE_GRADING,
+    MAX_DIVISIONS as MAX_SWIMMER_DIVISIONS,
 };
 
 /// How each structured quad cell is split into two triangles.

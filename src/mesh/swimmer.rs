@@ -40,6 +40,29 @@
 //!   segment that is 1/n of the arm gets about 1/n of the cells). The total is exactly
 //!   `arm_divisions_length` unless that is smaller than the number of segments (at most 4),
 //!   in which case every segment gets one cell. Table 1 gives 18 + 2 cells of 0.5 mm.
+//! * **Edge grading** (`edge_grading` = p ≥ 1; 1, the default, is the uniform mesh above,
+//!   bit for bit). The arms are plates whose fluid traction is singular, ∝ d^(−1/2) at
+//!   distance d from a free edge, so uniform cells converge at first order at best; cells
+//!   shrinking like (i/n)^p towards the edge turn that into order p up to about 2 (the thin
+//!   disk, `Mesh::disk`, docs/validation.md). Along the arm both ends are free edges, the
+//!   tip and the root (its parts beyond the junction, |x| > S/2, and the junction's
+//!   re-entrant corners), so the grid is uniform in a computational coordinate t ∈ [0, 1]
+//!   mapped as s/L = (2t)^p/2 on the root half and 1 − (2(1 − t))^p/2 on the tip half:
+//!   the disk's rim law at each end, the cells growing towards the middle of the arm (p
+//!   times the uniform size there). The forced lines are mapped to t, the cells distributed
+//!   over the segments in t by the rule above, and spaced uniformly in t within each
+//!   segment, the forced lines kept exactly. The law is one map of the whole arm, not one
+//!   per segment, because the singularity knows only the distance to the edge: the hinge
+//!   line and the magnetic segment's ends are interior lines where the traction is regular,
+//!   and grading each segment towards its own end would put the smallest cells next to them
+//!   and leave the tip with whatever few cells the short magnetic segment gets (Table 1 at
+//!   p = 2: the tip segment [9, 10] mm is 22% of the arm in t and gets 5 of the 20 cells,
+//!   0.36 … 0.04 mm, where the uniform mesh gives it 2 of 0.5 mm; the root cell is 0.054 mm).
+//!   Across the arm the free edges are x = ±W/2: each outer segment [S/2, W/2] is graded
+//!   towards it, x_i = W/2 − (W/2 − S/2)(1 − i/k)^p, mirrored onto x < 0; the middle segment
+//!   stays the middle piece's uniform grid (the junction stays conforming), and with k = 1
+//!   (Table 1's 3 cells across) there is nothing to grade. The middle piece is not graded.
+//!   Node and triangle counts do not depend on p.
 //! * **Middle piece.** An x × y = `middle_divisions_width` × `middle_divisions_length` grid;
 //!   the y count must be even so that y = 0 is a grid line. The tracked node (x = y = 0)
 //!   is then a grid node when the x count is even. When it is odd (Table 1: 1), x = 0 is not
@@ -81,6 +104,10 @@ use serde::{Deserialize, Serialize};
 
 /// Largest mesh division count accepted per direction.
 pub const MAX_DIVISIONS: usize = 1000;
+
+/// Allowed `edge_grading` exponents p: 1 is the uniform mesh; at 3 the tip cell of a 20-cell
+/// arm is already 1/40 of the uniform one (module docs, Edge grading).
+pub const EDGE_GRADING: (f64, f64) = (1.0, 3.0);
 
 /// Geometry and mesh of the foldable swimmer; the defaults are the paper's Table 1
 /// ([`TABLE1`]) and mesh (§3: 3 × 20 divisions per arm, 1 × 2 for the middle piece). Lengths
@@ -128,6 +155,10 @@ pub struct SwimmerGeometry {
     /// How the grid cells are split into triangles (module docs, Mesh); default
     /// [`MeshPattern::Mirror`].
     pub mesh_pattern: MeshPattern,
+    /// Grading exponent p of the arm cells towards the arm's free edges (the tip, the root
+    /// and the long sides; module docs, Edge grading), in [`EDGE_GRADING`]; 1 (the default)
+    /// is the uniform mesh.
+    pub edge_grading: f64,
 }
 
 /// How the swimmer's grid cells are split into triangles.
@@ -164,6 +195,7 @@ impl Default for SwimmerGeometry {
             hinge_offset: 0.0,
             magnetic_start: None,
             mesh_pattern: MeshPattern::Mirror,
+            edge_grading: 1.0,
         }
     }
 }
@@ -320,6 +352,18 @@ impl SwimmerGeometry {
                 ));
             }
         }
+        let p = self.edge_grading;
+        if !(p.is_finite() && (EDGE_GRADING.0..=EDGE_GRADING.1).contains(&p)) {
+            return Err(invalid(
+                "edge_grading",
+                format!(
+                    "in [{}, {}] (1: uniform cells; larger packs the arm's cells towards its \
+                     free edges)",
+                    EDGE_GRADING.0, EDGE_GRADING.1
+                ),
+                p,
+            ));
+        }
         let (m0, m1) = self.magnetic_interval();
         let (d, l) = (self.hinge_offset, self.arm_length());
         if !(d.is_finite() && d >= 0.0 && d < l) || (d > m0 && d < m1) {
@@ -339,7 +383,20 @@ impl SwimmerGeometry {
             return middle;
         }
         let k = (self.arm_divisions_width - self.middle_divisions_width) / 2;
-        let outer = segment(0.5 * self.middle_width, 0.5 * self.arm_width, k);
+        let (lo, hi) = (0.5 * self.middle_width, 0.5 * self.arm_width);
+        let outer = if self.edge_grading == 1.0 {
+            segment(lo, hi, k)
+        } else {
+            // towards the free edge x = W/2: x_i = hi − (hi − lo)(1 − i/k)^p
+            let p = self.edge_grading;
+            (0..=k)
+                .map(|i| match i {
+                    0 => lo,
+                    _ if i == k => hi,
+                    _ => hi - (hi - lo) * (1.0 - i as f64 / k as f64).powf(p),
+                })
+                .collect()
+        };
         let mut xs: Vec<f64> = outer.iter().rev().map(|x| -x).collect();
         xs.pop(); // −S/2 is the middle grid's first value
         xs.extend_from_slice(&middle);
@@ -376,7 +433,26 @@ impl SwimmerGeometry {
         if let Some(last) = lines.last_mut() {
             *last = l;
         }
-        let lengths: Vec<f64> = lines.windows(2).map(|w| w[1] - w[0]).collect();
+        // the segments' lengths in the computational coordinate t = along⁻¹(s/L), in which
+        // the cells are equal (p = 1: t = s/L, and the lengths are taken in s as they were
+        // before the grading, so that the uniform mesh is bit for bit the same)
+        let p = self.edge_grading;
+        let graded = p != 1.0;
+        let ts: Vec<f64> = if graded {
+            let last = lines.len() - 1;
+            lines
+                .iter()
+                .enumerate()
+                .map(|(k, &s)| match k {
+                    0 => 0.0,
+                    _ if k == last => 1.0,
+                    _ => along_inverse(s / l, p),
+                })
+                .collect()
+        } else {
+            lines.clone()
+        };
+        let lengths: Vec<f64> = ts.windows(2).map(|w| w[1] - w[0]).collect();
         let mut cells = vec![1usize; lengths.len()];
         while cells.iter().sum::<usize>() < self.arm_divisions_length {
             let longest = (0..cells.len())
@@ -390,8 +466,16 @@ impl SwimmerGeometry {
         }
         let mut s = vec![0.0];
         for (k, &n) in cells.iter().enumerate() {
-            let grid = segment(lines[k], lines[k + 1], n);
-            s.extend_from_slice(&grid[1..]);
+            if graded {
+                let (t0, t1) = (ts[k], ts[k + 1]);
+                for i in 1..n {
+                    s.push(l * along(t0 + (t1 - t0) * i as f64 / n as f64, p));
+                }
+                s.push(lines[k + 1]);
+            } else {
+                let grid = segment(lines[k], lines[k + 1], n);
+                s.extend_from_slice(&grid[1..]);
+            }
         }
         s
     }
@@ -658,6 +742,26 @@ fn split(pattern: MeshPattern, i: usize, nx: usize, r: usize) -> Split {
             };
             Split::Diagonal(checker(outwards, r) == right_half)
         }
+    }
+}
+
+/// The arm's grading law along its length (module docs, Edge grading): the fraction s/L of
+/// the arm at the computational coordinate t ∈ [0, 1], graded with exponent `p` towards both
+/// ends, s/L = (2t)^p / 2 on the root half and 1 − (2(1 − t))^p / 2 on the tip half.
+fn along(t: f64, p: f64) -> f64 {
+    if t <= 0.5 {
+        0.5 * (2.0 * t).powf(p)
+    } else {
+        1.0 - 0.5 * (2.0 * (1.0 - t)).powf(p)
+    }
+}
+
+/// The inverse of [`along`]: t at the arm fraction `u` = s/L.
+fn along_inverse(u: f64, p: f64) -> f64 {
+    if u <= 0.5 {
+        0.5 * (2.0 * u).powf(1.0 / p)
+    } else {
+        1.0 - 0.5 * (2.0 * (1.0 - u)).powf(1.0 / p)
     }
 }
 
@@ -1214,6 +1318,220 @@ mod tests {
         }
     }
 
+    /// Cell sizes of a grid.
+    fn sizes(grid: &[f64]) -> Vec<f64> {
+        grid.windows(2).map(|w| w[1] - w[0]).collect()
+    }
+
+    #[test]
+    fn edge_grading_one_is_the_uniform_mesh() {
+        // p = 1 takes the pre-grading code path: the same grid values, bit for bit
+        for (d, start) in [
+            (0.0, None),
+            (1.25, None),
+            (0.0, Some(4.0)),
+            (3.0, Some(0.0)),
+        ] {
+            let g = SwimmerGeometry {
+                hinge_offset: d,
+                magnetic_start: start,
+                arm_divisions_width: 5,
+                ..Default::default()
+            };
+            let graded = SwimmerGeometry {
+                edge_grading: 1.0 + 1e-15,
+                ..g.clone()
+            };
+            assert_eq!(g.edge_grading, 1.0);
+            let s = g.arm_s_grid();
+            // piecewise uniform between the forced lines, exactly as `segment` spaces them
+            let forced = [
+                0.0,
+                d,
+                g.magnetic_interval().0,
+                g.magnetic_interval().1,
+                10.0,
+            ];
+            for w in s.windows(2) {
+                let inside = forced.iter().all(|&f| !(f > w[0] && f < w[1]));
+                assert!(inside, "a forced line inside a cell");
+            }
+            // the outer segments equally spaced by `segment`, as before the grading
+            let x = g.arm_x_grid();
+            let outer = segment(0.5 * g.middle_width, 1.0, 2);
+            let mut expected: Vec<f64> = outer.iter().rev().map(|x| -x).collect();
+            expected.extend_from_slice(&outer);
+            assert_eq!(x, expected);
+            // a grading a hair above 1 moves the nodes by round-off only
+            for (a, b) in s.iter().zip(graded.arm_s_grid()) {
+                assert!((a - b).abs() < 1e-12, "{a} {b}");
+            }
+        }
+        let s = SwimmerGeometry::default().arm_s_grid();
+        assert_eq!(s, (0..=20).map(|j| 0.5 * j as f64).collect::<Vec<_>>());
+        let sw = table1();
+        assert_eq!(sw.mesh.nodes.len(), 209);
+        for p in &sw.mesh.nodes {
+            // every arm node on the uniform 0.5 mm rows (grid rows or crossed centres)
+            if p.y.abs() > 1.0 {
+                let rows = 4.0 * (p.y.abs() - 1.0);
+                assert_eq!(rows, rows.round());
+            }
+        }
+    }
+
+    #[test]
+    fn graded_arm_keeps_forced_lines_and_grades_towards_the_edges() {
+        for p in [1.5, 2.0, 3.0] {
+            for n in [5, 10, 20, 40, 80] {
+                for (d, start, l_e) in [
+                    (0.0, None, 9.0),
+                    (1.25, None, 9.0),
+                    (3.0, Some(4.0), 9.0),
+                    (0.0, Some(0.0), 9.0),
+                    (0.0, None, 0.0),
+                    (0.0, None, 9.7),
+                ] {
+                    let g = SwimmerGeometry {
+                        hinge_offset: d,
+                        magnetic_start: start,
+                        arm_elastic_length: l_e,
+                        arm_magnetic_length: 10.0 - l_e,
+                        arm_divisions_length: n,
+                        edge_grading: p,
+                        ..Default::default()
+                    };
+                    let s = g.arm_s_grid();
+                    let (m0, m1) = g.magnetic_interval();
+                    assert_eq!(s.len(), n + 1, "{p} {n} {d}");
+                    for f in [0.0, d, m0, m1, 10.0] {
+                        assert!(s.contains(&f), "{p} {n}: line {f} lost");
+                    }
+                    let h = sizes(&s);
+                    assert!(h.iter().all(|&c| c > 0.0));
+                    // the end cells are the smallest of their halves, and a single segment
+                    // (no interior forced line) grows monotonically towards the middle
+                    let half = h.len() / 2;
+                    let min = |c: &[f64]| c.iter().copied().fold(f64::INFINITY, f64::min);
+                    if n >= 10 {
+                        assert_eq!(h[0], min(&h[..half.max(1)]), "{p} {n} {d} {start:?}");
+                        assert_eq!(h[n - 1], min(&h[half..]), "{p} {n} {d} {start:?}");
+                    }
+                    if l_e == 0.0 {
+                        let peak = h.iter().copied().fold(0.0, f64::max);
+                        let top = h.iter().position(|&c| c == peak).unwrap();
+                        assert!(h[..=top].windows(2).all(|w| w[0] <= w[1] * (1.0 + 1e-12)));
+                        assert!(h[top..].windows(2).all(|w| w[0] >= w[1] * (1.0 - 1e-12)));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn graded_table1_arm_follows_the_law() {
+        // Table 1 at p = 2: the tip segment [9, 10] mm is 0.224 of the arm in t, so it gets
+        // 5 of 20 cells (the elastic segment 15), and the cell sizes rise from both ends
+        // towards the middle of the arm monotonically, across the line s = 9 mm too
+        for n in [10, 20, 40, 80] {
+            let g = SwimmerGeometry {
+                arm_divisions_length: n,
+                edge_grading: 2.0,
+                ..Default::default()
+            };
+            let s = g.arm_s_grid();
+            let h = sizes(&s);
+            let top = h
+                .iter()
+                .position(|&c| c == h.iter().copied().fold(0.0, f64::max))
+                .unwrap();
+            assert!(h[..=top].windows(2).all(|w| w[0] <= w[1]), "{n}: {h:?}");
+            assert!(h[top..].windows(2).all(|w| w[0] >= w[1]), "{n}: {h:?}");
+            // the root cell: 15 cells over t ∈ [0, 0.776] (n = 20), s = L (2t)²/2
+            if n == 20 {
+                let tip_cells = s.iter().filter(|&&v| v > 9.0).count();
+                assert_eq!(tip_cells, 5);
+                let t1 = along_inverse(0.9, 2.0) / 15.0;
+                assert!((s[1] - 10.0 * 0.5 * (2.0 * t1).powi(2)).abs() < 1e-14);
+                // about a tenth of the uniform 0.5 mm at both ends
+                assert!(h[0] < 0.06 && h[19] < 0.05, "{h:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn graded_width_packs_the_outer_segments_towards_the_sides() {
+        for (mx, ax) in [(1, 5), (1, 7), (3, 9), (2, 6)] {
+            let g = SwimmerGeometry {
+                middle_divisions_width: mx,
+                arm_divisions_width: ax,
+                edge_grading: 2.0,
+                ..Default::default()
+            };
+            let x = g.arm_x_grid();
+            assert_eq!(x.len(), ax + 1);
+            let k = (ax - mx) / 2;
+            assert_eq!(x[0], -1.0);
+            assert_eq!(x[ax], 1.0);
+            assert_eq!(x[k], -1.0 / 3.0);
+            assert_eq!(x[ax - k], 1.0 / 3.0);
+            // the middle segment is the middle piece's grid, unchanged
+            assert_eq!(x[k..=ax - k].to_vec(), g.middle_x_grid());
+            for i in 0..=ax {
+                assert_eq!(x[i], -x[ax - i], "not mirror symmetric");
+            }
+            // the outer cells shrink towards x = ±W/2, the side cell (W − S)/2/k² wide
+            let h = sizes(&x[ax - k..]);
+            assert!(h.windows(2).all(|w| w[0] > w[1]), "{h:?}");
+            let side = (1.0 - 1.0 / 3.0) / (k * k) as f64;
+            assert!((h[k - 1] - side).abs() < 1e-15);
+        }
+        // one cell per outer segment has nothing to grade
+        let g = SwimmerGeometry {
+            edge_grading: 2.0,
+            ..Default::default()
+        };
+        assert_eq!(g.arm_x_grid(), SwimmerGeometry::default().arm_x_grid());
+    }
+
+    #[test]
+    fn graded_meshes_are_symmetric_valid_and_exact_in_area() {
+        for (p, ax, ay, d) in [(1.5, 3, 20, 0.0), (2.0, 5, 40, 0.0), (3.0, 7, 10, 2.0)] {
+            let g = SwimmerGeometry {
+                edge_grading: p,
+                arm_divisions_width: ax,
+                arm_divisions_length: ay,
+                hinge_offset: d,
+                ..Default::default()
+            };
+            let sw = g.build().unwrap();
+            let m = &sw.mesh;
+            assert_mirror_symmetric(m, |p| Vector3::new(-p.x, p.y, p.z));
+            assert_mirror_symmetric(m, |p| Vector3::new(p.x, -p.y, p.z));
+            assert_valid_flat_mesh(m);
+            assert_no_duplicate_nodes(m, 1e-6);
+            assert_eq!(m.nodes[sw.tracked_node], Vector3::zeros());
+            // the same counts as the uniform mesh
+            let uniform = SwimmerGeometry {
+                edge_grading: 1.0,
+                ..g.clone()
+            };
+            let u = uniform.build().unwrap();
+            assert_eq!(m.nodes.len(), u.mesh.nodes.len());
+            assert_eq!(m.triangles.len(), u.mesh.triangles.len());
+            let total: f64 = (0..m.triangles.len()).map(|e| m.triangle_area(e)).sum();
+            assert!(close(total, 2.0 / 3.0 * 2.0 + 2.0 * 2.0 * 10.0, 1e-13));
+            assert!(close(set_area(m, "arm-plus"), 20.0, 1e-13));
+            assert!(close(set_area(m, "arm-minus"), 20.0, 1e-13));
+            assert!(close(set_area(m, "magnetic-plus"), 2.0, 1e-13));
+            assert!(close(set_area(m, "magnetic-minus"), 2.0, 1e-13));
+            assert!(close(boundary_length(m), outline_length(&g), 1e-12));
+            for line in &sw.hinges {
+                Hinge::resolve(m, line, 1e-9).expect("hinge resolves");
+            }
+        }
+    }
+
     fn error_of(g: SwimmerGeometry) -> String {
         g.validate().expect_err("invalid geometry").to_string()
     }
@@ -1308,6 +1626,18 @@ mod tests {
                 format!(
                     "'hinge_offset' must be in [0, L) = [0, 10) mm and outside the magnetic \
                      segment (9, 10) mm, got {bad}"
+                )
+            );
+        }
+        for bad in [0.5, 3.5, f64::NAN] {
+            assert_eq!(
+                error_of(SwimmerGeometry {
+                    edge_grading: bad,
+                    ..d()
+                }),
+                format!(
+                    "'edge_grading' must be in [1, 3] (1: uniform cells; larger packs the \
+                     arm's cells towards its free edges), got {bad}"
                 )
             );
         }

@@ -14,7 +14,7 @@ use super::{
     Field, PresetError, Scene, FLUID, GEOMETRY, HEADER_FIELDS, MATERIAL, NUMERICS,
 };
 use crate::magnet::protocol::{Phase, Protocol, ProtocolError};
-use crate::mesh::{SwimmerError, SwimmerGeometry, MAX_SWIMMER_DIVISIONS};
+use crate::mesh::{SwimmerError, SwimmerGeometry, MAX_SWIMMER_DIVISIONS, SWIMMER_EDGE_GRADING};
 use crate::scene::mesh_body::{MeshBodyError, MeshBodySpec, FILE_ALLOWED};
 use crate::scene::schema::DefaultValue::{Flag, Int, Num, Str, Text};
 use crate::scene::schema::{closed, field, open, Check};
@@ -143,6 +143,21 @@ pub const SWIMMER_FIELDS: &[Field] = &[
     .help(
         "cell diagonals: mirror (mirror symmetric in x, crossed cells on x = 0) or checker \
          (the old x-asymmetric pattern)",
+    ),
+    field(
+        GEOMETRY,
+        "geometry.edge_grading",
+        "",
+        Check::Range(
+            closed(SWIMMER_EDGE_GRADING.0),
+            closed(SWIMMER_EDGE_GRADING.1),
+        ),
+    )
+    .or(Num(1.0))
+    .label("grading")
+    .help(
+        "arm cells graded towards the free edges (tip, root, sides) with exponent p: 1 \
+         uniform, 2 cells ∝ (i/n)² near each edge",
     ),
     field(MATERIAL, "material.youngs_modulus", "N/mm²", Check::Above(0.0))
         .or(Num(T.youngs_modulus))
