@@ -105,8 +105,8 @@ use serde::{Deserialize, Serialize};
 /// Largest mesh division count accepted per direction.
 pub const MAX_DIVISIONS: usize = 1000;
 
-/// Allowed `edge_grading` exponents p: 1 is the uniform mesh; at 3 the tip cell of a 20-cell
-/// arm is already 1/40 of the uniform one (module docs, Edge grading).
+/// Allowed `edge_grading` exponents p: 1 is the uniform mesh; at 3 the end cells of Table 1's
+/// 20-cell arm are already about 1/100 of the uniform 0.5 mm (module docs, Edge grading).
 pub const EDGE_GRADING: (f64, f64) = (1.0, 3.0);
 
 /// Geometry and mesh of the foldable swimmer; the defaults are the paper's Table 1
