@@ -578,8 +578,8 @@ fn the_status_line_shows_the_velocitys_error_once_estimated() {
         },
     );
     let text = screen_text(&a, 120, 40);
-    assert!(text.contains("V=-5.8000±1.0e-1 mm/s"), "{text}");
-    assert!(text.contains("V = -5.8000 ± 1.00e-1 mm/s"), "{text}");
+    assert!(text.contains("V=-5.8000±0.100 mm/s"), "{text}");
+    assert!(text.contains("V = -5.8000 ± 0.100 mm/s"), "{text}");
     let mut b = finished();
     let id = b.run.as_ref().unwrap().id;
     worker(

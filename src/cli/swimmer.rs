@@ -2,6 +2,7 @@
 //! post-processing (tractions of the VTK frames, the flow slice) and the output files.
 
 use super::ProgressLine;
+use crate::output::error_text;
 use crate::output::swimmer::{write_run, RunOutput, SwimmerSummary, Timings};
 use crate::preset::{Scene, SwimmerPreset};
 use crate::scene::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
@@ -232,7 +233,7 @@ fn summarize(
 fn print_summary(s: &SwimmerSummary, velocity: Option<&SwimVelocity>) {
     let error = s
         .velocity_error_estimate_mm_per_s
-        .map_or_else(String::new, |e| format!(" ± {e:.2e}"));
+        .map_or_else(String::new, |e| format!(" ± {}", error_text(e)));
     match (s.velocity_mm_per_s, s.body_lengths_per_period) {
         (Some(v), Some(bl)) => println!(
             "{}: V = {v:.6}{error} mm/s = {bl:.6} body lengths per period ({} periodic points)",

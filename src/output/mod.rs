@@ -76,3 +76,28 @@ pub fn write_preset_toml(
     })?;
     atomic::write_atomic(path, text.as_bytes())
 }
+
+/// An error bar as shown beside a value: three significant digits in plain notation between
+/// 1e-3 and 1e4 (`0.100`, `4.70`, `12.3`), scientific outside (`2.35e-5`).
+pub fn error_text(e: f64) -> String {
+    if !(1e-3..1e4).contains(&e.abs()) {
+        return format!("{e:.2e}");
+    }
+    let digits = (2 - e.abs().log10().floor() as i32).max(0) as usize;
+    format!("{e:.digits$}")
+}
+
+#[cfg(test)]
+mod error_text_tests {
+    use super::error_text;
+
+    #[test]
+    fn three_significant_digits() {
+        assert_eq!(error_text(0.1), "0.100");
+        assert_eq!(error_text(4.7), "4.70");
+        assert_eq!(error_text(12.34), "12.3");
+        assert_eq!(error_text(0.004567), "0.00457");
+        assert_eq!(error_text(2.35e-5), "2.35e-5");
+        assert_eq!(error_text(123456.0), "1.23e5");
+    }
+}

@@ -138,7 +138,7 @@ pub fn z_plot(
     boundaries: &[f64],
     body_lengths_per_period: Option<f64>,
 ) -> Plot {
-    let error = velocity_error.map_or_else(String::new, |e| format!(" ± {e:.2e}"));
+    let error = velocity_error.map_or_else(String::new, |e| format!(" ± {}", super::error_text(e)));
     let mut points: Vec<(f64, f64)> = vec![(0.0, 0.0)];
     points.extend(steps.iter().map(|s| (s.time, s.tracked[2])));
     let (lo, hi) = points

@@ -36,10 +36,11 @@ pub enum ProtocolKind {
     B,
 }
 
-/// The time stepping the presets use, chosen by `magswim study swimmer-dt` (docs/validation.md,
-/// Swimmer convergence): BDF2 with 32 steps per field period and a 0.025 s ramp step.
+/// The time stepping the presets use, chosen by the convergence study on the corrected model
+/// (docs/validation.md, "The default time step and Table 1's converged velocity"): BDF2 with
+/// 64 steps per field period (V within 0.5% for Table 1) and a 0.025 s ramp step.
 pub const RECOMMENDED_SCHEME: TimeScheme = TimeScheme::Bdf2;
-pub const RECOMMENDED_STEPS_PER_PERIOD: usize = 32;
+pub const RECOMMENDED_STEPS_PER_PERIOD: usize = 64;
 pub const RECOMMENDED_RAMP_DT: f64 = 0.025;
 
 /// The paper's protocol A or B with Table 1's numbers.

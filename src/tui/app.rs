@@ -816,8 +816,9 @@ impl App {
             WorkerMsg::VelocityError { estimate, .. } => {
                 let text = match (&estimate, run.velocity) {
                     (Ok(e), Some(v)) => format!(
-                        "V = {v:.4} ± {e:.2e} mm/s (error estimated by companion runs at 2Δt, \
-                         4Δt and half the arm cells)"
+                        "V = {v:.4} ± {} mm/s (error estimated by companion runs at 2Δt, \
+                         4Δt and half the arm cells)",
+                        crate::output::error_text(*e)
                     ),
                     (Err(why), _) => format!("no error estimate for V: {why}"),
                     _ => String::new(),

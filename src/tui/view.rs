@@ -7,6 +7,7 @@
 use super::app::{App, ChartKind, Mode, RunState, RunView, SweepState, SweepView, SWEEP_FIELDS};
 use super::form::{Kind, Row};
 use crate::campaign::sweep::{measured, step_out};
+use crate::output::error_text;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;
@@ -481,7 +482,7 @@ fn run_status(app: &App) -> Line<'static> {
     };
     let velocity = match (run.velocity, &run.velocity_error, &run.state) {
         (None, ..) => String::new(),
-        (Some(v), Some(Ok(e)), _) => format!(" V={v:.4}±{e:.1e} mm/s"),
+        (Some(v), Some(Ok(e)), _) => format!(" V={v:.4}±{} mm/s", error_text(*e)),
         (Some(v), Some(Err(_)), _) => format!(" V={v:.4} mm/s (no error)"),
         // the companion runs of the error estimate are still on
         (Some(v), None, RunState::Finished(_)) => format!(" V={v:.4}±… mm/s"),
