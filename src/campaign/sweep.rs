@@ -26,7 +26,7 @@ pub struct FrequencySweep {
     /// `skip_periods` + 2, at most 1000). Default 6.
     pub periods: usize,
     /// Estimate every point's velocity error by its companion runs
-    /// ([`crate::scene::velocity_error`], about 1.9× the cost in all). Default true.
+    /// ([`crate::scene::velocity_error`], about 2.4× the cost in all). Default true.
     pub error_estimate: bool,
 }
 

@@ -90,7 +90,7 @@ pub struct RunArgs {
     )]
     pub out: Option<PathBuf>,
     /// A swimmer: skip the velocity error estimate (its three companion runs, at half and a
-    /// quarter of the steps per period and with half the cells along each arm: about 0.9×
+    /// quarter of the steps per period and with half the cells along each arm: about 1.4×
     /// the run's cost).
     #[arg(long)]
     pub no_error_estimate: bool,

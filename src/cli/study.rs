@@ -55,7 +55,7 @@ pub struct StudyArgs {
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
     /// The paper's studies: skip the velocity error estimate (its three companion runs per
-    /// point, about 1.9× the cost in all); the tables' velocity_error_mm_s column is then
+    /// point, about 2.4× the cost in all); the tables' velocity_error_mm_s column is then
     /// empty.
     #[arg(long)]
     pub no_error_estimate: bool,
