@@ -416,6 +416,14 @@ pub fn swimming_velocity(
     if points.len() < 2 {
         return None;
     }
+    Some(SwimVelocity {
+        mm_per_s: least_squares_slope(&points),
+        points,
+    })
+}
+
+/// The least-squares slope dz/dt of the points (t, z) (at least two, distinct t).
+pub fn least_squares_slope(points: &[[f64; 2]]) -> f64 {
     let n = points.len() as f64;
     let (mt, mz) = points
         .iter()
@@ -423,10 +431,7 @@ pub fn swimming_velocity(
     let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), p| {
         (a + (p[0] - mt) * (p[1] - mz), b + (p[0] - mt).powi(2))
     });
-    Some(SwimVelocity {
-        mm_per_s: sxy / sxx,
-        points,
-    })
+    sxy / sxx
 }
 
 /// The tracked z at time `t` (s), linear between step ends (within 1e-9 s of the last).

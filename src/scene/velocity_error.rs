@@ -23,7 +23,9 @@
 //! may have either sign). It is validated against converged references on five designs in
 //! docs/validation.md ("The velocity's error estimate").
 
-use super::swimmer::{self, swimming_velocity, BodySource, SwimVelocity, SwimmerSpec};
+use super::swimmer::{
+    self, least_squares_slope, swimming_velocity, BodySource, SwimVelocity, SwimmerSpec,
+};
 use crate::shell::ShellModel;
 use crate::solver::coupled::{TimeScheme, TimeStepReport, TransientError};
 use std::sync::atomic::AtomicBool;
@@ -130,19 +132,7 @@ pub fn coarse_mesh_spec(spec: &SwimmerSpec) -> Option<SwimmerSpec> {
 fn later_half_slope(v: &SwimVelocity) -> Option<f64> {
     let n = v.points.len();
     let tail = &v.points[n.saturating_sub((n / 2).max(2))..];
-    (tail.len() >= 2).then(|| slope(tail))
-}
-
-/// The least-squares slope of `points` (t, z).
-fn slope(points: &[[f64; 2]]) -> f64 {
-    let n = points.len() as f64;
-    let (mt, mz) = points
-        .iter()
-        .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
-    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), p| {
-        (a + (p[0] - mt) * (p[1] - mz), b + (p[0] - mt).powi(2))
-    });
-    sxy / sxx
+    (tail.len() >= 2).then(|| least_squares_slope(tail))
 }
 
 /// The velocity of a companion run, or why it has none.
@@ -226,7 +216,7 @@ mod tests {
         // z = −5 t on a line: both slopes agree
         let line: Vec<[f64; 2]> = (0..8).map(|k| [k as f64, -5.0 * k as f64]).collect();
         let v = SwimVelocity {
-            mm_per_s: slope(&line),
+            mm_per_s: least_squares_slope(&line),
             points: line.clone(),
         };
         assert!((v.mm_per_s + 5.0).abs() < 1e-12);
@@ -239,7 +229,7 @@ mod tests {
             })
             .collect();
         let v = SwimVelocity {
-            mm_per_s: slope(&decaying),
+            mm_per_s: least_squares_slope(&decaying),
             points: decaying,
         };
         let later = later_half_slope(&v).unwrap();
