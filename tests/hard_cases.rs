@@ -536,7 +536,7 @@ fn hard_case_10_bad_presets_name_the_field() {
              `arm_magnetic_length`, `arm_width`, `middle_length`, `middle_width`, `thickness`, \
              `arm_divisions_width`, `arm_divisions_length`, `middle_divisions_width`, \
              `middle_divisions_length`, `hinge_plus`, `hinge_minus`, `hinge_offset`, \
-             `magnetic_start`, `mesh_pattern`, `edge_grading`",
+             `magnetic_start`, `mesh_pattern`, `edge_grading`, `side_grading`",
         ),
         (
             "swimmer-unknown-protocol-key",

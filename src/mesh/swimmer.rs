@@ -159,6 +159,11 @@ pub struct SwimmerGeometry {
     /// and the long sides; module docs, Edge grading), in [`EDGE_GRADING`]; 1 (the default)
     /// is the uniform mesh.
     pub edge_grading: f64,
+    /// Grading exponent across the arm only (towards its long free sides x = ±W/2), in
+    /// [`EDGE_GRADING`]; absent (the default): `edge_grading`. The sides carry the longest
+    /// free edges, so this grades them without stretching the cells along the arm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub side_grading: Option<f64>,
 }
 
 /// How the swimmer's grid cells are split into triangles.
@@ -196,6 +201,7 @@ impl Default for SwimmerGeometry {
             magnetic_start: None,
             mesh_pattern: MeshPattern::Mirror,
             edge_grading: 1.0,
+            side_grading: None,
         }
     }
 }
@@ -352,17 +358,23 @@ impl SwimmerGeometry {
                 ));
             }
         }
-        let p = self.edge_grading;
-        if !(p.is_finite() && (EDGE_GRADING.0..=EDGE_GRADING.1).contains(&p)) {
-            return Err(invalid(
-                "edge_grading",
-                format!(
-                    "in [{}, {}] (1: uniform cells; larger packs the arm's cells towards its \
-                     free edges)",
-                    EDGE_GRADING.0, EDGE_GRADING.1
-                ),
-                p,
-            ));
+        let gradings = [
+            ("edge_grading", Some(self.edge_grading)),
+            ("side_grading", self.side_grading),
+        ];
+        for (name, p) in gradings {
+            let Some(p) = p else { continue };
+            if !(p.is_finite() && (EDGE_GRADING.0..=EDGE_GRADING.1).contains(&p)) {
+                return Err(invalid(
+                    name,
+                    format!(
+                        "in [{}, {}] (1: uniform cells; larger packs the arm's cells towards \
+                         its free edges)",
+                        EDGE_GRADING.0, EDGE_GRADING.1
+                    ),
+                    p,
+                ));
+            }
         }
         let (m0, m1) = self.magnetic_interval();
         let (d, l) = (self.hinge_offset, self.arm_length());
@@ -384,11 +396,11 @@ impl SwimmerGeometry {
         }
         let k = (self.arm_divisions_width - self.middle_divisions_width) / 2;
         let (lo, hi) = (0.5 * self.middle_width, 0.5 * self.arm_width);
-        let outer = if self.edge_grading == 1.0 {
+        let p = self.side_grading.unwrap_or(self.edge_grading);
+        let outer = if p == 1.0 {
             segment(lo, hi, k)
         } else {
             // towards the free edge x = W/2: x_i = hi − (hi − lo)(1 − i/k)^p
-            let p = self.edge_grading;
             (0..=k)
                 .map(|i| match i {
                     0 => lo,
@@ -1321,6 +1333,38 @@ mod tests {
     /// Cell sizes of a grid.
     fn sizes(grid: &[f64]) -> Vec<f64> {
         grid.windows(2).map(|w| w[1] - w[0]).collect()
+    }
+
+    #[test]
+    fn side_grading_grades_across_only() {
+        let uniform = SwimmerGeometry {
+            arm_divisions_width: 9,
+            ..Default::default()
+        };
+        let sided = SwimmerGeometry {
+            side_grading: Some(2.0),
+            ..uniform.clone()
+        };
+        // along the arm nothing moves
+        assert_eq!(sided.arm_s_grid(), uniform.arm_s_grid());
+        let x = sided.arm_x_grid();
+        assert_eq!(x.len(), 10);
+        let h = sizes(&x);
+        // mirror symmetric, the middle strip unchanged, the outer cells shrinking towards the
+        // sides as (1 − i/k)² does: the last cell is 1/k² of the outer segment (k = 4)
+        for i in 0..x.len() {
+            assert_eq!(x[i], -x[x.len() - 1 - i]);
+        }
+        assert_eq!(&x[4..6], &uniform.arm_x_grid()[4..6]);
+        let outer = 0.5 * (sided.arm_width - sided.middle_width);
+        assert!((h[8] - outer / 16.0).abs() < 1e-12, "{h:?}");
+        assert!(h[5..].windows(2).all(|w| w[1] < w[0]));
+        let bad = SwimmerGeometry {
+            side_grading: Some(0.5),
+            ..uniform
+        };
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("side_grading") && e.contains("[1, 3]"), "{e}");
     }
 
     #[test]

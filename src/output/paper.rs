@@ -13,7 +13,7 @@ use super::json::write_json;
 use super::param_sweep::{result_cells, RESULT_COLUMNS};
 use super::plot::{write_png, LegendCorner, Plot, Series, Style};
 use super::sweep::{emptiest_corner, number_cell, text_cell};
-use super::OutputError;
+use super::{error_text, OutputError};
 use crate::campaign::paper::{peaks, PaperStudy, StudyPlan};
 use crate::campaign::param_sweep::{PointDef, PointRecord};
 use crate::solver::coupled::TimeStepReport;
@@ -117,10 +117,15 @@ pub fn study_markdown(study: PaperStudy, plan: &StudyPlan, records: &[PointRecor
     let mut md = format!("### {} ({})\n\n", plan.title, plan.figure);
     for s in 0..plan.series.len() {
         let _ = writeln!(md, "{}\n", series_label(study, plan, s, records));
-        let _ = writeln!(md, "| {} | V (mm/s) | M_n | F_n | status |", plan.x_label);
-        md += "|---|---|---|---|---|\n";
+        let _ = writeln!(
+            md,
+            "| {} | V (mm/s) | ± error (mm/s) | M_n | F_n | status |",
+            plan.x_label
+        );
+        md += "|---|---|---|---|---|---|\n";
         for r in records.iter().filter(|r| r.values[1] == s as f64) {
             let v = r.velocity.map_or("—".into(), |v| format!("{v:.4}"));
+            let e = r.velocity_error.map_or("—".into(), error_text);
             let num = |x: Option<f64>| x.map_or("—".into(), |x| format!("{x:.4}"));
             let status = match r.self_intersection_from_s {
                 Some(t) => format!("{}; ⚠ passes through itself from t = {t:.4} s", r.status),
@@ -128,7 +133,7 @@ pub fn study_markdown(study: PaperStudy, plan: &StudyPlan, records: &[PointRecor
             };
             let _ = writeln!(
                 md,
-                "| {} | {v} | {} | {} | {} |",
+                "| {} | {v} | {e} | {} | {} | {} |",
                 short(r.values[0]),
                 num(r.m_n),
                 num(r.f_n),
@@ -187,6 +192,13 @@ pub fn study_plot(study: PaperStudy, plan: &StudyPlan, records: &[PointRecord]) 
             s,
         ));
         plot.series.push(Series::markers(String::new(), pts, s));
+        let bars: Vec<(f64, f64, f64)> = records
+            .iter()
+            .filter(|r| r.values[1] == s as f64)
+            .filter_map(|r| Some((r.values[0], r.velocity?, r.velocity_error?)))
+            .collect();
+        plot.series
+            .push(Series::error_bars(String::new(), &bars, s));
     }
     let marked: Vec<(f64, f64)> = peaks(&all, plan.series.len())
         .into_iter()

@@ -164,21 +164,28 @@ pub fn sweep_plot(name: &str, grid: &Grid, points: &[PointRecord]) -> Plot {
         "swimming velocity V = dz/dt (mm/s)",
     );
     plot.log_x = first.log;
-    // (the other axes' values, the curve's points)
-    type Curve = (Vec<f64>, Vec<(f64, f64)>);
+    // (the other axes' values, the curve's points, its error bars)
+    type Curve = (Vec<f64>, Vec<(f64, f64)>, Vec<(f64, f64, f64)>);
     let mut curves: Vec<Curve> = Vec::new();
     for p in points {
         let (Some(v), Some(&x)) = (p.velocity, p.values.first()) else {
             continue;
         };
         let rest = p.values[1..].to_vec();
-        match curves.iter_mut().find(|(r, _)| *r == rest) {
-            Some((_, pts)) => pts.push((x, v)),
-            None => curves.push((rest, vec![(x, v)])),
+        let i = match curves.iter().position(|c| c.0 == rest) {
+            Some(i) => i,
+            None => {
+                curves.push((rest, Vec::new(), Vec::new()));
+                curves.len() - 1
+            }
+        };
+        curves[i].1.push((x, v));
+        if let Some(e) = p.velocity_error {
+            curves[i].2.push((x, v, e));
         }
     }
     let all: Vec<(f64, f64)> = curves.iter().flat_map(|c| c.1.iter().copied()).collect();
-    for (i, (rest, mut pts)) in curves.into_iter().enumerate() {
+    for (i, (rest, mut pts, bars)) in curves.into_iter().enumerate() {
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         let label = if rest.is_empty() {
             "V".to_string()
@@ -193,6 +200,8 @@ pub fn sweep_plot(name: &str, grid: &Grid, points: &[PointRecord]) -> Plot {
         plot.series
             .push(Series::line(label.clone(), pts.clone(), i));
         plot.series.push(Series::markers(String::new(), pts, i));
+        plot.series
+            .push(Series::error_bars(String::new(), &bars, i));
     }
     plot.legend = emptiest_corner(&all);
     plot

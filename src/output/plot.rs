@@ -22,6 +22,9 @@ pub enum Style {
     Markers,
     /// A large ring per point, around markers (a point singled out, e.g. a peak).
     Ring,
+    /// A vertical bar between each pair of consecutive points, `(x, y − e)` and `(x, y + e)`:
+    /// error bars ([`Series::error_bars`]).
+    ErrorBars,
 }
 
 /// One labelled data series.
@@ -42,6 +45,20 @@ impl Series {
             label: label.into(),
             points,
             style: Style::Line,
+            color,
+        }
+    }
+
+    /// Error bars in palette colour `color`, one per `(x, y, e)`: from y − e to y + e.
+    /// Bars with a non-finite end are left out.
+    pub fn error_bars(label: impl Into<String>, bars: &[(f64, f64, f64)], color: usize) -> Series {
+        Series {
+            label: label.into(),
+            points: bars
+                .iter()
+                .flat_map(|&(x, y, e)| [(x, y - e), (x, y + e)])
+                .collect(),
+            style: Style::ErrorBars,
             color,
         }
     }
@@ -217,6 +234,13 @@ where
             chart.draw_series(points.map(|p| Circle::new(p, 4, color.stroke_width(2))))
         }
         Style::Ring => chart.draw_series(points.map(|p| Circle::new(p, 10, color.stroke_width(3)))),
+        Style::ErrorBars => chart.draw_series(
+            series
+                .points
+                .chunks_exact(2)
+                .filter(|bar| drawable(bar[0], log) && drawable(bar[1], log))
+                .map(|bar| PathElement::new(vec![bar[0], bar[1]], color.stroke_width(2))),
+        ),
     }
     .map_err(|e| e.to_string())?;
     // an unlabelled series (a second phase boundary, the markers of a labelled line) has
@@ -233,6 +257,10 @@ where
             }
             Style::Markers => Circle::new((x + 12, y), 4, color.stroke_width(2)).into_dyn(),
             Style::Ring => Circle::new((x + 12, y), 7, color.stroke_width(3)).into_dyn(),
+            Style::ErrorBars => {
+                PathElement::new([(x + 12, y - 7), (x + 12, y + 7)], color.stroke_width(2))
+                    .into_dyn()
+            }
         });
     Ok(())
 }
@@ -351,6 +379,21 @@ mod tests {
         let r = padded_log([10.0, 1000.0].into_iter());
         assert!((r.start.log10() - 0.0).abs() < 1e-9 && (r.end.log10() - 3.1).abs() < 1e-12);
         assert_eq!(padded_log(std::iter::empty()), 1.0..10.0);
+    }
+
+    #[test]
+    fn error_bars_span_the_value_plus_minus_its_error_and_widen_the_bounds() {
+        let bars = Series::error_bars("e", &[(1.0, -5.0, 0.5), (2.0, -4.0, 2.0)], 0);
+        assert_eq!(
+            bars.points,
+            [(1.0, -5.5), (1.0, -4.5), (2.0, -6.0), (2.0, -2.0)]
+        );
+        let mut plot = Plot::new("bars", "x", "y");
+        plot.series
+            .push(Series::markers("V", vec![(1.0, -5.0), (2.0, -4.0)], 0));
+        plot.series.push(bars);
+        let (_, ys) = data_bounds(&plot);
+        assert!(ys.start < -6.0 && ys.end > -2.0, "{ys:?}");
     }
 
     #[test]

@@ -95,6 +95,17 @@ pub fn sweep_plot(name: &str, points: &[PointRecord], step_out: Option<&StepOut>
     ));
     plot.series
         .push(Series::markers("V at each sampled ω", good.clone(), 0));
+    let bars: Vec<(f64, f64, f64)> = points
+        .iter()
+        .filter_map(|p| Some((omega(p), p.velocity?, p.velocity_error?)))
+        .collect();
+    if !bars.is_empty() {
+        plot.series.push(Series::error_bars(
+            "± the velocity's error estimate",
+            &bars,
+            0,
+        ));
+    }
     if !failed.is_empty() {
         plot.series.push(Series::markers(
             "failed point (no velocity), drawn at V = 0",

@@ -122,7 +122,8 @@ pub enum PresetError {
 pub enum Preset {
     Cantilever(CantileverPreset),
     Resistance(ResistancePreset),
-    Swimmer(SwimmerPreset),
+    /// Boxed: a swimmer preset is twice the size of the others.
+    Swimmer(Box<SwimmerPreset>),
 }
 
 impl Preset {
@@ -159,7 +160,9 @@ impl Preset {
         match scene_of(&table)? {
             Scene::Cantilever => CantileverPreset::from_table(table).map(Preset::Cantilever),
             Scene::Resistance => ResistancePreset::from_table(table).map(Preset::Resistance),
-            Scene::Swimmer => SwimmerPreset::from_table(table).map(Preset::Swimmer),
+            Scene::Swimmer => {
+                SwimmerPreset::from_table(table).map(|p| Preset::Swimmer(Box::new(p)))
+            }
         }
     }
 

@@ -159,6 +159,20 @@ pub const SWIMMER_FIELDS: &[Field] = &[
         "arm cells graded towards the free edges (tip, root, sides) with exponent p: 1 \
          uniform, 2 cells ∝ (i/n)² near each edge",
     ),
+    field(
+        GEOMETRY,
+        "geometry.side_grading",
+        "",
+        Check::Range(
+            closed(SWIMMER_EDGE_GRADING.0),
+            closed(SWIMMER_EDGE_GRADING.1),
+        ),
+    )
+    .or(Text("edge_grading"))
+    .help(
+        "grading exponent across the arm only, towards its long free sides (empty: \
+         edge_grading)",
+    ),
     field(MATERIAL, "material.youngs_modulus", "N/mm²", Check::Above(0.0))
         .or(Num(T.youngs_modulus))
         .label("E")

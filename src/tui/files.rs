@@ -67,7 +67,7 @@ fn entry(path: &Path) -> PresetEntry {
 /// Loads a swimmer preset for the explorer.
 pub fn load_swimmer(path: &Path) -> Result<SwimmerPreset, String> {
     match Preset::load(path) {
-        Ok(Preset::Swimmer(p)) => Ok(p),
+        Ok(Preset::Swimmer(p)) => Ok(*p),
         Ok(p) => Err(format!(
             "'{}' is a {} preset; the explorer edits swimmer presets",
             path.display(),
