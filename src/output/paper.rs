@@ -352,10 +352,9 @@ mod tests {
             self_intersection_from_s: None,
             ..PointRecord::new(i, Vec::new())
         };
-        let records = [
-            rec(0, Some(-2.0), "ok"),
-            rec(1, None, "Newton failed, t = 1"),
-        ];
+        let mut with_error = rec(0, Some(-2.0), "ok");
+        with_error.velocity_error = Some(0.0456789);
+        let records = [with_error, rec(1, None, "Newton failed, t = 1")];
         let csv = study_csv(PaperStudy::StepOut, &plan, &records);
         let lines: Vec<&str> = csv.lines().collect();
         assert!(lines[0].starts_with("index,series,omega_rad_s,field_N_per_mmA,velocity_mm_s"));
@@ -367,5 +366,20 @@ mod tests {
         );
         let md = study_markdown(PaperStudy::StepOut, &plan, &records);
         assert!(md.contains("no peak inside it"), "{md}");
+        // every V with its error bar, a failed point with neither
+        assert!(md.contains("| -2.0000 | 0.0457 |"), "{md}");
+        assert!(md.contains("| — | — |"), "{md}");
+        // and the plot draws the bar from V − e to V + e
+        let plot = study_plot(PaperStudy::StepOut, &plan, &records);
+        let bars: Vec<&Series> = plot
+            .series
+            .iter()
+            .filter(|s| s.style == Style::ErrorBars)
+            .collect();
+        assert!(bars.iter().any(|s| s.points
+            == [
+                (records[0].values[0], -2.0456789),
+                (records[0].values[0], -1.9543211)
+            ]));
     }
 }
