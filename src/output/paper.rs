@@ -10,7 +10,7 @@
 use super::atomic::write_atomic;
 use super::csv::write_csv;
 use super::json::write_json;
-use super::param_sweep::{result_cells, RESULT_COLUMNS};
+use super::param_sweep::{error_bar, result_cells, RESULT_COLUMNS};
 use super::plot::{write_png, LegendCorner, Plot, Series, Style};
 use super::sweep::{emptiest_corner, number_cell, text_cell};
 use super::{error_text, OutputError};
@@ -195,7 +195,7 @@ pub fn study_plot(study: PaperStudy, plan: &StudyPlan, records: &[PointRecord]) 
         let bars: Vec<(f64, f64, f64)> = records
             .iter()
             .filter(|r| r.values[1] == s as f64)
-            .filter_map(|r| Some((r.values[0], r.velocity?, r.velocity_error?)))
+            .filter_map(|r| error_bar(r.values[0], r))
             .collect();
         plot.series
             .push(Series::error_bars(String::new(), &bars, s));

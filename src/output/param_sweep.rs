@@ -151,6 +151,12 @@ pub fn result_cells(p: &PointRecord) -> [String; 10] {
     ]
 }
 
+/// The error bar `(x, V, e)` of a point at abscissa `x`: `None` without a velocity or an
+/// error estimate.
+pub(super) fn error_bar(x: f64, p: &PointRecord) -> Option<(f64, f64, f64)> {
+    Some((x, p.velocity?, p.velocity_error?))
+}
+
 /// V against the first axis: one curve per combination of the other axes' values.
 pub fn sweep_plot(name: &str, grid: &Grid, points: &[PointRecord]) -> Plot {
     let first = &grid.axes[0];
@@ -164,28 +170,38 @@ pub fn sweep_plot(name: &str, grid: &Grid, points: &[PointRecord]) -> Plot {
         "swimming velocity V = dz/dt (mm/s)",
     );
     plot.log_x = first.log;
-    // (the other axes' values, the curve's points, its error bars)
-    type Curve = (Vec<f64>, Vec<(f64, f64)>, Vec<(f64, f64, f64)>);
+    // one curve per combination of the other axes' values (`rest`)
+    struct Curve {
+        rest: Vec<f64>,
+        points: Vec<(f64, f64)>,
+        bars: Vec<(f64, f64, f64)>,
+    }
     let mut curves: Vec<Curve> = Vec::new();
     for p in points {
         let (Some(v), Some(&x)) = (p.velocity, p.values.first()) else {
             continue;
         };
-        let rest = p.values[1..].to_vec();
-        let i = match curves.iter().position(|c| c.0 == rest) {
-            Some(i) => i,
-            None => {
-                curves.push((rest, Vec::new(), Vec::new()));
+        let rest = &p.values[1..];
+        let i = curves
+            .iter()
+            .position(|c| c.rest == rest)
+            .unwrap_or_else(|| {
+                curves.push(Curve {
+                    rest: rest.to_vec(),
+                    points: Vec::new(),
+                    bars: Vec::new(),
+                });
                 curves.len() - 1
-            }
-        };
-        curves[i].1.push((x, v));
-        if let Some(e) = p.velocity_error {
-            curves[i].2.push((x, v, e));
-        }
+            });
+        curves[i].points.push((x, v));
+        curves[i].bars.extend(error_bar(x, p));
     }
-    let all: Vec<(f64, f64)> = curves.iter().flat_map(|c| c.1.iter().copied()).collect();
-    for (i, (rest, mut pts, bars)) in curves.into_iter().enumerate() {
+    let all: Vec<(f64, f64)> = curves
+        .iter()
+        .flat_map(|c| c.points.iter().copied())
+        .collect();
+    for (i, c) in curves.into_iter().enumerate() {
+        let (rest, mut pts, bars) = (c.rest, c.points, c.bars);
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         let label = if rest.is_empty() {
             "V".to_string()

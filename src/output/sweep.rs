@@ -3,7 +3,7 @@
 //! estimate marked).
 
 use super::atomic::{create_dir, write_atomic};
-use super::param_sweep::{result_cells, RESULT_COLUMNS};
+use super::param_sweep::{error_bar, result_cells, RESULT_COLUMNS};
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
 use crate::campaign::runner::PointRecord;
@@ -97,7 +97,7 @@ pub fn sweep_plot(name: &str, points: &[PointRecord], step_out: Option<&StepOut>
         .push(Series::markers("V at each sampled ω", good.clone(), 0));
     let bars: Vec<(f64, f64, f64)> = points
         .iter()
-        .filter_map(|p| Some((omega(p), p.velocity?, p.velocity_error?)))
+        .filter_map(|p| error_bar(omega(p), p))
         .collect();
     if !bars.is_empty() {
         plot.series.push(Series::error_bars(
