@@ -10,9 +10,9 @@ fn main() {
     divan::main();
 }
 
-/// Table 1's swimmer, or the fine one with about 3000 nodes.
+/// Table 1's swimmer on the paper's mesh, or the fine one with about 3000 nodes.
 fn swimmer(fine: bool) -> (SwimmerGeometry, Mesh) {
-    let mut g = SwimmerGeometry::default();
+    let mut g = SwimmerGeometry::paper_mesh();
     if fine {
         g.middle_divisions_width = 3;
         g.middle_divisions_length = 10;

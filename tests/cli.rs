@@ -293,8 +293,8 @@ fn frame_nodal_forces(path: &Path) -> (f64, f64) {
     (norm(&net), f.chunks(3).map(norm).fold(0.0, f64::max))
 }
 
-/// Needs the coupled solver. Protocol A cut at 1.6 s (phase I at Δt = 0.15 s, then 0.1 s of
-/// oscillation at T/16): every file, the trace's columns, z rising while the arms fold down
+/// Needs the coupled solver. Protocol A on a coarse graded mesh, cut at 1.6 s (phase I at
+/// Δt = 0.15 s, then 0.1 s of oscillation at T/16): every file, the trace's columns, z rising while the arms fold down
 /// in phase I, the summary's keys, valid PNGs, and a VTK frame whose tractions are
 /// force-free (the swimmer has no external force: ∫ t dA ≈ 0 against the nodal forces).
 #[test]
@@ -314,6 +314,12 @@ fn run_swimmer_writes_trace_summary_plots_and_frames() {
         "output.vtk_frames=4",
         "--set",
         "output.flow_points=31",
+        // a coarse mesh of the default's family (graded, a 2 × 4 middle piece), 4 cells
+        // across and 10 along, that each mesh companion can still halve
+        "--set",
+        "geometry.arm_divisions_width=4",
+        "--set",
+        "geometry.arm_divisions_length=10",
         "--out",
         out_dir,
     ]);
@@ -394,8 +400,8 @@ fn run_swimmer_writes_trace_summary_plots_and_frames() {
         assert!(summary["timings"].get(key).is_some(), "timings lack {key}");
     }
     assert_eq!(summary["steps"], rows.len());
-    // Table 1's mesh with the mirror pattern (crossed cells on x = 0)
-    assert_eq!(summary["elements"], 324);
+    // 4 × 10 cells per arm and a 2 × 4 middle piece, two triangles a cell
+    assert_eq!(summary["elements"], 2 * (2 * 4 * 10 + 2 * 4));
     assert!(summary["velocity_mm_per_s"].is_f64(), "{summary}");
     // the error estimate: positive, and its terms add up to it
     let error = summary["velocity_error_estimate_mm_per_s"]
@@ -408,6 +414,15 @@ fn run_swimmer_writes_trace_summary_plots_and_frames() {
         .sum::<f64>();
     assert!(
         error > 0.0 && (error - sum).abs() <= 1e-12 * error,
+        "{terms}"
+    );
+    // the mesh term is the two directions' companions together, both present
+    let mesh = ["mesh_along_mm_per_s", "mesh_across_mm_per_s"]
+        .iter()
+        .map(|k| terms[k].as_f64().unwrap())
+        .sum::<f64>();
+    assert!(
+        (terms["mesh_mm_per_s"].as_f64().unwrap() - mesh).abs() <= 1e-12 * error,
         "{terms}"
     );
     assert!((summary["L_star"].as_f64().unwrap() - 0.1).abs() < 1e-12);
@@ -573,8 +588,18 @@ const SWEEP: &[&str] = &[
     "protocol.t_p1=0.1",
     "--set",
     "protocol.t_final=0.25",
+    // the paper's width, 10 cells along: a check that the sweep runs, at a third of the
+    // default mesh's nodes
     "--set",
     "geometry.arm_divisions_length=10",
+    "--set",
+    "geometry.arm_divisions_width=3",
+    "--set",
+    "geometry.middle_divisions_width=1",
+    "--set",
+    "geometry.middle_divisions_length=2",
+    "--set",
+    "geometry.edge_grading=1",
     "--jobs",
     "1",
 ];

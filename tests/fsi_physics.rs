@@ -1,7 +1,7 @@
 //! The monolithic fluid–structure solver (paper appendix, Eqs. 43–45) against physics it must
 //! reproduce. Run with `cargo test --release`.
 
-use magswim::mesh::{Diagonal, Mesh};
+use magswim::mesh::{Diagonal, Mesh, SwimmerGeometry};
 use magswim::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use magswim::shell::loads::{LoadCase, NodalLoad};
 use magswim::shell::{Material, ShellModel};
@@ -12,6 +12,15 @@ use magswim::stokes::{BemOptions, Body, Motion, ResistanceScene};
 use magswim::table1::TABLE1;
 use nalgebra::Vector3;
 use std::sync::atomic::AtomicBool;
+
+/// Table 1 on the paper's mesh (3 × 20 uniform cells per arm, 209 nodes): these tests check
+/// the solver's physics (force balance, mirror images, symmetry, path independence), which
+/// holds on any mesh, at less than half the default mesh's cost a run.
+fn paper_mesh_spec(kind: ProtocolKind, ramp_dt: f64, steps_per_period: usize) -> SwimmerSpec {
+    let mut spec = SwimmerSpec::paper(kind, ramp_dt, steps_per_period);
+    spec.body = swimmer::BodySource::Generator(SwimmerGeometry::paper_mesh());
+    spec
+}
 
 /// Stokes flow has no inertia, so a stiff plate pulled by a constant force F moves at once
 /// with the velocity V that the resistance problem gives for it (F = R V, the sign check of
@@ -99,7 +108,7 @@ fn swimmer_is_force_free_and_protocols_mirror() {
 
 fn force_free_and_mirrored(scheme: TimeScheme) {
     let run = |kind| {
-        let mut spec = SwimmerSpec::paper(kind, 0.15, 16);
+        let mut spec = paper_mesh_spec(kind, 0.15, 16);
         spec.time.scheme = scheme;
         spec.truncate(TABLE1.t_p1 + 4.0 * TABLE1.period / 16.0);
         swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
@@ -141,7 +150,7 @@ fn force_free_and_mirrored(scheme: TimeScheme) {
 #[test]
 fn periodic_predictor_keeps_the_solution_and_saves_iterations() {
     let run = |predict: bool| {
-        let mut spec = SwimmerSpec::paper(ProtocolKind::A, 0.15, 32);
+        let mut spec = paper_mesh_spec(ProtocolKind::A, 0.15, 32);
         if let swimmer::BodySource::Generator(g) = &mut spec.body {
             g.arm_divisions_length = 10;
             g.hinge_plus = false;
@@ -186,7 +195,7 @@ fn periodic_predictor_keeps_the_solution_and_saves_iterations() {
 /// phase I at Δt = 0.15 s and four periods at T/16, BDF2, with the given predictor and
 /// Newton tolerances divided by `tighten`.
 fn short_hinged_run(predict: bool, tighten: f64, checker: bool) -> swimmer::SwimmerRun {
-    let mut spec = SwimmerSpec::paper(ProtocolKind::A, 0.15, 16);
+    let mut spec = paper_mesh_spec(ProtocolKind::A, 0.15, 16);
     if let swimmer::BodySource::Generator(g) = &mut spec.body {
         g.arm_divisions_length = 10;
         if checker {
@@ -205,7 +214,7 @@ fn short_hinged_run(predict: bool, tighten: f64, checker: bool) -> swimmer::Swim
 
 fn velocity_of(run: &swimmer::SwimmerRun) -> f64 {
     let spec = {
-        let mut s = SwimmerSpec::paper(ProtocolKind::A, 0.15, 16);
+        let mut s = paper_mesh_spec(ProtocolKind::A, 0.15, 16);
         s.time.skip_periods = 1;
         s.truncate(TABLE1.t_p1 + 4.0 * TABLE1.period);
         s

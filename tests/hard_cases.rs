@@ -4,8 +4,9 @@
 //! `cargo test --release --test hard_cases` (about 50 s on two cores).
 //!
 //! The swimmer cases (2–6) are short runs of `presets/paper-protocol-a.toml`: phase I (the
-//! ramp) shortened to t_p1 = 0.2 s, phase II to four field periods, 10 cells along each arm
-//! (124 triangles), BDF2 at T/32; the velocity is fitted through the periodic points k = 2…4.
+//! ramp) shortened to t_p1 = 0.2 s, phase II to four field periods, on the paper's width
+//! (3 uniform cells across each arm, a 1 × 2 middle piece: not the presets' resolved mesh)
+//! with 10 uniform cells along each arm (124 triangles), BDF2 at T/32; the velocity is fitted through the periodic points k = 2…4.
 //! "Baseline" is that run with Table 1's numbers: V = −4.752 mm/s. Every swimmer case also
 //! asserts finite traces and a net fluid force below 1e-8 of the nodal ones (measured 2e-13
 //! to 5e-9: the free swimmer is force-free). "Lag" is the largest angle between a magnetic
@@ -72,13 +73,19 @@ struct Short {
 }
 
 /// `presets/paper-protocol-a.toml` shortened (phase I to [`SHORT_T_P1`], phase II to
-/// [`SHORT_PERIODS`] periods of `period`), 10 cells along each arm, with `extra` overrides.
+/// [`SHORT_PERIODS`] periods of `period`), the paper's width with 10 cells along each arm,
+/// with `extra` overrides.
 fn short_swimmer(period: f64, extra: &[&str]) -> Short {
     let mut overrides = vec![
         format!("protocol.t_p1={SHORT_T_P1}"),
         format!("protocol.period={period}"),
         format!("protocol.t_final={}", SHORT_T_P1 + SHORT_PERIODS * period),
+        // the paper's width (3 cells across, a 1 × 2 middle piece), 10 cells along
         "geometry.arm_divisions_length=10".to_string(),
+        "geometry.arm_divisions_width=3".to_string(),
+        "geometry.middle_divisions_width=1".to_string(),
+        "geometry.middle_divisions_length=2".to_string(),
+        "geometry.edge_grading=1".to_string(),
     ];
     overrides.extend(extra.iter().map(|s| s.to_string()));
     let path = Path::new(ROOT).join("presets/paper-protocol-a.toml");

@@ -29,13 +29,14 @@ fn paper_swimmer_mesh() -> Mesh {
     paper_geometry().build().unwrap().mesh
 }
 
-/// The paper's §3 mesh, which the fixtures hold: Table 1 with 3 × 20 cells per arm split
-/// by the checkerboard pattern (the generator's default, the mirror pattern, adds a centre
-/// node to each cell on x = 0; the Gmsh-saved copies of the fixture were made before it).
+/// The paper's §3 mesh, which the fixtures hold: Table 1 with 3 × 20 uniform cells per arm
+/// split by the checkerboard pattern (the generator's default mesh is finer and graded, and
+/// its mirror pattern adds a centre node to each cell on x = 0; the Gmsh-saved copies of the
+/// fixture were made before either).
 fn paper_geometry() -> SwimmerGeometry {
     SwimmerGeometry {
         mesh_pattern: magswim::mesh::MeshPattern::Checker,
-        ..Default::default()
+        ..SwimmerGeometry::paper_mesh()
     }
 }
 

@@ -24,7 +24,12 @@ fn overrides() -> Vec<String> {
         "protocol.t_final=0.25",
         "protocol.field=2.65e-3",
         "protocol.alpha_rot=1.0",
+        // the paper's width, 10 cells along: the fold is the same on any mesh
         "geometry.arm_divisions_length=10",
+        "geometry.arm_divisions_width=3",
+        "geometry.middle_divisions_width=1",
+        "geometry.middle_divisions_length=2",
+        "geometry.edge_grading=1",
     ]
     .iter()
     .map(|s| s.to_string())

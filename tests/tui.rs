@@ -460,7 +460,7 @@ fn fake_steps(n: usize, scale: f64) -> Vec<(TimeStepReport, f64)> {
 
 /// Table 1's mesh folded into a U (arms down by a parabola), lifted to `z0`.
 fn folded_shape(z0: f64) -> (Vec<[usize; 2]>, Vec<[f64; 2]>) {
-    let body = ShellBody::from_geometry(&SwimmerGeometry::default()).unwrap();
+    let body = ShellBody::from_geometry(&SwimmerGeometry::paper_mesh()).unwrap();
     let yz = body
         .mesh
         .nodes

@@ -83,6 +83,17 @@ impl PaperStudy {
     }
 }
 
+/// The quick forms' coarse mesh: the paper's width (3 cells across each arm, a 1 × 2 middle
+/// piece) and 10 cells along each arm, uniform, 109 nodes against the default's 303; a check
+/// that the studies run, not a converged velocity.
+pub const QUICK_MESH: [&str; 5] = [
+    "geometry.arm_divisions_length=10",
+    "geometry.arm_divisions_width=3",
+    "geometry.middle_divisions_width=1",
+    "geometry.middle_divisions_length=2",
+    "geometry.edge_grading=1",
+];
+
 /// The quick form: per series only the first and last points, on a coarse and short run.
 fn quicken(plan: &mut StudyPlan) {
     let mut kept = Vec::new();
@@ -102,13 +113,14 @@ fn quicken(plan: &mut StudyPlan) {
     for (i, p) in kept.iter_mut().enumerate() {
         p.index = i;
         p.overrides.extend(
-            [
-                "geometry.arm_divisions_length=10",
-                "protocol.t_p1=0.2",
-                "time.ramp_dt=0.05",
-                "time.skip_periods=1",
-            ]
-            .map(String::from),
+            QUICK_MESH
+                .into_iter()
+                .chain([
+                    "protocol.t_p1=0.2",
+                    "time.ramp_dt=0.05",
+                    "time.skip_periods=1",
+                ])
+                .map(String::from),
         );
     }
     plan.points = kept;

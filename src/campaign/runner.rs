@@ -156,7 +156,7 @@ pub struct Options {
     /// Stop a swimmer point once its V has settled to this relative tolerance.
     pub converge: Option<f64>,
     /// Estimate each swimmer point's velocity error by its companion runs
-    /// ([`crate::scene::velocity_error`]; about 2.4× the point's cost in all).
+    /// ([`crate::scene::velocity_error`]; about 2.8× the point's cost in all).
     pub error_estimate: bool,
 }
 

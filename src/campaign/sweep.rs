@@ -26,7 +26,7 @@ pub struct FrequencySweep {
     /// `skip_periods` + 2, at most 1000). Default 6.
     pub periods: usize,
     /// Estimate every point's velocity error by its companion runs
-    /// ([`crate::scene::velocity_error`], about 2.4× the cost in all). Default true.
+    /// ([`crate::scene::velocity_error`], about 2.8× the cost in all). Default true.
     pub error_estimate: bool,
 }
 
@@ -464,13 +464,14 @@ mod tests {
         assert_eq!(step_out(&[point(0, 50.0, None)]), None);
     }
 
-    /// The paper's swimmer on the coarsest mesh of the convergence study (10 × 3 arms), with
-    /// phase I cut to a 0.1 s ramp: a point of 4 periods is about 130 steps.
+    /// The paper's swimmer on a coarse mesh (the paper's width, 10 × 3 uniform cells per
+    /// arm), with phase I cut to a 0.1 s ramp: a point of 4 periods is about 130 steps.
     fn quick_base() -> SwimmerSpec {
         let mut base = SwimmerSpec::recommended(ProtocolKind::A);
-        if let BodySource::Generator(g) = &mut base.body {
-            g.arm_divisions_length = 10;
-        }
+        base.body = BodySource::Generator(crate::mesh::SwimmerGeometry {
+            arm_divisions_length: 10,
+            ..crate::mesh::SwimmerGeometry::paper_mesh()
+        });
         base.protocol.phases[0] = Phase::Ramp {
             duration: 0.1,
             from: [0.0; 3],

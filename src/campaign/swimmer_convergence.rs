@@ -45,33 +45,36 @@ pub struct MeshLevel {
     pub middle_length: usize,
 }
 
-/// The mesh study's levels: the paper's 20 × 3 arms (1 × 2 middle piece) in the middle,
-/// halved along the arm below it, and refined along and then across above it (40 × 6 arms
-/// with a 2 × 4 middle piece halves every cell of the paper's mesh).
+/// The mesh study's levels, on the default mesh's family (6 cells across each arm, graded
+/// towards every free edge at the base's `edge_grading`, 2 by default): the default's 20
+/// cells along the arm in the middle, halved along the arm below it, doubled along it above,
+/// and then doubled across (12 across, a 4 × 8 middle piece). On the graded family V
+/// converges monotonically along the arm at an observed order of about 2
+/// (docs/validation.md, "Graded arm meshes").
 pub const MESH_LEVELS: [MeshLevel; 4] = [
     MeshLevel {
         arm_length: 10,
-        arm_width: 3,
-        middle_width: 1,
-        middle_length: 2,
+        arm_width: 6,
+        middle_width: 2,
+        middle_length: 4,
     },
     MeshLevel {
         arm_length: 20,
-        arm_width: 3,
-        middle_width: 1,
-        middle_length: 2,
-    },
-    MeshLevel {
-        arm_length: 40,
-        arm_width: 3,
-        middle_width: 1,
-        middle_length: 2,
+        arm_width: 6,
+        middle_width: 2,
+        middle_length: 4,
     },
     MeshLevel {
         arm_length: 40,
         arm_width: 6,
         middle_width: 2,
         middle_length: 4,
+    },
+    MeshLevel {
+        arm_length: 20,
+        arm_width: 12,
+        middle_width: 4,
+        middle_length: 8,
     },
 ];
 

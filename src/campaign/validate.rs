@@ -420,12 +420,14 @@ pub const FORCE_FREE_TOLERANCE: f64 = 1e-8;
 pub const MIRROR_TOLERANCE: f64 = 1e-6;
 
 /// The paper's swimmer under protocols A and B (Table 1): phase I with a 0.15 s step, then
-/// (not `quick`) three periods of phase II at 16 steps per period. Checks physics that hold
-/// at any resolution: the arms fold onto the field, the free swimmer is force-free (no
-/// external force: Σ f_f = 0), A and B are mirror images in z, and A swims −z, B +z.
+/// (not `quick`) three periods of phase II at 16 steps per period, on the paper's mesh (3 × 20
+/// uniform cells per arm). Checks physics that hold at any resolution: the arms fold onto
+/// the field, the free swimmer is force-free (no external force: Σ f_f = 0), A and B are
+/// mirror images in z, and A swims −z, B +z.
 fn swimmer_cases(quick: bool) -> Vec<CaseResult> {
     let run = |kind| {
         let mut spec = SwimmerSpec::paper(kind, 0.15, 16);
+        spec.body = swimmer::BodySource::Generator(crate::mesh::SwimmerGeometry::paper_mesh());
         spec.cut_to_periods(if quick { 0 } else { 3 });
         spec.time.skip_periods = 0;
         let mut fold = None;

@@ -89,9 +89,9 @@ pub struct RunArgs {
         help = "Output directory [default: output/<preset name>/<UTC timestamp>/]"
     )]
     pub out: Option<PathBuf>,
-    /// A swimmer: skip the velocity error estimate (its three companion runs, at half and a
-    /// quarter of the steps per period and with half the cells along each arm: about 1.4×
-    /// the run's cost).
+    /// A swimmer: skip the velocity error estimate (its four companion runs: at half and a
+    /// quarter of the steps per period, with half the cells along the arms, and with half
+    /// the cells across the arms and the middle piece; about 1.8× the run's cost).
     #[arg(long)]
     pub no_error_estimate: bool,
 }

@@ -104,15 +104,15 @@ pub fn swept(study: PaperStudy, args: &StudyArgs, dir: &Path) -> Result<Vec<Path
 fn built_in(text: &str, quick: bool) -> Result<SwimmerSpec> {
     let mut table: toml::Table = text.parse().context("a built-in preset")?;
     if quick {
-        crate::preset::apply_overrides(
-            &mut table,
-            &[
-                "geometry.arm_divisions_length=10",
+        let overrides: Vec<&str> = crate::campaign::paper::QUICK_MESH
+            .into_iter()
+            .chain([
                 "protocol.t_p1=0.2",
                 "time.ramp_dt=0.05",
                 "protocol.t_final=0.425",
-            ],
-        )?;
+            ])
+            .collect();
+        crate::preset::apply_overrides(&mut table, &overrides)?;
     }
     Ok(SwimmerPreset::from_table(table)?.to_swimmer_spec())
 }

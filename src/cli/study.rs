@@ -54,8 +54,8 @@ pub struct StudyArgs {
     /// The paper's studies: runs at once (default: the number of cores).
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
-    /// The paper's studies: skip the velocity error estimate (its three companion runs per
-    /// point, about 2.4× the cost in all); the tables' velocity_error_mm_s column is then
+    /// The paper's studies: skip the velocity error estimate (its four companion runs per
+    /// point, about 2.8× the cost in all); the tables' velocity_error_mm_s column is then
     /// empty.
     #[arg(long)]
     pub no_error_estimate: bool,

@@ -55,7 +55,7 @@ pub struct SweepArgs {
     /// point to its end.
     #[arg(long, value_name = "TOL")]
     pub converge: Option<f64>,
-    /// Skip the velocity error estimate (its three companion runs per point, about 2.4× the
+    /// Skip the velocity error estimate (its four companion runs per point, about 2.8× the
     /// cost in all); the velocity_error_mm_s column is then empty.
     #[arg(long)]
     pub no_error_estimate: bool,

@@ -223,7 +223,7 @@ mod tests {
 
     #[test]
     fn paper_swimmer_round_trips() {
-        let m = SwimmerGeometry::default().build().unwrap().mesh;
+        let m = SwimmerGeometry::paper_mesh().build().unwrap().mesh;
         assert!(m.edge_sets.contains_key("hinge-plus"));
         assert_same(&m, &round_trip(&m));
     }

@@ -110,9 +110,11 @@ pub const MAX_DIVISIONS: usize = 1000;
 pub const EDGE_GRADING: (f64, f64) = (1.0, 3.0);
 
 /// Geometry and mesh of the foldable swimmer; the defaults are the paper's Table 1
-/// ([`TABLE1`]) and mesh (§3: 3 × 20 divisions per arm, 1 × 2 for the middle piece). Lengths
-/// in mm; the preset schema (`preset::swimmer::SWIMMER_FIELDS`) lists each field's range and
-/// default.
+/// ([`TABLE1`]) and a mesh resolved at the arms' free edges (6 × 20 cells per arm graded
+/// towards the edges at p = 2, 2 × 4 for the middle piece: [`SwimmerGeometry::default`]); the
+/// paper's own mesh (§3: 3 × 20 per arm, 1 × 2 middle, uniform) is
+/// [`SwimmerGeometry::paper_mesh`]. Lengths in mm; the preset schema
+/// (`preset::swimmer::SWIMMER_FIELDS`) lists each field's range and default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SwimmerGeometry {
@@ -130,14 +132,14 @@ pub struct SwimmerGeometry {
     /// Shell thickness t0 (mm, > 0, < W).
     pub thickness: f64,
     /// Cells across each arm's width (x): `middle_divisions_width` + 2k, k ≥ 1 (equal to
-    /// `middle_divisions_width` when S = W); 1..=1000; default 3.
+    /// `middle_divisions_width` when S = W); 1..=1000; default 6 (the paper's: 3).
     pub arm_divisions_width: usize,
     /// Cells along each arm's length (y), 1..=1000; default 20. Grid lines are added at the
     /// hinge offset and the magnetic-segment ends, keeping this total (see the module docs).
     pub arm_divisions_length: usize,
-    /// Cells across the middle piece (x), 1..=1000; default 1.
+    /// Cells across the middle piece (x), 1..=1000; default 2 (the paper's: 1).
     pub middle_divisions_width: usize,
-    /// Cells along the middle piece (y), even, 2..=1000; default 2.
+    /// Cells along the middle piece (y), even, 2..=1000; default 4 (the paper's: 2).
     pub middle_divisions_length: usize,
     /// Whether the + arm (y > 0) is hinged; false joins it rigidly. Default true.
     pub hinge_plus: bool,
@@ -156,8 +158,10 @@ pub struct SwimmerGeometry {
     /// [`MeshPattern::Mirror`].
     pub mesh_pattern: MeshPattern,
     /// Grading exponent p of the arm cells towards the arm's free edges (the tip, the root
-    /// and the long sides; module docs, Edge grading), in [`EDGE_GRADING`]; 1 (the default)
-    /// is the uniform mesh.
+    /// and the long sides; module docs, Edge grading), in [`EDGE_GRADING`]; 1 is the uniform
+    /// mesh (the paper's), 2 the default: with 6 cells across the swimmer's V then converges
+    /// monotonically at an observed order of about 2 along the arm (docs/validation.md,
+    /// "Graded arm meshes").
     pub edge_grading: f64,
     /// Grading exponent across the arm only (towards its long free sides x = ±W/2), in
     /// [`EDGE_GRADING`]; absent (the default): `edge_grading`. The sides carry the longest
@@ -182,7 +186,28 @@ pub enum MeshPattern {
 }
 
 impl Default for SwimmerGeometry {
+    /// Table 1's swimmer on the resolved mesh: 6 cells across each arm (2 over the middle
+    /// strip, 2 in each outer segment), 20 along, a 2 × 4 middle piece, graded towards every
+    /// free edge at p = 2 (303 nodes, 496 triangles). On Table 1 it is about 0.5% from the
+    /// mesh-converged V where the paper's mesh is 5% off across and 2.5% along, errors that
+    /// partly cancel (docs/validation.md, "Across the arm" and "Graded arm meshes").
     fn default() -> Self {
+        SwimmerGeometry {
+            arm_divisions_width: 6,
+            middle_divisions_width: 2,
+            middle_divisions_length: 4,
+            edge_grading: 2.0,
+            ..SwimmerGeometry::paper_mesh()
+        }
+    }
+}
+
+impl SwimmerGeometry {
+    /// Table 1's swimmer on the paper's mesh (§3: 3 × 20 uniform cells per arm, 120 triangles
+    /// each in the paper's pattern, a 1 × 2 middle piece; 209 nodes and 324 triangles in the
+    /// mirror pattern): the cheapest mesh of the paper's swimmer, 2.4× cheaper a run than
+    /// the default and about 5% off across the arm.
+    pub fn paper_mesh() -> Self {
         let t = &TABLE1;
         SwimmerGeometry {
             arm_elastic_length: t.arm_elastic_length,
@@ -842,7 +867,7 @@ mod tests {
     use crate::mesh::hinge::Hinge;
 
     fn table1() -> Swimmer {
-        SwimmerGeometry::default()
+        SwimmerGeometry::paper_mesh()
             .build()
             .expect("Table 1 is valid")
     }
@@ -912,6 +937,41 @@ mod tests {
     }
 
     #[test]
+    fn the_default_mesh_is_resolved_across_and_graded() {
+        let g = SwimmerGeometry::default();
+        let sw = g.build().expect("the default is valid");
+        let m = &sw.mesh;
+        // an even count across (6, middle 2): x = 0 is a grid line and every cell is split
+        // in two; middle 2 × 4 = 8 cells, each arm 6 × 20 = 120
+        assert_eq!(m.triangle_set("middle").unwrap().len(), 16);
+        assert_eq!(m.triangle_set("arm-plus").unwrap().len(), 240);
+        assert_eq!(m.triangles.len(), 496);
+        // middle 3 × 5 grid nodes; each arm 7 × 21, the 3 junction nodes over the middle
+        // strip shared
+        assert_eq!(m.nodes.len(), 3 * 5 + 2 * (7 * 21 - 3));
+        // the sides graded: the outer segment [S/2, W/2] = [1/3, 1] in cells of 1/2 and 1/6
+        // of its length, the smaller at the free side x = W/2 (x₁ = 1 − (2/3)(1/2)²)
+        let xs = g.arm_x_grid();
+        assert!((xs[5] - (1.0 - 2.0 / 3.0 / 4.0)).abs() < 1e-12, "{xs:?}");
+        // along, the end cells are the smallest (root and tip), the middle ones the largest
+        let s = g.arm_s_grid();
+        let cell = |i: usize| s[i + 1] - s[i];
+        assert!(cell(0) < cell(5) && cell(19) < cell(15), "{s:?}");
+        // the paper's mesh differs only in the counts and the grading
+        let paper = SwimmerGeometry::paper_mesh();
+        assert_eq!(
+            SwimmerGeometry {
+                arm_divisions_width: 3,
+                middle_divisions_width: 1,
+                middle_divisions_length: 2,
+                edge_grading: 1.0,
+                ..g
+            },
+            paper
+        );
+    }
+
+    #[test]
     fn table1_counts() {
         let sw = table1();
         let m = &sw.mesh;
@@ -933,7 +993,7 @@ mod tests {
         assert_no_duplicate_nodes(m, 1e-6);
         assert!(close(
             boundary_length(m),
-            outline_length(&SwimmerGeometry::default()),
+            outline_length(&SwimmerGeometry::paper_mesh()),
             1e-12
         ));
     }
@@ -942,7 +1002,7 @@ mod tests {
     fn the_checker_pattern_keeps_the_papers_counts() {
         let g = SwimmerGeometry {
             mesh_pattern: MeshPattern::Checker,
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         let sw = g.build().unwrap();
         // §3: 3 × 20 cells per arm, 2 triangles each, and the 4-triangle middle piece
@@ -989,7 +1049,7 @@ mod tests {
                 middle_divisions_length: my,
                 arm_divisions_width: ax,
                 hinge_offset: if mx == 3 { 2.0 } else { 0.0 },
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let sw = g.build().unwrap();
             assert_mirror_symmetric(&sw.mesh, |p| Vector3::new(-p.x, p.y, p.z));
@@ -999,7 +1059,7 @@ mod tests {
         // the checkerboard is not
         let checker = SwimmerGeometry {
             mesh_pattern: MeshPattern::Checker,
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         let m = checker.build().unwrap().mesh;
         let result = std::panic::catch_unwind(|| {
@@ -1013,7 +1073,7 @@ mod tests {
 
     #[test]
     fn table1_arm_grid_is_uniform() {
-        let g = SwimmerGeometry::default();
+        let g = SwimmerGeometry::paper_mesh();
         let s = g.arm_s_grid();
         assert_eq!(s.len(), 21);
         for (j, &v) in s.iter().enumerate() {
@@ -1069,7 +1129,7 @@ mod tests {
                 middle_divisions_width: nx,
                 middle_divisions_length: ny,
                 arm_divisions_width: n_arm,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let sw = g.build().unwrap();
             assert_eq!(
@@ -1082,7 +1142,7 @@ mod tests {
 
     #[test]
     fn areas_are_exact() {
-        let g = SwimmerGeometry::default();
+        let g = SwimmerGeometry::paper_mesh();
         let sw = g.build().unwrap();
         let m = &sw.mesh;
         let total: f64 = (0..m.triangles.len()).map(|e| m.triangle_area(e)).sum();
@@ -1109,13 +1169,13 @@ mod tests {
     fn mesh_is_mirror_symmetric_in_y() {
         for pattern in [MeshPattern::Mirror, MeshPattern::Checker] {
             for g in [
-                SwimmerGeometry::default(),
+                SwimmerGeometry::paper_mesh(),
                 SwimmerGeometry {
                     middle_divisions_width: 3,
                     middle_divisions_length: 6,
                     arm_divisions_width: 5,
                     hinge_offset: 2.0,
-                    ..Default::default()
+                    ..SwimmerGeometry::paper_mesh()
                 },
             ] {
                 let g = SwimmerGeometry {
@@ -1152,7 +1212,7 @@ mod tests {
     fn hinge_offset_cuts_the_arm() {
         let g = SwimmerGeometry {
             hinge_offset: 3.0,
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         let sw = g.build().unwrap();
         let m = &sw.mesh;
@@ -1178,7 +1238,7 @@ mod tests {
         // an offset that does not fall on the uniform grid gets its own line
         let g = SwimmerGeometry {
             hinge_offset: 1.25,
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         let s = g.arm_s_grid();
         assert_eq!(s.len(), 21);
@@ -1192,7 +1252,7 @@ mod tests {
     fn absent_hinges_leave_monolithic_joints() {
         let g = SwimmerGeometry {
             hinge_plus: false,
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         let sw = g.build().unwrap();
         assert_eq!(sw.hinges.len(), 1);
@@ -1203,7 +1263,7 @@ mod tests {
         let none = SwimmerGeometry {
             hinge_plus: false,
             hinge_minus: false,
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         assert!(none.build().unwrap().hinges.is_empty());
     }
@@ -1212,7 +1272,7 @@ mod tests {
     fn magnetic_segment_can_move_along_the_arm() {
         let g = SwimmerGeometry {
             magnetic_start: Some(4.0),
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         let sw = g.build().unwrap();
         let m = &sw.mesh;
@@ -1233,7 +1293,7 @@ mod tests {
                 arm_elastic_length: 10.0 - l_m,
                 arm_magnetic_length: l_m,
                 magnetic_start: Some(start),
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let s = g.arm_s_grid();
             assert_eq!(s.len(), 21);
@@ -1252,7 +1312,7 @@ mod tests {
             let g = SwimmerGeometry {
                 arm_elastic_length: l_e,
                 arm_magnetic_length: l_m,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let sw = g.build().unwrap();
             assert_eq!(sw.mesh.triangles.len(), 324);
@@ -1276,7 +1336,7 @@ mod tests {
                 middle_divisions_length: ny,
                 arm_divisions_width: ax,
                 arm_divisions_length: ay,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let sw = g.build().unwrap();
             let m = &sw.mesh;
@@ -1313,7 +1373,7 @@ mod tests {
         for s in [1.0 / 6.0, 1.0 / 3.0, 2.0 / 3.0, 4.0 / 3.0] {
             let g = SwimmerGeometry {
                 middle_width: s,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let sw = g.build().unwrap();
             assert_eq!(sw.mesh.triangles.len(), 324);
@@ -1322,7 +1382,7 @@ mod tests {
         for b in [0.5, 1.0, 2.0, 4.0] {
             let g = SwimmerGeometry {
                 middle_length: b,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let sw = g.build().unwrap();
             assert_eq!(sw.body_length, b + 20.0);
@@ -1339,7 +1399,7 @@ mod tests {
     fn side_grading_grades_across_only() {
         let uniform = SwimmerGeometry {
             arm_divisions_width: 9,
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         let sided = SwimmerGeometry {
             side_grading: Some(2.0),
@@ -1380,7 +1440,7 @@ mod tests {
                 hinge_offset: d,
                 magnetic_start: start,
                 arm_divisions_width: 5,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let graded = SwimmerGeometry {
                 edge_grading: 1.0 + 1e-15,
@@ -1411,7 +1471,7 @@ mod tests {
                 assert!((a - b).abs() < 1e-12, "{a} {b}");
             }
         }
-        let s = SwimmerGeometry::default().arm_s_grid();
+        let s = SwimmerGeometry::paper_mesh().arm_s_grid();
         assert_eq!(s, (0..=20).map(|j| 0.5 * j as f64).collect::<Vec<_>>());
         let sw = table1();
         assert_eq!(sw.mesh.nodes.len(), 209);
@@ -1443,7 +1503,7 @@ mod tests {
                         arm_magnetic_length: 10.0 - l_e,
                         arm_divisions_length: n,
                         edge_grading: p,
-                        ..Default::default()
+                        ..SwimmerGeometry::paper_mesh()
                     };
                     let s = g.arm_s_grid();
                     let (m0, m1) = g.magnetic_interval();
@@ -1481,7 +1541,7 @@ mod tests {
             let g = SwimmerGeometry {
                 arm_divisions_length: n,
                 edge_grading: 2.0,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let s = g.arm_s_grid();
             let h = sizes(&s);
@@ -1510,7 +1570,7 @@ mod tests {
                 middle_divisions_width: mx,
                 arm_divisions_width: ax,
                 edge_grading: 2.0,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let x = g.arm_x_grid();
             assert_eq!(x.len(), ax + 1);
@@ -1533,9 +1593,9 @@ mod tests {
         // one cell per outer segment has nothing to grade
         let g = SwimmerGeometry {
             edge_grading: 2.0,
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
-        assert_eq!(g.arm_x_grid(), SwimmerGeometry::default().arm_x_grid());
+        assert_eq!(g.arm_x_grid(), SwimmerGeometry::paper_mesh().arm_x_grid());
     }
 
     #[test]
@@ -1546,7 +1606,7 @@ mod tests {
                 arm_divisions_width: ax,
                 arm_divisions_length: ay,
                 hinge_offset: d,
-                ..Default::default()
+                ..SwimmerGeometry::paper_mesh()
             };
             let sw = g.build().unwrap();
             let m = &sw.mesh;
@@ -1582,7 +1642,7 @@ mod tests {
 
     #[test]
     fn validation_names_the_field() {
-        let d = SwimmerGeometry::default;
+        let d = SwimmerGeometry::paper_mesh;
         assert_eq!(
             error_of(SwimmerGeometry {
                 arm_width: 0.0,
@@ -1712,12 +1772,12 @@ mod tests {
         let g = SwimmerGeometry {
             hinge_offset: 2.0,
             magnetic_start: Some(3.0),
-            ..Default::default()
+            ..SwimmerGeometry::paper_mesh()
         };
         let text = toml::to_string(&g).unwrap();
         let back: SwimmerGeometry = toml::from_str(&text).unwrap();
         assert_eq!(back, g);
-        let text = toml::to_string(&SwimmerGeometry::default()).unwrap();
+        let text = toml::to_string(&SwimmerGeometry::paper_mesh()).unwrap();
         assert!(!text.contains("magnetic_start"));
         let partial: SwimmerGeometry = toml::from_str("arm_elastic_length = 5.0").unwrap();
         assert_eq!(partial.magnetic_interval(), (5.0, 6.0));

@@ -107,7 +107,7 @@ pub const SWIMMER_FIELDS: &[Field] = &[
         .help("start of the magnetic segment from the arm root (empty: the tip, L_e)"),
     field(GEOMETRY, "geometry.arm_divisions_width", "", DIVISIONS)
         .rule("middle_divisions_width + 2k with k ≥ 1 (equal to it when middle_width = arm_width)")
-        .or(Int(3))
+        .or(Int(6))
         .label("arm nx")
         .help("cells across each arm"),
     field(GEOMETRY, "geometry.arm_divisions_length", "", DIVISIONS)
@@ -119,7 +119,7 @@ pub const SWIMMER_FIELDS: &[Field] = &[
              magnetic-segment ends, keeping the total)",
         ),
     field(GEOMETRY, "geometry.middle_divisions_width", "", DIVISIONS)
-        .or(Int(1))
+        .or(Int(2))
         .label("mid nx")
         .help("cells across the middle piece"),
     field(
@@ -129,7 +129,7 @@ pub const SWIMMER_FIELDS: &[Field] = &[
         Check::Integers(2, MAX_SWIMMER_DIVISIONS),
     )
     .rule("even")
-    .or(Int(2))
+    .or(Int(4))
     .label("mid ny")
     .help("cells along the middle piece (y = 0, the tracked centre, is a grid line)"),
     field(
@@ -153,11 +153,11 @@ pub const SWIMMER_FIELDS: &[Field] = &[
             closed(SWIMMER_EDGE_GRADING.1),
         ),
     )
-    .or(Num(1.0))
+    .or(Num(2.0))
     .label("grading")
     .help(
         "arm cells graded towards the free edges (tip, root, sides) with exponent p: 1 \
-         uniform, 2 cells ∝ (i/n)² near each edge",
+         uniform (the paper's mesh), 2 cells ∝ (i/n)² near each edge",
     ),
     field(
         GEOMETRY,

@@ -1,4 +1,4 @@
-//! An error estimate for the swimming velocity V, from two cheaper companion runs and the fit.
+//! An error estimate for the swimming velocity V, from four cheaper companion runs and the fit.
 //!
 //! V carries three errors a designer cannot see in V itself:
 //! - **time**: the step Δt = T/n. Companion runs at n/2 and n/4 steps per period (every
@@ -10,11 +10,17 @@
 //!   steps, 1.8 to 1.9 between 32 and 128), and assuming 2 would under-estimate the error by
 //!   a third. Without a monotone sequence of the three (or with n < 4) p = 1, the safe side.
 //! - **mesh**: the arms are plates with free edges, where the fluid traction is singular
-//!   (∝ d^−1/2 at distance d from an edge), so V converges at first order in the cell size h
-//!   at best. A companion on the mesh with half the cells along each arm (the generator's
-//!   swimmers; a Gmsh body has no coarser mesh and no mesh term) gives V(2h), and
-//!   |V(h) − V(2h)|/(2¹ − 1) = |V(h) − V(2h)| is the first-order estimate; where the
-//!   convergence is faster it over-estimates.
+//!   (∝ d^−1/2 at distance d from an edge), so on a mesh that does not grade towards them V
+//!   converges at first order in the cell size h. Two companions, each coarsening one
+//!   direction of the generator's mesh by about two (a Gmsh body has neither and no mesh
+//!   term): half the cells **along** each arm ([`coarse_along`]) and half the cells
+//!   **across** the arm and over the middle piece ([`coarse_across`]), each giving V(2h) for
+//!   its direction and the first-order estimate |V(h) − V(2h)|/(2¹ − 1) = |V(h) − V(2h)|;
+//!   the mesh term is their sum. Two companions rather than one coarsened both ways,
+//!   because the two directions' errors have opposite signs on Table 1's swimmer (across
+//!   −5%, along +2.5% on the paper's 3 × 20 cells, docs/validation.md, "Across the arm") and
+//!   cancel in a mesh coarsened both ways. First order over-estimates where the mesh is
+//!   graded and the convergence faster (order 1.9–2.2 along the graded default).
 //! - **fit**: V is the slope of z through the periodic points after the skipped start-up
 //!   periods. If the start-up has not died out, the slope through the later half of those
 //!   points differs from the slope through all of them; that difference is the fit term.
@@ -26,6 +32,7 @@
 use super::swimmer::{
     self, least_squares_slope, swimming_velocity, BodySource, SwimVelocity, SwimmerSpec,
 };
+use crate::mesh::SwimmerGeometry;
 use crate::shell::ShellModel;
 use crate::solver::coupled::{TimeScheme, TimeStepReport, TransientError};
 use std::sync::atomic::AtomicBool;
@@ -37,8 +44,10 @@ pub enum Companion {
     Time,
     /// A quarter of the steps per period.
     Time4,
-    /// Half the cells along each arm.
-    Mesh,
+    /// Half the cells along each arm ([`coarse_along`]).
+    MeshAlong,
+    /// Half the cells across each arm and the middle piece ([`coarse_across`]).
+    MeshAcross,
 }
 
 impl Companion {
@@ -47,7 +56,10 @@ impl Companion {
         match self {
             Companion::Time => "the 2Δt companion run (half the steps per period)",
             Companion::Time4 => "the 4Δt companion run (a quarter of the steps per period)",
-            Companion::Mesh => "the coarse-mesh companion run (half the cells along each arm)",
+            Companion::MeshAlong => "the coarse-mesh companion run (half the cells along each arm)",
+            Companion::MeshAcross => {
+                "the coarse-mesh companion run (half the cells across each arm)"
+            }
         }
     }
 }
@@ -61,16 +73,21 @@ pub struct VelocityError {
     pub time_mm_per_s: f64,
     /// The order p it used (observed, clamped to [1, the scheme's]).
     pub time_order: f64,
-    /// First order in h: |V − V(2h)|; `None` without a coarser mesh (a Gmsh body, or arms of
-    /// one cell per segment).
+    /// First order in h, along + across: |V − V(2h along)| + |V − V(2h across)|, each term
+    /// present when its coarser mesh exists; `None` without either (a Gmsh body, or arms of
+    /// one cell per segment both ways).
     pub mesh_mm_per_s: Option<f64>,
+    /// The two terms of `mesh_mm_per_s`.
+    pub mesh_along_mm_per_s: Option<f64>,
+    pub mesh_across_mm_per_s: Option<f64>,
     /// |V − V(later half of the periodic points)|.
     pub fit_mm_per_s: f64,
     /// The companions' velocities (mm/s): V(2Δt), V(4Δt) (`None` with fewer than four steps
-    /// per period) and V(2h).
+    /// per period), V(2h along) and V(2h across).
     pub coarse_dt_velocity_mm_per_s: f64,
     pub coarser_dt_velocity_mm_per_s: Option<f64>,
     pub coarse_mesh_velocity_mm_per_s: Option<f64>,
+    pub coarse_width_velocity_mm_per_s: Option<f64>,
     /// The companions' wall time (s).
     pub wall_time_s: f64,
 }
@@ -108,19 +125,43 @@ pub fn observed_order(v1: f64, v2: f64, v4: Option<f64>, ratio: f64, max: f64) -
     }
 }
 
-/// `spec` with half the cells along each arm (rounded up), or `None` for a body that is not
-/// the generator's or already has one cell per arm segment.
-pub fn coarse_mesh_spec(spec: &SwimmerSpec) -> Option<SwimmerSpec> {
+/// The generator's mesh with half the cells along each arm (rounded up).
+pub fn coarse_along(g: &SwimmerGeometry) -> SwimmerGeometry {
+    let mut coarse = g.clone();
+    coarse.arm_divisions_length = g.arm_divisions_length.div_ceil(2);
+    coarse
+}
+
+/// The generator's mesh with half the cells across each arm and over the middle piece, both
+/// ways (rounded up; the arm keeps at least one cell per outer segment beyond the middle
+/// strip, the middle piece an even count along, so that y = 0 stays a grid line).
+pub fn coarse_across(g: &SwimmerGeometry) -> SwimmerGeometry {
+    let mut coarse = g.clone();
+    let outer = (g.arm_divisions_width - g.middle_divisions_width) / 2;
+    coarse.middle_divisions_width = g.middle_divisions_width.div_ceil(2);
+    // arms as wide as the middle piece have no outer segments: the counts stay equal
+    coarse.arm_divisions_width = match outer {
+        0 => coarse.middle_divisions_width,
+        _ => coarse.middle_divisions_width + 2 * outer.div_ceil(2),
+    };
+    coarse.middle_divisions_length = (g.middle_divisions_length / 2).max(2).next_multiple_of(2);
+    coarse
+}
+
+/// `spec` on `coarsen`'s mesh, or `None` for a body that is not the generator's or has no
+/// coarser mesh that way (every count already at its least).
+pub fn coarse_mesh_spec(
+    spec: &SwimmerSpec,
+    coarsen: fn(&SwimmerGeometry) -> SwimmerGeometry,
+) -> Option<SwimmerSpec> {
     let BodySource::Generator(g) = &spec.body else {
         return None;
     };
-    let cells = g.arm_divisions_length.div_ceil(2);
-    let mut coarse = g.clone();
-    coarse.arm_divisions_length = cells;
-    // the generator keeps at least one cell per segment between its grid lines, so a
-    // halved count can come out unchanged: then there is no coarser mesh
-    let nodes = |g: &crate::mesh::SwimmerGeometry| g.build().map(|s| s.mesh.nodes.len()).ok();
-    if cells == g.arm_divisions_length || nodes(&coarse)? >= nodes(g)? {
+    let coarse = coarsen(g);
+    // the generator keeps at least one cell per segment between its grid lines, so halved
+    // counts can come out no coarser: then there is no coarser mesh
+    let nodes = |g: &SwimmerGeometry| g.build().map(|s| s.mesh.nodes.len()).ok();
+    if nodes(&coarse)? >= nodes(g)? {
         return None;
     }
     let mut out = spec.clone();
@@ -183,26 +224,34 @@ pub fn estimate(
     let ratio = spec.time.steps_per_period as f64 / coarse_dt.time.steps_per_period as f64;
     let p = observed_order(v, v_dt, v_dt4, ratio, f64::from(order(spec.time.scheme)));
     let time = (v - v_dt).abs() / (ratio.powf(p) - 1.0);
-    let v_mesh = match coarse_mesh_spec(spec) {
-        Some(coarse) => Some(companion_velocity(
-            &coarse,
-            Companion::Mesh,
-            progress,
-            cancel,
-        )?),
-        None => None,
+    let mut mesh_companion =
+        |coarsen: fn(&SwimmerGeometry) -> SwimmerGeometry, which| match coarse_mesh_spec(
+            spec, coarsen,
+        ) {
+            Some(coarse) => companion_velocity(&coarse, which, progress, cancel).map(Some),
+            None => Ok(None),
+        };
+    let v_along = mesh_companion(coarse_along, Companion::MeshAlong)?;
+    let v_across = mesh_companion(coarse_across, Companion::MeshAcross)?;
+    let along = v_along.map(|w| (v - w).abs());
+    let across = v_across.map(|w| (v - w).abs());
+    let mesh = match (along, across) {
+        (None, None) => None,
+        _ => Some(along.unwrap_or(0.0) + across.unwrap_or(0.0)),
     };
-    let mesh = v_mesh.map(|w| (v - w).abs());
     let fit = later_half_slope(velocity).map_or(0.0, |w| (v - w).abs());
     Ok(Some(VelocityError {
         total_mm_per_s: time + mesh.unwrap_or(0.0) + fit,
         time_mm_per_s: time,
         time_order: p,
         mesh_mm_per_s: mesh,
+        mesh_along_mm_per_s: along,
+        mesh_across_mm_per_s: across,
         fit_mm_per_s: fit,
         coarse_dt_velocity_mm_per_s: v_dt,
         coarser_dt_velocity_mm_per_s: v_dt4,
-        coarse_mesh_velocity_mm_per_s: v_mesh,
+        coarse_mesh_velocity_mm_per_s: v_along,
+        coarse_width_velocity_mm_per_s: v_across,
         wall_time_s: clock.elapsed().as_secs_f64(),
     }))
 }
@@ -236,16 +285,47 @@ mod tests {
         assert!((later + 5.0).abs() < (v.mm_per_s + 5.0).abs());
     }
 
+    fn spec_geometry(spec: &SwimmerSpec) -> &SwimmerGeometry {
+        match &spec.body {
+            BodySource::Generator(g) => g,
+            BodySource::Body(_) => panic!("a generator body"),
+        }
+    }
+
     #[test]
     fn companions_halve_the_step_and_the_arm_cells() {
         let spec = SwimmerSpec::paper(swimmer::ProtocolKind::A, 0.025, 32);
         assert_eq!(coarse_dt_spec(&spec, 2).unwrap().time.steps_per_period, 16);
         assert_eq!(coarse_dt_spec(&spec, 4).unwrap().time.steps_per_period, 8);
-        let coarse = coarse_mesh_spec(&spec).unwrap();
+        let coarse = coarse_mesh_spec(&spec, coarse_along).unwrap();
         let BodySource::Generator(g) = &coarse.body else {
             panic!("a generator body")
         };
-        assert_eq!(g.arm_divisions_length, 10);
+        let counts = |g: &SwimmerGeometry| {
+            (
+                g.arm_divisions_length,
+                g.arm_divisions_width,
+                g.middle_divisions_width,
+                g.middle_divisions_length,
+            )
+        };
+        assert_eq!(
+            g.arm_divisions_length,
+            spec_geometry(&spec).arm_divisions_length.div_ceil(2)
+        );
+        // 6 cells across (2 + 2 × 2) with a 2 × 4 middle piece halve to 3 (1 + 2 × 1), 1 × 2;
+        // 3 across (one cell per segment) cannot be halved, and 1 × 2 is the least middle
+        let mut fine = spec_geometry(&spec).clone();
+        (fine.arm_divisions_length, fine.arm_divisions_width) = (20, 6);
+        (fine.middle_divisions_width, fine.middle_divisions_length) = (2, 4);
+        let half = coarse_across(&fine);
+        assert_eq!(counts(&half), (20, 3, 1, 2));
+        half.validate().unwrap();
+        assert_eq!(counts(&coarse_along(&fine)), (10, 6, 2, 4));
+        let mut narrow = spec.clone();
+        narrow.body = BodySource::Generator(half);
+        assert!(coarse_mesh_spec(&narrow, coarse_across).is_none());
+        assert!(coarse_mesh_spec(&narrow, coarse_along).is_some());
         let mut one = spec.clone();
         one.time.steps_per_period = 1;
         assert!(coarse_dt_spec(&one, 2).is_none());

@@ -524,7 +524,7 @@ mod tests {
     #[test]
     fn condensed_solve_matches_the_full_system() {
         let t = crate::table1::TABLE1;
-        let sw = SwimmerGeometry::default().build().unwrap();
+        let sw = SwimmerGeometry::paper_mesh().build().unwrap();
         let material = Material::new(t.youngs_modulus, t.poisson_ratio);
         let mut model =
             ShellModel::new(sw.mesh.clone(), material, t.thickness, &sw.hinges).unwrap();

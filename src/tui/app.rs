@@ -817,7 +817,7 @@ impl App {
                 let text = match (&estimate, run.velocity) {
                     (Ok(e), Some(v)) => format!(
                         "V = {v:.4} ± {} mm/s (error estimated by companion runs at 2Δt, \
-                         4Δt and half the arm cells)",
+                         4Δt and half the arm cells along and across)",
                         crate::output::error_text(*e)
                     ),
                     (Err(why), _) => format!("no error estimate for V: {why}"),

@@ -520,7 +520,7 @@ mod tests {
         f.set_text(i, "1000".into());
         let e = f.rows[i].error.clone().unwrap();
         assert!(
-            e.contains("at most 3000 nodes") && e.contains("about 10016 nodes"),
+            e.contains("at most 3000 nodes") && e.contains("about 16033 nodes"),
             "{e}"
         );
         assert!(
