@@ -75,11 +75,11 @@ pub enum StudyKind {
     Drag,
     /// Sphere near a wall (about 3 min; `--quick` under a minute).
     NearWall,
-    /// Swimming velocity against the time step (about 15 min; `--quick`: 4, 8, 16 steps
-    /// per period over six periods, about 1 min).
+    /// Swimming velocity against the time step (about 2 h on the default mesh, from its cost
+    /// per step; `--quick`: 4, 8, 16 steps per period over six periods, a few minutes).
     SwimmerDt,
-    /// Swimming velocity against the mesh (about 15 min; `--quick`: the three coarser
-    /// levels over six periods).
+    /// Swimming velocity against the mesh (about 30 min, from the levels' cost per step;
+    /// `--quick`: the three coarser levels over six periods).
     SwimmerMesh,
     /// Paper Fig. 7: z(t) of protocols A and B (Table 1, the full 3 s) and their sum.
     ZTraces,

@@ -20,7 +20,8 @@
 //!   because the two directions' errors have opposite signs on Table 1's swimmer (across
 //!   −5%, along +2.5% on the paper's 3 × 20 cells, docs/validation.md, "Across the arm") and
 //!   cancel in a mesh coarsened both ways. First order over-estimates where the mesh is
-//!   graded and the convergence faster (order 1.9–2.2 along the graded default).
+//!   graded and the convergence faster (observed orders 1.2 to 2.2 along the arm on the
+//!   graded default, five designs).
 //! - **fit**: V is the slope of z through the periodic points after the skipped start-up
 //!   periods. If the start-up has not died out, the slope through the later half of those
 //!   points differs from the slope through all of them; that difference is the fit term.
@@ -194,6 +195,20 @@ fn companion_velocity(
         })
 }
 
+/// V of `spec` on `coarsen`'s mesh, or `None` when there is no coarser mesh that way.
+fn mesh_companion(
+    spec: &SwimmerSpec,
+    coarsen: fn(&SwimmerGeometry) -> SwimmerGeometry,
+    which: Companion,
+    progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+) -> Result<Option<f64>, TransientError> {
+    match coarse_mesh_spec(spec, coarsen) {
+        Some(coarse) => companion_velocity(&coarse, which, progress, cancel).map(Some),
+        None => Ok(None),
+    }
+}
+
 /// Estimates the error of `velocity`, the fitted V of a finished run of `spec`, by its
 /// companion runs (module docs). `None` when `spec` has fewer than two steps per period
 /// (no coarser Δt to compare with).
@@ -224,15 +239,8 @@ pub fn estimate(
     let ratio = spec.time.steps_per_period as f64 / coarse_dt.time.steps_per_period as f64;
     let p = observed_order(v, v_dt, v_dt4, ratio, f64::from(order(spec.time.scheme)));
     let time = (v - v_dt).abs() / (ratio.powf(p) - 1.0);
-    let mut mesh_companion =
-        |coarsen: fn(&SwimmerGeometry) -> SwimmerGeometry, which| match coarse_mesh_spec(
-            spec, coarsen,
-        ) {
-            Some(coarse) => companion_velocity(&coarse, which, progress, cancel).map(Some),
-            None => Ok(None),
-        };
-    let v_along = mesh_companion(coarse_along, Companion::MeshAlong)?;
-    let v_across = mesh_companion(coarse_across, Companion::MeshAcross)?;
+    let v_along = mesh_companion(spec, coarse_along, Companion::MeshAlong, progress, cancel)?;
+    let v_across = mesh_companion(spec, coarse_across, Companion::MeshAcross, progress, cancel)?;
     let along = v_along.map(|w| (v - w).abs());
     let across = v_across.map(|w| (v - w).abs());
     let mesh = match (along, across) {
