@@ -96,7 +96,19 @@ pub fn study_csv(study: PaperStudy, plan: &StudyPlan, records: &[PointRecord]) -
     let mut header = vec!["index".to_string(), "series".to_string()];
     header.push(plan.keys[0].clone());
     header.extend(plan.keys[2..].iter().cloned());
-    header.extend(RESULT_COLUMNS.map(String::from));
+    // a result a study sweeps by name (the L* study's `l_star`) is its key column already:
+    // a second column of the same name would be renamed or lost by the tools that read it
+    let derived: Vec<bool> = RESULT_COLUMNS
+        .iter()
+        .map(|c| !header.iter().any(|h| h == c))
+        .collect();
+    header.extend(
+        RESULT_COLUMNS
+            .iter()
+            .zip(&derived)
+            .filter(|(_, &keep)| keep)
+            .map(|(c, _)| c.to_string()),
+    );
     let mut text = header.join(",") + "\n";
     for r in records {
         let s = r.values[1] as usize;
@@ -106,7 +118,13 @@ pub fn study_csv(study: PaperStudy, plan: &StudyPlan, records: &[PointRecord]) -
         ];
         cells.push(number_cell(Some(r.values[0])));
         cells.extend(r.values[2..].iter().map(|v| number_cell(Some(*v))));
-        cells.extend(result_cells(r));
+        cells.extend(
+            result_cells(r)
+                .into_iter()
+                .zip(&derived)
+                .filter(|(_, &keep)| keep)
+                .map(|(c, _)| c),
+        );
         text += &(cells.join(",") + "\n");
     }
     text
@@ -366,6 +384,28 @@ mod tests {
         );
         let md = study_markdown(PaperStudy::StepOut, &plan, &records);
         assert!(md.contains("no peak inside it"), "{md}");
+        // the L* study sweeps `l_star` by name: one column of it, not two
+        let l_plan = PaperStudy::MagneticLength.plan(StudySize::Quick);
+        let l_rec = PointRecord {
+            values: l_plan.points[0].values.clone(),
+            ..rec(0, Some(-1.0), "ok")
+        };
+        let l_csv = study_csv(PaperStudy::MagneticLength, &l_plan, &[l_rec]);
+        let l_lines: Vec<&str> = l_csv.lines().collect();
+        let columns: Vec<&str> = l_lines[0].split(',').collect();
+        assert_eq!(
+            columns.iter().filter(|c| **c == "l_star").count(),
+            1,
+            "{l_csv}"
+        );
+        assert!(columns.contains(&"m_n"), "{l_csv}");
+        // the row's fields, commas inside the quoted series label not counted
+        let fields = 1 + l_lines[1]
+            .split('"')
+            .step_by(2)
+            .map(|outside| outside.matches(',').count())
+            .sum::<usize>();
+        assert_eq!(fields, columns.len(), "{l_csv}");
         // every V with its error bar, a failed point with neither
         assert!(md.contains("| -2.0000 | 0.0457 |"), "{md}");
         assert!(md.contains("| — | — |"), "{md}");
