@@ -1,6 +1,7 @@
 //! The monolithic fluid–structure solver (paper appendix, Eqs. 43–45) against physics it must
 //! reproduce. Run with `cargo test --release`.
 
+use magswim::magnet::couple::magnetization_directions;
 use magswim::mesh::{Diagonal, Mesh, SwimmerGeometry};
 use magswim::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use magswim::shell::loads::{LoadCase, NodalLoad};
@@ -195,6 +196,11 @@ fn periodic_predictor_keeps_the_solution_and_saves_iterations() {
 /// phase I at Δt = 0.15 s and four periods at T/16, BDF2, with the given predictor and
 /// Newton tolerances divided by `tighten`.
 fn short_hinged_run(predict: bool, tighten: f64, checker: bool) -> swimmer::SwimmerRun {
+    let spec = short_hinged_spec(predict, tighten, checker);
+    swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
+}
+
+fn short_hinged_spec(predict: bool, tighten: f64, checker: bool) -> SwimmerSpec {
     let mut spec = paper_mesh_spec(ProtocolKind::A, 0.15, 16);
     if let swimmer::BodySource::Generator(g) = &mut spec.body {
         g.arm_divisions_length = 10;
@@ -209,7 +215,7 @@ fn short_hinged_run(predict: bool, tighten: f64, checker: bool) -> swimmer::Swim
     spec.newton.tol_displacement /= tighten;
     spec.newton.tol_rotation /= tighten;
     spec.truncate(TABLE1.t_p1 + 4.0 * TABLE1.period);
-    swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap()
+    spec
 }
 
 fn velocity_of(run: &swimmer::SwimmerRun) -> f64 {
@@ -236,7 +242,11 @@ fn the_mirror_symmetric_swimmer_stays_on_its_mirror_plane() {
             .map(|s| s.tracked[0].abs())
             .fold(0.0, f64::max)
     };
-    let mirror = short_hinged_run(true, 1.0, false);
+    // the whole body solved (its half would stay on the plane by construction)
+    let mut whole = short_hinged_spec(true, 1.0, false);
+    whole.time.mirror_symmetry = false;
+    let mirror = swimmer::run(&whole, &mut |_, _| {}, &AtomicBool::new(false)).unwrap();
+    assert!(!mirror.mirror_half);
     assert!(max_x(&mirror) <= 1e-9, "max |x| = {:e} mm", max_x(&mirror));
     let checker = short_hinged_run(true, 1.0, true);
     assert!(
@@ -244,6 +254,61 @@ fn the_mirror_symmetric_swimmer_stays_on_its_mirror_plane() {
         "the checkerboard stayed at max |x| = {:e} mm",
         max_x(&checker)
     );
+}
+
+/// Solving the x ≥ 0 half of the mirror-symmetric swimmer (symmetry conditions on the plane,
+/// the fluid with each element's mirror image) is solving the whole body: the same steps,
+/// Newton iterations and tracked positions, and the whole body's shape and magnetization
+/// that the callers see, to round-off.
+#[test]
+fn the_mirror_half_moves_like_the_whole_body() {
+    let run = |mirror: bool| {
+        let mut spec = short_hinged_spec(true, 1.0, false);
+        // an even count across the middle piece: x = 0 a grid line, no cell across it
+        if let swimmer::BodySource::Generator(g) = &mut spec.body {
+            (g.middle_divisions_width, g.arm_divisions_width) = (2, 4);
+        }
+        spec.time.mirror_symmetry = mirror;
+        let mut last = (Vec::new(), Vec::new());
+        let run = swimmer::run(
+            &spec,
+            &mut |_, m| last = (m.x.clone(), magnetization_directions(m)),
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        (run, last)
+    };
+    let ((half, (x_half, m_half)), (whole, (x_whole, m_whole))) = (run(true), run(false));
+    assert!(half.mirror_half && !whole.mirror_half);
+    assert!(half.dofs < whole.dofs);
+    assert_eq!(half.steps.len(), whole.steps.len());
+    assert_eq!(
+        half.totals().newton_iterations,
+        whole.totals().newton_iterations
+    );
+    for (a, b) in half.steps.iter().zip(&whole.steps) {
+        for c in 0..3 {
+            assert!(
+                (a.tracked[c] - b.tracked[c]).abs() <= 1e-9,
+                "t = {}: {:?} vs {:?}",
+                a.time,
+                a.tracked,
+                b.tracked
+            );
+        }
+    }
+    let worst = x_half
+        .iter()
+        .zip(&x_whole)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(worst <= 1e-9, "the whole shape differs by {worst:e} mm");
+    // the magnetization follows the triads (Eq. 34): those the whole takes from the half
+    assert_eq!(m_half.len(), m_whole.len());
+    for ((e, a), (f, b)) in m_half.iter().zip(&m_whole) {
+        assert_eq!(e, f);
+        assert!((a - b).norm() <= 1e-9, "element {e}: m = {a} vs {b}");
+    }
 }
 
 /// The converged state of a hinged swimmer does not depend on where Newton started: V with

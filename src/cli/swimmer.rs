@@ -221,6 +221,7 @@ fn summarize(
         elements: run.elements,
         nodes: run.nodes,
         dofs: run.dofs,
+        mirror_half: run.mirror_half,
         final_time_s: last.map_or(0.0, |s| s.time),
         final_tracked_mm: last.map_or([0.0; 3], |s| s.tracked),
         snapshot_times_s: recorder.snapshots.iter().map(|s| s.time).collect(),

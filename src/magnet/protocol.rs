@@ -114,6 +114,16 @@ impl Phase {
         }
     }
 
+    /// Whether the field stays in the y–z plane throughout the phase (no x component):
+    /// then it is mirror symmetric about x = 0 like the paper's swimmer.
+    pub fn in_yz_plane(&self) -> bool {
+        match *self {
+            Phase::Ramp { from, to, .. } => from[0] == 0.0 && to[0] == 0.0,
+            Phase::Hold { field, .. } => field[0] == 0.0,
+            Phase::Oscillation { .. } | Phase::Rotation { .. } => true,
+        }
+    }
+
     /// The period T (s) of a periodic phase (an oscillation), `None` for ramps and holds.
     /// Everything periodic follows from it: the time step (`steps_per_period` per T), the
     /// periodic predictor, the periodic points of the velocity fit (paper Fig. 7) and the

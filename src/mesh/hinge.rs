@@ -27,6 +27,10 @@ pub struct Hinge {
     /// the two sides apart: side 0 where `(c − a)·side_normal < 0`, side 1 otherwise.
     pub side_normal: Vector3<f64>,
     pub a: Vector3<f64>,
+    /// Which ends of the line lie on a mirror plane x = 0 (first node, last node): the
+    /// half of a line mirror symmetric about it, whose axis there is along x
+    /// ([`Hinge::axis_at`]).
+    pub mirror_ends: [bool; 2],
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -71,6 +75,7 @@ impl Hinge {
             nodes,
             side_normal,
             a: line.a,
+            mirror_ends: [false; 2],
         };
         hinge.check_no_crossing_edges(mesh, tol)?;
         Ok(hinge)
@@ -103,9 +108,21 @@ impl Hinge {
     }
 
     /// Unit hinge axis at the `i`-th hinge node from the current node positions `x`
-    /// (central difference along the line, one-sided at its ends).
+    /// (central difference along the line, one-sided at its ends; at an end on a mirror
+    /// plane the central difference with the mirror image of its neighbour, which is along
+    /// x as on the whole line).
     pub fn axis_at(&self, i: usize, x: &[Vector3<f64>]) -> Vector3<f64> {
         let m = self.nodes.len();
+        let mirror_end = match i {
+            0 => self.mirror_ends[0].then_some(1),
+            _ if i + 1 == m => self.mirror_ends[1].then(|| m - 2),
+            _ => None,
+        };
+        if let Some(k) = mirror_end {
+            let q = x[self.nodes[k]];
+            let towards = if k > i { 1.0 } else { -1.0 };
+            return Vector3::x() * (towards * q.x.signum());
+        }
         let (p, q) = if i == 0 {
             (0, 1)
         } else if i + 1 == m {

@@ -28,6 +28,7 @@ mod gmsh;
 mod gmsh_writer;
 pub mod hinge;
 pub mod intersection;
+pub mod mirror;
 mod plate;
 mod sphere;
 mod swimmer;

@@ -256,6 +256,9 @@ pub struct SwimmerSummary {
     pub elements: usize,
     pub nodes: usize,
     pub dofs: usize,
+    /// Whether the x ≥ 0 half of the mirror-symmetric body was solved (`time.mirror_symmetry`;
+    /// `dofs` are then the half's).
+    pub mirror_half: bool,
     /// Time (s) and tracked position (mm) at the end.
     pub final_time_s: f64,
     pub final_tracked_mm: [f64; 3],

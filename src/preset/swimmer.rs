@@ -307,6 +307,13 @@ pub const SWIMMER_FIELDS: &[Field] = &[
             "whether each oscillation step starts Newton from the state moved as it moved over \
              the same step one period earlier, instead of from the state at the step's start",
         ),
+    field(NUMERICS, "time.mirror_symmetry", "", Check::Boolean)
+        .or(Flag(true))
+        .help(
+            "whether a body and field mirror symmetric about x = 0 (the generator's swimmer \
+             under a field in the y-z plane) are solved on the x >= 0 half: the same motion, \
+             each dense factorization an eighth of the cost",
+        ),
     NEWTON_FIELDS[0],
     NEWTON_FIELDS[1],
     NEWTON_FIELDS[2],
@@ -525,6 +532,8 @@ pub struct TimeSpec {
     pub scheme: TimeScheme,
     /// Whether oscillation steps start Newton from the periodic prediction.
     pub periodic_predictor: bool,
+    /// Whether a mirror-symmetric body and field are solved on the x ≥ 0 half.
+    pub mirror_symmetry: bool,
 }
 
 impl Default for TimeSpec {
@@ -537,6 +546,7 @@ impl Default for TimeSpec {
             skip_periods: 2,
             scheme: RECOMMENDED_SCHEME,
             periodic_predictor: true,
+            mirror_symmetry: true,
         }
     }
 }
@@ -763,6 +773,7 @@ impl SwimmerPreset {
                 skip_periods: self.time.skip_periods,
                 scheme: self.time.scheme,
                 periodic_predictor: self.time.periodic_predictor,
+                mirror_symmetry: self.time.mirror_symmetry,
             },
             newton: NewtonOptions {
                 max_iterations: n.max_iterations,

@@ -10,6 +10,7 @@
 use super::dimensionless::Dimensionless;
 use crate::magnet::couple::{magnetization_directions, magnetize};
 use crate::magnet::protocol::{Phase, Protocol};
+use crate::mesh::mirror::{reflect, MirrorHalf};
 use crate::mesh::HingeLine;
 use crate::mesh::{Mesh, SwimmerGeometry};
 use crate::scene::self_intersection::{Monitor, SelfIntersection};
@@ -67,6 +68,10 @@ pub struct TimeStepping {
     /// Whether oscillation steps start Newton from the periodic prediction
     /// ([`Predictor::Periodic`]) rather than from the previous state.
     pub periodic_predictor: bool,
+    /// Whether a body and field mirror symmetric about x = 0 are solved on the x ≥ 0 half
+    /// ([`mirror_half_of`]): the same motion, every dense factorization an eighth of the
+    /// cost.
+    pub mirror_symmetry: bool,
 }
 
 /// A magnetized part of a shell body.
@@ -122,6 +127,86 @@ impl ShellBody {
             thickness: geometry.thickness,
             body_length: sw.body_length,
         })
+    }
+}
+
+/// The x ≥ 0 half of `body` when `spec` may be solved on it: mirror symmetry asked for,
+/// a mesh exactly mirror symmetric about x = 0 with no triangle across the plane, each
+/// hinge line, magnetized region (with m0 in the y–z plane) and clamped node set its own
+/// mirror image, the tracked node on the plane, and a field in the y–z plane throughout.
+/// `None` otherwise: the whole body is solved.
+pub fn mirror_half_of(spec: &SwimmerSpec, body: &ShellBody) -> Option<MirrorHalf> {
+    if !spec.time.mirror_symmetry || !spec.protocol.phases.iter().all(Phase::in_yz_plane) {
+        return None;
+    }
+    let half = MirrorHalf::of(&body.mesh)?;
+    let lines_symmetric = body.hinges.iter().all(|l| reflect(&l.a) == l.b);
+    let sets_symmetric = |elements: &[usize]| {
+        let mut whole: Vec<usize> = elements.to_vec();
+        whole.sort_unstable();
+        whole.dedup();
+        2 * half.half_triangles(&whole).len() == whole.len()
+    };
+    let regions_symmetric = body
+        .magnetic
+        .iter()
+        .all(|r| r.m0.x == 0.0 && sets_symmetric(&r.elements));
+    let clamped_symmetric = {
+        let mut mirrored: Vec<usize> = body
+            .clamped_nodes
+            .iter()
+            .map(|&n| half.node_of_whole[n].0)
+            .collect();
+        mirrored.sort_unstable();
+        mirrored.dedup();
+        let on_plane = mirrored.iter().filter(|&&h| half.on_plane[h]).count();
+        let mut whole = body.clamped_nodes.clone();
+        whole.sort_unstable();
+        whole.dedup();
+        2 * mirrored.len() - on_plane == whole.len()
+    };
+    let (tracked, _) = half.node_of_whole[body.tracked_node];
+    (lines_symmetric && regions_symmetric && clamped_symmetric && half.on_plane[tracked])
+        .then_some(half)
+}
+
+/// `body` cut to its x ≥ 0 half `half` ([`mirror_half_of`]): hinge lines from the plane
+/// on, magnetized regions and clamped nodes on the half, the tracked node on the plane.
+fn half_body(body: &ShellBody, half: &MirrorHalf) -> ShellBody {
+    let hinges = body
+        .hinges
+        .iter()
+        .map(|l| {
+            let b = if l.b.x > 0.0 { l.b } else { l.a };
+            HingeLine {
+                name: l.name.clone(),
+                a: Vector3::new(0.0, b.y, b.z),
+                b,
+            }
+        })
+        .collect();
+    let mut clamped: Vec<usize> = body
+        .clamped_nodes
+        .iter()
+        .map(|&n| half.node_of_whole[n].0)
+        .collect();
+    clamped.sort_unstable();
+    clamped.dedup();
+    ShellBody {
+        mesh: half.mesh.clone(),
+        hinges,
+        magnetic: body
+            .magnetic
+            .iter()
+            .map(|r| MagneticRegion {
+                elements: half.half_triangles(&r.elements),
+                ..r.clone()
+            })
+            .collect(),
+        clamped_nodes: clamped,
+        tracked_node: half.node_of_whole[body.tracked_node].0,
+        thickness: body.thickness,
+        body_length: body.body_length,
     }
 }
 
@@ -196,6 +281,7 @@ impl SwimmerSpec {
                 skip_periods: 2,
                 scheme: TimeScheme::BackwardEuler,
                 periodic_predictor: true,
+                mirror_symmetry: true,
             },
             newton: swimmer_newton(),
             bem: swimmer_bem(),
@@ -345,9 +431,12 @@ pub struct SwimmerRun {
     pub steps: Vec<TimeStepReport>,
     /// Timers and counts per protocol phase.
     pub phase_stats: Vec<TransientStats>,
+    /// The whole body's triangles and nodes, and the free DOFs solved.
     pub elements: usize,
     pub nodes: usize,
     pub dofs: usize,
+    /// Whether the x ≥ 0 half of the mirror-symmetric body was solved ([`mirror_half_of`]).
+    pub mirror_half: bool,
     /// B + 2L (mm).
     pub body_length: f64,
     /// When the mid-surface first passed through itself, if it did (there is no contact
@@ -373,6 +462,7 @@ impl SwimmerRun {
             t.steps += s.steps;
             t.newton_iterations += s.newton_iterations;
             t.step_cuts += s.step_cuts;
+            t.predictor_failures += s.predictor_failures;
         }
         t
     }
@@ -464,8 +554,18 @@ pub fn max_misalignment(model: &ShellModel) -> Option<f64> {
 /// Builds the model of the body: hinged, magnetized, clamped where asked (a swimmer is
 /// free-floating); and the tracked node and body length.
 pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize, f64), TransientError> {
+    build_body(spec, &spec.shell_body()?, false)
+}
+
+/// [`build`] for `body`; with `mirror` the body is the x ≥ 0 half of a mirror-symmetric one
+/// ([`half_body`]) and the model carries the symmetry conditions on the plane
+/// ([`ShellModel::mirror_half`]).
+fn build_body(
+    spec: &SwimmerSpec,
+    body: &ShellBody,
+    mirror: bool,
+) -> Result<(ShellModel, usize, f64), TransientError> {
     let setup = |e: &dyn std::fmt::Display| TransientError::Setup(e.to_string());
-    let body = spec.shell_body()?;
     let mut model = ShellModel::new(
         body.mesh.clone(),
         Material::new(spec.youngs_modulus, spec.poisson_ratio),
@@ -473,11 +573,16 @@ pub fn build(spec: &SwimmerSpec) -> Result<(ShellModel, usize, f64), TransientEr
         &body.hinges,
     )
     .map_err(|e| setup(&e))?;
-    let fixed: Vec<usize> = body
+    let mut fixed: Vec<usize> = body
         .clamped_nodes
         .iter()
         .flat_map(|&n| model.node_dofs(n))
         .collect();
+    if mirror {
+        fixed.extend(model.mirror_half().map_err(|e| setup(&e))?);
+        fixed.sort_unstable();
+        fixed.dedup();
+    }
     model.set_fixed(&fixed).map_err(|e| setup(&e))?;
     for region in &body.magnetic {
         magnetize(&mut model, &region.elements, region.m0, spec.remanence)
@@ -502,6 +607,16 @@ pub struct Checkpoint {
     /// Their self-intersection record and its tests' wall time (s).
     pub self_intersection: Option<SelfIntersection>,
     pub self_intersection_check_s: f64,
+    /// Whether the state is of the mirror half ([`SwimmerRun::mirror_half`]).
+    pub mirror_half: bool,
+}
+
+/// Whether a run of `spec` solves the mirror half of its body ([`mirror_half_of`]).
+pub fn solves_mirror_half(spec: &SwimmerSpec) -> bool {
+    spec.shell_body()
+        .ok()
+        .and_then(|b| mirror_half_of(spec, &b))
+        .is_some()
 }
 
 impl Checkpoint {
@@ -511,6 +626,7 @@ impl Checkpoint {
         let n = self.phases.len();
         spec.protocol.phases.get(..n) == Some(&self.phases[..])
             && base.with_phases(n) == spec.with_phases(n)
+            && solves_mirror_half(spec) == self.mirror_half
     }
 }
 
@@ -543,6 +659,7 @@ pub fn run_prefix(
         phase_stats: run.phase_stats,
         self_intersection: run.self_intersection,
         self_intersection_check_s: run.self_intersection_check_s,
+        mirror_half: run.mirror_half,
     })
 }
 
@@ -628,17 +745,38 @@ fn run_phases(
     }
     spec.check_step_budget()
         .map_err(|e| TransientError::Setup(e.to_string()))?;
-    let (mut model, tracked, body_length) = build(spec)?;
+    let whole = spec.shell_body()?;
+    let half = mirror_half_of(spec, &whole);
+    let solved = half.as_ref().map(|h| half_body(&whole, h));
+    let (mut model, tracked, body_length) =
+        build_body(spec, solved.as_ref().unwrap_or(&whole), half.is_some())?;
+    if let Some(c) = start {
+        if c.mirror_half != half.is_some() {
+            return Err(TransientError::Setup(
+                "the checkpoint was solved on a different body (whole or mirror half)".into(),
+            ));
+        }
+    }
     let field = |t: f64| spec.protocol.field_at(t);
     let fluid = spec.fluid();
     let mut out = SwimmerRun {
-        elements: model.element_count(),
-        nodes: model.node_count(),
+        elements: whole.mesh.triangles.len(),
+        nodes: whole.mesh.nodes.len(),
         dofs: model.free_dofs(),
+        mirror_half: half.is_some(),
         body_length,
         ..Default::default()
     };
-    let mut monitor = Monitor::new(&model.mesh);
+    let mut monitor = Monitor::new(&whole.mesh);
+    // with the half solved, the whole body's model that progress sees
+    let mut display = match &half {
+        Some(h) => {
+            let (whole_model, _, _) = build_body(spec, &whole, false)?;
+            let view = whole_model.mirror_view(&model, h);
+            Some((whole_model, view))
+        }
+        None => None,
+    };
     let mut t0 = 0.0;
     let mut skip = 0;
     // BDF2 carries on from one phase into the next with variable steps
@@ -686,8 +824,16 @@ fn run_phases(
             &mut |r, m| {
                 let mut r = r.clone();
                 r.step += step0;
-                monitor.observe(r.time, &m.x);
-                progress(&r, m);
+                // the callers see the whole body, the half's state mirrored onto it
+                let shown = match display.as_mut() {
+                    Some((whole_model, view)) => {
+                        whole_model.show_mirrored(m, view);
+                        &*whole_model
+                    }
+                    None => m,
+                };
+                monitor.observe(r.time, &shown.x);
+                progress(&r, shown);
                 if stop(&r) {
                     out.stopped_at = Some(r.time);
                 }

@@ -13,6 +13,7 @@ use super::element::{self, EMat, EVec, ElementKin, ElementRef, RotationChart, Th
 use super::material::Material;
 use super::triad::Triad;
 use crate::mesh::hinge::{Hinge, HingeError, HingeLine};
+use crate::mesh::mirror::MirrorHalf;
 use crate::mesh::Mesh;
 use crate::numerics::linalg::{LinalgError, SparseFactor, SparsePattern};
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
@@ -116,6 +117,11 @@ pub enum ModelError {
         aspect: f64,
         limit: f64,
     },
+    #[error(
+        "node {node} on the mirror plane x = 0 has no rotation axis along x (its director is \
+         not in the plane): the body cannot be halved there"
+    )]
+    MirrorTriad { node: usize },
     #[error("no free degree of freedom left")]
     NoFreeDofs,
     #[error("element load on triangle {0}, which does not exist")]
@@ -160,6 +166,19 @@ pub struct ShellModel {
     element_loads: Vec<Option<Arc<dyn ElementLoad>>>,
     /// The external field b (N/(mm·A)) the element loads see.
     field: Vector3<f64>,
+    /// Whether this is the x ≥ 0 half of a body mirror symmetric about x = 0
+    /// ([`ShellModel::mirror_half`]).
+    mirror: bool,
+}
+
+/// How the whole of a mirror-symmetric body takes its state from the model of its x ≥ 0
+/// half ([`ShellModel::mirror_view`], [`ShellModel::show_mirrored`]): per whole node, slot
+/// and element, its counterpart in the half and whether it is that one's mirror image.
+#[derive(Clone, Debug)]
+pub struct MirrorView {
+    nodes: Vec<(usize, bool)>,
+    slots: Vec<(usize, bool)>,
+    elements: Vec<(usize, bool)>,
 }
 
 /// A copy of the state, to roll back a failed increment.
@@ -321,6 +340,7 @@ impl ShellModel {
             qb: vec![[0.0; 2]; mesh.triangles.len()],
             element_loads: vec![None; mesh.triangles.len()],
             field: Vector3::zeros(),
+            mirror: false,
             mesh,
         };
         model.set_thickness_strain(ThicknessStrain::default());
@@ -441,6 +461,137 @@ impl ShellModel {
             .collect();
         self.pattern = Some(SparsePattern::new(self.nfree, &entries)?);
         Ok(())
+    }
+
+    /// Makes the model the x ≥ 0 half of a body mirror symmetric about the plane x = 0 (its
+    /// nodes on the plane at x = 0 exactly, `crate::mesh::mirror`), and returns the DOFs the
+    /// symmetry fixes, for [`Self::set_fixed`]: a symmetric motion keeps the plane's nodes on
+    /// it (u_x = 0) and turns their directors only about x. At such a node one rotation axis
+    /// of each triad is along x — V1 = e_y × Vn (Eq. 8) for a director in the yz plane, the
+    /// hinge axis V2 on a hinge across the plane (Eq. 18) — and the rotation about the other
+    /// is fixed: β of the slot for a free node, the shared α on a hinge. Hinge ends on the
+    /// plane take their axis from the mirror image ([`Hinge::axis_at`]). The half's forces
+    /// at plane nodes are half the whole's, so its equilibrium is the whole's.
+    pub fn mirror_half(&mut self) -> Result<Vec<usize>, ModelError> {
+        let along_x = |v: &Vector3<f64>| v.x.abs() > 1.0 - 1e-12;
+        let mut fixed = Vec::new();
+        for n in 0..self.node_count() {
+            if self.reference[n].x != 0.0 {
+                continue;
+            }
+            fixed.push(self.dof_u(n, 0));
+            let slots = &self.node_slots[n];
+            if slots.iter().all(|&s| along_x(&self.slots[s].triad.v2)) {
+                fixed.push(self.dof_alpha(n));
+            } else if slots.iter().all(|&s| along_x(&self.slots[s].triad.v1)) {
+                fixed.extend(slots.iter().map(|&s| self.dof_beta(s)));
+            } else {
+                return Err(ModelError::MirrorTriad { node: n });
+            }
+        }
+        for h in &mut self.hinges {
+            let end = |k: usize| self.reference[h.nodes[k]].x == 0.0;
+            h.mirror_ends = [end(0), end(h.nodes.len() - 1)];
+        }
+        self.mirror = true;
+        Ok(fixed)
+    }
+
+    /// How this whole model takes its state from `half`, the model of its x ≥ 0 half `m`
+    /// (built from `m.mesh` with [`Self::mirror_half`]).
+    pub fn mirror_view(&self, half: &ShellModel, m: &MirrorHalf) -> MirrorView {
+        let sorted = |mut t: [usize; 3]| {
+            t.sort_unstable();
+            t
+        };
+        let half_element: std::collections::HashMap<[usize; 3], usize> = half
+            .mesh
+            .triangles
+            .iter()
+            .enumerate()
+            .map(|(h, t)| (sorted(*t), h))
+            .collect();
+        let elements: Vec<(usize, bool)> = self
+            .mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let h = half_element[&sorted(t.map(|n| m.node_of_whole[n].0))];
+                let mirrored = t.iter().any(|&n| m.node_of_whole[n].1);
+                (h, mirrored)
+            })
+            .collect();
+        // a slot on the plane belongs to elements of both sides: the direct one is taken
+        let mut slots = vec![(usize::MAX, true); self.slots.len()];
+        for (e, t) in self.mesh.triangles.iter().enumerate() {
+            let (h, mirrored) = elements[e];
+            for (k, &n) in t.iter().enumerate() {
+                let corner = half.mesh.triangles[h]
+                    .iter()
+                    .position(|&c| c == m.node_of_whole[n].0)
+                    .expect("the half element has the node's counterpart");
+                let s = self.elem_slots[e][k];
+                if slots[s].0 == usize::MAX || !mirrored {
+                    slots[s] = (half.elem_slots[h][corner], mirrored);
+                }
+            }
+        }
+        MirrorView {
+            nodes: m.node_of_whole.clone(),
+            slots,
+            elements,
+        }
+    }
+
+    /// Sets this whole model's state to the mirror-symmetric one of `half` (at a director
+    /// update, no pending increments): positions reflected on the x < 0 side, each triad
+    /// `R T T₀ᵀ R T₀'` for the half's triad T (reference T₀) and this one's reference T₀',
+    /// R the reflection (the half's rotation since its reference, mirrored, applied to the
+    /// reference here), and the field.
+    pub fn show_mirrored(&mut self, half: &ShellModel, view: &MirrorView) {
+        let r = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0));
+        let columns = |t: &Triad| Matrix3::from_columns(&[t.v1, t.v2, t.vn]);
+        let mirror = |t: &Triad, t0: &Triad, own0: &Triad| {
+            let m = r * columns(t) * columns(t0).transpose() * r * columns(own0);
+            Triad {
+                v1: m.column(0).into_owned(),
+                v2: m.column(1).into_owned(),
+                vn: m.column(2).into_owned(),
+            }
+        };
+        for (x, &(h, mirrored)) in self.x.iter_mut().zip(&view.nodes) {
+            *x = if mirrored { r * half.x[h] } else { half.x[h] };
+        }
+        for (s, &(h, mirrored)) in view.slots.iter().enumerate() {
+            self.slots[s].triad = if mirrored {
+                mirror(
+                    &half.slots[h].triad,
+                    &half.reference_triads[h],
+                    &self.reference_triads[s],
+                )
+            } else {
+                half.slots[h].triad
+            };
+        }
+        for (e, &(h, mirrored)) in view.elements.iter().enumerate() {
+            self.bubbles[e] = if mirrored {
+                mirror(
+                    &half.bubbles[h],
+                    &half.reference_bubbles[h],
+                    &self.reference_bubbles[e],
+                )
+            } else {
+                half.bubbles[h]
+            };
+        }
+        self.q.fill(0.0);
+        self.qb.fill([0.0; 2]);
+        self.field = half.field;
+    }
+
+    /// Whether the model is the half of a mirror-symmetric body ([`Self::mirror_half`]).
+    pub fn is_mirror_half(&self) -> bool {
+        self.mirror
     }
 
     /// Free index of a full DOF, `None` when fixed.

@@ -25,7 +25,7 @@ use crate::numerics::linalg::{dot, DenseLu};
 use crate::shell::loads::LoadCase;
 use crate::shell::model::Snapshot;
 use crate::shell::ShellModel;
-use crate::stokes::assembly::{assemble_h, Surface};
+use crate::stokes::assembly::{assemble_h, assemble_h_mirrored, Surface};
 use crate::stokes::quadrature::Quadrature;
 use crate::stokes::scene::solve_dense;
 use crate::stokes::{BemOptions, StokesError};
@@ -261,19 +261,43 @@ pub fn fluid_surface(triangles: &[[usize; 3]], geometry: Vec<Vector3<f64>>) -> M
 
 /// The single-layer matrix H of Eq. 29 on `mesh` (row-major, 3N × 3N, with the minus sign
 /// of Eq. 25), with the fluid's viscosity and quadrature: the one assembly behind both the
-/// step's K_f and its tractions.
-fn assemble_fluid_h(mesh: &Mesh, fluid: &Fluid) -> (Vec<f64>, usize) {
+/// step's K_f and its tractions. With `mirror` the mesh is the x ≥ 0 half of a surface
+/// mirror symmetric about x = 0, its plane nodes at x = 0 exactly, and H the half's with the
+/// images of its elements ([`assemble_h_mirrored`]).
+fn assemble_fluid_h(mesh: &Mesh, fluid: &Fluid, mirror: bool) -> (Vec<f64>, usize) {
     let surface = Surface::new([mesh]);
     let n3 = 3 * surface.node_count();
     let mut h = vec![0.0; n3 * n3];
-    assemble_h(
-        &surface,
-        &Quadrature::new(fluid.bem),
-        fluid.viscosity,
-        &mut h,
-        n3,
-    );
+    let quad = Quadrature::new(fluid.bem);
+    if mirror {
+        let on_plane: Vec<bool> = mesh.nodes.iter().map(|p| p.x == 0.0).collect();
+        assemble_h_mirrored(&surface, &on_plane, &quad, fluid.viscosity, &mut h, n3);
+    } else {
+        assemble_h(&surface, &quad, fluid.viscosity, &mut h, n3);
+    }
     (h, n3)
+}
+
+/// The whole body's net fluid force (N) and largest nodal one from the nodal forces `ff`:
+/// of a mirror half (`mirror`, plane nodes at x = 0 exactly in `x`) the whole has each force
+/// off the plane twice, once reflected, and at each plane node twice the half's without
+/// its x part (which is the reaction of the symmetry condition).
+fn whole_fluid_forces(ff: &[Vector3<f64>], x: &[Vector3<f64>], mirror: bool) -> (f64, f64) {
+    if !mirror {
+        let net: Vector3<f64> = ff.iter().sum();
+        return (net.norm(), ff.iter().map(|f| f.norm()).fold(0.0, f64::max));
+    }
+    let (mut net, mut largest) = (Vector3::zeros(), 0.0f64);
+    for (f, p) in ff.iter().zip(x) {
+        let yz = Vector3::new(0.0, f.y, f.z);
+        net += 2.0 * yz;
+        largest = largest.max(if p.x == 0.0 {
+            2.0 * yz.norm()
+        } else {
+            f.norm()
+        });
+    }
+    (net.norm(), largest)
 }
 
 /// The fluid tractions `t = H⁻¹ U̇` (Eq. 31) on `surface` for the nodal velocities
@@ -285,7 +309,7 @@ pub fn fluid_tractions(
     velocity: &[Vector3<f64>],
     fluid: &Fluid,
 ) -> Result<Vec<Vector3<f64>>, StokesError> {
-    let (h, n3) = assemble_fluid_h(surface, fluid);
+    let (h, n3) = assemble_fluid_h(surface, fluid, false);
     let rhs: Vec<f64> = velocity.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
     let t = solve_dense(&h, n3, &rhs)?;
     Ok(t.chunks(3)
@@ -300,11 +324,12 @@ fn fluid_stiffness<R: Send>(
     current: &Mesh,
     fluid: &Fluid,
     dt: f64,
+    mirror: bool,
     stats: &mut TransientStats,
     beside: impl FnOnce() -> R + Send,
 ) -> Result<(Vec<f64>, R), TransientError> {
     let start = Instant::now();
-    let (h, n3) = assemble_fluid_h(current, fluid);
+    let (h, n3) = assemble_fluid_h(current, fluid, mirror);
     stats.h_assembly_s += start.elapsed().as_secs_f64();
     let start = Instant::now();
     // the right-hand sides: M / Δt with the consistent M_kl = A (1 + δ_kl)/12 (Eq. 33) per
@@ -470,8 +495,7 @@ pub fn solve_transient(
                 step += 1;
                 stats.steps += 1;
                 stats.newton_iterations += iterations;
-                let net: Vector3<f64> = ff.iter().sum();
-                let max_nodal = ff.iter().map(|f| f.norm()).fold(0.0, f64::max);
+                let (net, max_nodal) = whole_fluid_forces(&ff, &model.x, model.is_mirror_half());
                 let x = model.x[tracked_node];
                 progress(
                     &TimeStepReport {
@@ -482,7 +506,7 @@ pub fn solve_transient(
                         residual,
                         tracked: [x.x, x.y, x.z],
                         field: [b.x, b.y, b.z],
-                        net_fluid_force: net.norm(),
+                        net_fluid_force: net,
                         max_nodal_fluid_force: max_nodal,
                         bdf2,
                     },
@@ -602,9 +626,11 @@ fn time_step(
         Some(f) => {
             // the surface is built first: the model is lent to the assembly beside the LU
             let current = fluid_surface(&model.mesh.triangles, geometry);
-            let (kf, first) =
-                fluid_stiffness(&current, f, dt / weight, stats, || start_iterations(model))
-                    .map_err(|_| f64::INFINITY)?;
+            let mirror = model.is_mirror_half();
+            let (kf, first) = fluid_stiffness(&current, f, dt / weight, mirror, stats, || {
+                start_iterations(model)
+            })
+            .map_err(|_| f64::INFINITY)?;
             (Some(kf), first)
         }
         None => {

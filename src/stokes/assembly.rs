@@ -126,6 +126,81 @@ pub fn assemble_h(
         .for_each(|(i, rows)| fill_rows(surface, quad, viscosity, i, rows, stride));
 }
 
+/// Fills the three rows of H that belong to collocation node `i` of the x ≥ 0 half of a
+/// surface mirror symmetric about x = 0 (`crate::mesh::mirror`), on which the tractions are
+/// symmetric, t(R y) = R t(y) with R the reflection x → −x. The image of each element then
+/// adds `∫_e S(x_i − R y) R N_j(y) dA` to its columns: the kernel on the reflected triangle,
+/// its x columns negated. `mirrored` holds the reflected triangles. On the plane the x
+/// components vanish (u_x and t_x are odd in x): their rows and columns are those of the
+/// identity scaled like H's diagonal, so that H stays regular and the component decoupled.
+#[allow(clippy::too_many_arguments)]
+pub fn fill_rows_mirrored(
+    surface: &Surface,
+    mirrored: &[Triangle],
+    on_plane: &[bool],
+    quad: &Quadrature,
+    viscosity: f64,
+    i: usize,
+    rows: &mut [f64],
+    stride: usize,
+) {
+    let n3 = 3 * surface.node_count();
+    fill_rows(surface, quad, viscosity, i, rows, stride);
+    let x = surface.nodes[i];
+    let scale = -kernel::scale(viscosity);
+    for (e, t) in surface.elements.iter().zip(mirrored) {
+        // R x_i = x_i on the plane: the image of element e then has node i as a corner
+        let vertex = on_plane[i]
+            .then(|| e.iter().position(|&k| k == i))
+            .flatten();
+        let blocks = element_blocks(quad, &x, t, vertex);
+        for (k, &j) in e.iter().enumerate() {
+            for r in 0..3 {
+                let row = &mut rows[r * stride + 3 * j..r * stride + 3 * j + 3];
+                row[0] -= scale * blocks[k][SYM[r][0]];
+                row[1] += scale * blocks[k][SYM[r][1]];
+                row[2] += scale * blocks[k][SYM[r][2]];
+            }
+        }
+    }
+    for (p, _) in on_plane.iter().enumerate().filter(|(_, &on)| on) {
+        for r in 0..3 {
+            rows[r * stride + 3 * p] = 0.0;
+        }
+    }
+    if on_plane[i] {
+        let diagonal = rows[stride + 3 * i + 1];
+        rows[..n3].fill(0.0);
+        rows[3 * i] = diagonal;
+    }
+}
+
+/// [`assemble_h`] for the x ≥ 0 half of a surface mirror symmetric about x = 0, its nodes
+/// on the plane marked in `on_plane` ([`fill_rows_mirrored`]).
+pub fn assemble_h_mirrored(
+    surface: &Surface,
+    on_plane: &[bool],
+    quad: &Quadrature,
+    viscosity: f64,
+    matrix: &mut [f64],
+    stride: usize,
+) {
+    let n = surface.node_count();
+    let mirrored: Vec<Triangle> = surface
+        .geometry
+        .iter()
+        .map(|t| Triangle::new(t.corners.map(|c| crate::mesh::mirror::reflect(&c))))
+        .collect();
+    matrix[..3 * n * stride]
+        .par_chunks_mut(3 * stride)
+        .enumerate()
+        .for_each(|(i, rows)| {
+            fill_rows_mirrored(
+                surface, &mirrored, on_plane, quad, viscosity, i, rows, stride,
+            )
+        });
+}
+
 /// `∫_e N_k n dA = A_e n_e / 3` summed per node: the weights of the closed-surface
 /// constraint ∫ t·n dA = 0 (mm²), for the nodes of the elements in `elements`.
 pub fn normal_weights(
