@@ -1125,3 +1125,46 @@ fn convergence_names_a_missing_preset_and_bad_levels() {
     assert_input_error(&out, "'bodies.0.mesh.subdivisions' must be in 0..=7, got 8");
     assert!(stderr(&out).contains("at mesh level 8"), "{}", stderr(&out));
 }
+
+/// Needs the solver. The cost model's quick study times the three smaller meshes whole and
+/// as their mirror half: the half of the default mesh solves 174 of its 303 nodes (the 45 on
+/// the plane x = 0 and half the others), 784 free DOFs against 1521 (each plane node loses
+/// u_x and one rotation).
+#[test]
+fn the_cost_model_runs_quick_and_halves_the_mirrored_meshes() {
+    let dir = scratch_dir("study-cost-model");
+    let out = magswim(&[
+        "study",
+        "cost-model",
+        "--quick",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "stderr:\n{}", stderr(&out));
+    let (header, rows) = read_csv(&dir.join("cost-model.csv"));
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (nodes, solved, dofs, mirror) = (
+        col("nodes"),
+        col("solved_nodes"),
+        col("dofs"),
+        col("mirror_half"),
+    );
+    // the paper's mesh whole only (one cell across its middle piece), then two meshes each way
+    assert_eq!(rows.len(), 5, "{rows:?}");
+    let default: Vec<&Vec<f64>> = rows.iter().filter(|r| r[nodes] == 303.0).collect();
+    assert_eq!(default.len(), 2);
+    let (half, whole) = if default[0][mirror] == 1.0 {
+        (default[0], default[1])
+    } else {
+        (default[1], default[0])
+    };
+    assert_eq!((half[solved], half[dofs]), (174.0, 784.0));
+    assert_eq!((whole[solved], whole[dofs]), (303.0, 1521.0));
+    for r in &rows {
+        assert!(
+            r[col("periodic_step_s")] > 0.0 && r[col("h_factor_s")] > 0.0,
+            "{r:?}"
+        );
+    }
+    assert_png(&dir.join("cost-model.png"));
+}

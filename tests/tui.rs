@@ -480,6 +480,11 @@ fn running(steps: usize) -> App {
 fn run_fake(a: &mut App, steps: usize, scale: f64) {
     press(a, KeyCode::Char('r'));
     let id = submitted(a)[0].id;
+    run_fake_steps(a, id, steps, scale);
+}
+
+/// The worker's messages of job `id`'s start and `steps` steps.
+fn run_fake_steps(a: &mut App, id: u64, steps: usize, scale: f64) {
     let (edges, yz) = folded_shape(6.0);
     worker(
         a,
@@ -514,6 +519,34 @@ fn rerun() -> App {
     run_fake(&mut a, 400, 1.0);
     assert_eq!(a.previous.as_ref().map(Vec::len), Some(901));
     a
+}
+
+/// The coarse run's V shows first, marked preliminary, until the real run has a fit.
+#[test]
+fn the_preliminary_velocity_shows_until_the_run_has_its_own() {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('r'));
+    let id = submitted(&mut a)[0].id;
+    run_fake_steps(&mut a, id, 0, 1.0);
+    worker(
+        &mut a,
+        WorkerMsg::Preliminary {
+            id,
+            velocity: Some(-5.9749),
+            how: "3 periods at 32 steps per period".into(),
+            wall: 2.1,
+        },
+    );
+    let m = a.message.clone().unwrap();
+    assert!(m.text.contains("preliminary V ≈ -5.975 mm/s"), "{m:?}");
+    let text = screen_text(&a, 120, 40);
+    assert!(text.contains("V≈-5.975 mm/s (preliminary)"), "{text}");
+    // the run's steps before its fit keep it; its own periodic points replace it
+    run_fake_steps(&mut a, id, 10, 1.0);
+    assert!(screen_text(&a, 120, 40).contains("(preliminary)"));
+    run_fake_steps(&mut a, id, 1340, 1.0);
+    let text = screen_text(&a, 120, 40);
+    assert!(!text.contains("(preliminary)"), "{text}");
 }
 
 fn finished() -> App {

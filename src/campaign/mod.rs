@@ -8,10 +8,12 @@
 //! - [`convergence`]: any preset over mesh × time-step levels, Richardson estimates and the
 //!   Pareto front of wall time against error;
 //! - [`swimmer_convergence`]: the swimmer's velocity against time step and mesh;
+//! - [`cost_model`]: the cost of a coupled step against the mesh size, part by part;
 //! - [`drag_studies`]: the sphere's drag against the mesh, and the sphere near a wall;
 //! - [`validate`]: the validation suite against published references.
 
 pub mod convergence;
+pub mod cost_model;
 pub mod drag_studies;
 pub mod paper;
 pub mod param_sweep;

@@ -12,14 +12,17 @@
 //!   BDF2, with the velocity change per halving and the wall times;
 //! - `magswim study swimmer-mesh`: the same with the recommended time stepping over the
 //!   mesh levels of `campaign::swimmer_convergence::MESH_LEVELS`, over the first ten periods of
-//!   phase II.
+//!   phase II;
+//! - `magswim study cost-model`: the cost of a coupled step, part by part, against the mesh
+//!   (169 to about 3000 nodes), whole and as the mirror half, with fitted exponents.
 
 use super::{default_output_dir, paper};
+use crate::campaign::cost_model::{self, COST_MESHES};
 use crate::campaign::drag_studies;
 use crate::campaign::paper::PaperStudy;
 use crate::campaign::swimmer_convergence::{self as conv, ConvergenceRow, MESH_LEVELS};
 use crate::output::studies::{
-    mesh_name, write_drag_study, write_near_wall_study, write_swimmer_study,
+    mesh_name, write_cost_model, write_drag_study, write_near_wall_study, write_swimmer_study,
 };
 use crate::scene::drag::{self, DragResult, NearWallMesh, NearWallResult, SphereMesh};
 use crate::scene::swimmer::{
@@ -91,6 +94,10 @@ pub enum StudyKind {
     MagneticLength,
     /// Paper Fig. 11: V against the middle piece's area, B varied and S varied.
     ArmSpacing,
+    /// Cost of a coupled step against the mesh (169 to about 3000 nodes), part by part,
+    /// whole and as the mirror half, with fitted exponents and the peak memory (about 10 min;
+    /// `--quick`: the three smaller meshes, a few seconds).
+    CostModel,
 }
 
 /// Runs the study, prints its tables and writes its files.
@@ -105,6 +112,7 @@ pub fn command_study(args: &StudyArgs) -> Result<()> {
         StudyKind::Field => "study-field",
         StudyKind::MagneticLength => "study-magnetic-length",
         StudyKind::ArmSpacing => "study-arm-spacing",
+        StudyKind::CostModel => "study-cost-model",
     };
     let dir = args
         .out
@@ -120,12 +128,112 @@ pub fn command_study(args: &StudyArgs) -> Result<()> {
         StudyKind::Field => paper::swept(PaperStudy::Field, args, &dir)?,
         StudyKind::MagneticLength => paper::swept(PaperStudy::MagneticLength, args, &dir)?,
         StudyKind::ArmSpacing => paper::swept(PaperStudy::ArmSpacing, args, &dir)?,
+        StudyKind::CostModel => study_cost_model(args.quick, &dir)?,
     };
     eprintln!("output: {}", dir.display());
     for p in written {
         eprintln!("  {}", p.display());
     }
     Ok(())
+}
+
+/// The whole body is solved up to this many nodes (beyond, a step of the whole takes
+/// minutes; the mirror half carries the larger meshes).
+const COST_WHOLE_MAX_NODES: usize = 1600;
+
+fn study_cost_model(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {
+    let meshes = if quick {
+        &COST_MESHES[..3]
+    } else {
+        &COST_MESHES[..]
+    };
+    let mut rows = Vec::new();
+    for &mesh in meshes {
+        for mirror in [true, false] {
+            let nodes = cost_model::cost_spec(mesh, mirror, 1)
+                .shell_body()?
+                .mesh
+                .nodes
+                .len();
+            // enough steps on the small meshes for the start's one-off costs to average out
+            let steps = if nodes <= 700 { 10 } else { 3 };
+            let spec = cost_model::cost_spec(mesh, mirror, steps);
+            let body = spec.shell_body()?;
+            let halves = crate::scene::swimmer::mirror_half_of(&spec, &body).is_some();
+            if (mirror && !halves) || (!mirror && body.mesh.nodes.len() > COST_WHOLE_MAX_NODES) {
+                continue;
+            }
+            eprintln!(
+                "{} × {} cells, {} nodes, {}: {steps} steps",
+                mesh.along,
+                mesh.across,
+                body.mesh.nodes.len(),
+                if mirror { "mirror half" } else { "whole" }
+            );
+            let row = cost_model::measure(mesh, mirror, steps)?;
+            eprintln!(
+                "  {} nodes solved: a periodic step {:.3} s (H assembly {:.3}, H LU + solve {:.3}; per Newton iteration, of {}, solve {:.4} and structure {:.4}), peak {:.0} MB",
+                row.solved_nodes,
+                row.periodic_step_s,
+                row.h_assembly_s,
+                row.h_factor_s,
+                row.newton_iterations,
+                row.newton_per_iteration_s,
+                row.structure_per_iteration_s,
+                row.peak_memory_mb.unwrap_or(f64::NAN)
+            );
+            rows.push(row);
+        }
+    }
+    let fits = cost_fits(&rows);
+    println!("{}", cost_table(&rows, &fits));
+    Ok(write_cost_model(dir, &rows, &fits)?)
+}
+
+/// Each part's power law in the solved nodes over the rows with at least 500 of them
+/// (below, the fixed costs of a step still show).
+fn cost_fits(rows: &[cost_model::CostRow]) -> Vec<(String, f64, f64)> {
+    cost_model::COST_PARTS
+        .iter()
+        .filter_map(|(name, part)| {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.solved_nodes >= 500)
+                .map(|r| (r.solved_nodes as f64, part(r)))
+                .filter(|(_, t)| t.is_finite())
+                .collect();
+            cost_model::power_law(&pts).map(|(c, p)| (name.to_string(), c, p))
+        })
+        .collect()
+}
+
+/// The Markdown table of the cost model and its fitted exponents.
+fn cost_table(rows: &[cost_model::CostRow], fits: &[(String, f64, f64)]) -> String {
+    let mut s = String::from(
+        "| cells (along × across) | nodes | solved | free DOFs | periodic step (s) | H assembly (s) | H LU + solve (s) | Newton solve per iteration (s) | structure per iteration (s) | process peak (MB) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        s += &format!(
+            "| {} × {} | {} | {}{} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} |\n",
+            r.mesh.along,
+            r.mesh.across,
+            r.nodes,
+            r.solved_nodes,
+            if r.mirror_half { " (half)" } else { "" },
+            r.dofs,
+            r.periodic_step_s,
+            r.h_assembly_s,
+            r.h_factor_s,
+            r.newton_per_iteration_s,
+            r.structure_per_iteration_s,
+            r.peak_memory_mb.unwrap_or(f64::NAN)
+        );
+    }
+    s += "\nFitted t = c Nᵖ over N ≥ 500 solved nodes:\n\n| part | c | p |\n|---|---|---|\n";
+    for (part, c, p) in fits {
+        s += &format!("| {part} | {c:.3e} | {p:.2} |\n");
+    }
+    s
 }
 
 fn study_drag(quick: bool, dir: &std::path::Path) -> Result<Vec<PathBuf>> {

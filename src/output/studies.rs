@@ -5,6 +5,7 @@ use super::csv::write_csv;
 use super::json::write_json;
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::OutputError;
+use crate::campaign::cost_model::{CostRow, COST_PARTS};
 use crate::campaign::swimmer_convergence::ConvergenceRow;
 use crate::scene::drag::{observed_orders, DragResult, NearWallResult, SphereMesh};
 use std::path::{Path, PathBuf};
@@ -262,6 +263,113 @@ pub fn write_swimmer_study(
     plot.series.push(Series::line("V", pts.clone(), 0));
     plot.series.push(Series::markers("runs", pts, 0));
     let png = dir.join(format!("swimmer-{study}.png"));
+    write_png(&plot, &png)?;
+    Ok(vec![csv, json, png])
+}
+
+/// Header of `cost-model.csv`: one row per mesh and solve (whole or mirror half), seconds
+/// per step of each part.
+pub const COST_HEADER: [&str; 19] = [
+    "along",
+    "across",
+    "middle_width",
+    "middle_length",
+    "nodes",
+    "solved_nodes",
+    "dofs",
+    "mirror_half",
+    "steps",
+    "newton_iterations",
+    "h_assembly_s",
+    "h_factor_s",
+    "structure_s",
+    "newton_s",
+    "step_s",
+    "newton_per_iteration_s",
+    "structure_per_iteration_s",
+    "periodic_step_s",
+    "peak_memory_mb",
+];
+
+/// Writes `cost-model.csv`, `.json` (rows and fits) and `cost-model.png` (seconds per step
+/// of each part against the solved nodes, log–log) into `dir`; returns the paths written.
+pub fn write_cost_model(
+    dir: &Path,
+    rows: &[CostRow],
+    fits: &[(String, f64, f64)],
+) -> Result<Vec<PathBuf>, OutputError> {
+    let data: Vec<Vec<f64>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                r.mesh.along as f64,
+                r.mesh.across as f64,
+                r.mesh.middle_width as f64,
+                r.mesh.middle_length as f64,
+                r.nodes as f64,
+                r.solved_nodes as f64,
+                r.dofs as f64,
+                f64::from(u8::from(r.mirror_half)),
+                r.steps as f64,
+                r.newton_iterations as f64,
+                r.h_assembly_s,
+                r.h_factor_s,
+                r.structure_s,
+                r.newton_s,
+                r.step_s,
+                r.newton_per_iteration_s,
+                r.structure_per_iteration_s,
+                r.periodic_step_s,
+                r.peak_memory_mb.unwrap_or(f64::NAN),
+            ]
+        })
+        .collect();
+    let csv = dir.join("cost-model.csv");
+    write_csv(&csv, &COST_HEADER, &data)?;
+    let json = dir.join("cost-model.json");
+    #[derive(serde::Serialize)]
+    struct Fit<'a> {
+        part: &'a str,
+        coefficient_s: f64,
+        exponent: f64,
+    }
+    #[derive(serde::Serialize)]
+    struct CostModel<'a> {
+        rows: &'a [CostRow],
+        fits: Vec<Fit<'a>>,
+    }
+    let fits_json = fits
+        .iter()
+        .map(|(part, c, p)| Fit {
+            part,
+            coefficient_s: *c,
+            exponent: *p,
+        })
+        .collect();
+    write_json(
+        &json,
+        &CostModel {
+            rows,
+            fits: fits_json,
+        },
+    )?;
+    let mut plot = Plot::new(
+        "Cost of a coupled step against the nodes solved (Table 1, protocol A)",
+        "nodes solved N",
+        "s per step or per Newton iteration",
+    );
+    plot.log_x = true;
+    plot.log_y = true;
+    for (c, (label, part)) in COST_PARTS.iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| (r.solved_nodes as f64, part(r)))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        plot.series.push(Series::line(*label, pts.clone(), c));
+        plot.series.push(Series::markers("", pts, c));
+    }
+    let png = dir.join("cost-model.png");
     write_png(&plot, &png)?;
     Ok(vec![csv, json, png])
 }

@@ -230,6 +230,9 @@ pub struct RunView {
     pub wall: Vec<f64>,
     /// The swimming velocity fit so far (mm/s), once phase II has two periodic points.
     pub velocity: Option<f64>,
+    /// The preliminary V of the coarse run before it (mm/s) and what that run was
+    /// (`worker::preliminary_spec`), shown until the run's own fit exists.
+    pub preliminary: Option<(f64, String)>,
     /// Its estimated error (mm/s) once the run has finished and the companion runs have
     /// given it, or why there is none; `None` while they run (or before the end).
     pub velocity_error: Option<Result<f64, String>>,
@@ -716,6 +719,7 @@ impl App {
             steps: Vec::new(),
             wall: Vec::new(),
             velocity: None,
+            preliminary: None,
             velocity_error: None,
             self_intersection: None,
         });
@@ -781,6 +785,20 @@ impl App {
                 let skip = run.preset.time.skip_periods;
                 run.velocity =
                     swimming_velocity(&run.steps, &run.protocol, skip).map(|v| v.mm_per_s);
+            }
+            WorkerMsg::Preliminary {
+                velocity,
+                how,
+                wall,
+                ..
+            } => {
+                if let Some(v) = velocity {
+                    let text = format!(
+                        "preliminary V ≈ {v:.3} mm/s ({how}, {wall:.1} s); the full run follows"
+                    );
+                    run.preliminary = Some((v, how));
+                    self.info(text);
+                }
             }
             WorkerMsg::SelfIntersection { record, .. } => {
                 if run.self_intersection.is_none() {

@@ -481,7 +481,9 @@ fn run_status(app: &App) -> Line<'static> {
         ));
     };
     let velocity = match (run.velocity, &run.velocity_error, &run.state) {
-        (None, ..) => String::new(),
+        (None, ..) => run.preliminary.as_ref().map_or_else(String::new, |(v, _)| {
+            format!(" V≈{v:.3} mm/s (preliminary)")
+        }),
         (Some(v), Some(Ok(e)), _) => format!(" V={v:.4}±{} mm/s", error_text(*e)),
         (Some(v), Some(Err(_)), _) => format!(" V={v:.4} mm/s (no error)"),
         // the companion runs of the error estimate are still on
@@ -492,7 +494,7 @@ fn run_status(app: &App) -> Line<'static> {
         RunState::Starting => Line::from("building the model…"),
         RunState::Running => {
             let Some(s) = run.steps.last() else {
-                return Line::from("running: the first step…");
+                return Line::from(format!("running: the first step…{velocity}"));
             };
             let rate = run
                 .steps_per_s()

@@ -88,6 +88,14 @@ pub enum WorkerMsg {
     /// The step just sent ended with parts of the mid-surface passing through each other:
     /// the run's record so far (first and last time, steps, an example pair).
     SelfIntersection { id: u64, record: SelfIntersection },
+    /// A preliminary V (mm/s) from a coarse run before the real one ([`preliminary_spec`]):
+    /// what it was (`how`) and its wall time (s); `None` when it had no velocity fit.
+    Preliminary {
+        id: u64,
+        velocity: Option<f64>,
+        how: String,
+        wall: f64,
+    },
     /// The run reached the protocol's end.
     Finished { id: u64, totals: RunTotals },
     /// The velocity's error estimate after a finished run, by its companion runs (mm/s), or
@@ -117,6 +125,7 @@ impl WorkerMsg {
             WorkerMsg::Started { id, .. }
             | WorkerMsg::Step { id, .. }
             | WorkerMsg::SelfIntersection { id, .. }
+            | WorkerMsg::Preliminary { id, .. }
             | WorkerMsg::Finished { id, .. }
             | WorkerMsg::VelocityError { id, .. }
             | WorkerMsg::Cancelled { id, .. }
@@ -258,6 +267,26 @@ fn run_swimmer(
     let mut monitor = Monitor::new(&body.mesh);
     drop(body);
     let start = Instant::now();
+    if let Some((coarse, how)) = preliminary_spec(&spec) {
+        let velocity = match swimmer::run(&coarse, &mut |_, _| {}, &job.cancel) {
+            Ok(run) => {
+                swimmer::swimming_velocity(&run.steps, &coarse.protocol, coarse.time.skip_periods)
+                    .map(|v| v.mm_per_s)
+            }
+            Err(TransientError::Cancelled { time }) => {
+                return send(WorkerMsg::Cancelled { id, time });
+            }
+            // the real run will say what is wrong
+            Err(_) => None,
+        };
+        send(WorkerMsg::Preliminary {
+            id,
+            velocity,
+            how,
+            wall: start.elapsed().as_secs_f64(),
+        });
+    }
+    let start = Instant::now();
     let result = swimmer::run(
         &spec,
         &mut |r, m| {
@@ -306,6 +335,38 @@ fn run_swimmer(
     }
 }
 
+/// The coarse run whose V the explorer shows first, marked preliminary, while the real one
+/// runs (issue 17: a first V within about 5% in seconds): the spec cut to
+/// [`PRELIMINARY_FIT_PERIODS`] periods after its skipped ones, at half its steps per period
+/// (at least 16) and phase I in [`PRELIMINARY_RAMP_STEPS`] steps, the mesh kept. With a
+/// description; `None` when the protocol has no oscillation, or the spec is no finer than
+/// this already.
+pub fn preliminary_spec(spec: &SwimmerSpec) -> Option<(SwimmerSpec, String)> {
+    let mut coarse = spec.clone();
+    coarse.cut_to_periods(spec.time.skip_periods + PRELIMINARY_FIT_PERIODS);
+    coarse.time.steps_per_period = (spec.time.steps_per_period / 2).max(16);
+    let ramp: f64 = coarse.protocol.prefix().iter().map(|p| p.duration()).sum();
+    if ramp > 0.0 {
+        coarse.time.ramp_dt = coarse.time.ramp_dt.max(ramp / PRELIMINARY_RAMP_STEPS);
+    }
+    let cheaper = coarse.planned_steps() * 2 <= spec.planned_steps();
+    (spec.protocol.first_periodic().is_some() && cheaper).then(|| {
+        let how = format!(
+            "{} periods at {} steps per period",
+            spec.time.skip_periods + PRELIMINARY_FIT_PERIODS,
+            coarse.time.steps_per_period
+        );
+        (coarse, how)
+    })
+}
+
+/// Periods the preliminary run fits V over, after the skipped ones: one, V the tracked
+/// point's advance over it (measured on Table 1: −5.995 mm/s against the converged
+/// −5.79 ± 0.04, 3.6%, in 2.9 s of a whole CLI run on two cores).
+pub const PRELIMINARY_FIT_PERIODS: usize = 1;
+/// Steps of the preliminary run's phase I (a slow ramp: nearly static).
+pub const PRELIMINARY_RAMP_STEPS: f64 = 15.0;
+
 /// The velocity's error estimate of a finished run by its companion runs
 /// ([`velocity_error`]); nothing is sent when the job is cancelled meanwhile (a new run).
 fn estimate_error(
@@ -351,6 +412,21 @@ pub fn edges(triangles: &[[usize; 3]]) -> Vec<[usize; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_preliminary_run_is_short_and_coarse_in_time_only() {
+        let spec = SwimmerSpec::recommended(swimmer::ProtocolKind::A);
+        let (coarse, how) = preliminary_spec(&spec).unwrap();
+        // phase I in 15 steps of 0.1 s, then 2 + 1 periods at 32 steps per period
+        assert_eq!(coarse.time.steps_per_period, 32);
+        assert!((coarse.time.ramp_dt - 0.1).abs() < 1e-12);
+        assert_eq!(coarse.planned_steps(), 15 + 3 * 32);
+        assert_eq!(coarse.body, spec.body);
+        assert_eq!(coarse.protocol.periodic_times(2).len(), 2);
+        assert_eq!(how, "3 periods at 32 steps per period");
+        // a spec that short already has none
+        assert!(preliminary_spec(&coarse).is_none());
+    }
 
     #[test]
     fn a_square_of_two_triangles_has_five_edges() {
