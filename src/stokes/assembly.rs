@@ -98,13 +98,27 @@ pub fn fill_rows(
     for (e, t) in surface.elements.iter().zip(&surface.geometry) {
         let vertex = e.iter().position(|&k| k == i);
         let blocks = element_blocks(quad, &x, t, vertex);
-        for (k, &j) in e.iter().enumerate() {
-            for r in 0..3 {
-                let row = &mut rows[r * stride + 3 * j..r * stride + 3 * j + 3];
-                for c in 0..3 {
-                    row[c] += scale * blocks[k][SYM[r][c]];
-                }
-            }
+        add_element(rows, stride, e, &blocks, scale, false);
+    }
+}
+
+/// Adds `scale` times element `e`'s blocks to its columns of the three `rows`; `flip_x`
+/// negates the x columns (R on the right: the image of an element of a mirror half).
+fn add_element(
+    rows: &mut [f64],
+    stride: usize,
+    e: &[usize; 3],
+    blocks: &ElementBlocks,
+    scale: f64,
+    flip_x: bool,
+) {
+    let first = if flip_x { -scale } else { scale };
+    for (k, &j) in e.iter().enumerate() {
+        for r in 0..3 {
+            let row = &mut rows[r * stride + 3 * j..r * stride + 3 * j + 3];
+            row[0] += first * blocks[k][SYM[r][0]];
+            row[1] += scale * blocks[k][SYM[r][1]];
+            row[2] += scale * blocks[k][SYM[r][2]];
         }
     }
 }
@@ -154,14 +168,7 @@ pub fn fill_rows_mirrored(
             .then(|| e.iter().position(|&k| k == i))
             .flatten();
         let blocks = element_blocks(quad, &x, t, vertex);
-        for (k, &j) in e.iter().enumerate() {
-            for r in 0..3 {
-                let row = &mut rows[r * stride + 3 * j..r * stride + 3 * j + 3];
-                row[0] -= scale * blocks[k][SYM[r][0]];
-                row[1] += scale * blocks[k][SYM[r][1]];
-                row[2] += scale * blocks[k][SYM[r][2]];
-            }
-        }
+        add_element(rows, stride, e, &blocks, scale, true);
     }
     for (p, _) in on_plane.iter().enumerate().filter(|(_, &on)| on) {
         for r in 0..3 {
@@ -252,4 +259,84 @@ pub fn resultants(
         }
     }
     (force, torque)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::mirror::{reflect, MirrorHalf};
+
+    /// The single layer of a mirror-symmetric traction field over the whole surface, at the
+    /// half's nodes, is the mirrored half's H applied to the half's tractions (Eq. 29 with
+    /// t(Ry) = R t(y)); on the plane u_x = 0 and H's x row is the identity's.
+    #[test]
+    fn the_mirrored_half_gives_the_whole_surfaces_velocities() {
+        let whole = crate::mesh::SwimmerGeometry::default()
+            .build()
+            .unwrap()
+            .mesh;
+        let half = MirrorHalf::of(&whole).unwrap();
+        let quad = Quadrature::new(crate::stokes::BemOptions::default());
+        let mu = 1e-9;
+        // a smooth symmetric traction: t(R y) = R t(y), so t_x is odd in x (0 on the plane)
+        let traction = |p: &Vector3<f64>| {
+            Vector3::new(p.x * (1.0 + p.y), 0.3 + p.x * p.x - 0.1 * p.y, p.y.sin())
+        };
+        for p in &whole.nodes {
+            let (a, b) = (traction(&reflect(p)), reflect(&traction(p)));
+            assert!((a - b).norm() < 1e-12);
+        }
+        let surface = Surface::new([&whole]);
+        let n = 3 * surface.node_count();
+        let mut h = vec![0.0; n * n];
+        assemble_h(&surface, &quad, mu, &mut h, n);
+        let t: Vec<f64> = whole
+            .nodes
+            .iter()
+            .flat_map(|p| traction(p).data.0[0])
+            .collect();
+        let u: Vec<f64> = (0..n)
+            .map(|r| {
+                h[r * n..(r + 1) * n]
+                    .iter()
+                    .zip(&t)
+                    .map(|(a, b)| a * b)
+                    .sum()
+            })
+            .collect();
+        let surface_half = Surface::new([&half.mesh]);
+        let m = 3 * surface_half.node_count();
+        let mut hh = vec![0.0; m * m];
+        assemble_h_mirrored(&surface_half, &half.on_plane, &quad, mu, &mut hh, m);
+        let th: Vec<f64> = half
+            .mesh
+            .nodes
+            .iter()
+            .flat_map(|p| traction(p).data.0[0])
+            .collect();
+        let scale = u.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for (k, &w) in half.whole_of_node.iter().enumerate() {
+            for c in 0..3 {
+                let uh: f64 = hh[(3 * k + c) * m..(3 * k + c + 1) * m]
+                    .iter()
+                    .zip(&th)
+                    .map(|(a, b)| a * b)
+                    .sum();
+                let expected = u[3 * w + c];
+                if half.on_plane[k] && c == 0 {
+                    // the whole's u_x vanishes there; the half's row is the identity's
+                    assert!(
+                        expected.abs() <= 1e-9 * scale,
+                        "u_x = {expected} on the plane"
+                    );
+                    assert_eq!(uh, hh[(3 * k) * m + 3 * k] * th[3 * k]);
+                    continue;
+                }
+                assert!(
+                    (uh - expected).abs() <= 1e-9 * scale,
+                    "node {w}, component {c}: {uh} vs {expected}"
+                );
+            }
+        }
+    }
 }
