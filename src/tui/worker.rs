@@ -362,7 +362,7 @@ pub fn preliminary_spec(spec: &SwimmerSpec) -> Option<(SwimmerSpec, String)> {
 
 /// Periods the preliminary run fits V over, after the skipped ones: one, V the tracked
 /// point's advance over it (measured on Table 1: −5.995 mm/s against the converged
-/// −5.79 ± 0.04, 3.6%, in 2.9 s of a whole CLI run on two cores).
+/// −5.818 ± 0.024, 3.0%, in 2.9 s of a whole CLI run on two cores).
 pub const PRELIMINARY_FIT_PERIODS: usize = 1;
 /// Steps of the preliminary run's phase I (a slow ramp: nearly static).
 pub const PRELIMINARY_RAMP_STEPS: f64 = 15.0;
