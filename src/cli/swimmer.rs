@@ -49,6 +49,13 @@ pub(super) fn run_swimmer(
         body.mesh.triangles.len(),
         body.mesh.nodes.len()
     );
+    if let Some(half) = swimmer::mirror_half_of(&spec, &body) {
+        eprintln!(
+            "  solved as its mirror half about x = 0: {} of the {} nodes (time.mirror_symmetry)",
+            half.mesh.nodes.len(),
+            body.mesh.nodes.len()
+        );
+    }
     let out = &preset.output;
     let mut recorder = Recorder::new(out.snapshots, out.vtk_frames, t_end);
     let mut progress = Progress::new(std::io::stderr().is_terminal(), &spec);
