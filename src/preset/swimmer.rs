@@ -308,11 +308,13 @@ pub const SWIMMER_FIELDS: &[Field] = &[
              the same step one period earlier, instead of from the state at the step's start",
         ),
     field(NUMERICS, "time.mirror_symmetry", "", Check::Boolean)
-        .or(Flag(true))
+        .or(Flag(false))
         .help(
             "whether a body and field mirror symmetric about x = 0 (the generator's swimmer \
-             under a field in the y-z plane) are solved on the x >= 0 half: the same motion, \
-             each dense factorization an eighth of the cost",
+             under a field in the y-z plane) are solved on the x >= 0 half, each dense \
+             factorization an eighth of the cost; off by default: it matches the whole body \
+             for Table 1 and hinge-free designs but not yet for hinged ones that fold further \
+             (docs/theory.md)",
         ),
     NEWTON_FIELDS[0],
     NEWTON_FIELDS[1],
@@ -546,7 +548,7 @@ impl Default for TimeSpec {
             skip_periods: 2,
             scheme: RECOMMENDED_SCHEME,
             periodic_predictor: true,
-            mirror_symmetry: true,
+            mirror_symmetry: false,
         }
     }
 }
