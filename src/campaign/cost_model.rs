@@ -145,18 +145,8 @@ pub fn measure(mesh: CostMesh, mirror: bool, steps: usize) -> Result<CostRow, Tr
     let t: TransientStats = run.totals();
     let per_step = |s: f64| s / t.steps.max(1) as f64;
     let per_iteration = |s: f64| s / t.newton_iterations.max(1) as f64;
-    let solved_nodes = if run.mirror_half {
-        let plane = spec
-            .shell_body()?
-            .mesh
-            .nodes
-            .iter()
-            .filter(|p| p.x == 0.0)
-            .count();
-        (run.nodes + plane) / 2
-    } else {
-        run.nodes
-    };
+    let solved_nodes = swimmer::mirror_half_of(&spec, &spec.shell_body()?)
+        .map_or(run.nodes, |half| half.mesh.nodes.len());
     Ok(CostRow {
         mesh,
         nodes: run.nodes,

@@ -139,6 +139,15 @@ impl MirrorHalf {
             .collect()
     }
 
+    /// The half nodes of the whole mesh's `nodes`, each once, in ascending order (a node and
+    /// its mirror image have the same one).
+    pub fn half_nodes(&self, nodes: &[usize]) -> Vec<usize> {
+        let mut half: Vec<usize> = nodes.iter().map(|&n| self.node_of_whole[n].0).collect();
+        half.sort_unstable();
+        half.dedup();
+        half
+    }
+
     /// The half's index of each of `triangles` of the whole mesh that lies in the half.
     pub fn half_triangles(&self, triangles: &[usize]) -> Vec<usize> {
         let mut half_of = HashMap::new();

@@ -154,13 +154,8 @@ pub fn mirror_half_of(spec: &SwimmerSpec, body: &ShellBody) -> Option<MirrorHalf
         .iter()
         .all(|r| r.m0.x == 0.0 && sets_symmetric(&r.elements));
     let clamped_symmetric = {
-        let mut mirrored: Vec<usize> = body
-            .clamped_nodes
-            .iter()
-            .map(|&n| half.node_of_whole[n].0)
-            .collect();
-        mirrored.sort_unstable();
-        mirrored.dedup();
+        // a set is its own mirror image when it holds both images of each of its half nodes
+        let mirrored = half.half_nodes(&body.clamped_nodes);
         let on_plane = mirrored.iter().filter(|&&h| half.on_plane[h]).count();
         let mut whole = body.clamped_nodes.clone();
         whole.sort_unstable();
@@ -187,13 +182,6 @@ fn half_body(body: &ShellBody, half: &MirrorHalf) -> ShellBody {
             }
         })
         .collect();
-    let mut clamped: Vec<usize> = body
-        .clamped_nodes
-        .iter()
-        .map(|&n| half.node_of_whole[n].0)
-        .collect();
-    clamped.sort_unstable();
-    clamped.dedup();
     ShellBody {
         mesh: half.mesh.clone(),
         hinges,
@@ -205,7 +193,7 @@ fn half_body(body: &ShellBody, half: &MirrorHalf) -> ShellBody {
                 ..r.clone()
             })
             .collect(),
-        clamped_nodes: clamped,
+        clamped_nodes: half.half_nodes(&body.clamped_nodes),
         tracked_node: half.node_of_whole[body.tracked_node].0,
         thickness: body.thickness,
         body_length: body.body_length,
