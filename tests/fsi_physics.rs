@@ -262,23 +262,60 @@ fn the_mirror_symmetric_swimmer_stays_on_its_mirror_plane() {
 /// that the callers see, to round-off.
 #[test]
 fn the_mirror_half_moves_like_the_whole_body() {
+    assert_the_half_moves_like_the_whole(short_hinged_spec(true, 1.0, false));
+}
+
+/// The same with magnetic arms of L* = L_m/L = 0.6 on the hinges: they fold past 90°, where
+/// a director along e2 makes Eq. 8's `V1 = e2 × Vn` singular. Axes rebuilt by Eq. 8 after
+/// every update turned about the director by an angle set by round-off there, and the half
+/// and the whole then took different Newton paths into the oscillation (V −6.14 against
+/// −8.09 mm/s at 32 steps a period); axes that turn with the material keep them together.
+#[test]
+fn the_mirror_half_moves_like_the_whole_body_past_a_right_angle_fold() {
+    // the default mesh (made even across) and ramp into the oscillation's first eighth
+    let mut spec = SwimmerSpec::paper(ProtocolKind::A, 0.025, 32);
+    if let swimmer::BodySource::Generator(g) = &mut spec.body {
+        (g.arm_elastic_length, g.arm_magnetic_length) = (4.0, 6.0);
+    }
+    spec.truncate(TABLE1.t_p1 + TABLE1.period / 8.0);
+    let along_e2 = assert_the_half_moves_like_the_whole(spec);
+    assert!(
+        along_e2 > 0.999,
+        "the arms should fold through 90° (a director along ±y): max |Vn·e2| = {along_e2}"
+    );
+}
+
+/// Runs `spec` as the mirror half and whole and asserts they agree (see
+/// [`the_mirror_half_moves_like_the_whole_body`]) within round-off: 1e-8 mm, where the whole
+/// body alone keeps its tracked point on the plane x = 0 to about 1e-9 mm over a ramp of 11
+/// Newton iterations a step. Returns the largest |Vn·e2| of any director over the whole body's
+/// run.
+fn assert_the_half_moves_like_the_whole(spec: SwimmerSpec) -> f64 {
+    const ROUND_OFF: f64 = 1e-8;
     let run = |mirror: bool| {
-        let mut spec = short_hinged_spec(true, 1.0, false);
+        let mut spec = spec.clone();
         // an even count across the middle piece: x = 0 a grid line, no cell across it
         if let swimmer::BodySource::Generator(g) = &mut spec.body {
             (g.middle_divisions_width, g.arm_divisions_width) = (2, 4);
         }
         spec.time.mirror_symmetry = mirror;
         let mut last = (Vec::new(), Vec::new());
+        let mut along_e2 = 0.0f64;
         let run = swimmer::run(
             &spec,
-            &mut |_, m| last = (m.x.clone(), magnetization_directions(m)),
+            &mut |_, m| {
+                last = (m.x.clone(), magnetization_directions(m));
+                for s in &m.slots {
+                    along_e2 = along_e2.max(s.triad.vn.y.abs());
+                }
+            },
             &AtomicBool::new(false),
         )
         .unwrap();
-        (run, last)
+        (run, last, along_e2)
     };
-    let ((half, (x_half, m_half)), (whole, (x_whole, m_whole))) = (run(true), run(false));
+    let ((half, (x_half, m_half), _), (whole, (x_whole, m_whole), along_e2)) =
+        (run(true), run(false));
     assert!(half.mirror_half && !whole.mirror_half);
     assert!(half.dofs < whole.dofs);
     assert_eq!(half.steps.len(), whole.steps.len());
@@ -289,7 +326,7 @@ fn the_mirror_half_moves_like_the_whole_body() {
     for (a, b) in half.steps.iter().zip(&whole.steps) {
         for c in 0..3 {
             assert!(
-                (a.tracked[c] - b.tracked[c]).abs() <= 1e-9,
+                (a.tracked[c] - b.tracked[c]).abs() <= ROUND_OFF,
                 "t = {}: {:?} vs {:?}",
                 a.time,
                 a.tracked,
@@ -302,13 +339,17 @@ fn the_mirror_half_moves_like_the_whole_body() {
         .zip(&x_whole)
         .map(|(a, b)| (a - b).norm())
         .fold(0.0, f64::max);
-    assert!(worst <= 1e-9, "the whole shape differs by {worst:e} mm");
+    assert!(
+        worst <= ROUND_OFF,
+        "the whole shape differs by {worst:e} mm"
+    );
     // the magnetization follows the triads (Eq. 34): those the whole takes from the half
     assert_eq!(m_half.len(), m_whole.len());
     for ((e, a), (f, b)) in m_half.iter().zip(&m_whole) {
         assert_eq!(e, f);
         assert!((a - b).norm() <= 1e-9, "element {e}: m = {a} vs {b}");
     }
+    along_e2
 }
 
 /// The converged state of a hinged swimmer does not depend on where Newton started: V with

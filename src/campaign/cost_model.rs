@@ -100,8 +100,9 @@ pub struct CostRow {
 }
 
 /// Newton iterations of a periodic step: Table 1 under protocol A on the default mesh, six
-/// periods, 1054 iterations in 447 steps with the periodic predictor.
-pub const PERIODIC_ITERATIONS: f64 = 2.36;
+/// periods, 924 iterations in 447 steps with the periodic predictor (1054 before the triads
+/// turned with the nodes, `Triad::rotated`).
+pub const PERIODIC_ITERATIONS: f64 = 2.07;
 
 /// A part of a step's cost, by name, as read from a row (s).
 pub type CostPart = (&'static str, fn(&CostRow) -> f64);

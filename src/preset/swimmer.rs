@@ -308,13 +308,11 @@ pub const SWIMMER_FIELDS: &[Field] = &[
              the same step one period earlier, instead of from the state at the step's start",
         ),
     field(NUMERICS, "time.mirror_symmetry", "", Check::Boolean)
-        .or(Flag(false))
+        .or(Flag(true))
         .help(
             "whether a body and field mirror symmetric about x = 0 (the generator's swimmer \
-             under a field in the y-z plane) are solved on the x >= 0 half, each dense \
-             factorization an eighth of the cost; off by default: it matches the whole body \
-             for Table 1 and hinge-free designs but not yet for hinged ones that fold further \
-             (docs/theory.md)",
+             under a field in the y-z plane) are solved on the x >= 0 half: the same motion \
+             to round-off, each dense factorization an eighth of the cost",
         ),
     NEWTON_FIELDS[0],
     NEWTON_FIELDS[1],
@@ -548,7 +546,7 @@ impl Default for TimeSpec {
             skip_periods: 2,
             scheme: RECOMMENDED_SCHEME,
             periodic_predictor: true,
-            mirror_symmetry: false,
+            mirror_symmetry: true,
         }
     }
 }

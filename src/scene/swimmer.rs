@@ -69,10 +69,8 @@ pub struct TimeStepping {
     /// ([`Predictor::Periodic`]) rather than from the previous state.
     pub periodic_predictor: bool,
     /// Whether a body and field mirror symmetric about x = 0 are solved on the x ≥ 0 half
-    /// ([`mirror_half_of`]), every dense factorization an eighth of the cost. Off by
-    /// default: the half matches the whole body for Table 1 (V to 2e-13) and for hinge-free
-    /// designs, but hinged designs that fold further (L* = 0.6, hinges inside the arms)
-    /// leave the whole body's motion at the start of phase II (docs/theory.md).
+    /// ([`mirror_half_of`]): the same motion to round-off, every dense factorization an
+    /// eighth of the cost.
     pub mirror_symmetry: bool,
 }
 
@@ -271,7 +269,7 @@ impl SwimmerSpec {
                 skip_periods: 2,
                 scheme: TimeScheme::BackwardEuler,
                 periodic_predictor: true,
-                mirror_symmetry: false,
+                mirror_symmetry: true,
             },
             newton: swimmer_newton(),
             bem: swimmer_bem(),

@@ -64,8 +64,8 @@ pub struct Slot {
     pub hinge: Option<(usize, usize)>,
 }
 
-/// When the directors are updated by the exact rotation (Eq. 6) and the triads rebuilt
-/// (Eqs. 8, 9, 18).
+/// When the directors are updated by the exact rotation (Eq. 6), with their triads (Eqs. 8,
+/// 9 build the reference ones; Eq. 18 rebuilds a hinge node's).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DirectorUpdate {
@@ -467,8 +467,8 @@ impl ShellModel {
     /// nodes on the plane at x = 0 exactly, `crate::mesh::mirror`), and returns the DOFs the
     /// symmetry fixes, for [`Self::set_fixed`]: a symmetric motion keeps the plane's nodes on
     /// it (u_x = 0) and turns their directors only about x. At such a node one rotation axis
-    /// of each triad is along x — V1 = e_y × Vn (Eq. 8) for a director in the yz plane, the
-    /// hinge axis V2 on a hinge across the plane (Eq. 18) — and the rotation about the other
+    /// of each triad is along x — V1 = e_y × Vn (Eq. 8) for a director in the yz plane, kept
+    /// exactly as the triad turns about it ([`Triad::rotated`]), the hinge axis V2 on a hinge across the plane (Eq. 18) — and the rotation about the other
     /// is fixed: β of the slot for a free node, the shared α on a hinge. Hinge ends on the
     /// plane take their axis from the mirror image ([`Hinge::axis_at`]). The half's forces
     /// at plane nodes are half the whole's, so its equilibrium is the whole's.
@@ -858,29 +858,37 @@ impl ShellModel {
         slots.chain(bubbles).fold(0.0, f64::max)
     }
 
-    /// Director update by the exact rotation (Eq. 6) and triad rebuild (Eqs. 8–9; Eq. 18 on
-    /// hinges), positions advanced by the translations; the increments are reset to zero.
+    /// Director update by the exact rotation (Eq. 6), which turns a free node's whole triad
+    /// (Eqs. 8–9 build only the reference triads), and the hinge triads rebuilt on the moved
+    /// hinge axis (Eq. 18); positions advanced by the translations; the increments are reset
+    /// to zero.
     pub fn update_directors(&mut self) {
-        let new_director = |t: &Triad, a: f64, b: f64| t.rotated_director(a, b);
         let nn = self.node_count();
         for n in 0..nn {
             self.x[n] += Vector3::new(self.q[4 * n], self.q[4 * n + 1], self.q[4 * n + 2]);
         }
-        let rotated: Vec<Vector3<f64>> = self
+        let rotated: Vec<Triad> = self
             .slots
             .iter()
             .enumerate()
-            .map(|(s, sl)| new_director(&sl.triad, self.q[4 * sl.node + 3], self.q[4 * nn + s]))
+            .map(|(s, sl)| {
+                sl.triad
+                    .rotated(self.q[4 * sl.node + 3], self.q[4 * nn + s])
+            })
             .collect();
-        for (s, vn) in rotated.into_iter().enumerate() {
+        for (s, turned) in rotated.into_iter().enumerate() {
             let slot = &mut self.slots[s];
+            // a free node's axes turn with it (Triad::rotated); a hinge node's V2 is the
+            // hinge axis of the moved line (Eq. 18)
             slot.triad = match slot.hinge {
-                Some((h, i)) => Triad::from_hinge_axis(vn, self.hinges[h].axis_at(i, &self.x)),
-                None => Triad::from_director(vn),
+                Some((h, i)) => {
+                    Triad::from_hinge_axis(turned.vn, self.hinges[h].axis_at(i, &self.x))
+                }
+                None => turned,
             };
         }
         for (b, qb) in self.bubbles.iter_mut().zip(&self.qb) {
-            *b = Triad::from_director(new_director(b, qb[0], qb[1]));
+            *b = b.rotated(qb[0], qb[1]);
         }
         self.q.iter_mut().for_each(|v| *v = 0.0);
         self.qb.iter_mut().for_each(|v| *v = [0.0; 2]);

@@ -47,6 +47,25 @@ impl Triad {
     pub fn rotated_director(&self, alpha: f64, beta: f64) -> Vector3<f64> {
         rotation_matrix(&(self.v1 * alpha + self.v2 * beta)) * self.vn
     }
+
+    /// The whole triad turned by the rotation `α V1 + β V2` (exact, as the director of
+    /// [`Self::rotated_director`]), re-orthonormalized against round-off. The axes V1, V2 then
+    /// move with the material instead of being rebuilt from the director by Eq. 8, whose
+    /// `e2 × Vn` is singular at a director along e2 (an arm folded by 90° about x): there the
+    /// rebuilt axes turn about the director by an angle set by round-off, and although the
+    /// converged state does not depend on them, the Newton path does (the magnetic couple's
+    /// tangent is not a tensor in α, β), so two solves of one motion could part there.
+    pub fn rotated(&self, alpha: f64, beta: f64) -> Triad {
+        let q = rotation_matrix(&(self.v1 * alpha + self.v2 * beta));
+        let vn = (q * self.vn).normalize();
+        let v1 = q * self.v1;
+        let v1 = (v1 - vn * vn.dot(&v1)).normalize();
+        Triad {
+            v1,
+            v2: vn.cross(&v1),
+            vn,
+        }
+    }
 }
 
 /// Rotation tensor `Q = exp(θ×)` of a rotation vector θ (Rodrigues).
@@ -87,6 +106,31 @@ mod tests {
         let h = Triad::from_hinge_axis(vn, Vector3::x());
         assert!((h.vn - vn).norm() < 1e-14 && h.vn.dot(&h.v2).abs() < 1e-14);
         assert!((h.v2.dot(&Vector3::x()) - vn.z).abs() < 1e-14);
+    }
+
+    #[test]
+    fn a_turned_triad_keeps_its_axes_through_a_director_along_e2() {
+        // folding about x through 90° in small increments takes Vn = z to y; the axes turn
+        // with it (V1 stays x, V2 = Vn × V1 = −z), where Eq. 8 rebuilt from Vn near y would
+        // take V1 = e2 × Vn, whose direction at a director along e2 only round-off sets
+        let mut t = Triad::from_director(Vector3::z());
+        let steps = 97;
+        for _ in 0..steps {
+            t = t.rotated(-std::f64::consts::FRAC_PI_2 / steps as f64, 0.0);
+        }
+        assert!((t.vn - Vector3::y()).norm() < 1e-13, "{}", t.vn);
+        assert!((t.v1 - Vector3::x()).norm() < 1e-13, "{}", t.v1);
+        assert!((t.v2 + Vector3::z()).norm() < 1e-13, "{}", t.v2);
+        // a general turn: the triad is R applied to each axis, orthonormal and right-handed
+        let t0 = Triad::from_director(Vector3::new(0.3, -0.8, 0.2));
+        let (a, b) = (0.4, -1.3);
+        let r = rotation_matrix(&(t0.v1 * a + t0.v2 * b));
+        let t = t0.rotated(a, b);
+        assert!(
+            (t.vn - r * t0.vn).norm() < 1e-14 && (t.vn - t0.rotated_director(a, b)).norm() < 1e-14
+        );
+        assert!((t.v1 - r * t0.v1).norm() < 1e-14 && (t.v2 - r * t0.v2).norm() < 1e-14);
+        assert!((t.v1.cross(&t.v2) - t.vn).norm() < 1e-14);
     }
 
     #[test]
