@@ -98,6 +98,44 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
     );
 }
 
+/// BDF3 converges at third order in Δt, BDF2 at second: V over three periods after a
+/// skipped one (the ramp's steps fixed at 0.15 s, so only the oscillation's Δt = T/n
+/// changes) on the paper's mesh with 10 cells along each arm, at n = 16, 32 and 64 and the
+/// observed order log₂[(V₁₆ − V₃₂)/(V₃₂ − V₆₄)]. A scheme has its order here only if every
+/// part of the step has: the velocity of Eq. 43 and the geometry H is assembled on.
+#[test]
+fn bdf3_converges_at_third_order_in_the_step() {
+    let order = |scheme: TimeScheme| {
+        let v: Vec<f64> = [16, 32, 64]
+            .iter()
+            .map(|&n| {
+                let mut spec = paper_mesh_spec(ProtocolKind::A, 0.15, n);
+                if let swimmer::BodySource::Generator(g) = &mut spec.body {
+                    g.arm_divisions_length = 10;
+                }
+                spec.time.scheme = scheme;
+                spec.time.skip_periods = 1;
+                spec.truncate(TABLE1.t_p1 + 4.0 * TABLE1.period);
+                let run = swimmer::run(&spec, &mut |_, _| {}, &AtomicBool::new(false)).unwrap();
+                swimmer::swimming_velocity(&run.steps, &spec.protocol, 1)
+                    .expect("three periodic points")
+                    .mm_per_s
+            })
+            .collect();
+        eprintln!("{scheme:?}: V = {v:?} mm/s");
+        ((v[0] - v[1]) / (v[1] - v[2])).log2()
+    };
+    let (bdf3, bdf2) = (order(TimeScheme::Bdf3), order(TimeScheme::Bdf2));
+    assert!(
+        (2.6..3.6).contains(&bdf3),
+        "BDF3's observed order {bdf3:.2}"
+    );
+    assert!(
+        (1.4..2.4).contains(&bdf2),
+        "BDF2's observed order {bdf2:.2}"
+    );
+}
+
 /// The swimmer is force-free at every converged step, and protocols A and B mirror each
 /// other (z_A = −z_B). Phase I at Δt = 0.15 s and a few steps of phase II (Δt = T/16).
 #[test]

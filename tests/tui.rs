@@ -452,6 +452,7 @@ fn fake_steps(n: usize, scale: f64) -> Vec<(TimeStepReport, f64)> {
                 net_fluid_force: 0.0,
                 max_nodal_fluid_force: 0.0,
                 bdf2: true,
+                bdf3: false,
             };
             (report, 0.04 * k as f64)
         })

@@ -549,6 +549,7 @@ mod tests {
                 net_fluid_force: 0.0,
                 max_nodal_fluid_force: 0.0,
                 bdf2: true,
+                bdf3: false,
             });
         }
         out

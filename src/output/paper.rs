@@ -339,6 +339,7 @@ mod tests {
             net_fluid_force: 0.0,
             max_nodal_fluid_force: 0.0,
             bdf2: false,
+            bdf3: false,
         }
     }
 

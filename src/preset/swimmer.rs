@@ -293,13 +293,14 @@ pub const SWIMMER_FIELDS: &[Field] = &[
         NUMERICS,
         "time.scheme",
         "",
-        Check::OneOf(&["backward-euler", "bdf2"]),
+        Check::OneOf(&["backward-euler", "bdf2", "bdf3"]),
     )
-    .or(Str("bdf2"))
+    .or(Str("bdf3"))
     .label("scheme")
     .help(
         "fluid-force velocity: bdf2 (second order, H on the shape extrapolated to the step's \
-         end) or backward-euler (the paper's, first order)",
+         end), bdf3 (third order once three steps are of one size, bdf2 before) or \
+         backward-euler (the paper's, first order)",
     ),
     field(NUMERICS, "time.periodic_predictor", "", Check::Boolean)
         .or(Flag(true))
@@ -528,7 +529,7 @@ pub struct TimeSpec {
     /// Periods skipped before the velocity fit (the start-up transient).
     pub skip_periods: usize,
     /// The structural velocity in the fluid force: "backward-euler" (the paper's, first
-    /// order) or "bdf2" (second order).
+    /// order), "bdf2" (second order) or "bdf3" (third order).
     pub scheme: TimeScheme,
     /// Whether oscillation steps start Newton from the periodic prediction.
     pub periodic_predictor: bool,

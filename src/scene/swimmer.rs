@@ -37,11 +37,12 @@ pub enum ProtocolKind {
     B,
 }
 
-/// The time stepping the presets use, chosen by the convergence study on the corrected model
-/// (docs/validation.md, "The default time step and Table 1's converged velocity"): BDF2 with
-/// 64 steps per field period (V within 0.5% for Table 1) and a 0.025 s ramp step.
-pub const RECOMMENDED_SCHEME: TimeScheme = TimeScheme::Bdf2;
-pub const RECOMMENDED_STEPS_PER_PERIOD: usize = 64;
+/// The time stepping the presets use, chosen by the convergence studies on the corrected
+/// model (docs/validation.md, "BDF3"): BDF3 with 32 steps per field period (a time-step
+/// error of 0.6% of Table 1's V, 0.6–0.9% on the harder designs, each less than BDF2's at 64
+/// steps) and a 0.025 s ramp step.
+pub const RECOMMENDED_SCHEME: TimeScheme = TimeScheme::Bdf3;
+pub const RECOMMENDED_STEPS_PER_PERIOD: usize = 32;
 pub const RECOMMENDED_RAMP_DT: f64 = 0.025;
 
 /// The paper's protocol A or B with Table 1's numbers.

@@ -41,6 +41,8 @@ pub struct StepShapes {
     pub end: Vec<Vector3<f64>>,
     /// x_{n−1} (mm) and the step ratio ω = Δt_n/Δt_{n−1} when the step used BDF2.
     pub before: Option<(Vec<Vector3<f64>>, f64)>,
+    /// x_{n−2} (mm) when it used BDF3.
+    pub earlier: Option<Vec<Vector3<f64>>>,
 }
 
 impl StepShapes {
@@ -56,9 +58,11 @@ impl StepShapes {
     }
 
     fn lookback(&self) -> Option<Lookback<'_>> {
-        self.before
-            .as_ref()
-            .map(|(x, ratio)| Lookback { x, ratio: *ratio })
+        self.before.as_ref().map(|(x, ratio)| Lookback {
+            x,
+            ratio: *ratio,
+            earlier: self.earlier.as_deref(),
+        })
     }
 
     /// The mean velocity over the step, `(x_{n+1} − x_n)/Δt` (mm/s): backward Euler's U̇,
@@ -95,6 +99,8 @@ pub struct Recorder {
     previous: Option<Vec<Vector3<f64>>>,
     /// x_{n−1} and Δt_{n−1} of the step before the one being recorded.
     before_previous: Option<(Vec<Vector3<f64>>, f64)>,
+    /// x_{n−2}, for a BDF3 step's tractions.
+    before_before: Option<Vec<Vector3<f64>>>,
 }
 
 /// Moves `next` past every target that step `r` reaches; whether it reached any.
@@ -119,6 +125,7 @@ impl Recorder {
             last: None,
             previous: None,
             before_previous: None,
+            before_before: None,
         }
     }
 
@@ -144,6 +151,7 @@ impl Recorder {
                 x: model.x.clone(),
             });
         }
+        let before_previous = self.before_previous.take();
         let shapes = StepShapes {
             step: r.step,
             time: r.time,
@@ -151,7 +159,14 @@ impl Recorder {
             start: start.clone(),
             end: model.x.clone(),
             before: if r.bdf2 {
-                self.before_previous.take().map(|(x, dt)| (x, r.dt / dt))
+                before_previous
+                    .as_ref()
+                    .map(|(x, dt)| (x.clone(), r.dt / dt))
+            } else {
+                None
+            },
+            earlier: if r.bdf3 {
+                self.before_before.take()
             } else {
                 None
             },
@@ -159,6 +174,7 @@ impl Recorder {
         if reach(&self.frame_times, &mut self.next_frame, r) {
             self.frames.push(shapes.clone());
         }
+        self.before_before = before_previous.map(|(x, _)| x);
         self.before_previous = Some((start, r.dt));
         self.previous = Some(model.x.clone());
         self.last = Some(shapes);

@@ -95,10 +95,7 @@ pub struct VelocityError {
 
 /// The order of `scheme` in Δt.
 pub fn order(scheme: TimeScheme) -> i32 {
-    match scheme {
-        TimeScheme::BackwardEuler => 1,
-        TimeScheme::Bdf2 => 2,
-    }
+    scheme.order() as i32
 }
 
 /// `spec` at 1/`factor` of its steps per period (rounded up), or `None` when it has fewer
@@ -358,5 +355,6 @@ mod tests {
     fn richardson_orders_of_the_schemes() {
         assert_eq!(order(TimeScheme::BackwardEuler), 1);
         assert_eq!(order(TimeScheme::Bdf2), 2);
+        assert_eq!(order(TimeScheme::Bdf3), 3);
     }
 }

@@ -101,26 +101,64 @@ pub enum TimeScheme {
     /// structure has no inertia, so U̇ is the only time derivative of the problem, and the
     /// lagged geometry of H the other first-order error of backward Euler.
     Bdf2,
+    /// Third-order backward differences once three steps of one size have been taken:
+    /// U̇ = (11U − 18U_n + 9U_{n−1} − 2U_{n−2})/(6Δt), with H and M on the quadratic
+    /// extrapolation 3U_n − 3U_{n−1} + U_{n−2}; BDF2 (variable-step) otherwise: after a
+    /// change of step, and on the second step of a motion. BDF3 is stable on the whole
+    /// negative real axis (A(86°)), where the eigenvalues of a viscous, inertia-free
+    /// structure lie, and its error constant (3/22 Δt³ against BDF2's 2/9 Δt²) makes it
+    /// about five times more accurate than BDF2 at 32 steps per period.
+    Bdf3,
+}
+
+impl TimeScheme {
+    /// The scheme's order of accuracy in Δt.
+    pub fn order(self) -> usize {
+        match self {
+            TimeScheme::BackwardEuler => 1,
+            TimeScheme::Bdf2 => 2,
+            TimeScheme::Bdf3 => 3,
+        }
+    }
 }
 
 /// The last converged step of a run, which a following run's first step continues from
-/// with BDF2: its start positions x_{n−1} (mm) and its size (s).
+/// with BDF2 or BDF3: its start positions x_{n−1} (mm) and its size (s), and the start
+/// x_{n−2} of the step before it when that was of the same size (for BDF3).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepHistory {
     pub start: Vec<Vector3<f64>>,
     pub dt: f64,
+    pub earlier: Option<Vec<Vector3<f64>>>,
 }
 
 impl StepHistory {
-    /// The BDF2 look-back of a step of size `dt` after this one, if the scheme and the step
-    /// ratio allow it.
+    /// The history after a converged step of size `dt` from `start`, following `self` (the
+    /// step before it, if any).
+    pub fn after(previous: Option<StepHistory>, start: Vec<Vector3<f64>>, dt: f64) -> Self {
+        let earlier = previous.filter(|h| same_step(h.dt, dt)).map(|h| h.start);
+        StepHistory { start, dt, earlier }
+    }
+
+    /// The multistep look-back of a step of size `dt` after this one, if the scheme and the
+    /// step ratio allow it: BDF3's two previous starts after equal steps, else BDF2's one.
     fn lookback(&self, scheme: TimeScheme, dt: f64) -> Option<Lookback<'_>> {
         let ratio = dt / self.dt;
-        (scheme == TimeScheme::Bdf2 && ratio <= BDF2_MAX_RATIO * (1.0 + 1e-9)).then_some(Lookback {
+        let multistep = matches!(scheme, TimeScheme::Bdf2 | TimeScheme::Bdf3);
+        (multistep && ratio <= BDF2_MAX_RATIO * (1.0 + 1e-9)).then(|| Lookback {
             x: &self.start,
             ratio,
+            earlier: self
+                .earlier
+                .as_deref()
+                .filter(|_| scheme == TimeScheme::Bdf3 && same_step(self.dt, dt)),
         })
     }
+}
+
+/// Whether two step sizes are the same step (to round-off in the times that made them).
+fn same_step(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
 /// One converged time step.
@@ -144,6 +182,8 @@ pub struct TimeStepReport {
     /// Whether the step used BDF2 (else backward Euler: the first step of a motion, after a
     /// step growth beyond [`BDF2_MAX_RATIO`], or with `TimeScheme::BackwardEuler`).
     pub bdf2: bool,
+    /// Whether it used BDF3 (x_{n−2} too; `bdf2` is then set as well).
+    pub bdf3: bool,
 }
 
 /// Timers of a transient run (s).
@@ -185,11 +225,13 @@ pub enum TransientError {
 }
 
 /// The step before the current one, as BDF2 needs it: its start positions x_{n−1} (mm) and
-/// the ratio ω = Δt_n / Δt_{n−1} of the current step to it.
+/// the ratio ω = Δt_n / Δt_{n−1} of the current step to it; for BDF3 also x_{n−2}, present
+/// only when the last three steps (the current one included) are of one size (ω = 1).
 #[derive(Clone, Copy, Debug)]
 pub struct Lookback<'a> {
     pub x: &'a [Vector3<f64>],
     pub ratio: f64,
+    pub earlier: Option<&'a [Vector3<f64>]>,
 }
 
 /// The largest step growth ω = Δt_n/Δt_{n−1} that takes BDF2: variable-step BDF2 is
@@ -198,9 +240,20 @@ pub const BDF2_MAX_RATIO: f64 = 2.0;
 
 /// The configuration a step assembles H and M on: x_n for backward Euler (the paper's
 /// choice, a first-order lag), and for BDF2 the linear extrapolation to the step's end,
-/// x_n + ω (x_n − x_{n−1}), which is second order like its velocity (Eq. 43).
+/// x_n + ω (x_n − x_{n−1}), which is second order like its velocity (Eq. 43); for BDF3 the
+/// quadratic one, 3x_n − 3x_{n−1} + x_{n−2}, third order like its velocity.
 pub fn fluid_geometry(x_n: &[Vector3<f64>], previous: Option<Lookback>) -> Vec<Vector3<f64>> {
     match previous {
+        Some(Lookback {
+            x: x1,
+            earlier: Some(x2),
+            ..
+        }) => x_n
+            .iter()
+            .zip(x1)
+            .zip(x2)
+            .map(|((x, y), z)| 3.0 * (x - y) + z)
+            .collect(),
         Some(p) => x_n
             .iter()
             .zip(p.x)
@@ -213,7 +266,8 @@ pub fn fluid_geometry(x_n: &[Vector3<f64>], previous: Option<Lookback>) -> Vec<V
 /// The structural velocity U̇ the fluid sees over a step from x_n to x_{n+1} (Eq. 43):
 /// `(x_{n+1} − x_n)/Δt`, or with x_{n−1} (BDF2 with step ratio ω) the variable-step form
 /// `[(1 + 2ω)/(1 + ω) x_{n+1} − (1 + ω) x_n + ω²/(1 + ω) x_{n−1}]/Δt`, which is
-/// `(3x_{n+1} − 4x_n + x_{n−1})/(2Δt)` for equal steps. The Newton iterations use the same
+/// `(3x_{n+1} − 4x_n + x_{n−1})/(2Δt)` for equal steps; with x_{n−2} too (BDF3, equal steps)
+/// `(11x_{n+1} − 18x_n + 9x_{n−1} − 2x_{n−2})/(6Δt)`. The Newton iterations use the same
 /// U̇ in the form of [`velocity_reference`].
 pub fn structural_velocity(
     x_n: &[Vector3<f64>],
@@ -233,12 +287,25 @@ pub fn structural_velocity(
 /// force `f_f = w K_f (x − x_ref)` of the Newton iterations: backward Euler w = 1, x_ref =
 /// x_n; BDF2 with step ratio ω: w = (1 + 2ω)/(1 + ω) and
 /// x_ref = [(1 + ω) x_n − ω²/(1 + ω) x_{n−1}]/w (equal steps: w = 3/2,
-/// x_ref = x_n + (x_n − x_{n−1})/3).
+/// x_ref = x_n + (x_n − x_{n−1})/3); BDF3 w = 11/6, x_ref = (18x_n − 9x_{n−1} + 2x_{n−2})/11.
 fn velocity_reference(
     x_n: &[Vector3<f64>],
     previous: Option<Lookback>,
 ) -> (f64, Vec<Vector3<f64>>) {
     match previous {
+        Some(Lookback {
+            x: x1,
+            earlier: Some(x2),
+            ..
+        }) => {
+            let reference = x_n
+                .iter()
+                .zip(x1)
+                .zip(x2)
+                .map(|((x, y), z)| (18.0 * x - 9.0 * y + 2.0 * z) / 11.0)
+                .collect();
+            (11.0 / 6.0, reference)
+        }
         Some(p) => {
             let w = p.ratio;
             let weight = (1.0 + 2.0 * w) / (1.0 + w);
@@ -454,6 +521,7 @@ pub fn solve_transient(
             .and_then(|h| h.lookback(opts.scheme, dt_step));
         let x_n = model.x.clone();
         let bdf2 = previous.is_some();
+        let bdf3 = previous.is_some_and(|p| p.earlier.is_some());
         if period > 0 && (states_dt - dt_step).abs() > 1e-9 * dt_step {
             states.clear();
             states_dt = dt_step;
@@ -487,10 +555,7 @@ pub fn solve_transient(
                         states.pop_front();
                     }
                 }
-                *history = Some(StepHistory {
-                    start: x_n,
-                    dt: dt_step,
-                });
+                *history = Some(StepHistory::after(history.take(), x_n, dt_step));
                 t += dt_step;
                 step += 1;
                 stats.steps += 1;
@@ -509,6 +574,7 @@ pub fn solve_transient(
                         net_fluid_force: net,
                         max_nodal_fluid_force: max_nodal,
                         bdf2,
+                        bdf3,
                     },
                     model,
                 );
@@ -793,6 +859,7 @@ mod tests {
             let lookback = Lookback {
                 x: &before,
                 ratio: dt / dt_prev,
+                earlier: None,
             };
             for previous in [None, Some(lookback)] {
                 let velocity = structural_velocity(&start, &end, previous, dt);
@@ -816,6 +883,73 @@ mod tests {
         }
         let start = path(0.1);
         assert_eq!(fluid_geometry(&start, None), start);
+    }
+
+    /// BDF3 (equal steps) is exact on a cubic path and its geometry, the quadratic
+    /// extrapolation, on a quadratic one; its Newton form is the same velocity.
+    #[test]
+    fn bdf3_is_exact_on_a_cubic() {
+        let cubic = |t: f64| -> Vec<Vector3<f64>> {
+            (0..2)
+                .map(|k| Vector3::new(t * t * t - k as f64 * t, 3.0 * t * t, (1.0 + t).powi(2)))
+                .collect()
+        };
+        let dt = 0.07;
+        let (x2, x1, x0, end) = (
+            cubic(0.2),
+            cubic(0.2 + dt),
+            cubic(0.2 + 2.0 * dt),
+            cubic(0.2 + 3.0 * dt),
+        );
+        let lookback = Lookback {
+            x: &x1,
+            ratio: 1.0,
+            earlier: Some(&x2),
+        };
+        let t = 0.2 + 3.0 * dt;
+        let v = structural_velocity(&x0, &end, Some(lookback), dt);
+        for (k, v) in v.iter().enumerate() {
+            let exact = Vector3::new(3.0 * t * t - k as f64, 6.0 * t, 2.0 * (1.0 + t));
+            assert!((v - exact).norm() < 1e-11, "{v} vs {exact}");
+        }
+        let (weight, x_ref) = velocity_reference(&x0, Some(lookback));
+        assert!((weight - 11.0 / 6.0).abs() < 1e-15);
+        for ((v, x), r) in v.iter().zip(&end).zip(&x_ref) {
+            assert!((v - weight * (x - r) / dt).norm() <= 1e-12 * v.norm());
+        }
+        // y = 3t² and z = (1 + t)² are quadratic: extrapolated exactly to the step's end
+        let g = fluid_geometry(&x0, Some(lookback));
+        assert!((g[0].y - end[0].y).abs() < 1e-12 && (g[1].z - end[1].z).abs() < 1e-12);
+    }
+
+    /// BDF3 needs three steps of one size: the history keeps x_{n−2} only after equal steps,
+    /// and a BDF2 scheme never looks that far back.
+    #[test]
+    fn the_history_keeps_two_starts_only_after_equal_steps() {
+        let x = |v: f64| vec![Vector3::new(v, 0.0, 0.0)];
+        let first = StepHistory::after(None, x(0.0), 0.1);
+        assert!(first.earlier.is_none());
+        let equal = StepHistory::after(Some(first.clone()), x(1.0), 0.1);
+        assert_eq!(equal.earlier, Some(x(0.0)));
+        assert!(equal
+            .lookback(TimeScheme::Bdf3, 0.1)
+            .unwrap()
+            .earlier
+            .is_some());
+        // a cut step, or BDF2: one look-back only
+        assert!(equal
+            .lookback(TimeScheme::Bdf3, 0.05)
+            .unwrap()
+            .earlier
+            .is_none());
+        assert!(equal
+            .lookback(TimeScheme::Bdf2, 0.1)
+            .unwrap()
+            .earlier
+            .is_none());
+        assert!(equal.lookback(TimeScheme::BackwardEuler, 0.1).is_none());
+        let changed = StepHistory::after(Some(first), x(1.0), 0.05);
+        assert!(changed.earlier.is_none());
     }
 
     #[test]

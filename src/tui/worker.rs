@@ -338,13 +338,13 @@ fn run_swimmer(
 /// The coarse run whose V the explorer shows first, marked preliminary, while the real one
 /// runs (issue 17: a first V within about 5% in seconds): the spec cut to
 /// [`PRELIMINARY_FIT_PERIODS`] periods after its skipped ones, at half its steps per period
-/// (at least 16) and phase I in [`PRELIMINARY_RAMP_STEPS`] steps, the mesh kept. With a
+/// (at least 24: BDF3 at 16 is 5% off for Table 1) and phase I in [`PRELIMINARY_RAMP_STEPS`] steps, the mesh kept. With a
 /// description; `None` when the protocol has no oscillation, or the spec is no finer than
 /// this already.
 pub fn preliminary_spec(spec: &SwimmerSpec) -> Option<(SwimmerSpec, String)> {
     let mut coarse = spec.clone();
     coarse.cut_to_periods(spec.time.skip_periods + PRELIMINARY_FIT_PERIODS);
-    coarse.time.steps_per_period = (spec.time.steps_per_period / 2).max(16);
+    coarse.time.steps_per_period = (spec.time.steps_per_period / 2).max(24);
     let ramp: f64 = coarse.protocol.prefix().iter().map(|p| p.duration()).sum();
     if ramp > 0.0 {
         coarse.time.ramp_dt = coarse.time.ramp_dt.max(ramp / PRELIMINARY_RAMP_STEPS);
@@ -417,13 +417,14 @@ mod tests {
     fn the_preliminary_run_is_short_and_coarse_in_time_only() {
         let spec = SwimmerSpec::recommended(swimmer::ProtocolKind::A);
         let (coarse, how) = preliminary_spec(&spec).unwrap();
-        // phase I in 15 steps of 0.1 s, then 2 + 1 periods at 32 steps per period
-        assert_eq!(coarse.time.steps_per_period, 32);
+        // phase I in 15 steps of 0.1 s, then 2 + 1 periods at 24 steps per period (the
+        // floor: half the presets' 32 would be 5% off)
+        assert_eq!(coarse.time.steps_per_period, 24);
         assert!((coarse.time.ramp_dt - 0.1).abs() < 1e-12);
-        assert_eq!(coarse.planned_steps(), 15 + 3 * 32);
+        assert_eq!(coarse.planned_steps(), 15 + 3 * 24);
         assert_eq!(coarse.body, spec.body);
         assert_eq!(coarse.protocol.periodic_times(2).len(), 2);
-        assert_eq!(how, "3 periods at 32 steps per period");
+        assert_eq!(how, "3 periods at 24 steps per period");
         // a spec that short already has none
         assert!(preliminary_spec(&coarse).is_none());
     }
