@@ -454,6 +454,94 @@ fn run_swimmer_writes_trace_summary_plots_and_frames() {
     }
 }
 
+/// `--target-error` refines until the estimate meets the target, and says so in the summary:
+/// a loose target (60%) is met at once by a coarse swimmer, a tight one (0.1%) is not within
+/// two levels, and both are written with every level's V and estimate.
+#[test]
+fn run_to_a_target_error_reports_its_levels() {
+    let coarse = [
+        "--set",
+        "protocol.t_final=1.6125",
+        "--set",
+        "time.ramp_dt=0.15",
+        "--set",
+        "time.steps_per_period=8",
+        "--set",
+        "time.skip_periods=1",
+        "--set",
+        "geometry.arm_divisions_width=4",
+        "--set",
+        "geometry.arm_divisions_length=6",
+        "--set",
+        "output.vtk_frames=0",
+        "--set",
+        "output.flow_slice=false",
+    ];
+    let a = preset("paper-protocol-a");
+    let run = |target: &str, name: &str| {
+        let dir = scratch_dir(name);
+        let mut args = vec!["run", &a[..]];
+        args.extend(coarse);
+        args.extend(["--target-error", target, "--max-levels", "2", "--out"]);
+        args.push(dir.to_str().unwrap());
+        let out = magswim(&args);
+        assert!(out.status.success(), "stderr:\n{}", stderr(&out));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        (summary["target_error"].clone(), stderr(&out))
+    };
+    let (loose, err) = run("0.6", "target-loose");
+    assert_eq!(loose["met"], true, "{loose}");
+    assert_eq!(loose["levels"].as_array().unwrap().len(), 1);
+    assert!(err.contains("target met at level 1"), "{err}");
+    let (tight, err) = run("0.001", "target-tight");
+    assert_eq!(tight["met"], false, "{tight}");
+    let levels = tight["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 2);
+    // the first level's largest term was refined, and the second level's estimate is smaller
+    assert!(levels[0]["refined_next"].is_string(), "{tight}");
+    let relative = |l: &serde_json::Value| l["relative_error"].as_f64().unwrap();
+    assert!(relative(&levels[1]) < relative(&levels[0]), "{tight}");
+    assert!(
+        err.contains("warning: target of 0.1% not met in 2 levels"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_bad_target_error_is_named() {
+    let a = preset("paper-protocol-a");
+    for (args, message) in [
+        (
+            vec!["run", &a[..], "--target-error", "0"],
+            "'--target-error' must be in (0, 1)",
+        ),
+        (
+            vec!["run", &a[..], "--target-error", "1.5"],
+            "'--target-error' must be in (0, 1)",
+        ),
+        (
+            vec!["run", &a[..], "--target-error", "0.1", "--max-levels", "0"],
+            "'--max-levels' must be ≥ 1",
+        ),
+        (
+            vec!["run", &preset("sphere-drag")[..], "--target-error", "0.1"],
+            "'--target-error' must be used with a swimmer preset, got a resistance preset",
+        ),
+    ] {
+        assert_input_error(&magswim(&args), message);
+    }
+    // and it cannot be asked for without the estimate it refines on
+    let out = magswim(&["run", &a, "--target-error", "0.1", "--no-error-estimate"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("cannot be used with"),
+        "{}",
+        stderr(&out)
+    );
+}
+
 #[test]
 fn a_bad_resistance_override_names_the_indexed_key() {
     let sphere = preset("sphere-drag");
@@ -937,6 +1025,8 @@ fn readme_and_docs_document_every_preset_field_and_command() {
         "magswim sweep",
         "magswim sweep-merge",
         "--converge",
+        "--target-error",
+        "--max-levels",
         "--shard",
         "--jobs",
         "magswim convergence",

@@ -100,9 +100,9 @@ pub struct CostRow {
 }
 
 /// Newton iterations of a periodic step: Table 1 under protocol A on the default mesh, six
-/// periods, 924 iterations in 447 steps with the periodic predictor (1054 before the triads
-/// turned with the nodes, `Triad::rotated`).
-pub const PERIODIC_ITERATIONS: f64 = 2.07;
+/// periods, 612 iterations in 255 steps with the periodic predictor (BDF3 at 32 steps per
+/// period; BDF2 at 64 took 924 in 447, and 1054 before the triads turned with the nodes).
+pub const PERIODIC_ITERATIONS: f64 = 2.40;
 
 /// A part of a step's cost, by name, as read from a row (s).
 pub type CostPart = (&'static str, fn(&CostRow) -> f64);

@@ -96,6 +96,29 @@ pub struct RunArgs {
     /// is solved whole; 1.8× with the body solved whole).
     #[arg(long)]
     pub no_error_estimate: bool,
+    /// A swimmer: refine the resolution until the velocity's error estimate is at most this
+    /// fraction of |V| (e.g. 0.05): each level doubles the steps per period, the cells along
+    /// or across the arms, or the periods, whichever term of the estimate is largest, and
+    /// reuses the level before as that companion; at most --max-levels levels, and the
+    /// outcome (every level's V and estimate, met or not) is printed and written to
+    /// summary.json as target_error.
+    #[arg(long, value_name = "E", conflicts_with = "no_error_estimate")]
+    pub target_error: Option<f64>,
+    /// With --target-error: the most levels run (each costs about 2–8× the one before).
+    #[arg(long, value_name = "N", default_value_t = 4, requires = "target_error")]
+    pub max_levels: usize,
+}
+
+/// How a swimmer run's velocity is checked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Accuracy {
+    /// V without an estimate (`--no-error-estimate`).
+    Unestimated,
+    /// V with its error estimate (the default).
+    Estimated,
+    /// The resolution refined until the estimate is at most `target` × |V|, in at most
+    /// `max_levels` levels (`--target-error`).
+    Target { target: f64, max_levels: usize },
 }
 
 /// Arguments of `magswim validate`.
@@ -175,12 +198,34 @@ pub fn exit_code(err: &anyhow::Error) -> ExitCode {
 
 fn command_run(args: &RunArgs) -> Result<()> {
     let preset = Preset::load_with_overrides(&args.preset, &args.set)?;
-    run_preset(
-        &preset,
-        Some(&args.preset),
-        args.out.as_deref(),
-        !args.no_error_estimate,
-    )
+    let accuracy = match (args.target_error, args.no_error_estimate) {
+        (Some(target), _) => {
+            let invalid = |key: &str, allowed: &str, got: String| PresetError::Invalid {
+                key: key.into(),
+                allowed: allowed.into(),
+                got,
+            };
+            if !(target > 0.0 && target < 1.0) {
+                let allowed = "in (0, 1), a fraction of |V| (e.g. 0.05)";
+                return Err(invalid("--target-error", allowed, target.to_string()).into());
+            }
+            if args.max_levels == 0 {
+                return Err(invalid("--max-levels", "≥ 1", "0".into()).into());
+            }
+            if !matches!(preset, Preset::Swimmer(_)) {
+                let allowed = "used with a swimmer preset";
+                let got = format!("a {:?} preset", preset.scene()).to_lowercase();
+                return Err(invalid("--target-error", allowed, got).into());
+            }
+            Accuracy::Target {
+                target,
+                max_levels: args.max_levels,
+            }
+        }
+        (None, true) => Accuracy::Unestimated,
+        (None, false) => Accuracy::Estimated,
+    };
+    run_preset(&preset, Some(&args.preset), args.out.as_deref(), accuracy)
 }
 
 /// Opens the explorer; a terminal that is not interactive or a preset that cannot be opened
@@ -197,13 +242,13 @@ fn command_tui(preset: Option<&Path>) -> Result<ExitCode> {
 }
 
 /// Runs `preset` (read from the file `source`, if any, which errors then name) and writes its
-/// files into `out` (default [`default_output_dir`]); a swimmer's velocity with its error
-/// estimate when `error_estimate`.
+/// files into `out` (default [`default_output_dir`]); a swimmer's velocity checked as
+/// `accuracy` says.
 fn run_preset(
     preset: &Preset,
     source: Option<&Path>,
     out: Option<&Path>,
-    error_estimate: bool,
+    accuracy: Accuracy,
 ) -> Result<()> {
     let dir = match out {
         Some(dir) => dir.to_path_buf(),
@@ -212,7 +257,7 @@ fn run_preset(
     match preset {
         Preset::Cantilever(p) => run_cantilever(p, &dir),
         Preset::Resistance(p) => run_resistance(p, source, &dir),
-        Preset::Swimmer(p) => swimmer::run_swimmer(p, source, &dir, error_estimate),
+        Preset::Swimmer(p) => swimmer::run_swimmer(p, source, &dir, accuracy),
     }
 }
 

@@ -1,12 +1,13 @@
 //! `magswim run` for swimmer presets: the coupled solve with a progress line, then the
 //! post-processing (tractions of the VTK frames, the flow slice) and the output files.
 
-use super::ProgressLine;
+use super::{Accuracy, ProgressLine};
 use crate::output::error_text;
 use crate::output::swimmer::{write_run, RunOutput, SwimmerSummary, Timings};
 use crate::preset::{Scene, SwimmerPreset};
 use crate::scene::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
 use crate::scene::swimmer_post::{flow_slice, step_tractions, FlowSlice, Frame, Recorder};
+use crate::scene::target_error::{self, TargetOutcome};
 use crate::scene::velocity_error::{self, Companion, VelocityError};
 use crate::solver::coupled::TimeStepReport;
 use anyhow::{Context, Result};
@@ -21,7 +22,7 @@ pub(super) fn run_swimmer(
     preset: &SwimmerPreset,
     source: Option<&Path>,
     dir: &Path,
-    error_estimate: bool,
+    accuracy: Accuracy,
 ) -> Result<()> {
     let start = Instant::now();
     // a Gmsh body's file is relative to the preset's directory
@@ -56,24 +57,45 @@ pub(super) fn run_swimmer(
             body.mesh.nodes.len()
         );
     }
-    let out = &preset.output;
-    let mut recorder = Recorder::new(out.snapshots, out.vtk_frames, t_end);
-    let mut progress = Progress::new(std::io::stderr().is_terminal(), &spec);
-    let result = swimmer::run(
-        &spec,
-        &mut |r, m| {
-            recorder.record(r, m);
-            progress.report(r);
-        },
-        &AtomicBool::new(false),
-    );
-    progress.finish();
-    let run = result.with_context(|| format!("solving preset '{}'", preset.name))?;
-    let solve_time_s = start.elapsed().as_secs_f64();
-    let velocity = swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods);
-    let error = match (&velocity, error_estimate) {
-        (Some(v), true) => estimate_error(&spec, v)?,
-        _ => None,
+    let solved = match accuracy {
+        Accuracy::Target { target, max_levels } => {
+            solve_to_target(preset, &spec, target, max_levels)?
+        }
+        _ => {
+            let (run, recorder) = solve_level(preset, &spec)?;
+            let solve_time_s = start.elapsed().as_secs_f64();
+            let velocity =
+                swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods);
+            let error = match (&velocity, accuracy) {
+                (Some(v), Accuracy::Estimated) => estimate_error(&spec, v)?,
+                _ => None,
+            };
+            Solved {
+                spec: spec.clone(),
+                run,
+                recorder,
+                velocity,
+                error,
+                target: None,
+                solve_time_s,
+            }
+        }
+    };
+    let Solved {
+        spec,
+        run,
+        recorder,
+        velocity,
+        error,
+        target,
+        solve_time_s,
+    } = solved;
+    // a refined mesh is the last level's
+    let body = match target {
+        Some(_) => spec
+            .shell_body()
+            .with_context(|| format!("building the swimmer of preset '{}'", preset.name))?,
+        None => body,
     };
 
     let post = Instant::now();
@@ -86,6 +108,7 @@ pub(super) fn run_swimmer(
     let mut summary = summarize(&resolved, &spec, &run, velocity.as_ref(), &recorder, flow);
     summary.velocity_error_estimate_mm_per_s = error.as_ref().map(|e| e.total_mm_per_s);
     summary.velocity_error = error;
+    summary.target_error = target;
     summary.solve_time_s = solve_time_s;
     summary.timings.post_processing_s = post_processing_s;
     summary.wall_time_s = start.elapsed().as_secs_f64();
@@ -104,31 +127,152 @@ pub(super) fn run_swimmer(
     Ok(())
 }
 
-/// The velocity's error estimate by its companion runs ([`velocity_error`]), each with its
-/// progress line; `None` when the run has too few steps per period to halve.
-fn estimate_error(spec: &SwimmerSpec, velocity: &SwimVelocity) -> Result<Option<VelocityError>> {
-    let tty = std::io::stderr().is_terminal();
-    let mut current: Option<(Companion, Progress)> = None;
-    let estimate = velocity_error::estimate(
+/// A finished swimmer solve: the run whose files are written (the last level's with
+/// `--target-error`), what recorded it, its V and V's estimate.
+struct Solved {
+    spec: SwimmerSpec,
+    run: SwimmerRun,
+    recorder: Recorder,
+    velocity: Option<SwimVelocity>,
+    error: Option<VelocityError>,
+    target: Option<TargetOutcome>,
+    /// The main run's wall time (s); with `--target-error` every level's with its
+    /// companions.
+    solve_time_s: f64,
+}
+
+/// Runs `spec` with its progress line, recording the shapes the output files need.
+fn solve_level(preset: &SwimmerPreset, spec: &SwimmerSpec) -> Result<(SwimmerRun, Recorder)> {
+    let out = &preset.output;
+    let mut recorder = Recorder::new(out.snapshots, out.vtk_frames, spec.protocol.duration());
+    let mut progress = Progress::new(std::io::stderr().is_terminal(), spec);
+    let result = swimmer::run(
         spec,
-        velocity,
-        &mut |which, r, _| {
-            if current.as_ref().is_none_or(|(c, _)| *c != which) {
-                if let Some((_, mut p)) = current.take() {
-                    p.finish();
-                }
-                eprintln!("error estimate: {}", which.describe());
-                current = Some((which, Progress::new(tty, spec)));
-            }
-            if let Some((_, p)) = current.as_mut() {
-                p.report(r);
-            }
+        &mut |r, m| {
+            recorder.record(r, m);
+            progress.report(r);
         },
         &AtomicBool::new(false),
     );
-    if let Some((_, mut p)) = current {
-        p.finish();
+    progress.finish();
+    let run = result.with_context(|| format!("solving preset '{}'", preset.name))?;
+    Ok((run, recorder))
+}
+
+/// `--target-error`: the levels of [`target_error::refine_to_target`], each announced with
+/// its resolution and then its V and estimate; the outcome said at the end, met or not.
+fn solve_to_target(
+    preset: &SwimmerPreset,
+    spec: &SwimmerSpec,
+    target: f64,
+    max_levels: usize,
+) -> Result<Solved> {
+    eprintln!(
+        "target error {}% of |V|: at most {max_levels} levels, each refining the largest term \
+         of the error estimate",
+        100.0 * target
+    );
+    let start = Instant::now();
+    let mut recorder = None;
+    let mut companions = CompanionProgress::default();
+    let refined = target_error::refine_to_target(
+        spec,
+        target,
+        max_levels,
+        &mut |level, s| {
+            eprintln!("level {level}: {}", target_error::describe_spec(s));
+            let (run, rec) = solve_level(preset, s)
+                .map_err(|e| crate::solver::coupled::TransientError::Setup(format!("{e:#}")))?;
+            recorder = Some(rec);
+            Ok(run)
+        },
+        &mut |which, r, _| companions.report(which, r, spec),
+        &AtomicBool::new(false),
+    );
+    companions.finish();
+    let refined = refined.context("refining to the target error")?;
+    for (k, l) in refined.outcome.levels.iter().enumerate() {
+        let estimate = match (l.error_estimate_mm_per_s, l.relative_error) {
+            (Some(e), Some(r)) => format!(" ± {} mm/s ({:.2}%)", error_text(e), 100.0 * r),
+            _ => " (no estimate)".into(),
+        };
+        let next = l.refined_next.map_or(String::new(), |h| {
+            format!("; then doubled {}", h.describe())
+        });
+        eprintln!(
+            "  level {}: {}: V = {:.6}{estimate}, {:.1} s{next}",
+            k + 1,
+            l.describe(),
+            l.velocity_mm_per_s,
+            l.wall_time_s
+        );
     }
+    let last = refined.outcome.levels.last().expect("at least one level");
+    if refined.outcome.met {
+        eprintln!(
+            "target met at level {}: {}",
+            refined.outcome.levels.len(),
+            last.describe()
+        );
+    } else {
+        eprintln!(
+            "warning: target of {}% not met in {} levels (the last's estimate is {}); its \
+             results are written. More levels (--max-levels) refine further, at 2–8× the cost \
+             of a level each",
+            100.0 * target,
+            refined.outcome.levels.len(),
+            last.relative_error
+                .map_or("not available".into(), |r| format!("{:.2}%", 100.0 * r))
+        );
+    }
+    Ok(Solved {
+        spec: refined.spec,
+        run: refined.run,
+        recorder: recorder.expect("a level ran"),
+        velocity: Some(refined.velocity),
+        error: refined.error,
+        target: Some(refined.outcome),
+        solve_time_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The progress lines of an estimate's companion runs: a heading and a progress line for
+/// each.
+#[derive(Default)]
+struct CompanionProgress {
+    current: Option<(Companion, Progress)>,
+}
+
+impl CompanionProgress {
+    fn report(&mut self, which: Companion, r: &TimeStepReport, spec: &SwimmerSpec) {
+        if self.current.as_ref().is_none_or(|(c, _)| *c != which) {
+            self.finish();
+            eprintln!("error estimate: {}", which.describe());
+            self.current = Some((which, Progress::new(std::io::stderr().is_terminal(), spec)));
+        }
+        if let Some((_, p)) = self.current.as_mut() {
+            p.report(r);
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some((_, mut p)) = self.current.take() {
+            p.finish();
+        }
+    }
+}
+
+/// The velocity's error estimate by its companion runs ([`velocity_error`]), each with its
+/// progress line; `None` when the run has too few steps per period to halve.
+fn estimate_error(spec: &SwimmerSpec, velocity: &SwimVelocity) -> Result<Option<VelocityError>> {
+    let mut companions = CompanionProgress::default();
+    let estimate = velocity_error::estimate(
+        spec,
+        velocity,
+        &mut |which, r, _| companions.report(which, r, spec),
+        &AtomicBool::new(false),
+    );
+    companions.finish();
     estimate.context("the velocity's error estimate")
 }
 
@@ -201,6 +345,7 @@ fn summarize(
         velocity_mm_per_s: velocity.map(|v| v.mm_per_s),
         velocity_error_estimate_mm_per_s: None,
         velocity_error: None,
+        target_error: None,
         body_lengths_per_period: velocity
             .and_then(|v| spec.body_lengths_per_period(v.mm_per_s, run.body_length)),
         body_length_mm: run.body_length,

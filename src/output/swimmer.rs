@@ -18,6 +18,7 @@ use crate::preset::{FieldPlane, Scene, SwimmerPreset};
 use crate::scene::self_intersection::SelfIntersection;
 use crate::scene::swimmer::{ShellBody, SwimVelocity, SwimmerRun};
 use crate::scene::swimmer_post::{FlowSlice, Frame, Shape};
+use crate::scene::target_error::TargetOutcome;
 use crate::scene::velocity_error::VelocityError;
 use crate::solver::coupled::TimeStepReport;
 use nalgebra::Vector3;
@@ -226,6 +227,9 @@ pub struct SwimmerSummary {
     pub velocity_error_estimate_mm_per_s: Option<f64>,
     /// The estimate's terms (time, mesh, fit) and its companion runs' velocities.
     pub velocity_error: Option<VelocityError>,
+    /// With `--target-error`: the target, whether it was met, and every level's resolution,
+    /// V and estimate (the files are the last level's); `null` otherwise.
+    pub target_error: Option<TargetOutcome>,
     /// V·T / body_length; `null` without a velocity or an oscillation.
     pub body_lengths_per_period: Option<f64>,
     /// B + 2L (mm).

@@ -31,12 +31,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 use std::path::Path;
 
-/// Most nodes a generated swimmer may have: the coupled solve holds dense 3N × 3N fluid
-/// matrices and a dense tangent, about 0.4 kB·N² in all (3.6 GB at 3000; Table 1's mesh
-/// has 169 nodes).
-pub const MAX_SWIMMER_NODES: usize = 3000;
-/// Largest `time.steps_per_period`.
-pub const MAX_STEPS_PER_PERIOD: usize = 10_000;
+pub use crate::scene::swimmer::{MAX_STEPS_PER_PERIOD, MAX_SWIMMER_NODES};
 /// Largest `time.skip_periods`.
 pub const MAX_SKIP_PERIODS: usize = 100_000;
 /// Largest `output.snapshots`.

@@ -21,6 +21,7 @@ pub mod schema;
 pub mod self_intersection;
 pub mod swimmer;
 pub mod swimmer_post;
+pub mod target_error;
 pub mod velocity_error;
 
 use serde::{Deserialize, Serialize};

@@ -402,6 +402,12 @@ impl SwimmerSpec {
 
 /// Largest number of steps a run may plan (ramp and hold steps plus periodic steps).
 pub const MAX_SWIMMER_STEPS: usize = 1_000_000;
+/// Most nodes a generated swimmer may have: the coupled solve holds dense 3N × 3N fluid
+/// matrices and a dense tangent, about 0.4 kB·N² in all (3.6 GB at 3000; Table 1's mesh
+/// has 169 nodes).
+pub const MAX_SWIMMER_NODES: usize = 3000;
+/// Largest `time.steps_per_period`.
+pub const MAX_STEPS_PER_PERIOD: usize = 10_000;
 
 /// A protocol that would take more than [`MAX_SWIMMER_STEPS`] steps.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -174,22 +174,49 @@ fn later_half_slope(v: &SwimVelocity) -> Option<f64> {
     (tail.len() >= 2).then(|| least_squares_slope(tail))
 }
 
-/// The velocity of a companion run, or why it has none.
+/// Velocities of runs already solved, by their specification: a run at a resolution that a
+/// later estimate needs as a companion (the refinements of `--target-error`) is not solved
+/// again.
+#[derive(Clone, Debug, Default)]
+pub struct KnownVelocities(Vec<(SwimmerSpec, f64)>);
+
+impl KnownVelocities {
+    /// V (mm/s) of a run of `spec`, if known.
+    pub fn get(&self, spec: &SwimmerSpec) -> Option<f64> {
+        self.0.iter().find(|(s, _)| s == spec).map(|(_, v)| *v)
+    }
+
+    /// Records V (mm/s) of a run of `spec`.
+    pub fn insert(&mut self, spec: &SwimmerSpec, v: f64) {
+        if self.get(spec).is_none() {
+            self.0.push((spec.clone(), v));
+        }
+    }
+}
+
+/// The velocity of a companion run (from `known` if that run was solved before), or why it
+/// has none.
 fn companion_velocity(
     spec: &SwimmerSpec,
     which: Companion,
+    known: &mut KnownVelocities,
     progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<f64, TransientError> {
+    if let Some(v) = known.get(spec) {
+        return Ok(v);
+    }
     let run = swimmer::run(spec, &mut |r, m| progress(which, r, m), cancel)?;
-    swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods)
+    let v = swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods)
         .map(|v| v.mm_per_s)
         .ok_or_else(|| {
             TransientError::Setup(format!(
                 "{} has no velocity fit (fewer than two periodic points)",
                 which.describe()
             ))
-        })
+        })?;
+    known.insert(spec, v);
+    Ok(v)
 }
 
 /// V of `spec` on `coarsen`'s mesh, or `None` when there is no coarser mesh that way.
@@ -197,11 +224,12 @@ fn mesh_companion(
     spec: &SwimmerSpec,
     coarsen: fn(&SwimmerGeometry) -> SwimmerGeometry,
     which: Companion,
+    known: &mut KnownVelocities,
     progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<Option<f64>, TransientError> {
     match coarse_mesh_spec(spec, coarsen) {
-        Some(coarse) => companion_velocity(&coarse, which, progress, cancel).map(Some),
+        Some(coarse) => companion_velocity(&coarse, which, known, progress, cancel).map(Some),
         None => Ok(None),
     }
 }
@@ -215,29 +243,63 @@ pub fn estimate(
     progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<Option<VelocityError>, TransientError> {
+    estimate_with(
+        spec,
+        velocity,
+        &mut KnownVelocities::default(),
+        progress,
+        cancel,
+    )
+}
+
+/// [`estimate`], taking the companions' velocities from `known` where their runs were
+/// solved before, and adding those it solves.
+pub fn estimate_with(
+    spec: &SwimmerSpec,
+    velocity: &SwimVelocity,
+    known: &mut KnownVelocities,
+    progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+) -> Result<Option<VelocityError>, TransientError> {
     let clock = std::time::Instant::now();
     let Some(coarse_dt) = coarse_dt_spec(spec, 2) else {
         return Ok(None);
     };
     let v = velocity.mm_per_s;
-    let v_dt = companion_velocity(&coarse_dt, Companion::Time, progress, cancel)?;
+    let v_dt = companion_velocity(&coarse_dt, Companion::Time, known, progress, cancel)?;
     // the coarsest companion only sharpens the order: if it fails (Newton at Δt = 4T/n),
     // the estimate goes on at first order
     let v_dt4 = match coarse_dt_spec(spec, 4) {
-        Some(coarser) => match companion_velocity(&coarser, Companion::Time4, progress, cancel) {
-            Ok(v) => Some(v),
-            Err(TransientError::Cancelled { time }) => {
-                return Err(TransientError::Cancelled { time })
+        Some(coarser) => {
+            match companion_velocity(&coarser, Companion::Time4, known, progress, cancel) {
+                Ok(v) => Some(v),
+                Err(TransientError::Cancelled { time }) => {
+                    return Err(TransientError::Cancelled { time })
+                }
+                Err(_) => None,
             }
-            Err(_) => None,
-        },
+        }
         None => None,
     };
     let ratio = spec.time.steps_per_period as f64 / coarse_dt.time.steps_per_period as f64;
     let p = observed_order(v, v_dt, v_dt4, ratio, f64::from(order(spec.time.scheme)));
     let time = (v - v_dt).abs() / (ratio.powf(p) - 1.0);
-    let v_along = mesh_companion(spec, coarse_along, Companion::MeshAlong, progress, cancel)?;
-    let v_across = mesh_companion(spec, coarse_across, Companion::MeshAcross, progress, cancel)?;
+    let v_along = mesh_companion(
+        spec,
+        coarse_along,
+        Companion::MeshAlong,
+        known,
+        progress,
+        cancel,
+    )?;
+    let v_across = mesh_companion(
+        spec,
+        coarse_across,
+        Companion::MeshAcross,
+        known,
+        progress,
+        cancel,
+    )?;
     let along = v_along.map(|w| (v - w).abs());
     let across = v_across.map(|w| (v - w).abs());
     let mesh = match (along, across) {
