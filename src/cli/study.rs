@@ -48,7 +48,7 @@ pub struct StudyArgs {
     /// Output directory; default `output/study-<name>/<UTC timestamp>/`.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// `swimmer-dt` only: run just this time scheme (default both).
+    /// `swimmer-dt` only: run just this time scheme (default all three).
     #[arg(long, value_enum)]
     pub scheme: Option<SchemeArg>,
     /// `swimmer-dt` only: the steps per period to run (comma-separated; default 8,16,32,64,128).
@@ -69,6 +69,7 @@ pub struct StudyArgs {
 pub enum SchemeArg {
     BackwardEuler,
     Bdf2,
+    Bdf3,
 }
 
 /// The studies.
@@ -452,9 +453,14 @@ fn study_swimmer_dt(args: &StudyArgs, dir: &std::path::Path) -> Result<Vec<PathB
         anyhow::bail!("'--steps' must be integers ≥ 1 (steps per field period)");
     }
     let schemes = match args.scheme {
-        None => vec![TimeScheme::BackwardEuler, TimeScheme::Bdf2],
+        None => vec![
+            TimeScheme::BackwardEuler,
+            TimeScheme::Bdf2,
+            TimeScheme::Bdf3,
+        ],
         Some(SchemeArg::BackwardEuler) => vec![TimeScheme::BackwardEuler],
         Some(SchemeArg::Bdf2) => vec![TimeScheme::Bdf2],
+        Some(SchemeArg::Bdf3) => vec![TimeScheme::Bdf3],
     };
     let mut rows = Vec::new();
     for scheme in schemes {
