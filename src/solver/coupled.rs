@@ -11,7 +11,9 @@
 //!
 //! [`TimeScheme::Bdf2`] replaces both first-order parts, the velocity and the lagged
 //! geometry of H, by second-order ones (measured: the swimming velocity at 32 steps per
-//! period is as close to the converged value as backward Euler's at about 256).
+//! period is as close to the converged value as backward Euler's at about 256), and
+//! [`TimeScheme::Bdf3`] by third-order ones (at 32 steps per period closer than BDF2's at
+//! 64).
 //!
 //! The structure may be free (a swimmer): the fluid then supplies the stiffness against
 //! rigid-body motion. A failed step is cut in half (and grows back after two successes)
