@@ -215,12 +215,17 @@ fn solve_to_target(
             last.describe()
         );
     } else {
+        let levels = refined.outcome.levels.len();
+        let why = if levels < max_levels {
+            "no further refinement fits the presets' bounds (10000 steps per period, 3000 \
+             nodes, 10⁶ steps)"
+        } else {
+            "more levels (--max-levels) refine further, at 2–8× the cost of a level each"
+        };
         eprintln!(
-            "warning: target of {}% not met in {} levels (the last's estimate is {}); its \
-             results are written. More levels (--max-levels) refine further, at 2–8× the cost \
-             of a level each",
+            "warning: target of {}% not met in {levels} levels (the last's estimate is {}); \
+             its results are written; {why}",
             100.0 * target,
-            refined.outcome.levels.len(),
             last.relative_error
                 .map_or("not available".into(), |r| format!("{:.2}%", 100.0 * r))
         );

@@ -236,6 +236,7 @@ pub fn refined(spec: &SwimmerSpec, how: Refinement) -> Option<SwimmerSpec> {
     let mut out = spec.clone();
     match how {
         Refinement::Time => out.time.steps_per_period *= 2,
+        Refinement::Periods if periods(spec) == 0 => return None,
         Refinement::Periods => out.protocol = spec.protocol.with_periods(2 * periods(spec)),
         Refinement::Along | Refinement::Across => {
             let BodySource::Generator(g) = &spec.body else {
@@ -304,6 +305,11 @@ mod tests {
         assert_eq!(coarse_dt_spec(&finer, 4), coarse_dt_spec(&spec, 2));
         let longer = refined(&spec, Refinement::Periods).unwrap();
         assert_eq!(periods(&longer), 2 * periods(&spec));
+        // a protocol without an oscillation has no periods to double
+        let mut ramp_only = spec.clone();
+        ramp_only.truncate(1.0);
+        assert_eq!(periods(&ramp_only), 0);
+        assert!(refined(&ramp_only, Refinement::Periods).is_none());
     }
 
     /// The largest term is refined; a direction that cannot be refined is passed over.
