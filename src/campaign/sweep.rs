@@ -523,6 +523,19 @@ mod tests {
         let mut stiffer = spec.clone();
         stiffer.youngs_modulus *= 2.0;
         assert!(!c.fits(&spec, &stiffer));
+        // one that differs only in the steps of its oscillation does (the error estimate's
+        // time companions), and from the checkpoint it runs as from scratch
+        let mut coarser = spec.clone();
+        coarser.time.steps_per_period /= 2;
+        assert!(c.fits(&spec, &coarser));
+        let from = swimmer::run_from(&coarser, &c, &mut |_, _| {}, &cancel).unwrap();
+        let scratch = swimmer::run(&coarser, &mut |_, _| {}, &cancel).unwrap();
+        assert_eq!(from.steps.len(), scratch.steps.len());
+        let (a, b) = (from.steps.last().unwrap(), scratch.steps.last().unwrap());
+        assert!(
+            (a.tracked[2] - b.tracked[2]).abs() <= 1e-12,
+            "{a:?} vs {b:?}"
+        );
     }
 
     #[test]

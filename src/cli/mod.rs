@@ -91,9 +91,9 @@ pub struct RunArgs {
     pub out: Option<PathBuf>,
     /// A swimmer: skip the velocity error estimate (its four companion runs: at half and a
     /// quarter of the steps per period, with half the cells along the arms, and with half
-    /// the cells across the arms and the middle piece; about 2.7× the run's cost with the
-    /// mirror half, the default, whose across companion, one cell across its middle piece,
-    /// is solved whole; 1.8× with the body solved whole).
+    /// the cells across the arms and the middle piece; about 2.4× the run's cost with the
+    /// mirror half, the default, the time companions starting from the run's phase I and
+    /// the across companion, one cell across its middle piece, solved whole).
     #[arg(long)]
     pub no_error_estimate: bool,
     /// A swimmer: refine the resolution until the velocity's error estimate is at most this

@@ -5,10 +5,11 @@ use super::{Accuracy, ProgressLine};
 use crate::output::error_text;
 use crate::output::swimmer::{write_run, RunOutput, SwimmerSummary, Timings};
 use crate::preset::{Scene, SwimmerPreset};
-use crate::scene::swimmer::{self, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
+use crate::scene::swimmer::{self, Checkpoint, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
 use crate::scene::swimmer_post::{flow_slice, step_tractions, FlowSlice, Frame, Recorder};
 use crate::scene::target_error::{self, TargetOutcome};
 use crate::scene::velocity_error::{self, Companion, VelocityError};
+use crate::shell::ShellModel;
 use crate::solver::coupled::TimeStepReport;
 use anyhow::{Context, Result};
 use std::io::IsTerminal;
@@ -62,12 +63,12 @@ pub(super) fn run_swimmer(
             solve_to_target(preset, &spec, target, max_levels)?
         }
         _ => {
-            let (run, recorder) = solve_level(preset, &spec)?;
+            let (run, recorder, phase_one) = solve_level(preset, &spec)?;
             let solve_time_s = start.elapsed().as_secs_f64();
             let velocity =
                 swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods);
             let error = match (&velocity, accuracy) {
-                (Some(v), Accuracy::Estimated) => estimate_error(&spec, v)?,
+                (Some(v), Accuracy::Estimated) => estimate_error(&spec, v, phase_one.as_ref())?,
                 _ => None,
             };
             Solved {
@@ -141,22 +142,35 @@ struct Solved {
     solve_time_s: f64,
 }
 
-/// Runs `spec` with its progress line, recording the shapes the output files need.
-fn solve_level(preset: &SwimmerPreset, spec: &SwimmerSpec) -> Result<(SwimmerRun, Recorder)> {
+/// Runs `spec` with its progress line, recording the shapes the output files need; phase I
+/// (the phases before the first periodic one) is kept as a checkpoint, where the error
+/// estimate's time companions start.
+fn solve_level(
+    preset: &SwimmerPreset,
+    spec: &SwimmerSpec,
+) -> Result<(SwimmerRun, Recorder, Option<Checkpoint>)> {
     let out = &preset.output;
     let mut recorder = Recorder::new(out.snapshots, out.vtk_frames, spec.protocol.duration());
     let mut progress = Progress::new(std::io::stderr().is_terminal(), spec);
-    let result = swimmer::run(
-        spec,
-        &mut |r, m| {
-            recorder.record(r, m);
-            progress.report(r);
-        },
-        &AtomicBool::new(false),
-    );
+    let cancel = AtomicBool::new(false);
+    let mut report = |r: &TimeStepReport, m: &ShellModel| {
+        recorder.record(r, m);
+        progress.report(r);
+    };
+    let result = match spec.prefix_spec() {
+        Some(prefix) => {
+            swimmer::run_prefix(spec, prefix.protocol.phases.len(), &mut report, &cancel).and_then(
+                |c| {
+                    let run = swimmer::run_from(spec, &c, &mut report, &cancel)?;
+                    Ok((run, Some(c)))
+                },
+            )
+        }
+        None => swimmer::run(spec, &mut report, &cancel).map(|run| (run, None)),
+    };
     progress.finish();
-    let run = result.with_context(|| format!("solving preset '{}'", preset.name))?;
-    Ok((run, recorder))
+    let (run, checkpoint) = result.with_context(|| format!("solving preset '{}'", preset.name))?;
+    Ok((run, recorder, checkpoint))
 }
 
 /// `--target-error`: the levels of [`target_error::refine_to_target`], each announced with
@@ -181,7 +195,7 @@ fn solve_to_target(
         max_levels,
         &mut |level, s| {
             eprintln!("level {level}: {}", target_error::describe_spec(s));
-            let (run, rec) = solve_level(preset, s)
+            let (run, rec, _) = solve_level(preset, s)
                 .map_err(|e| crate::solver::coupled::TransientError::Setup(format!("{e:#}")))?;
             recorder = Some(rec);
             Ok(run)
@@ -269,11 +283,17 @@ impl CompanionProgress {
 
 /// The velocity's error estimate by its companion runs ([`velocity_error`]), each with its
 /// progress line; `None` when the run has too few steps per period to halve.
-fn estimate_error(spec: &SwimmerSpec, velocity: &SwimVelocity) -> Result<Option<VelocityError>> {
+fn estimate_error(
+    spec: &SwimmerSpec,
+    velocity: &SwimVelocity,
+    phase_one: Option<&Checkpoint>,
+) -> Result<Option<VelocityError>> {
     let mut companions = CompanionProgress::default();
-    let estimate = velocity_error::estimate(
+    let estimate = velocity_error::estimate_with(
         spec,
         velocity,
+        &mut velocity_error::KnownVelocities::default(),
+        phase_one.map(|c| (spec, c)),
         &mut |which, r, _| companions.report(which, r, spec),
         &AtomicBool::new(false),
     );

@@ -616,11 +616,23 @@ pub fn solves_mirror_half(spec: &SwimmerSpec) -> bool {
 
 impl Checkpoint {
     /// Whether `spec` starts with this checkpoint's phases and differs from `base` (the
-    /// spec the checkpoint was run from) in nothing but its later phases.
+    /// spec the checkpoint was run from) in nothing but its later phases; the steps per
+    /// period and the skipped periods, which no phase without a period uses, may differ
+    /// when none of the checkpoint's phases is periodic (the error estimate's time
+    /// companions share phase I so).
     pub fn fits(&self, base: &SwimmerSpec, spec: &SwimmerSpec) -> bool {
         let n = self.phases.len();
+        let periodic = self.phases.iter().any(Phase::is_periodic);
+        let prefix = |s: &SwimmerSpec| {
+            let mut p = s.with_phases(n);
+            if !periodic {
+                p.time.steps_per_period = 1;
+                p.time.skip_periods = 0;
+            }
+            p
+        };
         spec.protocol.phases.get(..n) == Some(&self.phases[..])
-            && base.with_phases(n) == spec.with_phases(n)
+            && prefix(base) == prefix(spec)
             && solves_mirror_half(spec) == self.mirror_half
     }
 }

@@ -135,7 +135,8 @@ pub fn refine_to_target(
                     resolution: describe_spec(&spec),
                 })?;
         known.insert(&spec, velocity.mm_per_s);
-        let error = velocity_error::estimate_with(&spec, &velocity, &mut known, companion, cancel)?;
+        let error =
+            velocity_error::estimate_with(&spec, &velocity, &mut known, None, companion, cancel)?;
         let level = level_of(
             &spec,
             velocity.mm_per_s,

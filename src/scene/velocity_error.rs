@@ -31,7 +31,7 @@
 //! docs/validation.md ("The velocity's error estimate").
 
 use super::swimmer::{
-    self, least_squares_slope, swimming_velocity, BodySource, SwimVelocity, SwimmerSpec,
+    self, least_squares_slope, swimming_velocity, BodySource, Checkpoint, SwimVelocity, SwimmerSpec,
 };
 use crate::mesh::SwimmerGeometry;
 use crate::shell::ShellModel;
@@ -194,19 +194,28 @@ impl KnownVelocities {
     }
 }
 
-/// The velocity of a companion run (from `known` if that run was solved before), or why it
-/// has none.
+/// A solved phase I and the spec it was solved for: where the time companions, which
+/// differ from the run only in their oscillations' steps, start ([`Checkpoint::fits`]).
+pub type PhaseOne<'a> = (&'a SwimmerSpec, &'a Checkpoint);
+
+/// The velocity of a companion run (from `known` if that run was solved before; from
+/// `start` when its phase I fits), or why it has none.
 fn companion_velocity(
     spec: &SwimmerSpec,
     which: Companion,
     known: &mut KnownVelocities,
+    start: Option<PhaseOne>,
     progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<f64, TransientError> {
     if let Some(v) = known.get(spec) {
         return Ok(v);
     }
-    let run = swimmer::run(spec, &mut |r, m| progress(which, r, m), cancel)?;
+    let report = &mut |r: &TimeStepReport, m: &ShellModel| progress(which, r, m);
+    let run = match start.filter(|(base, c)| c.fits(base, spec)) {
+        Some((_, c)) => swimmer::run_from(spec, c, report, cancel)?,
+        None => swimmer::run(spec, report, cancel)?,
+    };
     let v = swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods)
         .map(|v| v.mm_per_s)
         .ok_or_else(|| {
@@ -229,7 +238,7 @@ fn mesh_companion(
     cancel: &AtomicBool,
 ) -> Result<Option<f64>, TransientError> {
     match coarse_mesh_spec(spec, coarsen) {
-        Some(coarse) => companion_velocity(&coarse, which, known, progress, cancel).map(Some),
+        Some(coarse) => companion_velocity(&coarse, which, known, None, progress, cancel).map(Some),
         None => Ok(None),
     }
 }
@@ -247,17 +256,21 @@ pub fn estimate(
         spec,
         velocity,
         &mut KnownVelocities::default(),
+        None,
         progress,
         cancel,
     )
 }
 
 /// [`estimate`], taking the companions' velocities from `known` where their runs were
-/// solved before, and adding those it solves.
+/// solved before, and adding those it solves. The two time companions start from the
+/// run's own phase I when `start` holds it (the caller's run of `spec`), else from one
+/// phase I solved for both: they differ from the run only in their oscillations' steps.
 pub fn estimate_with(
     spec: &SwimmerSpec,
     velocity: &SwimVelocity,
     known: &mut KnownVelocities,
+    start: Option<PhaseOne>,
     progress: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<Option<VelocityError>, TransientError> {
@@ -266,12 +279,28 @@ pub fn estimate_with(
         return Ok(None);
     };
     let v = velocity.mm_per_s;
-    let v_dt = companion_velocity(&coarse_dt, Companion::Time, known, progress, cancel)?;
+    let coarser_dt = coarse_dt_spec(spec, 4);
+    let both_known = known.get(&coarse_dt).is_some()
+        && coarser_dt.as_ref().is_none_or(|s| known.get(s).is_some());
+    let own = match (start, coarse_dt.prefix_spec()) {
+        (Some((base, c)), _) if c.fits(base, &coarse_dt) => None,
+        (_, Some(prefix)) if !both_known => {
+            let n = prefix.protocol.phases.len();
+            let report = &mut |r: &TimeStepReport, m: &ShellModel| progress(Companion::Time, r, m);
+            Some(swimmer::run_prefix(&coarse_dt, n, report, cancel)?)
+        }
+        _ => None,
+    };
+    let start = match &own {
+        Some(c) => Some((&coarse_dt, c)),
+        None => start,
+    };
+    let v_dt = companion_velocity(&coarse_dt, Companion::Time, known, start, progress, cancel)?;
     // the coarsest companion only sharpens the order: if it fails (Newton at Δt = 4T/n),
     // the estimate goes on at first order
-    let v_dt4 = match coarse_dt_spec(spec, 4) {
+    let v_dt4 = match coarser_dt {
         Some(coarser) => {
-            match companion_velocity(&coarser, Companion::Time4, known, progress, cancel) {
+            match companion_velocity(&coarser, Companion::Time4, known, start, progress, cancel) {
                 Ok(v) => Some(v),
                 Err(TransientError::Cancelled { time }) => {
                     return Err(TransientError::Cancelled { time })
