@@ -195,10 +195,10 @@ fn solve_to_target(
         max_levels,
         &mut |level, s| {
             eprintln!("level {level}: {}", target_error::describe_spec(s));
-            let (run, rec, _) = solve_level(preset, s)
+            let (run, rec, phase_one) = solve_level(preset, s)
                 .map_err(|e| crate::solver::coupled::TransientError::Setup(format!("{e:#}")))?;
             recorder = Some(rec);
-            Ok(run)
+            Ok((run, phase_one))
         },
         &mut |which, r, _| companions.report(which, r, spec),
         &AtomicBool::new(false),

@@ -11,7 +11,7 @@
 //! reported as not met, with every level's V and estimate, never silently.
 
 use super::swimmer::{
-    self, BodySource, SwimVelocity, SwimmerRun, SwimmerSpec, MAX_STEPS_PER_PERIOD,
+    self, BodySource, Checkpoint, SwimVelocity, SwimmerRun, SwimmerSpec, MAX_STEPS_PER_PERIOD,
     MAX_SWIMMER_NODES,
 };
 use super::velocity_error::{self, Companion, KnownVelocities, VelocityError};
@@ -108,14 +108,19 @@ pub enum TargetError {
     Solve(#[from] TransientError),
 }
 
+/// How a caller runs level `k` of `spec`: its run and, if it kept one, its phase I.
+pub type SolveLevel<'a> =
+    dyn FnMut(usize, &SwimmerSpec) -> Result<(SwimmerRun, Option<Checkpoint>), TransientError> + 'a;
+
 /// Runs `spec`, then refines it until V's error estimate is at most `target` × |V| or
 /// `max_levels` levels have run. `solve` runs a level (the caller records it and shows its
-/// progress); `companion` sees the estimates' companion runs.
+/// progress) and gives back its phase I if it kept one, where the level's time companions
+/// start; `companion` sees the estimates' companion runs.
 pub fn refine_to_target(
     spec: &SwimmerSpec,
     target: f64,
     max_levels: usize,
-    solve: &mut dyn FnMut(usize, &SwimmerSpec) -> Result<SwimmerRun, TransientError>,
+    solve: &mut SolveLevel,
     companion: &mut dyn FnMut(Companion, &TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<Refined, TargetError> {
@@ -127,7 +132,7 @@ pub fn refine_to_target(
     let mut spec = spec.clone();
     loop {
         let clock = Instant::now();
-        let run = solve(levels.len() + 1, &spec)?;
+        let (run, phase_one) = solve(levels.len() + 1, &spec)?;
         let velocity =
             swimmer::swimming_velocity(&run.steps, &spec.protocol, spec.time.skip_periods)
                 .ok_or_else(|| TargetError::NoVelocity {
@@ -135,8 +140,9 @@ pub fn refine_to_target(
                     resolution: describe_spec(&spec),
                 })?;
         known.insert(&spec, velocity.mm_per_s);
+        let start = phase_one.as_ref().map(|c| (&spec, c));
         let error =
-            velocity_error::estimate_with(&spec, &velocity, &mut known, None, companion, cancel)?;
+            velocity_error::estimate_with(&spec, &velocity, &mut known, start, companion, cancel)?;
         let level = level_of(
             &spec,
             velocity.mm_per_s,
