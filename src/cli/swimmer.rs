@@ -5,7 +5,10 @@ use super::{Accuracy, ProgressLine};
 use crate::output::error_text;
 use crate::output::swimmer::{write_run, RunOutput, SwimmerSummary, Timings};
 use crate::preset::{Scene, SwimmerPreset};
-use crate::scene::swimmer::{self, Checkpoint, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec};
+use crate::scene::swimmer::{
+    self, Checkpoint, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec, MAX_STEPS_PER_PERIOD,
+    MAX_SWIMMER_NODES, MAX_SWIMMER_STEPS,
+};
 use crate::scene::swimmer_post::{flow_slice, step_tractions, FlowSlice, Frame, Recorder};
 use crate::scene::target_error::{self, TargetOutcome};
 use crate::scene::velocity_error::{self, Companion, VelocityError};
@@ -231,10 +234,12 @@ fn solve_to_target(
     } else {
         let levels = refined.outcome.levels.len();
         let why = if levels < max_levels {
-            "no further refinement fits the presets' bounds (10000 steps per period, 3000 \
-             nodes, 10⁶ steps)"
+            format!(
+                "no further refinement fits the presets' bounds ({MAX_STEPS_PER_PERIOD} steps \
+                 per period, {MAX_SWIMMER_NODES} nodes, {MAX_SWIMMER_STEPS} steps)"
+            )
         } else {
-            "more levels (--max-levels) refine further, at 2–8× the cost of a level each"
+            "more levels (--max-levels) refine further, at 2–8× the cost of a level each".into()
         };
         eprintln!(
             "warning: target of {}% not met in {levels} levels (the last's estimate is {}); \

@@ -35,7 +35,7 @@ use super::swimmer::{
 };
 use crate::mesh::SwimmerGeometry;
 use crate::shell::ShellModel;
-use crate::solver::coupled::{TimeScheme, TimeStepReport, TransientError};
+use crate::solver::coupled::{TimeStepReport, TransientError};
 use std::sync::atomic::AtomicBool;
 
 /// Which companion run a progress report belongs to.
@@ -91,11 +91,6 @@ pub struct VelocityError {
     pub coarse_width_velocity_mm_per_s: Option<f64>,
     /// The companions' wall time (s).
     pub wall_time_s: f64,
-}
-
-/// The order of `scheme` in Δt.
-pub fn order(scheme: TimeScheme) -> i32 {
-    scheme.order() as i32
 }
 
 /// `spec` at 1/`factor` of its steps per period (rounded up), or `None` when it has fewer
@@ -311,7 +306,7 @@ pub fn estimate_with(
         None => None,
     };
     let ratio = spec.time.steps_per_period as f64 / coarse_dt.time.steps_per_period as f64;
-    let p = observed_order(v, v_dt, v_dt4, ratio, f64::from(order(spec.time.scheme)));
+    let p = observed_order(v, v_dt, v_dt4, ratio, spec.time.scheme.order() as f64);
     let time = (v - v_dt).abs() / (ratio.powf(p) - 1.0);
     let v_along = mesh_companion(
         spec,
@@ -355,6 +350,7 @@ pub fn estimate_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::coupled::TimeScheme;
 
     #[test]
     fn the_later_half_slope_sees_an_unsettled_start_up() {
@@ -444,8 +440,8 @@ mod tests {
 
     #[test]
     fn richardson_orders_of_the_schemes() {
-        assert_eq!(order(TimeScheme::BackwardEuler), 1);
-        assert_eq!(order(TimeScheme::Bdf2), 2);
-        assert_eq!(order(TimeScheme::Bdf3), 3);
+        assert_eq!(TimeScheme::BackwardEuler.order(), 1);
+        assert_eq!(TimeScheme::Bdf2.order(), 2);
+        assert_eq!(TimeScheme::Bdf3.order(), 3);
     }
 }

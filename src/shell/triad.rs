@@ -43,13 +43,8 @@ impl Triad {
         }
     }
 
-    /// Director after the rotation `α V1 + β V2` (exact, Eq. 6 with Rodrigues' formula).
-    pub fn rotated_director(&self, alpha: f64, beta: f64) -> Vector3<f64> {
-        rotation_matrix(&(self.v1 * alpha + self.v2 * beta)) * self.vn
-    }
-
-    /// The whole triad turned by the rotation `α V1 + β V2` (exact, as the director of
-    /// [`Self::rotated_director`]), re-orthonormalized against round-off. The axes V1, V2 then
+    /// The whole triad turned by the rotation `α V1 + β V2` (exact, Eq. 6 with Rodrigues'
+    /// formula), re-orthonormalized against round-off. The axes V1, V2 then
     /// move with the material instead of being rebuilt from the director by Eq. 8, whose
     /// `e2 × Vn` is singular at a director along e2 (an arm folded by 90° about x): there the
     /// rebuilt axes turn about the director by an angle set by round-off, and although the
@@ -126,9 +121,7 @@ mod tests {
         let (a, b) = (0.4, -1.3);
         let r = rotation_matrix(&(t0.v1 * a + t0.v2 * b));
         let t = t0.rotated(a, b);
-        assert!(
-            (t.vn - r * t0.vn).norm() < 1e-14 && (t.vn - t0.rotated_director(a, b)).norm() < 1e-14
-        );
+        assert!((t.vn - r * t0.vn).norm() < 1e-14);
         assert!((t.v1 - r * t0.v1).norm() < 1e-14 && (t.v2 - r * t0.v2).norm() < 1e-14);
         assert!((t.v1.cross(&t.v2) - t.vn).norm() < 1e-14);
     }
