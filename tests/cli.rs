@@ -1258,3 +1258,34 @@ fn the_cost_model_runs_quick_and_halves_the_mirrored_meshes() {
     }
     assert_png(&dir.join("cost-model.png"));
 }
+
+/// `run --dry-run` builds the swimmer without solving: the default mesh's counts (the
+/// generator's 6 × 20 cells per arm and 2 × 4 over the middle piece, merged at the
+/// junctions; its mirror half solved) and Eq. 42's numbers for Table 1 (L* = 1/10).
+#[test]
+fn a_dry_run_plans_the_swimmer_without_solving() {
+    let dir = Path::new(ROOT).join("target/dry-run-never-written");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = magswim(&["run", "presets/paper-protocol-a.toml", "--dry-run"]);
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "{text}{}", stderr(&out));
+    assert!(
+        text.contains("mesh: 496 triangles, 303 nodes (174 solved, the mirror half)"),
+        "{text}"
+    );
+    assert!(text.contains("L* = 0.1000"), "{text}");
+    assert!(text.contains("nothing solved or written"), "{text}");
+    let bad = magswim(&[
+        "run",
+        "presets/paper-protocol-a.toml",
+        "--dry-run",
+        "--set",
+        "protocol.period=6.283185307179586e-308",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad).contains("'protocol.period' must be such that"),
+        "{}",
+        stderr(&bad)
+    );
+}

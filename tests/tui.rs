@@ -120,7 +120,10 @@ fn an_invalid_value_is_flagged_and_cannot_be_run() {
     typ(&mut a, "-0.1");
     press(&mut a, KeyCode::Enter);
     let e = a.form.rows[a.selected].error.clone().unwrap();
-    assert!(e.contains("'geometry.thickness' must be > 0 mm"), "{e}");
+    assert!(
+        e.contains("'geometry.thickness' must be in (0, 10000] mm"),
+        "{e}"
+    );
     press(&mut a, KeyCode::Char('r'));
     assert!(submitted(&mut a).is_empty(), "an invalid design is not run");
     let m = a.message.clone().unwrap();
@@ -740,3 +743,101 @@ snapshot!(screen_help, {
     press(&mut a, KeyCode::Char('?'));
     a
 });
+
+/// Issue 18's crash: ω = 1e308 rad/s passed validation (the planned step count wrapped
+/// around to 59) and the first step's velocity fit asked for the 1.6e307 periodic points of
+/// phase II at once (`capacity overflow` in `Protocol::periodic_times`, exit code 101). Now
+/// the edit is refused on T's row and ω's, naming the step budget, and nothing is run.
+#[test]
+fn an_absurd_frequency_is_refused_and_never_reaches_the_solver() {
+    let mut a = app();
+    select(&mut a, "protocol.omega");
+    typ(&mut a, "1e308");
+    press(&mut a, KeyCode::Enter);
+    let e = a.form.rows[a.selected]
+        .error
+        .clone()
+        .expect("ω's row shows the error");
+    assert!(
+        e.starts_with(
+            "'protocol.period' must be such that the oscillations take at most 1000000 steps"
+        ),
+        "{e}"
+    );
+    press(&mut a, KeyCode::Char('r'));
+    assert!(submitted(&mut a).is_empty(), "nothing is run");
+    assert!(a.message.clone().unwrap().text.starts_with("cannot run"));
+    // a fit of such a protocol only lists the periodic points a run has reached
+    let mut p = a.form.base.clone();
+    if let magswim::preset::swimmer::ProtocolSpec::PaperA(paper) = &mut p.protocol {
+        paper.period = 2.0 * std::f64::consts::PI / 1e308;
+    }
+    let protocol = p.to_swimmer_spec().protocol;
+    let steps = ramp_steps(3);
+    assert!(magswim::scene::swimmer::swimming_velocity(&steps, &protocol, 2).is_none());
+}
+
+/// ω = 0 rad/s used to be shown while the old T ran: now it is refused on its row.
+#[test]
+fn a_zero_frequency_is_refused_on_its_row() {
+    let mut a = app();
+    select(&mut a, "protocol.omega");
+    typ(&mut a, "0");
+    press(&mut a, KeyCode::Enter);
+    let e = a.form.rows[a.selected].error.clone().unwrap();
+    assert!(
+        e.contains("must be a finite number > 0 rad/s, got '0'"),
+        "{e}"
+    );
+    assert!(!a.form.is_valid());
+}
+
+/// A shape that cannot be drawn (a diverged step's NaN coordinates) shows a note instead
+/// of hanging the canvas, which steps along each line dot by dot: before, W = 1e308 mm (now
+/// refused, beyond 1e4 mm) hung the plan view so.
+#[test]
+fn an_undrawable_shape_shows_a_note_instead_of_hanging() {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('r'));
+    let job = submitted(&mut a).remove(0);
+    worker(
+        &mut a,
+        WorkerMsg::Started {
+            id: job.id,
+            edges: vec![[0, 1]],
+            planned_steps: 10,
+            t_end: 3.0,
+            body_length: 22.0,
+        },
+    );
+    worker(
+        &mut a,
+        WorkerMsg::Step {
+            id: job.id,
+            report: ramp_steps(1).remove(0),
+            yz: vec![[0.0, 0.0], [f64::NAN, 1e300]],
+            wall: 0.1,
+        },
+    );
+    let text = screen_text(&a, 120, 40);
+    assert!(text.contains("no side view"), "{text}");
+}
+
+/// Three ramp steps from t = 0 (a run's first messages).
+fn ramp_steps(n: usize) -> Vec<TimeStepReport> {
+    (1..=n)
+        .map(|k| TimeStepReport {
+            step: k,
+            time: 0.025 * k as f64,
+            dt: 0.025,
+            iterations: 3,
+            residual: 1e-4,
+            tracked: [0.0, 0.0, 0.0],
+            field: [0.0, 0.0, 0.0],
+            net_fluid_force: 0.0,
+            max_nodal_fluid_force: 0.0,
+            bdf2: true,
+            bdf3: false,
+        })
+        .collect()
+}

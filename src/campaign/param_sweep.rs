@@ -434,7 +434,8 @@ mod tests {
         };
         let r = run_point(&base, Path::new("."), &g, 0, false, &AtomicBool::new(false)).unwrap();
         assert!(
-            r.status.contains("'geometry.thickness' must be > 0 mm"),
+            r.status
+                .contains("'geometry.thickness' must be in (0, 10000] mm"),
             "{}",
             r.status
         );

@@ -107,6 +107,10 @@ pub struct RunArgs {
     /// With --target-error: the most levels run (each costs about 2–8× the one before).
     #[arg(long, value_name = "N", default_value_t = 4, requires = "target_error")]
     pub max_levels: usize,
+    /// A swimmer: validate the preset, build its body and model and print the plan (mesh,
+    /// unknowns, steps, memory, Eq. 42's numbers) without solving or writing anything.
+    #[arg(long, conflicts_with_all = ["target_error", "out"])]
+    pub dry_run: bool,
 }
 
 /// How a swimmer run's velocity is checked.
@@ -198,6 +202,9 @@ pub fn exit_code(err: &anyhow::Error) -> ExitCode {
 
 fn command_run(args: &RunArgs) -> Result<()> {
     let preset = Preset::load_with_overrides(&args.preset, &args.set)?;
+    if args.dry_run {
+        return swimmer::dry_run(&preset, &args.preset);
+    }
     let accuracy = match (args.target_error, args.no_error_estimate) {
         (Some(target), _) => {
             let invalid = |key: &str, allowed: &str, got: String| PresetError::Invalid {

@@ -4,10 +4,10 @@
 use super::{Accuracy, ProgressLine};
 use crate::output::error_text;
 use crate::output::swimmer::{write_run, RunOutput, SwimmerSummary, Timings};
-use crate::preset::{Scene, SwimmerPreset};
+use crate::preset::{Preset, PresetError, Scene, SwimmerPreset};
 use crate::scene::swimmer::{
-    self, Checkpoint, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec, MAX_STEPS_PER_PERIOD,
-    MAX_SWIMMER_NODES, MAX_SWIMMER_STEPS,
+    self, Checkpoint, RunPlan, ShellBody, SwimVelocity, SwimmerRun, SwimmerSpec,
+    MAX_STEPS_PER_PERIOD, MAX_SWIMMER_NODES, MAX_SWIMMER_STEPS,
 };
 use crate::scene::swimmer_post::{flow_slice, step_tractions, FlowSlice, Frame, Recorder};
 use crate::scene::target_error::{self, TargetOutcome};
@@ -19,6 +19,57 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
+
+/// `magswim run --dry-run`: a swimmer preset's plan ([`RunPlan`]) printed, nothing solved or
+/// written; other scenes are refused.
+pub(super) fn dry_run(preset: &Preset, source: &Path) -> Result<()> {
+    let Preset::Swimmer(p) = preset else {
+        return Err(PresetError::Invalid {
+            key: "--dry-run".into(),
+            allowed: "used with a swimmer preset".into(),
+            got: format!("a {:?} preset", preset.scene()).to_lowercase(),
+        }
+        .into());
+    };
+    let base = source.parent().unwrap_or(Path::new("."));
+    let plan = p
+        .plan(base)
+        .with_context(|| format!("in preset '{}'", source.display()))?;
+    println!("{}: {}", p.name, p.description);
+    print!("{}", describe_plan(&plan));
+    println!("nothing solved or written (--dry-run)");
+    Ok(())
+}
+
+/// The plan's lines: mesh, unknowns, steps, memory and Eq. 42's numbers, with units.
+pub fn describe_plan(plan: &RunPlan) -> String {
+    let mut out = format!(
+        "  mesh: {} triangles, {} nodes ({} solved{}), {} free DOFs\n",
+        plan.triangles,
+        plan.nodes,
+        plan.solved_nodes,
+        if plan.solved_nodes < plan.nodes {
+            ", the mirror half"
+        } else {
+            ""
+        },
+        plan.free_dofs
+    );
+    out += &format!(
+        "  time: {} steps to t = {} s; dense matrices of a step about {:.1} MB\n",
+        plan.planned_steps,
+        plan.t_end,
+        plan.memory_bytes / 1e6
+    );
+    out += &format!("  body length {} mm", plan.body_length);
+    if let Some(d) = plan.dimensionless {
+        out += &format!(
+            "; Eq. 42: L* = {:.4}, M_n = {:.4e} (1/mm), F_n = {:.4e}",
+            d.l_star, d.m_n, d.f_n
+        );
+    }
+    out + "\n"
+}
 
 /// Solves a swimmer preset (and, with `error_estimate`, the companion runs of its velocity's
 /// error estimate), writes its files into `dir` and prints a summary.
@@ -34,11 +85,8 @@ pub(super) fn run_swimmer(
         .and_then(Path::parent)
         .map_or_else(|| Path::new(".").to_path_buf(), Path::to_path_buf);
     let spec = preset
-        .to_swimmer_spec_in(&base)
-        .and_then(|spec| {
-            spec.check_step_budget()?;
-            Ok(spec)
-        })
+        .check_runnable()
+        .and_then(|()| preset.to_swimmer_spec_in(&base))
         .with_context(|| match source {
             Some(p) => format!("in preset '{}'", p.display()),
             None => format!("in preset '{}'", preset.name),

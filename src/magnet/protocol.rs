@@ -445,13 +445,28 @@ impl Protocol {
     /// (paper Fig. 7), the first `skip` periods of each phase (its start-up) left out.
     /// Several oscillation phases contribute in order.
     pub fn periodic_times(&self, skip: usize) -> Vec<f64> {
+        self.periodic_times_until(skip, f64::INFINITY)
+    }
+
+    /// [`Protocol::periodic_times`] up to `t_max` (s; within a relative 1e-9 of a period):
+    /// the points a run that has reached `t_max` can fit through. The list grows one point
+    /// at a time and stops at `t_max`, so a protocol of absurdly many periods costs only the
+    /// points reached.
+    pub fn periodic_times_until(&self, skip: usize, t_max: f64) -> Vec<f64> {
         let mut times = Vec::new();
         let mut start = 0.0;
         for phase in &self.phases {
             if let Some(period) = phase.period() {
-                let periods = (phase.duration() / period + 1e-9).floor();
-                if periods.is_finite() && periods >= 0.0 {
-                    times.extend((skip..=periods as usize).map(|k| start + k as f64 * period));
+                // k stays exact in f64 below 2^53
+                let periods = (phase.duration() / period + 1e-9).floor().min(9e15);
+                let mut k = skip as f64;
+                while k <= periods {
+                    let t = start + k * period;
+                    if t > t_max + 1e-9 * period {
+                        return times;
+                    }
+                    times.push(t);
+                    k += 1.0;
                 }
             }
             start += phase.duration();

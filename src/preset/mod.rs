@@ -7,7 +7,7 @@
 //! [`resistance`] (rigid bodies and walls in a Stokes fluid) or [`swimmer`] (the paper's
 //! foldable swimmer driven by a field protocol). Every error names the dotted
 //! field, the allowed range and quotes the bad value, for example
-//! `'geometry.thickness' must be > 0 mm, got -0.1` or
+//! `'geometry.thickness' must be in (0, 10000] mm, got -0.1` or
 //! `'bodies.0.mesh.radius' must be > 0 mm, got -1.0`.
 //!
 //! Array entries are addressed by their 0-based index as a path segment (`bodies.0.name`);
@@ -20,6 +20,7 @@
 
 pub mod cantilever;
 pub mod resistance;
+pub mod runnable;
 pub mod swimmer;
 
 pub use cantilever::{

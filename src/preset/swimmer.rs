@@ -48,6 +48,12 @@ const OUTPUT: &str = "Output";
 
 const T: crate::table1::Table1 = TABLE1;
 const DIVISIONS: Check = Check::Integers(1, MAX_SWIMMER_DIVISIONS);
+/// The longest length of the generator's swimmer (mm): ten metres, a thousand times Table
+/// 1's arm, where the mesh's coordinates are still exact enough; beyond it (1e308 typed for
+/// 1e-3, say) they overflow.
+pub const MAX_GEOMETRY_LENGTH: f64 = 1e4;
+const LENGTH: Check = Check::Range(open(0.0), closed(MAX_GEOMETRY_LENGTH));
+const LENGTH_OR_ZERO: Check = Check::Range(closed(0.0), closed(MAX_GEOMETRY_LENGTH));
 
 /// Every key a swimmer preset may hold (and `--set` may override), in the explorer's order
 /// (a key with a label is one of its rows); `protocol.phases.<i>` is the 0-based index of a
@@ -56,33 +62,33 @@ pub const SWIMMER_FIELDS: &[Field] = &[
     HEADER_FIELDS[0],
     HEADER_FIELDS[1],
     HEADER_FIELDS[2],
-    field(GEOMETRY, "geometry.arm_elastic_length", "mm", Check::AtLeast(0.0))
+    field(GEOMETRY, "geometry.arm_elastic_length", "mm", LENGTH_OR_ZERO)
         .or(Num(T.arm_elastic_length))
         .label("L_e")
         .help("elastic length of each arm (0: all magnetic, L* = 1)"),
-    field(GEOMETRY, "geometry.arm_magnetic_length", "mm", Check::Above(0.0))
+    field(GEOMETRY, "geometry.arm_magnetic_length", "mm", LENGTH)
         .or(Num(T.arm_magnetic_length))
         .label("L_m")
         .help("magnetic length of each arm; the arm length is L = L_e + L_m"),
-    field(GEOMETRY, "geometry.arm_width", "mm", Check::Above(0.0))
+    field(GEOMETRY, "geometry.arm_width", "mm", LENGTH)
         .or(Num(T.arm_width))
         .label("W")
         .help("arm width, along x"),
-    field(GEOMETRY, "geometry.middle_length", "mm", Check::Above(0.0))
+    field(GEOMETRY, "geometry.middle_length", "mm", LENGTH)
         .or(Num(T.middle_length))
         .label("B")
         .help("middle-piece length, along y: the arm spacing"),
-    field(GEOMETRY, "geometry.middle_width", "mm", Check::Above(0.0))
+    field(GEOMETRY, "geometry.middle_width", "mm", LENGTH)
         .rule("≤ arm_width")
         .or(Num(T.middle_width))
         .label("S")
         .help("middle-piece width, along x: the hinge length"),
-    field(GEOMETRY, "geometry.thickness", "mm", Check::Above(0.0))
+    field(GEOMETRY, "geometry.thickness", "mm", LENGTH)
         .rule("< arm_width")
         .or(Num(T.thickness))
         .label("t0")
         .help("shell thickness"),
-    field(GEOMETRY, "geometry.hinge_offset", "mm", Check::AtLeast(0.0))
+    field(GEOMETRY, "geometry.hinge_offset", "mm", LENGTH_OR_ZERO)
         .rule("< L, outside the magnetic segment")
         .or(Num(0.0))
         .label("hinge at")
@@ -95,7 +101,7 @@ pub const SWIMMER_FIELDS: &[Field] = &[
         .or(Flag(true))
         .label("hinge −")
         .help("arm − (y < 0) hinged (false: rigidly joined)"),
-    field(GEOMETRY, "geometry.magnetic_start", "mm", Check::AtLeast(0.0))
+    field(GEOMETRY, "geometry.magnetic_start", "mm", LENGTH_OR_ZERO)
         .rule("≤ arm_elastic_length")
         .or(Text("the tip, L_e"))
         .label("mag. at")
@@ -987,7 +993,7 @@ mod tests {
         let cases: &[(&str, &str)] = &[
             (
                 "geometry.thickness=-0.1",
-                "'geometry.thickness' must be > 0 mm, got -0.1",
+                "'geometry.thickness' must be in (0, 10000] mm, got -0.1",
             ),
             (
                 "geometry.thickness=3",
@@ -1039,13 +1045,10 @@ mod tests {
         for (arg, expected) in cases {
             assert_eq!(err(&[arg]), *expected, "override {arg}");
         }
-        // the step budget is the spec's, checked on the protocol as it will run
+        // the step budget is the run's, checked on the protocol as it will run and put on
+        // the key to blame (`preset::runnable`)
         let p = with(PAPER_A, &["time.ramp_dt=1e-7"]).unwrap();
-        let e = p
-            .to_swimmer_spec()
-            .check_step_budget()
-            .unwrap_err()
-            .to_string();
+        let e = p.check_runnable().unwrap_err().to_string();
         assert!(e.starts_with("'time.ramp_dt' must be large enough"), "{e}");
     }
 

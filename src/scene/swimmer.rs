@@ -313,23 +313,67 @@ impl SwimmerSpec {
     /// a campaign's edits (a sweep point's few periods at a high ω is short whatever the
     /// preset's own end).
     pub fn check_step_budget(&self) -> Result<(), StepBudgetError> {
-        let planned = self.planned_steps();
-        if planned <= MAX_SWIMMER_STEPS {
+        let (ramp, periodic) = self.planned_steps_by_kind();
+        if ramp + periodic <= MAX_SWIMMER_STEPS as f64 {
             return Ok(());
         }
         Err(StepBudgetError {
-            planned,
+            ramp_steps: ramp,
+            periodic_steps: periodic,
             ramp_dt: self.time.ramp_dt,
         })
     }
 
-    /// Total number of steps without cuts.
+    /// Total number of steps without cuts (saturating: a protocol of more steps than a
+    /// `usize` holds is refused by [`SwimmerSpec::check_step_budget`] anyway).
     pub fn planned_steps(&self) -> usize {
-        self.protocol
-            .phases
-            .iter()
-            .map(|p| (p.duration() / self.phase_dt(p) - 1e-9).ceil().max(1.0) as usize)
-            .sum()
+        let (ramp, periodic) = self.planned_steps_by_kind();
+        // `as` saturates, and the sum is in f64: no overflow on an absurd protocol
+        (ramp + periodic) as usize
+    }
+
+    /// The planned steps of the ramp and hold phases and of the oscillations, in f64 (an
+    /// absurd protocol gives a huge or infinite count, never a wrapped one; NaN counts as
+    /// infinite).
+    pub fn planned_steps_by_kind(&self) -> (f64, f64) {
+        let (mut ramp, mut periodic) = (0.0, 0.0);
+        for p in &self.protocol.phases {
+            let n = (p.duration() / self.phase_dt(p) - 1e-9).ceil().max(1.0);
+            let n = if n.is_nan() { f64::INFINITY } else { n };
+            if p.is_periodic() {
+                periodic += n;
+            } else {
+                ramp += n;
+            }
+        }
+        (ramp, periodic)
+    }
+
+    /// Refuses what would run but make no sense: more than [`MAX_SWIMMER_STEPS`] steps, a
+    /// step lost in the rounding of the time (Δt below 1e-12 of the protocol's end: t + Δt
+    /// would not advance the clock by Δt to four digits), and Eq. 42 numbers M_n or F_n
+    /// beyond [`MAX_DIMENSIONLESS`] or not finite (a value typed with a wrong exponent).
+    pub fn check_runnable(&self) -> Result<(), RunnableError> {
+        self.check_step_budget().map_err(RunnableError::Steps)?;
+        let t_end = self.protocol.duration();
+        for p in &self.protocol.phases {
+            let dt = self.phase_dt(p);
+            if dt.is_nan() || dt < MIN_RELATIVE_DT * t_end {
+                return Err(RunnableError::StepTooShort {
+                    dt,
+                    t_end,
+                    periodic: p.is_periodic(),
+                });
+            }
+        }
+        if let Some(d) = self.dimensionless() {
+            for (name, value) in [("M_n", d.m_n), ("F_n", d.f_n), ("L*", d.l_star)] {
+                if value.is_nan() || value.abs() > MAX_DIMENSIONLESS {
+                    return Err(RunnableError::Dimensionless { name, value });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The first periodic phase's intensity (N/(mm·A)), period (s) and amplitude (rad).
@@ -409,15 +453,123 @@ pub const MAX_SWIMMER_NODES: usize = 3000;
 /// Largest `time.steps_per_period`.
 pub const MAX_STEPS_PER_PERIOD: usize = 10_000;
 
-/// A protocol that would take more than [`MAX_SWIMMER_STEPS`] steps.
+/// A protocol that would take more than [`MAX_SWIMMER_STEPS`] steps: its ramp and hold
+/// steps and its oscillation steps (f64: huge or infinite on an absurd protocol).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error(
-    "'time.ramp_dt' must be large enough (with time.steps_per_period) for at most \
-     {MAX_SWIMMER_STEPS} steps over the protocol, got {ramp_dt:?} s, giving {planned} steps"
+    "the protocol must take at most {MAX_SWIMMER_STEPS} steps, got {}: {} ramp and hold steps \
+     of time.ramp_dt = {ramp_dt:?} s and {} oscillation steps of T / time.steps_per_period",
+    count(ramp_steps + periodic_steps),
+    count(*ramp_steps),
+    count(*periodic_steps)
 )]
 pub struct StepBudgetError {
-    pub planned: usize,
+    pub ramp_steps: f64,
+    pub periodic_steps: f64,
     pub ramp_dt: f64,
+}
+
+impl StepBudgetError {
+    /// Whether the ramp and hold phases plan more of the steps than the oscillations.
+    pub fn ramps_dominate(&self) -> bool {
+        self.ramp_steps >= self.periodic_steps
+    }
+}
+
+/// A step count as text: whole below 1e15, else with an exponent.
+pub fn count(n: f64) -> String {
+    if n < 1e15 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.3e}")
+    }
+}
+
+/// The largest |M_n|, |F_n| (Eq. 42) a run accepts: Table 1's are 100 and 20; at 1e8 one of
+/// the three forces is a hundred million times another and the Newton solve works at the
+/// edge of f64.
+pub const MAX_DIMENSIONLESS: f64 = 1e8;
+
+/// The shortest time step relative to the protocol's end: below it t + Δt loses more than
+/// four digits of Δt to rounding.
+pub const MIN_RELATIVE_DT: f64 = 1e-12;
+
+/// Bytes of dense matrices per squared solved node N: H, K_f and the condensed tangent,
+/// (3N)² f64 each, and the dense fallback tangent's share (the 0.4 kB·N² of
+/// [`MAX_SWIMMER_NODES`]).
+pub const DENSE_BYTES_PER_NODE2: f64 = 400.0;
+
+/// What a run will be, known before it starts (`magswim run --dry-run`, the explorer's
+/// cost line): the mesh, the unknowns, the steps, the memory of its dense matrices and
+/// Eq. 42's numbers.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RunPlan {
+    pub triangles: usize,
+    pub nodes: usize,
+    /// The nodes solved: the mirror half's when it is solved, else all.
+    pub solved_nodes: usize,
+    pub free_dofs: usize,
+    pub planned_steps: usize,
+    /// The protocol's end (s).
+    pub t_end: f64,
+    /// The body's length along y (mm).
+    pub body_length: f64,
+    /// The dense matrices of one step (bytes).
+    pub memory_bytes: f64,
+    pub dimensionless: Option<Dimensionless>,
+}
+
+impl SwimmerSpec {
+    /// The run's plan: [`SwimmerSpec::check_runnable`], then the body, its mirror half and
+    /// the model built as the run builds them, without solving.
+    pub fn plan(&self) -> Result<RunPlan, TransientError> {
+        self.check_runnable()
+            .map_err(|e| TransientError::Setup(e.to_string()))?;
+        let whole = self.shell_body()?;
+        if whole
+            .mesh
+            .nodes
+            .iter()
+            .any(|p| !p.iter().all(|c| c.is_finite()))
+        {
+            return Err(TransientError::Setup(
+                "the body's mesh has coordinates that are not finite numbers".into(),
+            ));
+        }
+        let half = mirror_half_of(self, &whole);
+        let solved = half.as_ref().map(|h| half_body(&whole, h));
+        let (model, _, body_length) =
+            build_body(self, solved.as_ref().unwrap_or(&whole), half.is_some())?;
+        let n = model.node_count() as f64;
+        Ok(RunPlan {
+            triangles: whole.mesh.triangles.len(),
+            nodes: whole.mesh.nodes.len(),
+            solved_nodes: model.node_count(),
+            free_dofs: model.free_dofs(),
+            planned_steps: self.planned_steps(),
+            t_end: self.protocol.duration(),
+            body_length,
+            memory_bytes: DENSE_BYTES_PER_NODE2 * n * n,
+            dimensionless: self.dimensionless(),
+        })
+    }
+}
+
+/// Why a valid spec would not make a sensible run ([`SwimmerSpec::check_runnable`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RunnableError {
+    #[error(transparent)]
+    Steps(StepBudgetError),
+    #[error(
+        "the time step must be at least {MIN_RELATIVE_DT:e} of the protocol's end \
+         ({t_end:e} s), got Δt = {dt:e} s ({})",
+        if *periodic { "T / time.steps_per_period" } else { "time.ramp_dt" }
+    )]
+    StepTooShort { dt: f64, t_end: f64, periodic: bool },
+    #[error(
+        "{name} (Eq. 42) must be finite and at most {MAX_DIMENSIONLESS:e} in size, got {value:e}"
+    )]
+    Dimensionless { name: &'static str, value: f64 },
 }
 
 /// The record of a swimmer run.
@@ -493,8 +645,9 @@ pub fn swimming_velocity(
     protocol: &Protocol,
     skip_periods: usize,
 ) -> Option<SwimVelocity> {
+    let last = steps.last()?;
     let points: Vec<[f64; 2]> = protocol
-        .periodic_times(skip_periods)
+        .periodic_times_until(skip_periods, last.time)
         .iter()
         .filter_map(|&t| z_at(steps, t).map(|z| [t, z]))
         .collect();

@@ -211,9 +211,10 @@ impl Form {
             _ => None,
         };
         if let (Some(other), Some(v)) = (other, value) {
-            if v.is_finite() && v > 0.0 {
+            let converted = 2.0 * PI / v;
+            if v.is_finite() && v > 0.0 && converted.is_finite() && converted > 0.0 {
                 if let Some(j) = self.index_of(other) {
-                    self.rows[j].text = short(2.0 * PI / v);
+                    self.rows[j].text = short(converted);
                 }
             }
         }
@@ -261,7 +262,13 @@ impl Form {
         let mut table = self.base_table.clone();
         for row in &mut self.rows {
             row.error = None;
-            if !row.enabled || !row.is_edited() || row.def.kind == Kind::Omega {
+            if !row.enabled || !row.is_edited() {
+                continue;
+            }
+            if row.def.kind == Kind::Omega {
+                // ω writes T's row when it is a frequency (`set_text`); otherwise it is
+                // refused here, so that what is shown is what runs
+                row.error = parse_omega(&row.text).err();
                 continue;
             }
             match parse_row(row) {
@@ -273,7 +280,10 @@ impl Form {
             self.candidate = Err(row.error.clone().unwrap_or_default());
             return;
         }
-        self.candidate = SwimmerPreset::from_table(table).map_err(|e| self.blame(&e));
+        // the explorer runs what `magswim run` runs: the preset's run must make sense too
+        let candidate =
+            SwimmerPreset::from_table(table).and_then(|p| p.check_runnable().map(|()| p));
+        self.candidate = candidate.map_err(|e| self.blame(&e));
         self.refresh_preview();
     }
 
@@ -304,6 +314,12 @@ impl Form {
         });
         if let Some(row) = row {
             row.error = Some(message.clone());
+        }
+        // T and ω are one value: an error on T is shown on ω too
+        if key.as_deref() == Some(PERIOD_KEY) {
+            if let Some(j) = self.index_of(OMEGA_KEY) {
+                self.rows[j].error = Some(message.clone());
+            }
         }
         message
     }
@@ -382,6 +398,17 @@ fn initial_text(d: &FieldDef, table: &toml::Table) -> String {
         Some(toml::Value::Boolean(b)) => b.to_string(),
         Some(toml::Value::String(s)) => s.clone(),
         _ => String::new(),
+    }
+}
+
+/// ω (rad/s) from the ω row's text: finite, > 0, and with a finite T = 2π/ω > 0.
+fn parse_omega(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(w) if w.is_finite() && w > 0.0 && (2.0 * PI / w).is_finite() => Ok(w),
+        _ => Err(format!(
+            "'{OMEGA_KEY}' (ω = 2π/T) must be a finite number > 0 rad/s, got '{}'",
+            text.trim()
+        )),
     }
 }
 
@@ -483,7 +510,7 @@ mod tests {
         assert!(!f.is_valid());
         let e = f.rows[i].error.clone().unwrap();
         assert!(
-            e.contains("'geometry.thickness'") && e.contains("> 0"),
+            e.contains("'geometry.thickness'") && e.contains("in (0, 10000] mm"),
             "{e}"
         );
         f.revert(i);

@@ -319,6 +319,11 @@ fn render_shape(frame: &mut Frame, area: Rect, app: &App) {
         render_plan(frame, area, app);
         return;
     };
+    if !drawable(&run.yz) {
+        let text = "no side view: the shape's coordinates are not finite or beyond 1e12 mm";
+        render_note(frame, area, " side view y–z (mm) ", text);
+        return;
+    }
     let ([yc, zc], [half_y, half_z]) = fit(&run.yz, area);
     let title = match run.steps.last() {
         Some(s) => format!(" y–z (mm), t={:.3} s ", s.time),
@@ -343,14 +348,17 @@ fn render_shape(frame: &mut Frame, area: Rect, app: &App) {
 /// magnetic segments in red and the hinge lines in green.
 fn render_plan(frame: &mut Frame, area: Rect, app: &App) {
     let Some(p) = &app.form.preview else {
-        let text = Paragraph::new("no plan view: the design is invalid or comes from a mesh file")
-            .style(FAINT)
-            .wrap(Wrap { trim: true })
-            .block(Block::bordered().title(" plan view "));
-        frame.render_widget(text, area);
+        let text = "no plan view: the design is invalid or comes from a mesh file";
+        render_note(frame, area, " plan view ", text);
         return;
     };
     let points: Vec<[f64; 2]> = p.xy.iter().map(|q| [q[1], q[0]]).collect();
+    let hinge_ends: Vec<[f64; 2]> = p.hinges.iter().flatten().map(|q| [q[1], q[0]]).collect();
+    if !drawable(&points) || !drawable(&hinge_ends) {
+        let text = "no plan view: the design's coordinates are not finite or beyond 1e12 mm";
+        render_note(frame, area, " plan view ", text);
+        return;
+    }
     let ([yc, xc], [half_y, half_x]) = fit(&points, area);
     let canvas = Canvas::default()
         .block(Block::bordered().title(if area.width >= 46 {
@@ -378,6 +386,24 @@ fn render_plan(frame: &mut Frame, area: Rect, app: &App) {
             }
         });
     frame.render_widget(canvas, area);
+}
+
+/// Whether a canvas can draw `points`: every coordinate finite and within 1e12 mm (the
+/// canvas steps along each line dot by dot, so a NaN or an overflowing span never ends).
+fn drawable(points: &[[f64; 2]]) -> bool {
+    points
+        .iter()
+        .flatten()
+        .all(|c| c.is_finite() && c.abs() <= 1e12)
+}
+
+/// A bordered, faint note in place of a view.
+fn render_note(frame: &mut Frame, area: Rect, title: &str, text: &str) {
+    let note = Paragraph::new(text.to_string())
+        .style(FAINT)
+        .wrap(Wrap { trim: true })
+        .block(Block::bordered().title(title.to_string()));
+    frame.render_widget(note, area);
 }
 
 /// The centre and half-spans of canvas bounds that show `points` whole with equal scales
