@@ -239,7 +239,12 @@ fn a_saved_preset_is_valid_input_to_magswim_run_and_is_not_overwritten_unasked()
     typ(&mut a, "2");
     press(&mut a, KeyCode::Enter);
     press(&mut a, KeyCode::Char('s'));
-    for _ in 0.."paper-protocol-a".len() {
+    // an edited design is offered a new name, not the preset it came from
+    let Mode::Save { name } = a.mode.clone() else {
+        panic!("the save dialog");
+    };
+    assert_eq!(name, "paper-protocol-a-2");
+    for _ in 0..name.len() {
         press(&mut a, KeyCode::Backspace);
     }
     typ(&mut a, "longer-magnet");
@@ -250,16 +255,30 @@ fn a_saved_preset_is_valid_input_to_magswim_run_and_is_not_overwritten_unasked()
     };
     assert_eq!(saved.geometry.arm_magnetic_length, 2.0);
     assert_eq!(saved.name, "longer-magnet");
+    // its description says what was changed, and from what
+    assert!(
+        saved
+            .description
+            .ends_with("edited from paper-protocol-a: L_m = 2 mm"),
+        "{}",
+        saved.description
+    );
     let before = std::fs::read_to_string(&path).unwrap();
     // saving again under the same name asks; "no" leaves the file alone
     select(&mut a, "geometry.arm_magnetic_length");
     typ(&mut a, "3");
     press(&mut a, KeyCode::Enter);
     press(&mut a, KeyCode::Char('s'));
+    for _ in 0.."longer-magnet-2".len() {
+        press(&mut a, KeyCode::Backspace);
+    }
+    typ(&mut a, "longer-magnet");
     press(&mut a, KeyCode::Enter);
     assert!(matches!(a.mode, Mode::Confirm(Question::Overwrite { .. })));
     press(&mut a, KeyCode::Char('n'));
     assert_eq!(std::fs::read_to_string(&path).unwrap(), before);
+    let m = a.message.clone().unwrap();
+    assert_eq!(m.text, "nothing done: nothing saved", "'no' says so");
     // loading the original back replaces the design
     a.load_preset(&dir.join("paper-protocol-a.toml"));
     assert_eq!(
@@ -483,6 +502,10 @@ fn running(steps: usize) -> App {
 /// Feeds a fake run of `steps` steps to `a` as if the worker ran it.
 fn run_fake(a: &mut App, steps: usize, scale: f64) {
     press(a, KeyCode::Char('r'));
+    if a.mode == Mode::Confirm(Question::ReplaceResults) {
+        // the run before was not exported: the user answers yes
+        press(a, KeyCode::Char('y'));
+    }
     let id = submitted(a)[0].id;
     run_fake_steps(a, id, steps, scale);
 }
@@ -840,4 +863,86 @@ fn ramp_steps(n: usize) -> Vec<TimeStepReport> {
             bdf3: false,
         })
         .collect()
+}
+
+/// Quitting, loading another preset or starting a new run asks first when it would lose
+/// unsaved edits or a run's unexported results; "no" says that nothing was done.
+#[test]
+fn work_is_not_lost_without_asking() {
+    let mut a = app();
+    select(&mut a, "geometry.arm_magnetic_length");
+    typ(&mut a, "2");
+    press(&mut a, KeyCode::Enter);
+    press(&mut a, KeyCode::Char('q'));
+    let Mode::Confirm(Question::QuitLosing { what }) = a.mode.clone() else {
+        panic!("quitting with edits asks: {:?}", a.mode);
+    };
+    assert!(what.contains("unsaved edits"), "{what}");
+    press(&mut a, KeyCode::Char('n'));
+    assert!(!a.quit);
+    assert_eq!(
+        a.message.clone().unwrap().text,
+        "nothing done: not quitting"
+    );
+    // opening another preset over the edits asks too
+    press(&mut a, KeyCode::Char('o'));
+    press(&mut a, KeyCode::Enter);
+    assert!(
+        matches!(a.mode, Mode::Confirm(Question::Replace { .. })),
+        "{:?}",
+        a.mode
+    );
+    press(&mut a, KeyCode::Esc);
+    assert_eq!(a.form.rows[a.selected].text, "2", "the edit is kept");
+    // a finished run that was not exported: a new run and quitting ask
+    let mut a = app();
+    run_fake(&mut a, 80, 1.0);
+    let id = a.run.as_ref().unwrap().id;
+    worker(
+        &mut a,
+        WorkerMsg::Finished {
+            id,
+            totals: RunTotals {
+                steps: 80,
+                newton_iterations: 160,
+                step_cuts: 0,
+                wall_time_s: 3.0,
+                velocity: None,
+                body_lengths_per_period: None,
+            },
+        },
+    );
+    press(&mut a, KeyCode::Char('r'));
+    assert_eq!(a.mode, Mode::Confirm(Question::ReplaceResults));
+    press(&mut a, KeyCode::Char('n'));
+    assert!(submitted(&mut a).is_empty());
+    press(&mut a, KeyCode::Char('q'));
+    assert!(matches!(a.mode, Mode::Confirm(Question::QuitLosing { .. })));
+    press(&mut a, KeyCode::Char('y'));
+    assert!(a.quit);
+    // once exported, nothing is at risk
+    let mut a = app();
+    run_fake(&mut a, 80, 1.0);
+    a.on_exported(Ok(vec![PathBuf::from("z_trace.png")]));
+    assert_eq!(a.work_at_risk(), None);
+}
+
+/// An error about the design is cleared once an edit makes the design valid again (the row
+/// errors say what is still wrong).
+#[test]
+fn a_stale_error_is_cleared_when_its_cause_is_fixed() {
+    let mut a = app();
+    select(&mut a, "geometry.thickness");
+    typ(&mut a, "-0.1");
+    press(&mut a, KeyCode::Enter);
+    press(&mut a, KeyCode::Char('r'));
+    assert!(a.message.clone().unwrap().error);
+    press(&mut a, KeyCode::Enter);
+    for _ in 0..4 {
+        press(&mut a, KeyCode::Backspace);
+    }
+    typ(&mut a, "0.2");
+    press(&mut a, KeyCode::Enter);
+    assert!(a.form.is_valid());
+    assert_eq!(a.message, None, "the 'cannot run' message is gone");
 }

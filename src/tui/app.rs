@@ -169,6 +169,12 @@ pub enum Question {
     Restart(Start),
     /// Overwrite the preset file of this name?
     Overwrite { name: String },
+    /// Quit although `what` would be lost?
+    QuitLosing { what: String },
+    /// Load the preset at `path` over unsaved edits?
+    Replace { path: PathBuf },
+    /// Start a new run although the finished one was not exported?
+    ReplaceResults,
 }
 
 impl Question {
@@ -186,6 +192,24 @@ impl Question {
                 "'{}' exists. Overwrite it?",
                 files::preset_path(presets_dir, name).display()
             ),
+            Question::QuitLosing { what } => format!("Quit and lose {what}?"),
+            Question::Replace { path } => format!(
+                "Load '{}' and lose the unsaved edits (s saves them)?",
+                path.display()
+            ),
+            Question::ReplaceResults => {
+                "The last run was not exported (e exports it). Start a new run anyway?".into()
+            }
+        }
+    }
+
+    /// What declining the question leaves as it was, for the message that says so.
+    fn declined(&self) -> &'static str {
+        match self {
+            Question::Quit | Question::QuitLosing { .. } => "not quitting",
+            Question::Restart(_) | Question::ReplaceResults => "the current job and results kept",
+            Question::Overwrite { .. } => "nothing saved",
+            Question::Replace { .. } => "the edited design kept",
         }
     }
 }
@@ -238,6 +262,8 @@ pub struct RunView {
     pub velocity_error: Option<Result<f64, String>>,
     /// When the mid-surface first passed through itself, if it has (no contact model).
     pub self_intersection: Option<SelfIntersection>,
+    /// Whether its z(t) has been exported (`e`).
+    pub exported: bool,
 }
 
 impl RunView {
@@ -347,6 +373,17 @@ impl App {
         if key.kind == KeyEventKind::Release {
             return;
         }
+        let texts: Vec<String> = self.form.rows.iter().map(|r| r.text.clone()).collect();
+        self.dispatch(key);
+        // an error (a refused design, a failed run) is stale once an edit leaves the design
+        // valid: the row errors say what is still wrong
+        let changed = self.form.rows.iter().zip(&texts).any(|(r, t)| &r.text != t);
+        if changed && self.form.is_valid() && self.message.as_ref().is_some_and(|m| m.error) {
+            self.message = None;
+        }
+    }
+
+    fn dispatch(&mut self, key: KeyEvent) {
         let ctrl_c =
             key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c');
         match self.mode.clone() {
@@ -390,6 +427,11 @@ impl App {
             KeyCode::Char('w') => {
                 self.sweep_setup.fresh = true;
                 self.mode = Mode::Sweep;
+                if self.is_busy() {
+                    self.info(
+                        "a job is running: Enter in the sweep dialog asks before cancelling it",
+                    );
+                }
             }
             KeyCode::Char('v') => {
                 self.chart = match self.chart {
@@ -400,7 +442,7 @@ impl App {
             KeyCode::Char('o') | KeyCode::Char('l') => self.open_picker(),
             KeyCode::Char('s') => {
                 self.mode = Mode::Save {
-                    name: self.form.base.name.clone(),
+                    name: self.suggested_name(),
                 }
             }
             KeyCode::Char('?') | KeyCode::F(1) => self.mode = Mode::Help,
@@ -492,7 +534,12 @@ impl App {
             KeyCode::Enter => {
                 self.mode = Mode::Normal;
                 if let Some(e) = entries.get(selected) {
-                    self.load_preset(&e.path.clone());
+                    let path = e.path.clone();
+                    if self.form.is_edited() {
+                        self.mode = Mode::Confirm(Question::Replace { path });
+                    } else {
+                        self.load_preset(&path);
+                    }
                 }
             }
             KeyCode::Esc | KeyCode::Char('q') => self.mode = Mode::Normal,
@@ -527,13 +574,16 @@ impl App {
         }
         self.mode = Mode::Normal;
         if no {
+            self.info(format!("nothing done: {}", q.declined()));
             return;
         }
         match q {
-            Question::Quit => {
+            Question::Quit | Question::QuitLosing { .. } => {
                 self.cancel_run();
                 self.quit = true;
             }
+            Question::Replace { path } => self.load_preset(&path),
+            Question::ReplaceResults => self.start_run(),
             Question::Restart(start) => {
                 self.cancel_run();
                 match start {
@@ -548,9 +598,32 @@ impl App {
     fn ask_quit(&mut self) {
         if self.is_busy() {
             self.mode = Mode::Confirm(Question::Quit);
+        } else if let Some(what) = self.work_at_risk() {
+            self.mode = Mode::Confirm(Question::QuitLosing { what });
         } else {
             self.quit = true;
         }
+    }
+
+    /// What quitting now would lose: unsaved edits, a finished run not exported.
+    pub fn work_at_risk(&self) -> Option<String> {
+        let mut lost = Vec::new();
+        if self.form.is_edited() {
+            lost.push("the unsaved edits (s saves them)");
+        }
+        if self.unexported_results() {
+            lost.push("the last run's results (e exports them)");
+        }
+        (!lost.is_empty()).then(|| lost.join(" and "))
+    }
+
+    /// Whether the last run ended with a trace worth keeping that was not exported.
+    fn unexported_results(&self) -> bool {
+        self.run.as_ref().is_some_and(|r| {
+            !r.exported
+                && r.steps.len() > 1
+                && matches!(r.state, RunState::Finished(_) | RunState::Cancelled { .. })
+        })
     }
 
     /// `r`: runs the design, asking first when a run is active.
@@ -562,6 +635,10 @@ impl App {
         }
         if self.is_busy() {
             self.mode = Mode::Confirm(Question::Restart(Start::Run));
+            return;
+        }
+        if self.unexported_results() {
+            self.mode = Mode::Confirm(Question::ReplaceResults);
             return;
         }
         self.start_run();
@@ -722,6 +799,7 @@ impl App {
             preliminary: None,
             velocity_error: None,
             self_intersection: None,
+            exported: false,
         });
         self.effects.push(Effect::Submit(Job {
             id,
@@ -936,6 +1014,9 @@ impl App {
     pub fn on_exported(&mut self, result: Result<Vec<PathBuf>, String>) {
         match result {
             Ok(paths) => {
+                if let Some(run) = self.run.as_mut() {
+                    run.exported = true;
+                }
                 let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
                 self.info(format!("exported: {}", list.join(", ")));
             }
@@ -972,10 +1053,32 @@ impl App {
         }
     }
 
+    /// The name `s` offers: the loaded one for an unedited design, else the first of
+    /// `<name>-2`, `<name>-3`, … without a preset file, so that saving an edit does not
+    /// overwrite the preset it came from unless asked to.
+    fn suggested_name(&self) -> String {
+        let base = &self.form.base.name;
+        if !self.form.is_edited() {
+            return base.clone();
+        }
+        let stem = match base.rsplit_once('-') {
+            Some((stem, n)) if n.parse::<u32>().is_ok() => stem,
+            _ => base.as_str(),
+        };
+        (2..1000)
+            .map(|n| format!("{stem}-{n}"))
+            .find(|name| !files::preset_path(&self.presets_dir, name).exists())
+            .unwrap_or_else(|| base.clone())
+    }
+
     /// Saves the design as `name` (asking before overwriting unless `overwrite`).
     pub fn save(&mut self, name: &str, overwrite: bool) {
         let preset = match &self.form.candidate {
-            Ok(p) => p.clone(),
+            Ok(p) => {
+                let mut p = p.clone();
+                p.description = self.form.edited_description();
+                p
+            }
             Err(e) => {
                 let e = e.clone();
                 self.mode = Mode::Normal;

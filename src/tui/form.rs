@@ -334,6 +334,39 @@ impl Form {
         self.rows.iter().any(Row::is_edited)
     }
 
+    /// The loaded description, and for an edited design what was changed from the loaded
+    /// preset (`edited from paper-protocol-a: L_m = 3 mm, ω = 200 rad/s`), which a saved
+    /// preset carries so that it does not claim to be the one it came from.
+    pub fn edited_description(&self) -> String {
+        let changes: Vec<String> = self
+            .rows
+            .iter()
+            .filter(|r| r.is_edited() && r.enabled)
+            .map(|r| {
+                let unit = r.def.field.unit;
+                let text = if r.text.is_empty() {
+                    "default"
+                } else {
+                    r.text.trim()
+                };
+                format!(
+                    "{} = {text}{}{unit}",
+                    r.def.field.label,
+                    if unit.is_empty() { "" } else { " " }
+                )
+            })
+            .collect();
+        if changes.is_empty() {
+            return self.base.description.clone();
+        }
+        let edited = format!("edited from {}: {}", self.base.name, changes.join(", "));
+        if self.base.description.is_empty() {
+            edited
+        } else {
+            format!("{}; {edited}", self.base.description)
+        }
+    }
+
     /// L*, M_n and F_n (Eq. 42) of the current rows, when they are valid.
     pub fn dimensionless(&self) -> Option<Dimensionless> {
         self.candidate
