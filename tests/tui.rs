@@ -766,6 +766,48 @@ snapshot!(screen_help, {
     press(&mut a, KeyCode::Char('?'));
     a
 });
+// a message longer than the line wraps onto the next rows instead of losing its end
+snapshot!(screen_long_error_wrapped, {
+    let mut a = app();
+    select(&mut a, "geometry.hinge_offset");
+    typ(&mut a, "9.5");
+    press(&mut a, KeyCode::Enter);
+    press(&mut a, KeyCode::Char('r'));
+    a
+});
+// the picker scrolls to keep its selection in view, with where it is in the title
+snapshot!(screen_picker_at_its_last_entry, {
+    let dir = scratch("many-presets");
+    for k in 0..30 {
+        let text = PAPER_A.replacen(
+            "name = \"paper-protocol-a\"",
+            &format!("name = \"design-{k:02}\""),
+            1,
+        );
+        std::fs::write(dir.join(format!("design-{k:02}.toml")), text).unwrap();
+    }
+    let mut a = app_in(&dir);
+    press(&mut a, KeyCode::Char('o'));
+    for _ in 0..40 {
+        press(&mut a, KeyCode::Down);
+    }
+    a
+});
+// a value with an exponent keeps it in a narrow column
+snapshot!(screen_exponent_kept, {
+    let mut a = app();
+    select(&mut a, "fluid.viscosity");
+    typ(&mut a, "1.23456789e-9");
+    press(&mut a, KeyCode::Enter);
+    a
+});
+
+#[test]
+fn a_terminal_below_the_minimum_says_so() {
+    let text = screen_text(&app(), 50, 15);
+    assert!(text.contains("the terminal is 50×15; it needs"), "{text}");
+    insta::assert_snapshot!("screen_too_small_50x15", screen(&app(), 50, 15));
+}
 
 /// Issue 18's crash: ω = 1e308 rad/s passed validation (the planned step count wrapped
 /// around to 59) and the first step's velocity fit asked for the 1.6e307 periodic points of

@@ -41,16 +41,29 @@ const WARNING: Style = Style::new().fg(Color::Yellow).add_modifier(Modifier::BOL
 const FAINT: Style = Style::new().fg(Color::DarkGray);
 const BOLD: Style = Style::new().add_modifier(Modifier::BOLD);
 
+/// The smallest terminal the explorer draws in (columns, rows): the panel and the chart
+/// side by side, each still legible.
+pub const MIN_SIZE: (u16, u16) = (64, 20);
+
 /// Draws the whole screen.
 pub fn render(frame: &mut Frame, app: &App) {
+    let area = frame.area();
+    if area.width < MIN_SIZE.0 || area.height < MIN_SIZE.1 {
+        render_too_small(frame, area);
+        return;
+    }
+    // the message and the hint wrap onto more lines rather than lose their ends
+    let (message_text, hint_text) = (message_line(app), hint_line(app));
+    let message_rows = wrapped_rows(&message_text, area.width, 3);
+    let hint_rows = wrapped_rows(&hint_text, area.width, 2);
     let [header, body, status, message, hint] = Layout::vertical([
         Constraint::Length(1),
         Constraint::Min(8),
         Constraint::Length(1),
-        Constraint::Length(1),
-        Constraint::Length(1),
+        Constraint::Length(message_rows),
+        Constraint::Length(hint_rows),
     ])
-    .areas(frame.area());
+    .areas(area);
     render_header(frame, header, app);
     let panel_width = if body.width >= 100 { 40 } else { 34 };
     let [left, right] =
@@ -65,9 +78,40 @@ pub fn render(frame: &mut Frame, app: &App) {
     render_shape(frame, view, app);
     render_numbers(frame, numbers, app);
     frame.render_widget(Paragraph::new(status_line(app)), status);
-    frame.render_widget(Paragraph::new(message_line(app)), message);
-    frame.render_widget(Paragraph::new(hint_line(app)), hint);
+    let wrap = Wrap { trim: false };
+    frame.render_widget(Paragraph::new(message_text).wrap(wrap), message);
+    frame.render_widget(Paragraph::new(hint_text).wrap(wrap), hint);
     render_overlay(frame, app);
+}
+
+/// The screen below [`MIN_SIZE`]: what it is and what it needs.
+fn render_too_small(frame: &mut Frame, area: Rect) {
+    let text = format!(
+        "magswim explorer: the terminal is {}×{}; it needs at least {}×{} (columns × rows). \
+         Enlarge it, or press q to quit.",
+        area.width, area.height, MIN_SIZE.0, MIN_SIZE.1
+    );
+    frame.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), area);
+}
+
+/// The rows `line` takes when wrapped at word boundaries into `width` columns, at least 1
+/// and at most `most` (the rest is cut).
+fn wrapped_rows(line: &Line, width: u16, most: u16) -> u16 {
+    let width = width.max(1) as usize;
+    let text: String = line.spans.iter().map(|s| s.content.as_ref()).collect();
+    let (mut rows, mut used) = (1usize, 0usize);
+    for word in text.split(' ') {
+        let w = word.chars().count();
+        let need = if used == 0 { w } else { used + 1 + w };
+        if need <= width {
+            used = need;
+        } else {
+            // a word longer than the line is broken over as many rows as it needs
+            rows += 1 + w.saturating_sub(1) / width;
+            used = w % width;
+        }
+    }
+    (rows as u16).clamp(1, most)
 }
 
 fn render_header(frame: &mut Frame, area: Rect, app: &App) {
@@ -138,9 +182,7 @@ fn row_line(row: &Row, selected: bool, editing: bool, width: usize) -> Line<'sta
     } else {
         shown
     };
-    if value.chars().count() > width {
-        value = value.chars().take(width - 1).collect::<String>() + "…";
-    }
+    value = fit_value(&value, width);
     let text = format!(
         "{mark}{:<8} {value:>width$} {}",
         row.def.field.label, row.def.field.unit
@@ -159,6 +201,29 @@ fn row_line(row: &Row, selected: bool, editing: bool, width: usize) -> Line<'sta
         }
     }
     Line::from(Span::styled(text, style))
+}
+
+/// `value` in at most `width` columns: a number too long loses digits of its mantissa,
+/// never its exponent (`1.234567e-10` in 9 columns is `1.23…e-10`); other text is cut with
+/// an ellipsis.
+fn fit_value(value: &str, width: usize) -> String {
+    let n = value.chars().count();
+    if n <= width {
+        return value.to_string();
+    }
+    if let Some(at) = value.find(['e', 'E']) {
+        let (mantissa, exponent) = value.split_at(at);
+        let keep = width.saturating_sub(exponent.chars().count() + 1);
+        if keep >= 2 && mantissa.parse::<f64>().is_ok() {
+            let head: String = mantissa.chars().take(keep).collect();
+            return format!("{head}…{exponent}");
+        }
+    }
+    value
+        .chars()
+        .take(width.saturating_sub(1))
+        .collect::<String>()
+        + "…"
 }
 
 /// z(t) of the tracked point (the current run over the previous one), or the sweep.
@@ -647,11 +712,20 @@ fn render_overlay(frame: &mut Frame, app: &App) {
             );
         }
         Mode::Picker { entries, selected } => {
+            // as many entries as fit, scrolled to keep the selection in view
+            let shown = (area.height.saturating_sub(6) as usize).clamp(1, entries.len().max(1));
+            let first = selected
+                .saturating_sub(shown.saturating_sub(1))
+                .min(entries.len().saturating_sub(shown));
             let lines: Vec<Line> = entries
                 .iter()
                 .enumerate()
+                .skip(first)
+                .take(shown)
                 .map(|(i, e)| {
-                    let text = format!("{:<24} {}", e.name, e.description);
+                    // one row each: the description cut to the popup's width
+                    let inner = area.width.min(78).saturating_sub(2) as usize;
+                    let text = fit_value(&format!("{:<24} {}", e.name, e.description), inner);
                     let mut style = match e.problem {
                         Some(_) => FAINT,
                         None => Style::new(),
@@ -667,15 +741,21 @@ fn render_overlay(frame: &mut Frame, app: &App) {
                 .and_then(|e| e.problem.clone())
                 .unwrap_or_else(|| "Enter loads, Esc closes".into());
             let mut lines = lines;
-            lines.push(Line::from(""));
+            let more = match (first > 0, first + shown < entries.len()) {
+                (true, true) => "↑↓ more",
+                (true, false) => "↑ more",
+                (false, true) => "↓ more",
+                (false, false) => "",
+            };
+            lines.push(Line::from(Span::styled(more, FAINT)));
             lines.push(Line::from(Span::styled(note, FAINT)));
             let h = lines.len() as u16 + 2;
-            popup(
-                frame,
-                centered(area, 78, h),
-                " Open a preset (presets/) ",
-                lines,
+            let title = format!(
+                " Open a preset (presets/): {} of {} ",
+                selected + 1,
+                entries.len()
             );
+            popup(frame, centered(area, 78, h), &title, lines);
         }
         Mode::Save { name } => {
             let path = super::files::preset_path(&app.presets_dir, name);
