@@ -802,6 +802,13 @@ snapshot!(screen_exponent_kept, {
     a
 });
 
+// a terminal without UTF-8: the same screen in ASCII (charts in *, boxes in +-|)
+snapshot!(screen_ascii, {
+    let mut a = rerun();
+    a.ascii = true;
+    a
+});
+
 #[test]
 fn a_terminal_below_the_minimum_says_so() {
     let text = screen_text(&app(), 50, 15);

@@ -70,6 +70,10 @@ pub enum Command {
 pub struct TuiArgs {
     /// The swimmer preset to open (TOML); default the paper's protocol A.
     pub preset: Option<PathBuf>,
+    /// Draw in ASCII only (charts in `*`, boxes in `+-|`, units spelled in ASCII): chosen
+    /// by itself when the locale (LC_ALL, LC_CTYPE, LANG) is not UTF-8.
+    #[arg(long)]
+    pub ascii: bool,
 }
 
 /// Arguments of `magswim run`.
@@ -172,8 +176,8 @@ pub fn execute(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<ExitCode>
         Some(Command::SweepMerge(args)) => {
             sweep::command_sweep_merge(&args).map(|()| ExitCode::SUCCESS)
         }
-        Some(Command::Tui(args)) => command_tui(args.preset.as_deref()),
-        None => command_tui(None),
+        Some(Command::Tui(args)) => command_tui(args.preset.as_deref(), args.ascii),
+        None => command_tui(None, false),
     }
 }
 
@@ -237,10 +241,11 @@ fn command_run(args: &RunArgs) -> Result<()> {
 
 /// Opens the explorer; a terminal that is not interactive or a preset that cannot be opened
 /// is an input error (exit code 2).
-fn command_tui(preset: Option<&Path>) -> Result<ExitCode> {
-    match crate::tui::run(preset) {
+fn command_tui(preset: Option<&Path>, ascii: bool) -> Result<ExitCode> {
+    use crate::tui::TuiError;
+    match crate::tui::run(preset, ascii) {
         Ok(()) => Ok(ExitCode::SUCCESS),
-        Err(e @ (crate::tui::TuiError::NotATerminal | crate::tui::TuiError::Preset(_))) => {
+        Err(e @ (TuiError::NotATerminal | TuiError::DumbTerminal | TuiError::Preset(_))) => {
             eprintln!("error: {e}");
             Ok(ExitCode::from(2))
         }

@@ -323,6 +323,8 @@ pub struct App {
     /// Work for the event loop.
     pub effects: Vec<Effect>,
     pub quit: bool,
+    /// Draw in ASCII only (`tui::ascii`): a terminal without UTF-8.
+    pub ascii: bool,
     next_id: u64,
 }
 
@@ -344,6 +346,7 @@ impl App {
             output_dir,
             effects: Vec::new(),
             quit: false,
+            ascii: false,
             next_id: 1,
         }
     }

@@ -9,6 +9,7 @@
 //! `TestBackend`.
 
 pub mod app;
+pub mod ascii;
 pub mod files;
 pub mod form;
 pub mod view;
@@ -48,6 +49,8 @@ pub enum TuiError {
     NotATerminal,
     #[error("cannot open the preset: {0}")]
     Preset(String),
+    #[error("TERM=dumb: the explorer needs a terminal that can move its cursor and redraw; run a preset headless with `magswim run PRESET`")]
+    DumbTerminal,
     #[error("terminal error: {0}")]
     Io(#[from] std::io::Error),
 }
@@ -87,18 +90,23 @@ impl LoopStats {
     }
 }
 
-/// Opens the explorer on the preset at `path` (default: protocol A) in this terminal.
-pub fn run(path: Option<&Path>) -> Result<(), TuiError> {
+/// Opens the explorer on the preset at `path` (default: protocol A) in this terminal, in
+/// ASCII when `ascii` or when the locale is not UTF-8 ([`ascii`]).
+pub fn run(path: Option<&Path>, ascii: bool) -> Result<(), TuiError> {
     use std::io::IsTerminal;
     let form = initial_form(path)?;
     if !(std::io::stdin().is_terminal() && std::io::stdout().is_terminal()) {
         return Err(TuiError::NotATerminal);
+    }
+    if std::env::var("TERM").is_ok_and(|t| t == "dumb") {
+        return Err(TuiError::DumbTerminal);
     }
     let (tx, rx) = mpsc::channel();
     spawn_input(tx.clone())?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let jobs = worker::spawn(tx.clone(), threads)?;
     let mut app = App::new(form, PathBuf::from("presets"), PathBuf::from("output"));
+    app.ascii = ascii || !ascii::environment_is_utf8();
     install_panic_hook();
     let mut terminal = ratatui::init();
     let start = Instant::now();

@@ -50,6 +50,9 @@ pub fn render(frame: &mut Frame, app: &App) {
     let area = frame.area();
     if area.width < MIN_SIZE.0 || area.height < MIN_SIZE.1 {
         render_too_small(frame, area);
+        if app.ascii {
+            super::ascii::asciify(frame.buffer_mut());
+        }
         return;
     }
     // the message and the hint wrap onto more lines rather than lose their ends
@@ -82,6 +85,9 @@ pub fn render(frame: &mut Frame, app: &App) {
     frame.render_widget(Paragraph::new(message_text).wrap(wrap), message);
     frame.render_widget(Paragraph::new(hint_text).wrap(wrap), hint);
     render_overlay(frame, app);
+    if app.ascii {
+        super::ascii::asciify(frame.buffer_mut());
+    }
 }
 
 /// The screen below [`MIN_SIZE`]: what it is and what it needs.
