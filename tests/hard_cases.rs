@@ -522,7 +522,7 @@ fn hard_case_10_bad_presets_name_the_field() {
     let cases = [
         (
             "swimmer-zero-thickness",
-            "'geometry.thickness' must be > 0 mm, got 0.0",
+            "'geometry.thickness' must be in (0, 10000] mm, got 0.0",
         ),
         (
             "zero-thickness",
@@ -540,7 +540,7 @@ fn hard_case_10_bad_presets_name_the_field() {
         ),
         (
             "swimmer-negative-elastic-length",
-            "'geometry.arm_elastic_length' must be ≥ 0 mm, got -2.0",
+            "'geometry.arm_elastic_length' must be in [0, 10000] mm, got -2.0",
         ),
         (
             "swimmer-unknown-key",

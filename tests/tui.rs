@@ -802,6 +802,15 @@ snapshot!(screen_exponent_kept, {
     a
 });
 
+// a heavy design's cost before it runs: nodes, unknowns, steps, expected time and memory
+snapshot!(screen_cost_of_a_heavy_design, {
+    let mut a = app();
+    select(&mut a, "geometry.arm_divisions_length");
+    typ(&mut a, "100");
+    press(&mut a, KeyCode::Enter);
+    a
+});
+
 // a terminal without UTF-8: the same screen in ASCII (charts in *, boxes in +-|)
 snapshot!(screen_ascii, {
     let mut a = rerun();

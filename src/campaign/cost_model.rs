@@ -104,6 +104,47 @@ pub struct CostRow {
 /// period; BDF2 at 64 took 924 in 447, and 1054 before the triads turned with the nodes).
 pub const PERIODIC_ITERATIONS: f64 = 2.40;
 
+/// A periodic step's wall time (s) against the nodes solved, as measured by this study on
+/// two cores (docs/speed.md, "Cost model": Table 1's swimmer from 174 to 1664 solved nodes,
+/// the mirror half and the whole body together, at 2.36 iterations a step).
+pub const MEASURED_STEP_S: [(f64, f64); 10] = [
+    (174.0, 0.024),
+    (209.0, 0.034),
+    (303.0, 0.078),
+    (334.0, 0.093),
+    (583.0, 0.386),
+    (595.0, 0.468),
+    (997.0, 2.188),
+    (1101.0, 2.671),
+    (1317.0, 3.923),
+    (1664.0, 7.397),
+];
+
+/// The fitted exponent of a periodic step's cost in the nodes solved (docs/speed.md).
+pub const STEP_EXPONENT: f64 = 2.78;
+
+/// The expected wall time of a periodic step (s) on two cores for `solved_nodes`: the
+/// measured costs interpolated in log–log, and beyond them extended with the fitted
+/// exponent (below the smallest, where fixed costs dominate, held at its cost).
+pub fn predicted_step_s(solved_nodes: usize) -> f64 {
+    let n = solved_nodes.max(1) as f64;
+    let table = &MEASURED_STEP_S;
+    let (first, last) = (table[0], table[table.len() - 1]);
+    if n <= first.0 {
+        return first.1;
+    }
+    if n >= last.0 {
+        return last.1 * (n / last.0).powf(STEP_EXPONENT);
+    }
+    let k = table
+        .iter()
+        .position(|&(m, _)| m >= n)
+        .unwrap_or(table.len() - 1);
+    let ((n0, t0), (n1, t1)) = (table[k - 1], table[k]);
+    let w = (n / n0).ln() / (n1 / n0).ln();
+    (t0.ln() + w * (t1 / t0).ln()).exp()
+}
+
 /// A part of a step's cost, by name, as read from a row (s).
 pub type CostPart = (&'static str, fn(&CostRow) -> f64);
 
@@ -196,6 +237,19 @@ pub fn power_law(points: &[(f64, f64)]) -> Option<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_predicted_step_passes_through_the_measured_ones_and_grows_with_the_fit() {
+        for &(n, t) in &MEASURED_STEP_S {
+            assert!((predicted_step_s(n as usize) - t).abs() < 1e-12 * t);
+        }
+        let (a, b) = (predicted_step_s(174), predicted_step_s(303));
+        let mid = predicted_step_s(250);
+        assert!(a < mid && mid < b);
+        // beyond the table: doubling the nodes multiplies the cost by 2^2.78
+        let ratio = predicted_step_s(6656) / predicted_step_s(3328);
+        assert!((ratio - 2f64.powf(STEP_EXPONENT)).abs() < 1e-9);
+    }
 
     #[test]
     fn the_power_law_fit_recovers_an_exponent() {

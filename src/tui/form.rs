@@ -12,7 +12,7 @@ use crate::preset::{field_doc, Field, PresetError};
 use crate::scene::dimensionless::Dimensionless;
 pub use crate::scene::schema::short;
 use crate::scene::schema::{field, Check, DefaultValue};
-use crate::scene::swimmer::ShellBody;
+use crate::scene::swimmer::{RunPlan, ShellBody};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -122,6 +122,9 @@ pub struct Form {
     pub candidate: Result<SwimmerPreset, String>,
     /// The mesh of the candidate's geometry, for the plan view (generator bodies only).
     pub preview: Option<Preview>,
+    /// What the candidate's run will be (mesh, unknowns, steps, memory), and the preset it
+    /// was planned for; `Err` says why it cannot be built.
+    pub plan: Option<(SwimmerPreset, Result<RunPlan, String>)>,
 }
 
 /// The flat swimmer of the current rows, as the plan view draws it.
@@ -188,6 +191,7 @@ impl Form {
         let mut form = Form {
             candidate: Ok(preset.clone()),
             preview: None,
+            plan: None,
             base_table: table,
             base: preset,
             source,
@@ -285,6 +289,26 @@ impl Form {
             SwimmerPreset::from_table(table).and_then(|p| p.check_runnable().map(|()| p));
         self.candidate = candidate.map_err(|e| self.blame(&e));
         self.refresh_preview();
+        self.refresh_plan();
+    }
+
+    /// Re-plans the run when the candidate changed: its model built as `magswim run
+    /// --dry-run` builds it (a Gmsh body read relative to the preset's directory).
+    fn refresh_plan(&mut self) {
+        let Ok(p) = &self.candidate else {
+            self.plan = None;
+            return;
+        };
+        if self.plan.as_ref().is_some_and(|(planned, _)| planned == p) {
+            return;
+        }
+        let base = self
+            .source
+            .as_deref()
+            .and_then(std::path::Path::parent)
+            .unwrap_or(std::path::Path::new("."));
+        let plan = p.plan(base).map_err(|e| e.to_string());
+        self.plan = Some((p.clone(), plan));
     }
 
     /// Re-meshes the plan view when the candidate's geometry changed.

@@ -57,12 +57,14 @@ pub fn render(frame: &mut Frame, app: &App) {
     }
     // the message and the hint wrap onto more lines rather than lose their ends
     let (message_text, hint_text) = (message_line(app), hint_line(app));
+    let status_text = status_line(app);
+    let status_rows = wrapped_rows(&status_text, area.width, 2);
     let message_rows = wrapped_rows(&message_text, area.width, 3);
     let hint_rows = wrapped_rows(&hint_text, area.width, 2);
     let [header, body, status, message, hint] = Layout::vertical([
         Constraint::Length(1),
         Constraint::Min(8),
-        Constraint::Length(1),
+        Constraint::Length(status_rows),
         Constraint::Length(message_rows),
         Constraint::Length(hint_rows),
     ])
@@ -80,7 +82,10 @@ pub fn render(frame: &mut Frame, app: &App) {
         Layout::horizontal([Constraint::Min(16), Constraint::Length(22)]).areas(lower);
     render_shape(frame, view, app);
     render_numbers(frame, numbers, app);
-    frame.render_widget(Paragraph::new(status_line(app)), status);
+    frame.render_widget(
+        Paragraph::new(status_text).wrap(Wrap { trim: false }),
+        status,
+    );
     let wrap = Wrap { trim: false };
     frame.render_widget(Paragraph::new(message_text).wrap(wrap), message);
     frame.render_widget(Paragraph::new(hint_text).wrap(wrap), hint);
@@ -549,6 +554,39 @@ fn clock(s: f64) -> String {
 
 /// The run's status, led by a self-intersection warning when there is one (it makes the
 /// rest of the run unphysical, so it goes first, where a narrow terminal keeps it).
+/// The design's cost before it runs: nodes (solved), unknowns, steps, the expected time on
+/// two cores from the measured cost model, and the dense matrices' memory.
+fn cost_text(app: &App) -> String {
+    match app.form.plan.as_ref().map(|(_, plan)| plan) {
+        Some(Ok(p)) => {
+            let total = p.planned_steps as f64
+                * crate::campaign::cost_model::predicted_step_s(p.solved_nodes);
+            format!(
+                "{} nodes ({} solved), {} DOFs, {} steps ≈ {} on 2 cores, {:.0} MB",
+                p.nodes,
+                p.solved_nodes,
+                p.free_dofs,
+                p.planned_steps,
+                duration_text(total),
+                p.memory_bytes / 1e6
+            )
+        }
+        Some(Err(e)) => format!("cannot be built: {e}"),
+        None => "not planned: the design is invalid".into(),
+    }
+}
+
+/// A duration (s) as seconds, minutes or hours.
+fn duration_text(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
 fn status_line(app: &App) -> Line<'static> {
     let line = run_status(app);
     match app.run.as_ref().and_then(|r| r.self_intersection.as_ref()) {
@@ -573,7 +611,10 @@ fn run_status(app: &App) -> Line<'static> {
     }
     let Some(run) = &app.run else {
         return Line::from(Span::styled(
-            "idle · r runs the design · ? lists the keys",
+            format!(
+                "idle · {} · r runs the design · ? lists the keys",
+                cost_text(app)
+            ),
             FAINT,
         ));
     };
