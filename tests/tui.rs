@@ -766,6 +766,13 @@ snapshot!(screen_help, {
     press(&mut a, KeyCode::Char('?'));
     a
 });
+// the help's second page: what L*, M_n, F_n, the phases and V ± e are
+snapshot!(screen_help_guide, {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('?'));
+    press(&mut a, KeyCode::Char('?'));
+    a
+});
 // a message longer than the line wraps onto the next rows instead of losing its end
 snapshot!(screen_long_error_wrapped, {
     let mut a = app();

@@ -1,6 +1,7 @@
 //! The explorer end to end, as a new user drives it, through tmux (`send-keys` /
 //! `capture-pane`): open it, change L_m and T, run, watch the trace grow, cancel, run a
-//! shortened protocol to completion, export the z(t) PNG, save a preset, quit. Skipped (with
+//! shortened protocol to completion, export the z(t) PNG, save a preset, quit (asked, an edit
+//! being unsaved); an absurd ω refused on the way. Skipped (with
 //! a note on stderr) when tmux is not installed.
 //!
 //! It also measures, while a run is active, how long a key press takes to show on the
@@ -136,8 +137,19 @@ fn the_explorer_end_to_end_through_tmux() {
     t.select(0, row("geometry.arm_magnetic_length"));
     t.keys(&["2", "Enter"]);
     t.wait_for("L* = 2/11", long, |s| s.contains("L*  = 0.1818"));
+    // ω = 1e308 rad/s is refused on its row, naming the step budget (it used to crash the
+    // explorer at the first step, issue 18); u reverts it
+    t.select(row("geometry.arm_magnetic_length"), row("protocol.omega"));
+    t.keys(&["1", "e", "3", "0", "8", "Enter"]);
+    t.wait_for("ω = 1e308 refused", long, |s| {
+        s.contains("'protocol.period' must be such that the oscillations")
+    });
+    t.keys(&["u"]);
+    t.wait_for("ω reverted", long, |s| {
+        s.contains("167.552") && !s.contains("must be such that")
+    });
     // T = 0.05 s: ω = 2π/T
-    t.select(row("geometry.arm_magnetic_length"), row("protocol.period"));
+    t.select(row("protocol.omega"), row("protocol.period"));
     t.keys(&["0", ".", "0", "5", "Enter"]);
     t.wait_for("ω = 2π/0.05", long, |s| s.contains("125.664"));
 
@@ -159,13 +171,13 @@ fn the_explorer_end_to_end_through_tmux() {
     let pressed = Instant::now();
     t.keys(&["?"]);
     t.wait_for("the help overlay", long, |s| {
-        s.contains("Keys (any key closes)")
+        s.contains("Keys (? next page")
     });
     let seen_ms = pressed.elapsed().as_secs_f64() * 1e3;
     eprintln!("key press to screen through tmux, during a run: {seen_ms:.1} ms");
     t.keys(&["Escape"]);
     t.wait_for("the help overlay closed", long, |s| {
-        !s.contains("Keys (any key")
+        !s.contains("Keys (? next")
     });
 
     // cancel
@@ -177,7 +189,10 @@ fn the_explorer_end_to_end_through_tmux() {
     t.keys(&[
         "0", ".", "2", "5", "Enter", "Down", "0", ".", "4", "5", "Enter",
     ]);
+    // the cancelled run was not exported: a new run asks first
     t.keys(&["r"]);
+    t.wait_for("the question", long, |s| s.contains("was not exported"));
+    t.keys(&["y"]);
     let done = t.wait_for("the run to finish", Duration::from_secs(300), |s| {
         s.contains("✓ done")
     });
@@ -198,10 +213,12 @@ fn the_explorer_end_to_end_through_tmux() {
     let bytes = std::fs::read(&png).unwrap();
     assert!(bytes.starts_with(b"\x89PNG"), "{}", png.display());
 
-    // save as a preset: the name prompt starts with the loaded name
+    // save as a preset: the name prompt offers a new name for the edited design
     t.keys(&["s"]);
-    t.wait_for("the save prompt", long, |s| s.contains("Save the design"));
-    for _ in 0.."paper-protocol-a".len() {
+    t.wait_for("the save prompt", long, |s| {
+        s.contains("Save the design") && s.contains("paper-protocol-a-2")
+    });
+    for _ in 0.."paper-protocol-a-2".len() {
         t.keys(&["BSpace"]);
     }
     t.keys(&["e", "2", "e", "-", "d", "e", "s", "i", "g", "n", "Enter"]);
@@ -216,8 +233,14 @@ fn the_explorer_end_to_end_through_tmux() {
     );
     assert_eq!(saved["protocol"]["period"].as_float(), Some(0.05));
 
-    // quit: nothing is running, so at once
+    // quitting with an unsaved edit asks; yes quits
+    t.select(row("protocol.t_final"), row("geometry.arm_magnetic_length"));
+    t.keys(&["3", "Enter"]);
     t.keys(&["q"]);
+    t.wait_for("the quit question", long, |s| {
+        s.contains("Quit and lose the unsaved edits")
+    });
+    t.keys(&["y"]);
     let start = Instant::now();
     while t.alive() && start.elapsed() < Duration::from_secs(10) {
         std::thread::sleep(Duration::from_millis(20));

@@ -201,7 +201,9 @@ fn solve_level(
     spec: &SwimmerSpec,
 ) -> Result<(SwimmerRun, Recorder, Option<Checkpoint>)> {
     let out = &preset.output;
-    let mut recorder = Recorder::new(out.snapshots, out.vtk_frames, spec.protocol.duration());
+    let period = spec.protocol.first_swing().map(|s| s.period);
+    let t_end = spec.protocol.duration();
+    let mut recorder = Recorder::new(out.snapshots, out.vtk_frames, t_end, period);
     let mut progress = Progress::new(std::io::stderr().is_terminal(), spec);
     let cancel = AtomicBool::new(false);
     let mut report = |r: &TimeStepReport, m: &ShellModel| {

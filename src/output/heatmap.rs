@@ -1,5 +1,5 @@
 //! PNG colour maps: a scalar on a regular grid as coloured cells (perceptually uniform,
-//! colour-blind-safe viridis), a colour bar with its unit, optional overlay line segments
+//! colour-blind-safe viridis, or a blue–white–red diverging map for signed values), a colour bar with its unit, optional overlay line segments
 //! (e.g. body outlines), and grey for missing (NaN) values.
 //!
 //! Text uses the embedded font of [`super::plot`], so nothing depends on system fonts.
@@ -34,6 +34,30 @@ pub struct Heatmap {
     pub lines: Vec<Vec<(f64, f64)>>,
     /// Image size in pixels. Default 900 × 760 (a square plot area beside the colour bar).
     pub size: (u32, u32),
+    /// The colour map: viridis for a magnitude, a diverging map for a signed value whose
+    /// zero matters (`value_range` then symmetric about it).
+    pub palette: Palette,
+}
+
+/// The colour maps of a heat map.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Palette {
+    /// Perceptually uniform, for magnitudes.
+    #[default]
+    Viridis,
+    /// Blue through white to red (ColorBrewer's RdBu, reversed): zero is white, the sign
+    /// is the hue, for signed quantities such as a velocity component.
+    Diverging,
+}
+
+impl Palette {
+    /// The colour at `t` ∈ [0, 1] of the colour bar.
+    pub fn at(self, t: f64) -> RGBColor {
+        match self {
+            Palette::Viridis => sample(&VIRIDIS, t),
+            Palette::Diverging => sample(&BLUE_WHITE_RED, t),
+        }
+    }
 }
 
 impl Heatmap {
@@ -62,6 +86,7 @@ impl Heatmap {
             value_range: None,
             lines: Vec::new(),
             size: (900, 760),
+            palette: Palette::Viridis,
         }
     }
 
@@ -125,20 +150,38 @@ const VIRIDIS: [(u8, u8, u8); 9] = [
     (253, 231, 37),
 ];
 
+/// ColorBrewer's 9-class RdBu (Brewer, colorbrewer2.org), from blue to red.
+const BLUE_WHITE_RED: [(u8, u8, u8); 9] = [
+    (33, 102, 172),
+    (67, 147, 195),
+    (146, 197, 222),
+    (209, 229, 240),
+    (247, 247, 247),
+    (253, 219, 199),
+    (244, 165, 130),
+    (214, 96, 77),
+    (178, 24, 43),
+];
+
 /// The colour of missing values.
 const MISSING: RGBColor = RGBColor(170, 170, 170);
 
 /// Viridis at `t` ∈ [0, 1] (clamped), linear between the samples.
 pub fn viridis(t: f64) -> RGBColor {
+    sample(&VIRIDIS, t)
+}
+
+/// The map `samples` at `t` ∈ [0, 1] (clamped; NaN is the low end), linear between them.
+fn sample(samples: &[(u8, u8, u8)], t: f64) -> RGBColor {
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let x = t * (VIRIDIS.len() - 1) as f64;
-    let k = (x.floor() as usize).min(VIRIDIS.len() - 2);
+    let x = t * (samples.len() - 1) as f64;
+    let k = (x.floor() as usize).min(samples.len() - 2);
     let f = x - k as f64;
-    let (a, b) = (VIRIDIS[k], VIRIDIS[k + 1]);
+    let (a, b) = (samples[k], samples[k + 1]);
     let mix = |p: u8, q: u8| (p as f64 + f * (q as f64 - p as f64)).round() as u8;
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
@@ -198,7 +241,7 @@ fn render(map: &Heatmap, file: &Path) -> Result<(), String> {
             let (x, y) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
             let v = map.values[j * map.nx + i];
             let color = if v.is_finite() {
-                viridis((v - lo) / (hi - lo))
+                map.palette.at((v - lo) / (hi - lo))
             } else {
                 MISSING
             };
@@ -241,7 +284,7 @@ fn draw_color_bar<DB: DrawingBackend>(
     let h = (hi - lo) / STEPS as f64;
     bar.draw_series((0..STEPS).map(|k| {
         let v = lo + k as f64 * h;
-        let color = viridis((k as f64 + 0.5) / STEPS as f64);
+        let color = map.palette.at((k as f64 + 0.5) / STEPS as f64);
         Rectangle::new([(0.0, v), (1.0, v + h)], color.filled())
     }))?;
     // The labels after the bar, so that the bar never covers them.
@@ -344,6 +387,14 @@ pub fn clip_segment(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_diverging_map_is_white_at_its_centre_and_blue_below_red_above() {
+        let d = Palette::Diverging;
+        assert_eq!(d.at(0.5), RGBColor(247, 247, 247));
+        let (low, high) = (d.at(0.0), d.at(1.0));
+        assert!(low.2 > low.0 && high.0 > high.2, "{low:?} {high:?}");
+    }
 
     #[test]
     fn viridis_ends_and_clamps() {

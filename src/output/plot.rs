@@ -25,6 +25,9 @@ pub enum Style {
     /// A vertical bar between each pair of consecutive points, `(x, y − e)` and `(x, y + e)`:
     /// error bars ([`Series::error_bars`]).
     ErrorBars,
+    /// A vertical line through the whole plot at each point's x (its y is not used and does
+    /// not widen the axis): a marked time such as a phase boundary ([`Series::vertical`]).
+    Vertical,
 }
 
 /// One labelled data series.
@@ -59,6 +62,16 @@ impl Series {
                 .flat_map(|&(x, y, e)| [(x, y - e), (x, y + e)])
                 .collect(),
             style: Style::ErrorBars,
+            color,
+        }
+    }
+
+    /// Vertical lines at each of `xs` across the whole plot, in palette colour `color`.
+    pub fn vertical(label: impl Into<String>, xs: &[f64], color: usize) -> Series {
+        Series {
+            label: label.into(),
+            points: xs.iter().map(|&x| (x, f64::NAN)).collect(),
+            style: Style::Vertical,
             color,
         }
     }
@@ -212,7 +225,12 @@ where
     }
     mesh.draw().map_err(|e| e.to_string())?;
     for series in &plot.series {
-        draw_series(&mut chart, series, (plot.log_x, plot.log_y))?;
+        draw_series(
+            &mut chart,
+            series,
+            (plot.log_x, plot.log_y),
+            (ys.start, ys.end),
+        )?;
     }
     draw_legend(&mut chart, plot.legend)
 }
@@ -221,6 +239,7 @@ fn draw_series<'a, 'b: 'a, X, Y>(
     chart: &mut Chart<'a, 'b, X, Y>,
     series: &Series,
     log: (bool, bool),
+    (bottom, top): (f64, f64),
 ) -> Result<(), String>
 where
     X: Ranged<ValueType = f64>,
@@ -229,6 +248,13 @@ where
     let color = palette(series.color);
     let points = series.points.iter().copied().filter(|&p| drawable(p, log));
     let annotation = match series.style {
+        Style::Vertical => chart.draw_series(
+            series
+                .points
+                .iter()
+                .filter(|p| drawable((p.0, bottom), log))
+                .map(|p| PathElement::new(vec![(p.0, bottom), (p.0, top)], color.stroke_width(2))),
+        ),
         Style::Line => chart.draw_series(LineSeries::new(points, color.stroke_width(2))),
         Style::Markers => {
             chart.draw_series(points.map(|p| Circle::new(p, 4, color.stroke_width(2))))
@@ -252,7 +278,7 @@ where
     annotation
         .label(series.label.as_str())
         .legend(move |(x, y)| match style {
-            Style::Line => {
+            Style::Line | Style::Vertical => {
                 PathElement::new([(x, y), (x + 24, y)], color.stroke_width(2)).into_dyn()
             }
             Style::Markers => Circle::new((x + 12, y), 4, color.stroke_width(2)).into_dyn(),
@@ -321,11 +347,21 @@ fn drawable((x, y): (f64, f64), (log_x, log_y): (bool, bool)) -> bool {
 /// Axis ranges covering every drawable point, padded by 5% (a flat range gets ±1 or ±10%;
 /// a logarithmic range 5% of its decades).
 fn data_bounds(plot: &Plot) -> (Range<f64>, Range<f64>) {
-    let points = plot.series.iter().flat_map(|s| s.points.iter());
-    let finite: Vec<(f64, f64)> = points
+    let log = (plot.log_x, plot.log_y);
+    let (verticals, others): (Vec<&Series>, Vec<&Series>) =
+        plot.series.iter().partition(|s| s.style == Style::Vertical);
+    let finite: Vec<(f64, f64)> = others
+        .iter()
+        .flat_map(|s| s.points.iter())
         .copied()
-        .filter(|&p| drawable(p, (plot.log_x, plot.log_y)))
+        .filter(|&p| drawable(p, log))
         .collect();
+    // a vertical line widens the time axis, never the value axis
+    let vertical_xs = verticals
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .map(|p| p.0)
+        .filter(|&x| drawable((x, 1.0), log));
     let axis = |log: bool, values: Vec<f64>| {
         if log {
             padded_log(values.into_iter())
@@ -333,7 +369,10 @@ fn data_bounds(plot: &Plot) -> (Range<f64>, Range<f64>) {
             padded(values.into_iter())
         }
     };
-    let xs = axis(plot.log_x, finite.iter().map(|p| p.0).collect());
+    let xs = axis(
+        plot.log_x,
+        finite.iter().map(|p| p.0).chain(vertical_xs).collect(),
+    );
     let ys = axis(plot.log_y, finite.iter().map(|p| p.1).collect());
     (xs, ys)
 }

@@ -1,6 +1,7 @@
 //! PNG panels of a triangle mesh's deformed shapes projected onto the y–z plane (paper
-//! Fig. 5): one panel per time, every triangle's edges drawn, all panels on the same axes
-//! with equal scales in y and z, so shapes, folds and the drift in z compare at a glance.
+//! Fig. 5): one panel per time, every triangle's edges drawn (the magnetic segments thick,
+//! with a legend), the panels after t = 0 on the same axes with equal scales in y and z, so
+//! shapes, folds and the drift in z compare at a glance; the flat start on its own.
 //!
 //! Text uses the embedded font of [`super::plot`].
 
@@ -50,18 +51,29 @@ impl<'a> Panels<'a> {
         (n.div_ceil(cols), cols)
     }
 
-    /// The (y, z) box holding every shape (mm).
+    /// The (y, z) box holding the shapes after t = 0, or every shape when there are none
+    /// (mm): the flat start is twice as wide as a folded swimmer, and would leave the
+    /// folded shapes a sixth of their panels.
     fn bounds(&self) -> ((f64, f64), (f64, f64)) {
-        let mut b = (
-            (f64::INFINITY, f64::NEG_INFINITY),
-            (f64::INFINITY, f64::NEG_INFINITY),
-        );
-        for p in self.shapes.iter().flat_map(|s| &s.x) {
-            b.0 = (b.0 .0.min(p.y), b.0 .1.max(p.y));
-            b.1 = (b.1 .0.min(p.z), b.1 .1.max(p.z));
+        let later: Vec<&Shape> = self.shapes.iter().filter(|s| s.time > 0.0).collect();
+        if later.is_empty() {
+            return shapes_box(self.shapes.iter());
         }
-        b
+        shapes_box(later.into_iter())
     }
+}
+
+/// The (y, z) box of `shapes` (mm).
+fn shapes_box<'s>(shapes: impl Iterator<Item = &'s Shape>) -> ((f64, f64), (f64, f64)) {
+    let mut b = (
+        (f64::INFINITY, f64::NEG_INFINITY),
+        (f64::INFINITY, f64::NEG_INFINITY),
+    );
+    for p in shapes.flat_map(|s| &s.x) {
+        b.0 = (b.0 .0.min(p.y), b.0 .1.max(p.y));
+        b.1 = (b.1 .0.min(p.z), b.1 .1.max(p.z));
+    }
+    b
 }
 
 /// Axis ranges around `(y, z)` bounds with equal mm per pixel on a `w` × `h` pixel area,
@@ -106,8 +118,16 @@ fn render(panels: &Panels, file: &Path) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let bounds = panels.bounds();
     let cells = root.split_evenly((rows, cols));
-    for (shape, cell) in panels.shapes.iter().zip(&cells) {
-        draw_panel(panels, shape, cell, bounds)?;
+    for (k, (shape, cell)) in panels.shapes.iter().zip(&cells).enumerate() {
+        // the flat start on its own axes, every later shape on the shared ones
+        let own = shape.time <= 0.0 && panels.shapes.len() > 1;
+        let b = if own {
+            shapes_box(std::iter::once(shape))
+        } else {
+            bounds
+        };
+        // the legend once, in the first panel (the flat start leaves it room)
+        draw_panel(panels, shape, cell, b, k == 0)?;
     }
     root.present().map_err(|e| e.to_string())
 }
@@ -117,6 +137,7 @@ fn draw_panel(
     shape: &Shape,
     cell: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     bounds: ((f64, f64), (f64, f64)),
+    legend: bool,
 ) -> Result<(), String> {
     let body = cell
         .titled(&format!("t = {:.3} s", shape.time), ("sans-serif", 18))
@@ -157,6 +178,39 @@ fn draw_panel(
         PathElement::new(vec![p(0), p(1), p(2), p(0)], color.stroke_width(1))
     });
     chart.draw_series(edges).map_err(|e| e.to_string())?;
+    // the magnetic segments again, thick and on top, so the short tips show
+    let tips = panels
+        .triangles
+        .iter()
+        .enumerate()
+        .filter(|(e, _)| panels.highlight.get(*e) == Some(&1));
+    let tips = tips.map(|(_, t)| {
+        let p = |k: usize| (shape.x[t[k]].y, shape.x[t[k]].z);
+        PathElement::new(vec![p(0), p(1), p(2), p(0)], magnetic.stroke_width(3))
+    });
+    chart
+        .draw_series(tips)
+        .map_err(|e| e.to_string())?
+        .label("magnetic segment")
+        .legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 16, y)], magnetic.stroke_width(3))
+        });
+    chart
+        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+        .map_err(|e| e.to_string())?
+        .label("elastic")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], elastic.stroke_width(1)));
+    if !legend {
+        return Ok(());
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(RGBColor(200, 200, 200))
+        .label_font(("sans-serif", 12))
+        .draw()
+        .map_err(|e| e.to_string())?;
     Ok(())
 }
 

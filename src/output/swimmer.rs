@@ -8,7 +8,7 @@
 //! are computed beside the solver, in [`crate::scene::swimmer_post`].
 
 use super::csv::write_csv;
-use super::heatmap::{write_heatmap_png, Heatmap};
+use super::heatmap::{write_heatmap_png, Heatmap, Palette};
 use super::json::write_json;
 use super::plot::{write_png, LegendCorner, Plot, Series};
 use super::stokes::cross_section;
@@ -106,13 +106,20 @@ pub fn frame_grid(frame: &Frame, triangles: &[[usize; 3]], magnetic: &[i32]) -> 
     }
 }
 
-/// The v_z colour map, symmetric about 0, with the swimmer's cut drawn over it.
-pub fn flow_map(name: &str, slice: &FlowSlice) -> Heatmap {
+/// The v_z colour map, a diverging map symmetric about 0 (white: no vertical flow), with
+/// the swimmer's cut drawn over it and, when V is known, an arrow of the swimming direction
+/// in the top-left corner.
+pub fn flow_map(name: &str, slice: &FlowSlice, velocity: Option<f64>) -> Heatmap {
     let [_, yc, zc] = slice.center;
     let h = slice.half_width;
+    let direction = match velocity {
+        Some(v) if v < 0.0 => "; arrow: swims towards −z",
+        Some(v) if v > 0.0 => "; arrow: swims towards +z",
+        _ => "",
+    };
     let mut map = Heatmap::new(
         format!(
-            "{name}: flow v_z (mm/s) on the plane x = 0 at t = {:.4} s",
+            "{name}: flow v_z (mm/s) on x = 0 at t = {:.4} s{direction}",
             slice.time_s
         ),
         "y (mm)",
@@ -125,8 +132,24 @@ pub fn flow_map(name: &str, slice: &FlowSlice) -> Heatmap {
     );
     let m = slice.max_abs_vz_mm_per_s.max(1e-300);
     map.value_range = Some((-m, m));
+    map.palette = Palette::Diverging;
     map.lines = cross_section(&slice.surface, FieldPlane::Yz, 0.0);
+    if let Some(v) = velocity.filter(|v| *v != 0.0) {
+        map.lines
+            .extend(arrow((yc - 0.8 * h, zc + 0.75 * h), 0.25 * h * v.signum()));
+    }
     map
+}
+
+/// An arrow along z from `tail` (y, z) of signed length `length` (mm): its shaft and head.
+fn arrow((y, z): (f64, f64), length: f64) -> Vec<Vec<(f64, f64)>> {
+    let tip = (y, z + length);
+    let barb = 0.3 * length.abs();
+    let back = z + length - 0.3 * length;
+    vec![
+        vec![(y, z), tip],
+        vec![(y - barb, back), tip, (y + barb, back)],
+    ]
 }
 
 /// z(t) of the tracked point (paper Fig. 7): the trace, the periodic points and the fitted
@@ -158,11 +181,13 @@ pub fn z_plot(
     plot.size = (1100, 620);
     plot.series
         .push(Series::line("z(t), tracked point", points, 0));
-    for (k, &t) in boundaries.iter().enumerate() {
-        let label = format!("phase boundary t = {t} s");
-        let label = if k == 0 { label } else { String::new() };
-        plot.series
-            .push(Series::line(label, vec![(t, lo), (t, hi)], 6));
+    if let Some(&first) = boundaries.first() {
+        let label = if boundaries.len() == 1 {
+            format!("phase boundary t = {first} s")
+        } else {
+            "phase boundaries".to_string()
+        };
+        plot.series.push(Series::vertical(label, boundaries, 6));
     }
     if let Some(v) = velocity {
         plot.series.push(Series::markers(
@@ -176,13 +201,34 @@ pub fn z_plot(
             2,
         ));
     }
-    let last = steps.last().map_or(0.0, |s| s.tracked[2]);
-    plot.legend = if last < (lo + hi) / 2.0 {
-        LegendCorner::LowerLeft
-    } else {
-        LegendCorner::UpperLeft
-    };
+    plot.legend = emptiest_corner(&plot.series[0].points, (lo, hi));
     plot
+}
+
+/// The corner of the plot whose box (two fifths of the width, two fifths of the height)
+/// holds the fewest of `points` (t, z), z spanning `(lo, hi)`: where the legend covers
+/// the least of the trace.
+fn emptiest_corner(points: &[(f64, f64)], (lo, hi): (f64, f64)) -> LegendCorner {
+    let t_end = points.iter().map(|p| p.0).fold(0.0, f64::max).max(1e-300);
+    let span = (hi - lo).max(1e-300);
+    let count = |left: bool, upper: bool| {
+        points
+            .iter()
+            .filter(|&&(t, z)| {
+                let (u, v) = (t / t_end, (z - lo) / span);
+                (if left { u < 0.4 } else { u > 0.6 }) && (if upper { v > 0.6 } else { v < 0.4 })
+            })
+            .count()
+    };
+    [
+        (LegendCorner::UpperLeft, count(true, true)),
+        (LegendCorner::UpperRight, count(false, true)),
+        (LegendCorner::LowerLeft, count(true, false)),
+        (LegendCorner::LowerRight, count(false, false)),
+    ]
+    .into_iter()
+    .min_by_key(|&(_, n)| n)
+    .map_or(LegendCorner::UpperLeft, |(c, _)| c)
 }
 
 /// The least-squares line through the periodic points, over their time span.
@@ -344,7 +390,8 @@ pub fn write_run(dir: &Path, out: &RunOutput) -> Result<RunFiles, OutputError> {
         super::shapes::write_panels_png(&panels, path)?;
     }
     if let (Some(path), Some(slice)) = (&files.flow, &out.summary.flow_slice) {
-        write_heatmap_png(&flow_map(&p.name, slice), path)?;
+        let velocity = out.velocity.map(|v| v.mm_per_s);
+        write_heatmap_png(&flow_map(&p.name, slice, velocity), path)?;
     }
     if let Some(path) = &files.pvd {
         write_frames(dir, path, out)?;

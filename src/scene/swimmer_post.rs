@@ -81,6 +81,21 @@ fn targets(count: usize, t_end: f64, first: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The snapshot times: `count` evenly from 0 to `t_end`, or with a `period` shorter than
+/// the run, the first ⌈count/2⌉ evenly from 0 to `t_end` − period and the rest evenly over
+/// the last period, ending at `t_end`.
+fn snapshot_targets(count: usize, t_end: f64, period: Option<f64>) -> Vec<f64> {
+    let last = count / 2;
+    match period.filter(|&p| p > 0.0 && p < t_end && last >= 1) {
+        Some(p) => {
+            let mut times = targets(count - last, t_end - p, 0);
+            times.extend((1..=last).map(|k| t_end - p + p * k as f64 / last as f64));
+            times
+        }
+        None => targets(count, t_end, 0),
+    }
+}
+
 /// Captures shapes from the progress callback: snapshots at evenly spaced times from 0, VTK
 /// frames at evenly spaced times after 0, and always the last step (for the flow slice).
 /// A target is taken by the first step ending within half a step of it, so with a step
@@ -114,9 +129,11 @@ fn reach(targets: &[f64], next: &mut usize, r: &TimeStepReport) -> bool {
 
 impl Recorder {
     /// `snapshots` shapes (the first at t = 0) and `frames` frames over [0, `t_end`] (s).
-    pub fn new(snapshots: usize, frames: usize, t_end: f64) -> Recorder {
+    /// With the `period` (s) of a periodic end, half the snapshots (the later ones) show
+    /// the last period, where the swimmer swims, and the others the run before it.
+    pub fn new(snapshots: usize, frames: usize, t_end: f64, period: Option<f64>) -> Recorder {
         Recorder {
-            snapshot_times: targets(snapshots, t_end, 0),
+            snapshot_times: snapshot_targets(snapshots, t_end, period),
             frame_times: targets(frames, t_end, 1),
             next_snapshot: 0,
             next_frame: 0,
@@ -311,6 +328,20 @@ pub fn flow_slice(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn half_the_snapshots_show_the_last_period() {
+        let t = snapshot_targets(8, 1.725, Some(0.0375));
+        assert_eq!(t.len(), 8);
+        assert_eq!(t[0], 0.0);
+        assert!((t[3] - (1.725 - 0.0375)).abs() < 1e-12);
+        for k in 1..=4 {
+            assert!((t[3 + k] - (1.725 - 0.0375 + 0.0375 * k as f64 / 4.0)).abs() < 1e-12);
+        }
+        // without a period (or one as long as the run) they spread from 0
+        assert_eq!(snapshot_targets(3, 3.0, None), vec![0.0, 1.5, 3.0]);
+        assert_eq!(snapshot_targets(3, 3.0, Some(5.0)), vec![0.0, 1.5, 3.0]);
+    }
 
     #[test]
     fn targets_are_evenly_spaced() {

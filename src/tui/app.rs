@@ -145,8 +145,8 @@ pub enum Mode {
     Normal,
     /// Typing into the selected row; `backup` is its text before, for Esc.
     Editing { backup: String },
-    /// The key map.
-    Help,
+    /// The key map (page 0), then what the numbers mean (page 1).
+    Help { page: usize },
     /// Choosing a preset to load.
     Picker {
         entries: Vec<PresetEntry>,
@@ -393,7 +393,10 @@ impl App {
             _ if ctrl_c => self.ask_quit(),
             Mode::Normal => self.key_normal(key.code),
             Mode::Editing { backup } => self.key_editing(key.code, backup),
-            Mode::Help => self.mode = Mode::Normal,
+            Mode::Help { page: 0 } if matches!(key.code, KeyCode::Char('?') | KeyCode::F(1)) => {
+                self.mode = Mode::Help { page: 1 }
+            }
+            Mode::Help { .. } => self.mode = Mode::Normal,
             Mode::Picker { entries, selected } => self.key_picker(key.code, entries, selected),
             Mode::Save { name } => self.key_save(key.code, name),
             Mode::Sweep => self.key_sweep(key.code),
@@ -448,7 +451,7 @@ impl App {
                     name: self.suggested_name(),
                 }
             }
-            KeyCode::Char('?') | KeyCode::F(1) => self.mode = Mode::Help,
+            KeyCode::Char('?') | KeyCode::F(1) => self.mode = Mode::Help { page: 0 },
             KeyCode::Char('q') => self.ask_quit(),
             _ => {}
         }

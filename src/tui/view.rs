@@ -32,8 +32,26 @@ pub const KEYS: &[(&str, &str)] = &[
     ("v", "switch the chart: z(t) / velocity against ω"),
     ("o  l", "open a preset from presets/"),
     ("s", "save the design as a preset"),
-    ("?  F1", "this help"),
-    ("q  Ctrl-C", "quit (asks if a run is active)"),
+    ("?  F1", "this help; ? again: what the numbers mean"),
+    (
+        "q  Ctrl-C",
+        "quit (asks if a run or unsaved work would be lost)",
+    ),
+];
+
+/// The help's second page: what a newcomer needs to read the screen, a few lines each.
+pub const GUIDE: &[&str] = &[
+    "The swimmer: a middle piece (B × S) with an arm on each side (length L = L_e + L_m,",
+    "width W, thickness t0); hinges let the arms fold where they meet the middle piece",
+    "(or `hinge at` mm into the arms); the last L_m of each arm is magnetic (m_r A/mm).",
+    "The field b (N/(mm·A)) first ramps to −z over phase I (t_p1 s), then swings by",
+    "±α_rot about −z with period T = 2π/ω (phase II, to t_final): the arms flap, it swims.",
+    "Eq. 42 (the paper's design numbers): L* = L_m/L, the magnetic share of the arm;",
+    "M_n = 12 m_r b L² L* sin α_rot/(E t0² W), magnetic against elastic (Table 1: 100);",
+    "F_n = 12 μ ω L⁴/(E W t0³), viscous against elastic (Table 1: 20; large: too stiff a fluid).",
+    "V (mm/s): the slope of the middle piece's z through the periodic points of phase II",
+    "after `skip T` periods; V ± e: e estimates its discretisation error (time step, cells",
+    "along and across the arms, and the fit), from companion runs after the run.",
 ];
 
 const ERROR: Style = Style::new().fg(Color::Red);
@@ -194,10 +212,10 @@ fn row_line(row: &Row, selected: bool, editing: bool, width: usize) -> Line<'sta
         shown
     };
     value = fit_value(&value, width);
-    let text = format!(
-        "{mark}{:<8} {value:>width$} {}",
-        row.def.field.label, row.def.field.unit
-    );
+    // a word in place of a number (the tip, a disabled row) takes no unit
+    let numeric = row.enabled && !(row.text.is_empty() && row.def.kind == Kind::OptionalFloat);
+    let unit = if numeric { row.def.field.unit } else { "" };
+    let text = format!("{mark}{:<8} {value:>width$} {unit}", row.def.field.label);
     let mut style = Style::new();
     if !row.enabled {
         style = style.add_modifier(Modifier::DIM);
@@ -745,7 +763,7 @@ fn centered(area: Rect, w: u16, h: u16) -> Rect {
 fn render_overlay(frame: &mut Frame, app: &App) {
     let area = frame.area();
     match &app.mode {
-        Mode::Help => {
+        Mode::Help { page: 0 } => {
             let lines: Vec<Line> = KEYS
                 .iter()
                 .map(|(k, what)| Line::from(format!("{k:<22} {what}")))
@@ -754,7 +772,17 @@ fn render_overlay(frame: &mut Frame, app: &App) {
             popup(
                 frame,
                 centered(area, 76, h),
-                " Keys (any key closes) ",
+                " Keys (? next page: the numbers; any other key closes) ",
+                lines,
+            );
+        }
+        Mode::Help { .. } => {
+            let lines: Vec<Line> = GUIDE.iter().map(|l| Line::from(*l)).collect();
+            let h = lines.len() as u16 + 2;
+            popup(
+                frame,
+                centered(area, 92, h + 4),
+                " What the numbers mean (any key closes) ",
                 lines,
             );
         }
