@@ -85,7 +85,7 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
         0,
         &mut None,
         &mut |_, _| {},
-        &AtomicBool::new(false),
+        &[&AtomicBool::new(false)],
     )
     .unwrap();
     let moved: f64 = (0..nn).map(|k| model.displacement(k).z).sum::<f64>() / nn as f64;

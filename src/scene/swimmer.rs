@@ -1002,7 +1002,8 @@ fn run_phases(
                 }
                 steps.push(r);
             },
-            &halt,
+            // the caller's flag too, which the solver sees inside a step
+            &[&halt, cancel],
         );
         out.steps.extend(steps);
         match stats {

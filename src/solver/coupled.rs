@@ -467,7 +467,8 @@ fn node_mass(mesh: &Mesh, dt: f64) -> Vec<Vec<(usize, f64)>> {
 /// model's magnetic regions, `loads` (at λ = 1) are held constant, and `fluid` (if any)
 /// resists the motion. `history` is the step before `opts.t_start` (None at the start of a
 /// motion) and holds the last converged step on return, for BDF2 to continue across runs.
-/// `progress` sees every converged step; `cancel` stops the run between steps.
+/// `progress` sees every converged step; any of the `cancel` flags stops the run between
+/// steps or between the Newton iterations of a step (which is then undone).
 #[allow(clippy::too_many_arguments)]
 pub fn solve_transient(
     model: &mut ShellModel,
@@ -478,8 +479,9 @@ pub fn solve_transient(
     tracked_node: usize,
     history: &mut Option<StepHistory>,
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
-    cancel: &AtomicBool,
+    cancel: &[&AtomicBool],
 ) -> Result<TransientStats, TransientError> {
+    let cancel = &|| cancel.iter().any(|c| c.load(Ordering::Relaxed));
     let valid = opts.dt > 0.0
         && opts.t_end > opts.t_start
         && opts.min_dt > 0.0
@@ -512,7 +514,7 @@ pub fn solve_transient(
     let (mut t, mut dt, mut successes, mut step) = (opts.t_start, opts.dt, 0usize, 0usize);
     let eps_t = 1e-12 * opts.t_end.abs().max(opts.dt);
     while t < opts.t_end - eps_t {
-        if cancel.load(Ordering::Relaxed) {
+        if cancel() {
             return Err(TransientError::Cancelled { time: t });
         }
         let dt_step = dt.min(opts.t_end - t);
@@ -548,6 +550,7 @@ pub fn solve_transient(
         };
         match time_step(
             model, loads, b, fluid, dt_step, &newton, previous, guess, &condenser, &mut stats,
+            cancel,
         ) {
             Ok((iterations, residual, ff)) => {
                 predict = true;
@@ -585,6 +588,11 @@ pub fn solve_transient(
                     dt = (2.0 * dt).min(opts.dt);
                     successes = 0;
                 }
+            }
+            Err(_) if cancel() => {
+                // cancelled inside the step: the state goes back to the step's start
+                model.restore(&snapshot);
+                return Err(TransientError::Cancelled { time: t });
             }
             Err(_) if predicted => {
                 // the same step again from the previous state
@@ -677,6 +685,7 @@ fn time_step(
     guess: Option<(&Snapshot, &Snapshot)>,
     condenser: &Condenser,
     stats: &mut TransientStats,
+    cancel: &dyn Fn() -> bool,
 ) -> Result<(usize, f64, Vec<Vector3<f64>>), f64> {
     model.set_field(b);
     let nn = model.node_count();
@@ -776,6 +785,11 @@ fn time_step(
     };
     let mut stiffness = 0.0f64;
     for it in 0..=newton.max_iterations {
+        // a cancel is seen between Newton iterations, not only between steps: a step of a
+        // heavy mesh takes seconds
+        if it > 0 && cancel() {
+            return Err(last_residual);
+        }
         // once the corrections are within their tolerances convergence is likely: check it
         // on the force alone first, which costs a third of an assembly with the tangent (the
         // static solver's check); the bubble residual, which that force leaves out, is held
