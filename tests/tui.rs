@@ -809,6 +809,13 @@ snapshot!(screen_exponent_kept, {
     a
 });
 
+// z zooms the chart to the last four periods, f makes it full screen
+snapshot!(screen_chart_zoomed_full_screen, {
+    let mut a = rerun();
+    press(&mut a, KeyCode::Char('z'));
+    press(&mut a, KeyCode::Char('f'));
+    a
+});
 // a heavy design's cost before it runs: nodes, unknowns, steps, expected time and memory
 snapshot!(screen_cost_of_a_heavy_design, {
     let mut a = app();

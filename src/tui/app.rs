@@ -138,6 +138,37 @@ impl SweepView {
     }
 }
 
+/// The time span of the z(t) chart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Zoom {
+    /// The whole protocol.
+    All,
+    /// The last four field periods reached (phase II's stroke and drift).
+    LastPeriods,
+    /// The last field period reached.
+    LastPeriod,
+}
+
+impl Zoom {
+    /// The next span of `z`.
+    pub fn next(self) -> Zoom {
+        match self {
+            Zoom::All => Zoom::LastPeriods,
+            Zoom::LastPeriods => Zoom::LastPeriod,
+            Zoom::LastPeriod => Zoom::All,
+        }
+    }
+
+    /// The periods shown, None for all.
+    pub fn periods(self) -> Option<f64> {
+        match self {
+            Zoom::All => None,
+            Zoom::LastPeriods => Some(4.0),
+            Zoom::LastPeriod => Some(1.0),
+        }
+    }
+}
+
 /// What the keyboard is talking to.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Mode {
@@ -325,6 +356,10 @@ pub struct App {
     pub quit: bool,
     /// Draw in ASCII only (`tui::ascii`): a terminal without UTF-8.
     pub ascii: bool,
+    /// How much of z(t) the chart shows (`z` cycles).
+    pub zoom: Zoom,
+    /// The chart over the whole body of the screen (`f` toggles).
+    pub full_chart: bool,
     next_id: u64,
 }
 
@@ -347,6 +382,8 @@ impl App {
             effects: Vec::new(),
             quit: false,
             ascii: false,
+            zoom: Zoom::All,
+            full_chart: false,
             next_id: 1,
         }
     }
@@ -452,6 +489,14 @@ impl App {
                 }
             }
             KeyCode::Char('?') | KeyCode::F(1) => self.mode = Mode::Help { page: 0 },
+            KeyCode::Char('z') => {
+                self.zoom = self.zoom.next();
+                self.info(match self.zoom.periods() {
+                    None => "z(t): the whole protocol".to_string(),
+                    Some(n) => format!("z(t): the last {n} field period(s) reached"),
+                });
+            }
+            KeyCode::Char('f') => self.full_chart = !self.full_chart,
             KeyCode::Char('q') => self.ask_quit(),
             _ => {}
         }

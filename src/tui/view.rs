@@ -30,6 +30,8 @@ pub const KEYS: &[(&str, &str)] = &[
     ("e", "export the chart shown, z(t) or V(ω): PNG + CSV"),
     ("w", "frequency sweep (ω range, points, periods)"),
     ("v", "switch the chart: z(t) / velocity against ω"),
+    ("z", "zoom z(t): all / last 4 periods / last period"),
+    ("f", "the chart full screen / back"),
     ("o  l", "open a preset from presets/"),
     ("s", "save the design as a preset"),
     ("?  F1", "this help; ? again: what the numbers mean"),
@@ -88,6 +90,23 @@ pub fn render(frame: &mut Frame, app: &App) {
     ])
     .areas(area);
     render_header(frame, header, app);
+    if app.full_chart {
+        render_chart(frame, body, app);
+    } else {
+        render_body(frame, body, app);
+    }
+    let wrap = Wrap { trim: false };
+    frame.render_widget(Paragraph::new(status_text).wrap(wrap), status);
+    frame.render_widget(Paragraph::new(message_text).wrap(wrap), message);
+    frame.render_widget(Paragraph::new(hint_text).wrap(wrap), hint);
+    render_overlay(frame, app);
+    if app.ascii {
+        super::ascii::asciify(frame.buffer_mut());
+    }
+}
+
+/// The panel, the chart, the shape and the numbers.
+fn render_body(frame: &mut Frame, body: Rect, app: &App) {
     let panel_width = if body.width >= 100 { 40 } else { 34 };
     let [left, right] =
         Layout::horizontal([Constraint::Length(panel_width), Constraint::Min(20)]).areas(body);
@@ -100,17 +119,6 @@ pub fn render(frame: &mut Frame, app: &App) {
         Layout::horizontal([Constraint::Min(16), Constraint::Length(22)]).areas(lower);
     render_shape(frame, view, app);
     render_numbers(frame, numbers, app);
-    frame.render_widget(
-        Paragraph::new(status_text).wrap(Wrap { trim: false }),
-        status,
-    );
-    let wrap = Wrap { trim: false };
-    frame.render_widget(Paragraph::new(message_text).wrap(wrap), message);
-    frame.render_widget(Paragraph::new(hint_text).wrap(wrap), hint);
-    render_overlay(frame, app);
-    if app.ascii {
-        super::ascii::asciify(frame.buffer_mut());
-    }
 }
 
 /// The screen below [`MIN_SIZE`]: what it is and what it needs.
@@ -342,8 +350,6 @@ fn render_sweep(frame: &mut Frame, area: Rect, sw: &SweepView) {
 
 /// z(t) of the tracked point: the current run over the previous one.
 fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
-    let current = app.run.as_ref().map(RunView::trace).unwrap_or_default();
-    let previous = app.previous.clone().unwrap_or_default();
     let t_end = app
         .run
         .as_ref()
@@ -353,6 +359,15 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
             Some(p.to_swimmer_spec().protocol.duration())
         })
         .unwrap_or(1.0);
+    let (t0, t1) = zoom_window(app, t_end);
+    let inside = |points: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        points
+            .into_iter()
+            .filter(|p| p.0 >= t0 && p.0 <= t1)
+            .collect()
+    };
+    let current = inside(app.run.as_ref().map(RunView::trace).unwrap_or_default());
+    let previous = inside(app.previous.clone().unwrap_or_default());
     let (lo, hi) = current
         .iter()
         .chain(&previous)
@@ -381,13 +396,27 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
                 .data(&current),
         );
     }
+    // the legend in the title, where it covers no data
+    let title = match (previous.len() > 1, app.zoom.periods()) {
+        (true, None) => " z(t) of the middle piece (bold), the run before (grey) ".to_string(),
+        (false, None) => " z(t) of the middle piece ".to_string(),
+        (_, Some(n)) => format!(" z(t), the last {n} period(s) (z: zoom) "),
+    };
+    let t_label = |t: f64| {
+        if t == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{t:.3}")
+        }
+    };
     let chart = Chart::new(datasets)
-        .block(Block::bordered().title(" z(t) of the middle piece "))
+        .block(Block::bordered().title(title))
+        .legend_position(None)
         .x_axis(
             Axis::default()
                 .title("t (s)")
-                .bounds([0.0, t_end])
-                .labels(["0".to_string(), format!("{t_end:.3}")]),
+                .bounds([t0, t1])
+                .labels([t_label(t0), t_label(t1)]),
         )
         .y_axis(
             Axis::default()
@@ -396,6 +425,24 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
                 .labels([format!("{lo:.2}"), format!("{hi:.2}")]),
         );
     frame.render_widget(chart, area);
+}
+
+/// The time window of z(t) (s): the whole protocol, or the zoom's last periods before the
+/// last step reached (the run's first oscillation's period).
+fn zoom_window(app: &App, t_end: f64) -> (f64, f64) {
+    let Some(n) = app.zoom.periods() else {
+        return (0.0, t_end);
+    };
+    let run = app.run.as_ref();
+    let now = run.and_then(|r| r.steps.last()).map_or(t_end, |s| s.time);
+    let period = run
+        .and_then(|r| r.protocol.first_swing())
+        .map(|s| s.period)
+        .filter(|p| *p > 0.0);
+    match period {
+        Some(p) if now > 0.0 => ((now - n * p).max(0.0), now.max(1e-12)),
+        _ => (0.0, t_end),
+    }
 }
 
 /// Bounds around `[lo, hi]` with a margin; ±1 mm when there is no data.
