@@ -41,6 +41,15 @@ fn app_in(presets: &Path) -> App {
     )
 }
 
+/// The app after typing `text` into the row of `key` (replacing it) and Enter.
+fn edited(key: &str, text: &str) -> App {
+    let mut a = app();
+    select(&mut a, key);
+    typ(&mut a, text);
+    press(&mut a, KeyCode::Enter);
+    a
+}
+
 fn app() -> App {
     app_in(
         Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -115,10 +124,7 @@ fn escape_while_editing_restores_the_value() {
 
 #[test]
 fn an_invalid_value_is_flagged_and_cannot_be_run() {
-    let mut a = app();
-    select(&mut a, "geometry.thickness");
-    typ(&mut a, "-0.1");
-    press(&mut a, KeyCode::Enter);
+    let mut a = edited("geometry.thickness", "-0.1");
     let e = a.form.rows[a.selected].error.clone().unwrap();
     assert!(
         e.contains("'geometry.thickness' must be in (0, 10000] mm"),
@@ -208,10 +214,7 @@ fn quitting_asks_while_a_run_is_active() {
 
 #[test]
 fn a_failed_run_shows_the_error_and_keeps_the_edits() {
-    let mut a = app();
-    select(&mut a, "geometry.arm_magnetic_length");
-    typ(&mut a, "2");
-    press(&mut a, KeyCode::Enter);
+    let mut a = edited("geometry.arm_magnetic_length", "2");
     press(&mut a, KeyCode::Char('r'));
     let job = submitted(&mut a).remove(0);
     let message = "Newton did not converge at t = 1.6 s".to_string();
@@ -600,10 +603,7 @@ fn finished() -> App {
 }
 
 fn invalid() -> App {
-    let mut a = app();
-    select(&mut a, "geometry.thickness");
-    typ(&mut a, "-0.1");
-    press(&mut a, KeyCode::Enter);
+    let mut a = edited("geometry.thickness", "-0.1");
     press(&mut a, KeyCode::Char('r'));
     a
 }
@@ -775,10 +775,7 @@ snapshot!(screen_help_guide, {
 });
 // a message longer than the line wraps onto the next rows instead of losing its end
 snapshot!(screen_long_error_wrapped, {
-    let mut a = app();
-    select(&mut a, "geometry.hinge_offset");
-    typ(&mut a, "9.5");
-    press(&mut a, KeyCode::Enter);
+    let mut a = edited("geometry.hinge_offset", "9.5");
     press(&mut a, KeyCode::Char('r'));
     a
 });
@@ -801,13 +798,10 @@ snapshot!(screen_picker_at_its_last_entry, {
     a
 });
 // a value with an exponent keeps it in a narrow column
-snapshot!(screen_exponent_kept, {
-    let mut a = app();
-    select(&mut a, "fluid.viscosity");
-    typ(&mut a, "1.23456789e-9");
-    press(&mut a, KeyCode::Enter);
-    a
-});
+snapshot!(
+    screen_exponent_kept,
+    edited("fluid.viscosity", "1.23456789e-9")
+);
 
 // z zooms the chart to the last four periods, f makes it full screen
 snapshot!(screen_chart_zoomed_full_screen, {
@@ -817,13 +811,10 @@ snapshot!(screen_chart_zoomed_full_screen, {
     a
 });
 // a heavy design's cost before it runs: nodes, unknowns, steps, expected time and memory
-snapshot!(screen_cost_of_a_heavy_design, {
-    let mut a = app();
-    select(&mut a, "geometry.arm_divisions_length");
-    typ(&mut a, "100");
-    press(&mut a, KeyCode::Enter);
-    a
-});
+snapshot!(
+    screen_cost_of_a_heavy_design,
+    edited("geometry.arm_divisions_length", "100")
+);
 
 // a terminal without UTF-8: the same screen in ASCII (charts in *, boxes in +-|)
 snapshot!(screen_ascii, {
@@ -845,10 +836,7 @@ fn a_terminal_below_the_minimum_says_so() {
 /// the edit is refused on T's row and ω's, naming the step budget, and nothing is run.
 #[test]
 fn an_absurd_frequency_is_refused_and_never_reaches_the_solver() {
-    let mut a = app();
-    select(&mut a, "protocol.omega");
-    typ(&mut a, "1e308");
-    press(&mut a, KeyCode::Enter);
+    let mut a = edited("protocol.omega", "1e308");
     let e = a.form.rows[a.selected]
         .error
         .clone()
@@ -875,10 +863,7 @@ fn an_absurd_frequency_is_refused_and_never_reaches_the_solver() {
 /// ω = 0 rad/s used to be shown while the old T ran: now it is refused on its row.
 #[test]
 fn a_zero_frequency_is_refused_on_its_row() {
-    let mut a = app();
-    select(&mut a, "protocol.omega");
-    typ(&mut a, "0");
-    press(&mut a, KeyCode::Enter);
+    let mut a = edited("protocol.omega", "0");
     let e = a.form.rows[a.selected].error.clone().unwrap();
     assert!(
         e.contains("must be a finite number > 0 rad/s, got '0'"),
@@ -941,10 +926,7 @@ fn ramp_steps(n: usize) -> Vec<TimeStepReport> {
 /// unsaved edits or a run's unexported results; "no" says that nothing was done.
 #[test]
 fn work_is_not_lost_without_asking() {
-    let mut a = app();
-    select(&mut a, "geometry.arm_magnetic_length");
-    typ(&mut a, "2");
-    press(&mut a, KeyCode::Enter);
+    let mut a = edited("geometry.arm_magnetic_length", "2");
     press(&mut a, KeyCode::Char('q'));
     let Mode::Confirm(Question::QuitLosing { what }) = a.mode.clone() else {
         panic!("quitting with edits asks: {:?}", a.mode);
@@ -1003,10 +985,7 @@ fn work_is_not_lost_without_asking() {
 /// errors say what is still wrong).
 #[test]
 fn a_stale_error_is_cleared_when_its_cause_is_fixed() {
-    let mut a = app();
-    select(&mut a, "geometry.thickness");
-    typ(&mut a, "-0.1");
-    press(&mut a, KeyCode::Enter);
+    let mut a = edited("geometry.thickness", "-0.1");
     press(&mut a, KeyCode::Char('r'));
     assert!(a.message.clone().unwrap().error);
     press(&mut a, KeyCode::Enter);
