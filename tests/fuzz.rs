@@ -285,7 +285,8 @@ fn answer_jobs(app: &mut App) {
 fn ten_thousand_random_key_sequences_never_panic_the_explorer() {
     let presets = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
     let output = std::env::temp_dir().join(format!("magswim-fuzz-{}", std::process::id()));
-    let base = SwimmerPreset::from_toml_str(PAPER_A).unwrap();
+    // one form, cloned for every case (its plan is built once)
+    let form = Form::new(SwimmerPreset::from_toml_str(PAPER_A).unwrap(), None);
     let plain = [
         KeyCode::Up,
         KeyCode::Down,
@@ -304,11 +305,7 @@ fn ten_thousand_random_key_sequences_never_panic_the_explorer() {
     let mut terminal = Terminal::new(TestBackend::new(80, 24)).unwrap();
     let mut runs = 0usize;
     for case in 0..10_000 {
-        let mut app = App::new(
-            Form::new(base.clone(), None),
-            presets.clone(),
-            output.clone(),
-        );
+        let mut app = App::new(form.clone(), presets.clone(), output.clone());
         let outcome = catch_unwind(AssertUnwindSafe(|| {
             for _ in 0..1 + rng.below(12) {
                 if rng.below(3) == 0 {

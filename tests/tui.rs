@@ -863,7 +863,7 @@ fn an_absurd_frequency_is_refused_and_never_reaches_the_solver() {
 /// ω = 0 rad/s used to be shown while the old T ran: now it is refused on its row.
 #[test]
 fn a_zero_frequency_is_refused_on_its_row() {
-    let mut a = edited("protocol.omega", "0");
+    let a = edited("protocol.omega", "0");
     let e = a.form.rows[a.selected].error.clone().unwrap();
     assert!(
         e.contains("must be a finite number > 0 rad/s, got '0'"),
