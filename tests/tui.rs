@@ -997,3 +997,25 @@ fn a_stale_error_is_cleared_when_its_cause_is_fixed() {
     assert!(a.form.is_valid());
     assert_eq!(a.message, None, "the 'cannot run' message is gone");
 }
+
+/// A finished sweep whose fastest point is the range's end says that the step-out may lie
+/// beyond it (the issue: `peak |V| at ω=1000 rad/s` read as the step-out itself).
+#[test]
+fn a_peak_at_the_sweeps_edge_is_called_so() {
+    let mut a = sweeping();
+    let id = a.sweep.as_ref().unwrap().id;
+    let points = a.sweep.as_ref().unwrap().points.clone();
+    worker(
+        &mut a,
+        WorkerMsg::SweepDone {
+            id,
+            points,
+            files: Err("not written in this test".into()),
+        },
+    );
+    let text = screen_text(&a, 200, 40);
+    assert!(
+        text.contains("peak |V| at ω=412 rad/s (the range's edge: the step-out may lie beyond it)"),
+        "{text}"
+    );
+}

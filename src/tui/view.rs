@@ -747,8 +747,14 @@ fn sweep_status(sw: &SweepView) -> Line<'static> {
         String::new()
     };
     let peak = step_out(&sw.points).map_or_else(String::new, |s| {
+        // a peak at either end of the range is no step-out estimate: say so
+        let edge = match (s.interior, &sw.state) {
+            (true, _) => "",
+            (false, SweepState::Running) => " (so far at the edge of the points done)",
+            (false, _) => " (the range's edge: the step-out may lie beyond it)",
+        };
         format!(
-            " · peak |V| at ω={:.0} rad/s: V={:.3} mm/s",
+            " · peak |V| at ω={:.0} rad/s{edge}: V={:.3} mm/s",
             s.omega, s.velocity
         )
     });
