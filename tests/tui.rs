@@ -1019,3 +1019,73 @@ fn a_peak_at_the_sweeps_edge_is_called_so() {
         "{text}"
     );
 }
+
+/// Three finished runs of L_m = 1, 2, 3 mm pinned, with their V and error estimates
+/// (synthetic numbers, for drawing; not solver results).
+fn three_pinned() -> App {
+    let mut a = app();
+    for (k, (lm, v, e)) in [("1", -5.8, 0.27), ("2", -8.1, 0.4), ("3", -7.9, 0.5)]
+        .into_iter()
+        .enumerate()
+    {
+        select(&mut a, "geometry.arm_magnetic_length");
+        typ(&mut a, lm);
+        press(&mut a, KeyCode::Enter);
+        run_fake(&mut a, 400, 1.0 + 0.3 * k as f64);
+        let id = a.run.as_ref().unwrap().id;
+        worker(
+            &mut a,
+            WorkerMsg::Finished {
+                id,
+                totals: RunTotals {
+                    steps: 400,
+                    newton_iterations: 900,
+                    step_cuts: 0,
+                    wall_time_s: 5.0,
+                    velocity: Some(SwimVelocity {
+                        mm_per_s: v,
+                        points: vec![[1.575, 6.0], [1.725, 5.0]],
+                    }),
+                    body_lengths_per_period: None,
+                },
+            },
+        );
+        worker(
+            &mut a,
+            WorkerMsg::VelocityError {
+                id,
+                estimate: Ok(e),
+            },
+        );
+        press(&mut a, KeyCode::Char('p'));
+    }
+    a
+}
+
+/// Pinned runs compare: what differs between their designs, V ± e, and whether each V
+/// differs from the first's beyond the two estimates (|V₂ − V₁| = 2.3 > 0.27 + 0.4; the
+/// third's 2.1 > 0.77).
+#[test]
+fn pinned_runs_list_what_differs_and_whether_v_does_beyond_the_errors() {
+    let a = three_pinned();
+    assert_eq!(a.pinned.len(), 3);
+    assert_eq!(a.pinned[1].differs_from(&a.pinned[0]), Some(true));
+    let mut b = a.clone();
+    press(&mut b, KeyCode::Char('f'));
+    let text = screen_text(&b, 120, 40);
+    assert!(text.contains("pinned runs"), "{text}");
+    assert!(text.contains("L_m"), "{text}");
+    assert!(text.contains("beyond the errors"), "{text}");
+    // a fourth pin drops the oldest
+    let mut c = a;
+    press(&mut c, KeyCode::Char('p'));
+    assert_eq!(c.pinned.len(), 3);
+    press(&mut c, KeyCode::Char('x'));
+    assert!(c.pinned.is_empty());
+}
+
+snapshot!(screen_three_pinned_runs, {
+    let mut a = three_pinned();
+    press(&mut a, KeyCode::Char('f'));
+    a
+});

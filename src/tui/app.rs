@@ -138,6 +138,29 @@ impl SweepView {
     }
 }
 
+/// The most runs pinned for comparison at once.
+pub const MAX_PINS: usize = 3;
+
+/// A finished run kept for comparison: its z(t), V ± its estimate, and every row of its
+/// design as the panel shows it (label, unit, text), to list what differs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pinned {
+    pub trace: Vec<(f64, f64)>,
+    pub velocity: Option<f64>,
+    pub error: Option<f64>,
+    pub rows: Vec<(&'static str, &'static str, String)>,
+}
+
+impl Pinned {
+    /// Whether this run's V differs from `other`'s by more than their two error estimates
+    /// together; None without both velocities and both estimates.
+    pub fn differs_from(&self, other: &Pinned) -> Option<bool> {
+        let (a, b) = (self.velocity?, other.velocity?);
+        let (ea, eb) = (self.error?, other.error?);
+        Some((a - b).abs() > ea + eb)
+    }
+}
+
 /// The time span of the z(t) chart.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Zoom {
@@ -360,6 +383,8 @@ pub struct App {
     pub zoom: Zoom,
     /// The chart over the whole body of the screen (`f` toggles).
     pub full_chart: bool,
+    /// Finished runs pinned for comparison (`p` pins, `x` clears), at most [`MAX_PINS`].
+    pub pinned: Vec<Pinned>,
     next_id: u64,
 }
 
@@ -384,6 +409,7 @@ impl App {
             ascii: false,
             zoom: Zoom::All,
             full_chart: false,
+            pinned: Vec::new(),
             next_id: 1,
         }
     }
@@ -497,6 +523,12 @@ impl App {
                 });
             }
             KeyCode::Char('f') => self.full_chart = !self.full_chart,
+            KeyCode::Char('p') => self.pin_run(),
+            KeyCode::Char('x') => {
+                let n = self.pinned.len();
+                self.pinned.clear();
+                self.info(format!("{n} pinned run(s) cleared"));
+            }
             KeyCode::Char('q') => self.ask_quit(),
             _ => {}
         }
@@ -654,6 +686,38 @@ impl App {
         } else {
             self.quit = true;
         }
+    }
+
+    /// `p`: pins the finished run for comparison (the oldest pin goes beyond [`MAX_PINS`]).
+    fn pin_run(&mut self) {
+        let Some(run) = self.run.as_ref() else {
+            self.error("nothing to pin: run the design first (r)");
+            return;
+        };
+        let RunState::Finished(totals) = &run.state else {
+            self.error("only a finished run can be pinned (wait for ✓ done)");
+            return;
+        };
+        let form = Form::new(run.preset.clone(), None);
+        let pin = Pinned {
+            trace: run.trace(),
+            velocity: totals.velocity.as_ref().map(|v| v.mm_per_s),
+            error: run.velocity_error.clone().and_then(Result::ok),
+            rows: form
+                .rows
+                .iter()
+                .map(|r| (r.def.field.label, r.def.field.unit, r.text.clone()))
+                .collect(),
+        };
+        if self.pinned.len() == MAX_PINS {
+            self.pinned.remove(0);
+        }
+        self.pinned.push(pin);
+        self.info(format!(
+            "pinned as run {} of {} (f shows the comparison, x clears the pins)",
+            self.pinned.len(),
+            MAX_PINS
+        ));
     }
 
     /// What quitting now would lose: unsaved edits, a finished run not exported.

@@ -31,7 +31,14 @@ pub const KEYS: &[(&str, &str)] = &[
     ("w", "frequency sweep (ω range, points, periods)"),
     ("v", "switch the chart: z(t) / velocity against ω"),
     ("z", "zoom z(t): all / last 4 periods / last period"),
-    ("f", "the chart full screen / back"),
+    (
+        "f",
+        "the chart full screen / back (with the pinned runs' table)",
+    ),
+    (
+        "p  x",
+        "pin the finished run for comparison (up to 3) / clear the pins",
+    ),
     ("o  l", "open a preset from presets/"),
     ("s", "save the design as a preset"),
     ("?  F1", "this help; ? again: what the numbers mean"),
@@ -90,7 +97,15 @@ pub fn render(frame: &mut Frame, app: &App) {
     ])
     .areas(area);
     render_header(frame, header, app);
-    if app.full_chart {
+    if app.full_chart && !app.pinned.is_empty() && app.chart == ChartKind::Trace {
+        let lines = comparison_lines(&app.pinned);
+        let height = (lines.len() as u16 + 2).min(body.height / 2);
+        let [chart, table] =
+            Layout::vertical([Constraint::Min(6), Constraint::Length(height)]).areas(body);
+        render_chart(frame, chart, app);
+        let block = Block::bordered().title(" pinned runs (p pins, x clears) ");
+        frame.render_widget(Paragraph::new(lines).block(block), table);
+    } else if app.full_chart {
         render_chart(frame, body, app);
     } else {
         render_body(frame, body, app);
@@ -368,9 +383,11 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
     };
     let current = inside(app.run.as_ref().map(RunView::trace).unwrap_or_default());
     let previous = inside(app.previous.clone().unwrap_or_default());
+    let pins: Vec<Vec<(f64, f64)>> = app.pinned.iter().map(|p| inside(p.trace.clone())).collect();
     let (lo, hi) = current
         .iter()
         .chain(&previous)
+        .chain(pins.iter().flatten())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
             (lo.min(p.1), hi.max(p.1))
         });
@@ -386,6 +403,16 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
                 .data(&previous),
         );
     }
+    for (k, pin) in pins.iter().enumerate().filter(|(_, p)| p.len() > 1) {
+        datasets.push(
+            Dataset::default()
+                .name(format!("pin {}", k + 1))
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(Style::new().fg(PIN_COLOURS[k % PIN_COLOURS.len()]))
+                .data(pin),
+        );
+    }
     if current.len() > 1 {
         datasets.push(
             Dataset::default()
@@ -397,11 +424,14 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
         );
     }
     // the legend in the title, where it covers no data
-    let title = match (previous.len() > 1, app.zoom.periods()) {
+    let mut title = match (previous.len() > 1, app.zoom.periods()) {
         (true, None) => " z(t) of the middle piece (bold), the run before (grey) ".to_string(),
         (false, None) => " z(t) of the middle piece ".to_string(),
         (_, Some(n)) => format!(" z(t), the last {n} period(s) (z: zoom) "),
     };
+    if !app.pinned.is_empty() {
+        title += "· pins cyan, magenta, yellow ";
+    }
     let t_label = |t: f64| {
         if t == 0.0 {
             "0".to_string()
@@ -425,6 +455,69 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
                 .labels([format!("{lo:.2}"), format!("{hi:.2}")]),
         );
     frame.render_widget(chart, area);
+}
+
+/// The colours of the pinned runs' z(t), in pin order.
+const PIN_COLOURS: [Color; 3] = [Color::Cyan, Color::Magenta, Color::Yellow];
+
+/// The comparison of the pinned runs: the design rows that differ between them, V ± its
+/// estimate (mm/s), and whether each V differs from pin 1's by more than the two estimates.
+fn comparison_lines(pins: &[crate::tui::app::Pinned]) -> Vec<Line<'static>> {
+    let cell = |text: String| format!("{text:<18}");
+    let mut lines = vec![Line::from(Span::styled(
+        std::iter::once(cell(String::new()))
+            .chain((1..=pins.len()).map(|k| cell(format!("pin {k}"))))
+            .collect::<String>(),
+        BOLD,
+    ))];
+    let rows = pins[0].rows.len();
+    for i in 0..rows {
+        let differs = pins
+            .iter()
+            .any(|p| p.rows.get(i).map(|r| &r.2) != pins[0].rows.get(i).map(|r| &r.2));
+        if !differs {
+            continue;
+        }
+        let (label, unit, _) = &pins[0].rows[i];
+        let values = pins.iter().map(|p| {
+            let text = p.rows.get(i).map_or("", |r| r.2.as_str());
+            cell(format!("{text} {unit}"))
+        });
+        lines.push(Line::from(
+            std::iter::once(cell(label.to_string()))
+                .chain(values)
+                .collect::<String>(),
+        ));
+    }
+    if lines.len() == 1 {
+        lines.push(Line::from(Span::styled("the designs are the same", FAINT)));
+    }
+    let v = pins.iter().map(|p| {
+        cell(match (p.velocity, p.error) {
+            (Some(v), Some(e)) => format!("{v:.4}±{}", error_text(e)),
+            (Some(v), None) => format!("{v:.4} (no ±)"),
+            (None, _) => "no V".into(),
+        })
+    });
+    lines.push(Line::from(
+        std::iter::once(cell("V (mm/s)".into()))
+            .chain(v)
+            .collect::<String>(),
+    ));
+    let verdict = pins.iter().enumerate().map(|(k, p)| {
+        cell(match (k, p.differs_from(&pins[0])) {
+            (0, _) => "—".into(),
+            (_, Some(true)) => "beyond the errors".into(),
+            (_, Some(false)) => "within the errors".into(),
+            (_, None) => "no estimate yet".into(),
+        })
+    });
+    lines.push(Line::from(
+        std::iter::once(cell("V vs pin 1".into()))
+            .chain(verdict)
+            .collect::<String>(),
+    ));
+    lines
 }
 
 /// The time window of z(t) (s): the whole protocol, or the zoom's last periods before the
