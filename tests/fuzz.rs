@@ -300,7 +300,7 @@ fn ten_thousand_random_key_sequences_never_panic_the_explorer() {
         KeyCode::Left,
     ];
     // every key but the ones that write files or quit (those are driven by their own tests)
-    let letters: Vec<char> = "0123456789.-+eEnaNijkoruvwcy?xz ".chars().collect();
+    let letters: Vec<char> = "0123456789.-+eEnaNijkoruvwcy?xzpf ".chars().collect();
     let mut rng = Rng(0x5EED_0002);
     let mut terminal = Terminal::new(TestBackend::new(80, 24)).unwrap();
     let mut runs = 0usize;
