@@ -1089,3 +1089,35 @@ snapshot!(screen_three_pinned_runs, {
     press(&mut a, KeyCode::Char('f'));
     a
 });
+
+/// A slow first step (a heavy mesh) is not silent: after two seconds the status says how
+/// long it has taken and that Esc cancels; so does a sweep with no point done yet.
+#[test]
+fn a_slow_start_shows_its_clock() {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('r'));
+    let id = submitted(&mut a)[0].id;
+    worker(
+        &mut a,
+        WorkerMsg::Started {
+            id,
+            edges: vec![[0, 1]],
+            planned_steps: 1340,
+            t_end: 3.0,
+            body_length: 22.0,
+        },
+    );
+    let five_s_ago = std::time::Instant::now() - std::time::Duration::from_secs(5);
+    a.run.as_mut().unwrap().started = five_s_ago;
+    let text = screen_text(&a, 120, 40);
+    assert!(
+        text.contains("running: the first step… (5 s; Esc cancels)"),
+        "{text}"
+    );
+    let mut s = sweeping();
+    let sw = s.sweep.as_mut().unwrap();
+    sw.points.clear();
+    sw.started = five_s_ago;
+    let text = screen_text(&s, 120, 40);
+    assert!(text.contains("sweep 0/8 points · 5 s so far"), "{text}");
+}

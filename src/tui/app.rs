@@ -17,6 +17,7 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 /// Steps over which the status line measures steps per second.
 const RATE_WINDOW: usize = 20;
@@ -129,6 +130,8 @@ pub struct SweepView {
     /// The points finished so far, sorted by ω.
     pub points: Vec<PointRecord>,
     pub state: SweepState,
+    /// When it was started: the status shows the time it has taken while no point is done.
+    pub started: Instant,
 }
 
 impl SweepView {
@@ -318,6 +321,8 @@ pub struct RunView {
     pub self_intersection: Option<SelfIntersection>,
     /// Whether its z(t) has been exported (`e`).
     pub exported: bool,
+    /// When it was submitted: the status shows the time a slow first step has taken.
+    pub started: Instant,
 }
 
 impl RunView {
@@ -834,6 +839,7 @@ impl App {
             sweep: sweep.clone(),
             points: Vec::new(),
             state: SweepState::Running,
+            started: Instant::now(),
         });
         self.chart = ChartKind::Sweep;
         self.info(format!(
@@ -915,6 +921,7 @@ impl App {
             velocity_error: None,
             self_intersection: None,
             exported: false,
+            started: Instant::now(),
         });
         self.effects.push(Effect::Submit(Job {
             id,

@@ -786,11 +786,19 @@ fn run_status(app: &App) -> Line<'static> {
         (Some(v), None, RunState::Finished(_)) => format!(" V={v:.4}±… mm/s"),
         (Some(v), None, _) => format!(" V≈{v:.4} mm/s (so far)"),
     };
+    // a slow start says how long it has taken (after two seconds, so that quick starts and
+    // the snapshots stay as they are)
+    let waited = run.started.elapsed().as_secs_f64();
+    let waiting = if waited >= 2.0 {
+        format!(" ({waited:.0} s; Esc cancels)")
+    } else {
+        String::new()
+    };
     match &run.state {
-        RunState::Starting => Line::from("building the model…"),
+        RunState::Starting => Line::from(format!("building the model…{waiting}")),
         RunState::Running => {
             let Some(s) = run.steps.last() else {
-                return Line::from(format!("running: the first step…{velocity}"));
+                return Line::from(format!("running: the first step…{waiting}{velocity}"));
             };
             let rate = run
                 .steps_per_s()
@@ -852,10 +860,19 @@ fn sweep_status(sw: &SweepView) -> Line<'static> {
         )
     });
     match &sw.state {
-        SweepState::Running => Line::from(Span::styled(
-            format!("▶ sweep {done}/{total} points{failed}{peak}"),
-            BOLD,
-        )),
+        SweepState::Running => {
+            // phase I and the first points take a while: the time so far, until one is done
+            let waited = sw.started.elapsed().as_secs_f64();
+            let waiting = if done == 0 && waited >= 2.0 {
+                format!(" · {waited:.0} s so far (phase I first, then the points in parallel)")
+            } else {
+                String::new()
+            };
+            Line::from(Span::styled(
+                format!("▶ sweep {done}/{total} points{waiting}{failed}{peak}"),
+                BOLD,
+            ))
+        }
         SweepState::Done(_) => Line::from(Span::styled(
             format!("✓ sweep done: {done} points{failed}{peak}"),
             Style::new().fg(Color::Green),
