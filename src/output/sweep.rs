@@ -65,10 +65,39 @@ fn log_axis_readable(omegas: impl Iterator<Item = f64>) -> bool {
     lo.is_finite() && hi >= 2.0 * 10f64.powf(lo.log10().ceil())
 }
 
+/// The caption's design numbers (Eq. 42) over the points: M_n (1/mm; one value when the
+/// sweep does not change it) and the range of F_n (∝ ω); empty without them.
+fn numbers_caption(points: &[PointRecord]) -> String {
+    let range = |values: Vec<f64>| {
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+    };
+    let m = range(points.iter().filter_map(|p| p.m_n).collect());
+    let f = range(points.iter().filter_map(|p| p.f_n).collect());
+    // three significant digits: the caption has room for little
+    let sig = |x: f64| {
+        let decimals = (2 - x.abs().max(1e-300).log10().floor() as i32).clamp(0, 12) as usize;
+        format!("{x:.decimals$}")
+    };
+    let text = |name: &str, unit: &str, (lo, hi): (f64, f64)| {
+        if (hi - lo).abs() <= 1e-9 * hi.abs() {
+            format!("{name} = {}{unit}", sig(lo))
+        } else {
+            format!("{name} = {}–{}{unit}", sig(lo), sig(hi))
+        }
+    };
+    match (m, f) {
+        (Some(m), Some(f)) => format!(" ({}, {})", text("M_n", " 1/mm", m), text("F_n", "", f)),
+        _ => String::new(),
+    }
+}
+
 /// V (mm/s) against ω (rad/s): the sampled points joined by straight lines, failed points as
 /// markers on V = 0, and the step-out estimate as a vertical line (labelled as lying outside
 /// the range when the peak is at its edge). The ω axis is logarithmic when that gives at
 /// least two labelled ticks (from 50 to 2000 rad/s: 100, 200, 500, 1000, 2000), else linear.
+/// The caption carries M_n and the range of F_n.
 pub fn sweep_plot(name: &str, points: &[PointRecord], step_out: Option<&StepOut>) -> Plot {
     let good = measured(points);
     let failed: Vec<(f64, f64)> = points
@@ -78,7 +107,10 @@ pub fn sweep_plot(name: &str, points: &[PointRecord], step_out: Option<&StepOut>
         .collect();
     let log_x = log_axis_readable(points.iter().map(omega));
     let mut plot = Plot::new(
-        format!("{name}: swimming velocity against field frequency"),
+        format!(
+            "{name}: swimming velocity against ω{}",
+            numbers_caption(points)
+        ),
         if log_x {
             "field frequency ω = 2π/T (rad/s, log scale)"
         } else {
