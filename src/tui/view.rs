@@ -72,16 +72,21 @@ const BOLD: Style = Style::new().add_modifier(Modifier::BOLD);
 /// side by side, each still legible.
 pub const MIN_SIZE: (u16, u16) = (64, 20);
 
-/// Draws the whole screen.
+/// Draws the whole screen (in ASCII for a terminal without UTF-8).
 pub fn render(frame: &mut Frame, app: &App) {
     let area = frame.area();
     if area.width < MIN_SIZE.0 || area.height < MIN_SIZE.1 {
         render_too_small(frame, area);
-        if app.ascii {
-            super::ascii::asciify(frame.buffer_mut());
-        }
-        return;
+    } else {
+        render_screen(frame, area, app);
     }
+    if app.ascii {
+        super::ascii::asciify(frame.buffer_mut());
+    }
+}
+
+/// The screen at or above [`MIN_SIZE`].
+fn render_screen(frame: &mut Frame, area: Rect, app: &App) {
     // the message and the hint wrap onto more lines rather than lose their ends
     let (message_text, hint_text) = (message_line(app), hint_line(app));
     let status_text = status_line(app);
@@ -115,9 +120,6 @@ pub fn render(frame: &mut Frame, app: &App) {
     frame.render_widget(Paragraph::new(message_text).wrap(wrap), message);
     frame.render_widget(Paragraph::new(hint_text).wrap(wrap), hint);
     render_overlay(frame, app);
-    if app.ascii {
-        super::ascii::asciify(frame.buffer_mut());
-    }
 }
 
 /// The panel, the chart, the shape and the numbers.
