@@ -6,6 +6,7 @@ use magswim::mesh::{Diagonal, Mesh, SwimmerGeometry};
 use magswim::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use magswim::shell::loads::{LoadCase, NodalLoad};
 use magswim::shell::{Material, ShellModel};
+use magswim::solver::activity::{Stage, StepActivity};
 use magswim::solver::coupled::TimeScheme;
 use magswim::solver::coupled::{solve_transient, Fluid, TimeOptions};
 use magswim::solver::NewtonOptions;
@@ -76,6 +77,7 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
         scheme: Default::default(),
         predictor: Default::default(),
     };
+    let activity = StepActivity::default();
     solve_transient(
         &mut model,
         &loads,
@@ -86,8 +88,16 @@ fn pulled_plate_moves_at_its_resistance_velocity() {
         &mut None,
         &mut |_, _| {},
         &[&AtomicBool::new(false)],
+        Some(&activity),
     )
     .unwrap();
+    // the monitor saw the last step's Newton iterations, towards its end time
+    let (time, stage) = activity.read();
+    assert!((time - opts.t_end).abs() < 1e-12, "{time}");
+    assert!(
+        matches!(stage, Stage::Newton { iteration, residual: Some(_) } if iteration >= 1),
+        "{stage:?}"
+    );
     let moved: f64 = (0..nn).map(|k| model.displacement(k).z).sum::<f64>() / nn as f64;
     let expected = force / resistance * dt;
     // the uniform nodal load differs from the rigid plate's traction, so the plate bends a

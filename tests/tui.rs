@@ -329,6 +329,7 @@ fn the_worker_streams_steps_and_stops_within_one_step_of_a_cancel() {
     let job = Job {
         id: 7,
         cancel: Default::default(),
+        activity: Default::default(),
         kind: JobKind::Run {
             preset: Box::new(p),
             base: PathBuf::from("."),
@@ -1120,4 +1121,82 @@ fn a_slow_start_shows_its_clock() {
     sw.started = five_s_ago;
     let text = screen_text(&s, 120, 40);
     assert!(text.contains("sweep 0/8 points · 5 s so far"), "{text}");
+}
+
+/// Inside a slow step the status says what the solver is doing (the solver's StepActivity,
+/// written between its stages), and a sweep which of its points are under way and how far
+/// each has got.
+#[test]
+fn a_slow_step_and_a_sweep_say_what_they_are_doing() {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('r'));
+    let id = submitted(&mut a)[0].id;
+    worker(
+        &mut a,
+        WorkerMsg::Started {
+            id,
+            edges: vec![[0, 1]],
+            planned_steps: 1340,
+            t_end: 3.0,
+            body_length: 22.0,
+        },
+    );
+    let five_s_ago = std::time::Instant::now() - std::time::Duration::from_secs(5);
+    let run = a.run.as_mut().unwrap();
+    (run.started, run.last_step_at) = (five_s_ago, five_s_ago);
+    run.activity.begin(0.0011, true);
+    let text = screen_text(&a, 120, 40);
+    assert!(
+        text.contains("running: to t = 0.0011 s: forming the fluid matrices (H, then K_f = M H⁻¹/Δt) (5 s; Esc cancels)"),
+        "{text}"
+    );
+    let tolerance = a.run.as_ref().unwrap().tolerance;
+    a.run.as_ref().unwrap().activity.newton(2, Some(2.0e-4));
+    let text = screen_text(&a, 120, 40);
+    let expected = format!(
+        "running: to t = 0.0011 s: Newton iteration 3, residual 2.0e-4 (tolerance {tolerance:.0e})"
+    );
+    assert!(text.contains(&expected), "{text}");
+    // a later step that takes long: its number, what it does and how long it has taken
+    let step = TimeStepReport {
+        step: 1,
+        time: 0.0011,
+        dt: 0.0011,
+        iterations: 3,
+        residual: 1e-7,
+        ..Default::default()
+    };
+    worker(
+        &mut a,
+        WorkerMsg::Step {
+            id,
+            report: step,
+            yz: vec![[0.0, 0.0], [1.0, 0.0]],
+            wall: 5.0,
+        },
+    );
+    a.run.as_mut().unwrap().last_step_at = five_s_ago;
+    a.run.as_ref().unwrap().activity.begin(0.0022, true);
+    let text = screen_text(&a, 120, 40);
+    assert!(
+        text.contains("▶ step 2/1340: to t = 0.0022 s: forming the fluid matrices"),
+        "{text}"
+    );
+    assert!(text.contains("(5 s in it; Esc cancels)"), "{text}");
+    // a quick step shows the usual line
+    a.run.as_mut().unwrap().last_step_at = std::time::Instant::now();
+    assert!(screen_text(&a, 120, 40).contains("▶ step 1/1340 t=0.0011 s"));
+
+    let mut s = sweeping();
+    let sw = s.sweep.as_mut().unwrap();
+    let omegas = sw.sweep.omegas();
+    sw.progress.running(2, 0.3, 0.75);
+    sw.progress.estimating(5);
+    sw.progress.done(6);
+    let text = screen_text(&s, 120, 40);
+    let expected = format!(
+        "· ω={:.0}: 40%, ω={:.0}: error estimate",
+        omegas[2], omegas[5]
+    );
+    assert!(text.contains(&expected), "{text}");
 }

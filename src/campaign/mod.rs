@@ -2,6 +2,7 @@
 //!
 //! - [`runner`]: the one runner every campaign hands its points to (jobs, cancel, early
 //!   stop, a shared phase I, one point record);
+//! - [`progress`]: how far each point under way has got, for a monitor on another thread;
 //! - [`sweep`]: the swimming velocity against the field frequency, with the step-out;
 //! - [`param_sweep`]: sweeps of any swimmer preset fields, shards, a shared phase I;
 //! - [`paper`]: the paper's studies (Figs. 7–11) as point lists;
@@ -17,6 +18,7 @@ pub mod cost_model;
 pub mod drag_studies;
 pub mod paper;
 pub mod param_sweep;
+pub mod progress;
 pub mod runner;
 pub mod sweep;
 pub mod swimmer_convergence;

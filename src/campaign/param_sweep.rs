@@ -328,7 +328,7 @@ pub fn run_point(
     let mut record = PointRecord::new(def.index, def.values.clone());
     match spec {
         Ok(spec) => {
-            runner::measure_swimmer(&spec, None, None, error_estimate, cancel, &mut record)?
+            runner::measure_swimmer(&spec, None, None, error_estimate, cancel, None, &mut record)?
         }
         Err(message) => record.status = message,
     }

@@ -16,6 +16,7 @@
 //!   it wants (a shard's, those without a point file) and records each outcome as
 //!   `on_point` sees it.
 
+use super::progress::PointsProgress;
 use crate::scene::swimmer::{self, swimming_velocity, Checkpoint, SwimmerRun, SwimmerSpec};
 use crate::scene::velocity_error;
 use crate::solver::coupled::{TimeStepReport, TransientError};
@@ -183,6 +184,18 @@ pub fn run(
     on_point: &(dyn Fn(&PointRecord) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Vec<PointRecord>, PoolError> {
+    run_watched(points, options, on_point, cancel, None)
+}
+
+/// [`run`], telling `progress` (indexed by [`Point::index`]) how far each swimmer point
+/// under way has got.
+pub fn run_watched(
+    points: &[Point<'_>],
+    options: &Options,
+    on_point: &(dyn Fn(&PointRecord) + Sync),
+    cancel: &AtomicBool,
+    progress: Option<&PointsProgress>,
+) -> Result<Vec<PointRecord>, PoolError> {
     in_pool(options.jobs, || {
         let shared = if options.from_scratch {
             Vec::new()
@@ -193,7 +206,11 @@ pub fn run(
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
-            let record = measure(point, &shared, options, cancel)?;
+            let record = measure(point, &shared, options, cancel, progress);
+            if let Some(p) = progress {
+                p.done(point.index);
+            }
+            let record = record?;
             on_point(&record);
             Some(record)
         };
@@ -329,6 +346,7 @@ fn measure(
     shared: &[Shared],
     options: &Options,
     cancel: &AtomicBool,
+    progress: Option<&PointsProgress>,
 ) -> Option<PointRecord> {
     let mut record = PointRecord::new(point.index, point.values.clone());
     match &point.job {
@@ -354,7 +372,8 @@ fn measure(
                     .map(|s| &s.checkpoint)
             });
             let (converge, estimate) = (options.converge, options.error_estimate);
-            measure_swimmer(spec, start, converge, estimate, cancel, &mut record)?;
+            let watch = progress.map(|p| (p, point.index));
+            measure_swimmer(spec, start, converge, estimate, cancel, watch, &mut record)?;
         }
     }
     Some(record)
@@ -366,15 +385,20 @@ fn measure(
 /// the run stops once the fitted V has changed by at most `tol · |V|` over each of two
 /// successive periods ([`VelocityWatch`]). With `error_estimate` the velocity's error is
 /// estimated by its companion runs ([`velocity_error`]) into `record.velocity_error`, which
-/// stays `None` if they fail.
+/// stays `None` if they fail. `progress`, with the point's index in it, sees the simulated
+/// time after every step (from `start`'s end) and the start of the error estimate.
 pub fn measure_swimmer(
     spec: &SwimmerSpec,
     start: Option<&Checkpoint>,
     converge: Option<f64>,
     error_estimate: bool,
     cancel: &AtomicBool,
+    progress: Option<(&PointsProgress, usize)>,
     record: &mut PointRecord,
 ) -> Option<()> {
+    // the share shown is of the point's own part: after a shared phase I, from its end
+    let begin = start.and_then(|c| c.steps.last()).map_or(0.0, |r| r.time);
+    let end = spec.protocol.duration() - begin;
     let clock = Instant::now();
     if let Some(d) = spec.dimensionless() {
         (record.l_star, record.m_n, record.f_n) = (Some(d.l_star), Some(d.m_n), Some(d.f_n));
@@ -385,6 +409,9 @@ pub fn measure_swimmer(
     let mut count = |r: &TimeStepReport, _: &crate::shell::ShellModel| {
         steps += 1;
         iterations += r.iterations;
+        if let Some((p, index)) = progress {
+            p.running(index, r.time - begin, end);
+        }
     };
     let mut watch = converge.map(|tol| VelocityWatch::new(spec, start, tol));
     let mut stop = |r: &TimeStepReport| watch.as_mut().is_some_and(|w| w.step(r));
@@ -397,6 +424,9 @@ pub fn measure_swimmer(
         Ok(run) => {
             record_run(spec, &run, watch.and_then(|w| w.velocity), record);
             if error_estimate && record.velocity.is_some() {
+                if let Some((p, index)) = progress {
+                    p.estimating(index);
+                }
                 estimate_error(spec, &run, cancel, record)?;
             }
         }

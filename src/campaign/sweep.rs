@@ -7,6 +7,7 @@
 //! independent runs and go in parallel on the current rayon pool. The velocity of a point is
 //! the fit of [`swimming_velocity`] after the base's `skip_periods`.
 
+use super::progress::PointsProgress;
 use super::runner::{self, Job, Options, Point, PointRecord};
 use crate::scene::swimmer::SwimmerSpec;
 use std::f64::consts::TAU;
@@ -171,12 +172,14 @@ pub fn period(point: &PointRecord) -> f64 {
 /// fails (Newton diverging, …) is kept with its error and the others go on. Setting `cancel`
 /// stops the running points at their next step and skips the ones not started; the sweep
 /// then returns [`SweepError::Cancelled`] (those finished were shown to `on_point`).
-/// Otherwise the points come back sorted by ω.
+/// Otherwise the points come back sorted by ω. `progress`, when given, sees how far each
+/// point (indexed as [`FrequencySweep::omegas`]) has got.
 pub fn run_frequency_sweep(
     base: &SwimmerSpec,
     sweep: &FrequencySweep,
     on_point: &(dyn Fn(&PointRecord) + Sync),
     cancel: &AtomicBool,
+    progress: Option<&PointsProgress>,
 ) -> Result<Vec<PointRecord>, SweepError> {
     sweep.validate(base.time.skip_periods)?;
     let points = sweep
@@ -195,7 +198,7 @@ pub fn run_frequency_sweep(
         error_estimate: sweep.error_estimate,
         ..Options::default()
     };
-    let mut records = runner::run(&points, &options, on_point, cancel)
+    let mut records = runner::run_watched(&points, &options, on_point, cancel, progress)
         .map_err(|e| SweepError::Pool(e.to_string()))?;
     if records.len() < points.len() {
         return Err(SweepError::Cancelled);
@@ -416,7 +419,7 @@ mod tests {
         assert_eq!(err, SweepError::NoOscillation);
         assert!(err.to_string().contains("periodic phase"), "{err}");
         let sweep = FrequencySweep::default();
-        let result = run_frequency_sweep(&base, &sweep, &|_| {}, &AtomicBool::new(false));
+        let result = run_frequency_sweep(&base, &sweep, &|_| {}, &AtomicBool::new(false), None);
         assert_eq!(result.unwrap_err(), SweepError::NoOscillation);
     }
 
@@ -558,7 +561,7 @@ mod tests {
             let start = Instant::now();
             let points = pool.install(|| {
                 let show = |p: &PointRecord| shown.lock().unwrap().push(p.index);
-                run_frequency_sweep(&base, &sweep, &show, &AtomicBool::new(false))
+                run_frequency_sweep(&base, &sweep, &show, &AtomicBool::new(false), None)
             });
             (
                 points.unwrap(),
@@ -609,7 +612,7 @@ mod tests {
                 std::thread::sleep(std::time::Duration::from_millis(300));
                 cancel.store(true, Ordering::Relaxed);
             });
-            run_frequency_sweep(&base, &sweep, &|_| {}, &cancel)
+            run_frequency_sweep(&base, &sweep, &|_| {}, &cancel, None)
         });
         let stopped = start.elapsed().as_secs_f64();
         assert_eq!(result.unwrap_err(), SweepError::Cancelled);

@@ -157,6 +157,42 @@ pub(super) fn error_bar(x: f64, p: &PointRecord) -> Option<(f64, f64, f64)> {
     Some((x, p.velocity?, p.velocity_error?))
 }
 
+/// The caption's design numbers (Eq. 42) over the points: M_n (1/mm; one value when the
+/// sweep does not change it) and the range of F_n (∝ ω), then the periods each point ran when
+/// they are the same for all; empty without any.
+pub(super) fn numbers_caption(points: &[PointRecord], periods: Option<usize>) -> String {
+    let range = |values: Vec<f64>| {
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+    };
+    let m = range(points.iter().filter_map(|p| p.m_n).collect());
+    let f = range(points.iter().filter_map(|p| p.f_n).collect());
+    // three significant digits: the caption has room for little
+    let sig = |x: f64| {
+        let decimals = (2 - x.abs().max(1e-300).log10().floor() as i32).clamp(0, 12) as usize;
+        format!("{x:.decimals$}")
+    };
+    let text = |name: &str, unit: &str, (lo, hi): (f64, f64)| {
+        if (hi - lo).abs() <= 1e-9 * hi.abs() {
+            format!("{name} = {}{unit}", sig(lo))
+        } else {
+            format!("{name} = {}–{}{unit}", sig(lo), sig(hi))
+        }
+    };
+    let mut parts = Vec::new();
+    if let (Some(m), Some(f)) = (m, f) {
+        parts.push(text("M_n", " 1/mm", m));
+        parts.push(text("F_n", "", f));
+    }
+    parts.extend(periods.map(|n| format!("{n} periods a point")));
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", parts.join(", "))
+    }
+}
+
 /// V against the first axis: one curve per combination of the other axes' values.
 pub fn sweep_plot(name: &str, grid: &Grid, points: &[PointRecord]) -> Plot {
     let first = &grid.axes[0];
@@ -165,7 +201,11 @@ pub fn sweep_plot(name: &str, grid: &Grid, points: &[PointRecord]) -> Plot {
         .filter(|u| !u.is_empty())
         .map_or_else(String::new, |u| format!(" ({u})"));
     let mut plot = Plot::new(
-        format!("{name}: swimming velocity against {}", first.key),
+        format!(
+            "{name}: swimming velocity against {}{}",
+            first.key,
+            numbers_caption(points, None)
+        ),
         format!("{}{unit}", first.key),
         "swimming velocity V = dz/dt (mm/s)",
     );

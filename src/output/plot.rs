@@ -6,7 +6,9 @@
 
 use super::atomic::write_atomic_with;
 use super::OutputError;
+use plotters::coord::combinators::{BindKeyPoints, LogCoord, WithKeyPoints};
 use plotters::coord::ranged1d::ValueFormatter;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::ops::Range;
@@ -169,13 +171,65 @@ pub fn write_png(plot: &Plot, path: &Path) -> Result<(), OutputError> {
 /// The chart of a plot: each axis linear or logarithmic (`X`, `Y`).
 type Chart<'a, 'b, X, Y> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X, Y>>;
 
+/// Renders `panels` stacked top to bottom in one PNG at `path`, `size` px in all, each
+/// panel given its share of the height (the shares are normalised; each panel's own
+/// `size` is not used). Temporary file, then rename; directories created.
+pub fn write_png_stacked(
+    panels: &[(Plot, f64)],
+    size: (u32, u32),
+    path: &Path,
+) -> Result<(), OutputError> {
+    ensure_font().map_err(|message| OutputError::Plot {
+        path: path.to_path_buf(),
+        message,
+    })?;
+    write_atomic_with(path, |tmp| {
+        render_stacked(panels, size, tmp).map_err(std::io::Error::other)
+    })
+}
+
+type Area<'b> = DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>;
+
 fn render(plot: &Plot, file: &Path) -> Result<(), String> {
-    let root = BitMapBackend::new(file, plot.size).into_drawing_area();
+    render_stacked(&[(plot.clone(), 1.0)], plot.size, file)
+}
+
+fn render_stacked(panels: &[(Plot, f64)], size: (u32, u32), file: &Path) -> Result<(), String> {
+    let root = BitMapBackend::new(file, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let total: f64 = panels.iter().map(|p| p.1.max(0.0)).sum::<f64>().max(1e-300);
+    let mut rest = root.clone();
+    for (i, (plot, share)) in panels.iter().enumerate() {
+        let area = if i + 1 == panels.len() {
+            rest.clone()
+        } else {
+            let height = (f64::from(size.1) * share.max(0.0) / total).round() as i32;
+            let (top, below) = rest.split_vertically(height);
+            rest = below;
+            top
+        };
+        render_panel(plot, &area, size.0)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// One plot on `area` (`width` px wide): its title lines, then the chart.
+fn render_panel(plot: &Plot, area: &Area, width_px: u32) -> Result<(), String> {
+    let top = area.margin(10, 0, 0, 0);
+    let mut area = top.clone();
+    let width = |text: &str, size: u32| {
+        top.estimate_text_size(text, &("sans-serif", size).into_font().into())
+            .map_or(u32::MAX, |(w, _)| w)
+    };
+    let (lines, size) = title_lines(&plot.title, width_px.saturating_sub(40), width);
+    for line in &lines {
+        area = area
+            .titled(line, ("sans-serif", size))
+            .map_err(|e| e.to_string())?;
+    }
     let (xs, ys) = data_bounds(plot);
-    let mut builder = ChartBuilder::on(&root);
+    let mut builder = ChartBuilder::on(&area);
     builder
-        .caption(&plot.title, ("sans-serif", 24))
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70);
@@ -184,20 +238,37 @@ fn render(plot: &Plot, file: &Path) -> Result<(), String> {
         (false, false) => draw_chart(plot, builder.build_cartesian_2d(xs, ys).map_err(e)?)?,
         (true, false) => draw_chart(
             plot,
-            builder.build_cartesian_2d(xs.log_scale(), ys).map_err(e)?,
+            builder.build_cartesian_2d(log_axis(xs), ys).map_err(e)?,
         )?,
         (false, true) => draw_chart(
             plot,
-            builder.build_cartesian_2d(xs, ys.log_scale()).map_err(e)?,
+            builder.build_cartesian_2d(xs, log_axis(ys)).map_err(e)?,
         )?,
         (true, true) => draw_chart(
             plot,
             builder
-                .build_cartesian_2d(xs.log_scale(), ys.log_scale())
+                .build_cartesian_2d(log_axis(xs), log_axis(ys))
                 .map_err(e)?,
         )?,
     }
-    root.present().map_err(|e| e.to_string())
+    Ok(())
+}
+
+/// The title's lines and font size (px) so that each line is at most `room` px wide by
+/// `width(text, size)`: one line at 24 px if it fits, else broken before its last
+/// parenthesis (the design numbers) onto a second line at 20 px, the size lowered to 12 px
+/// at the least until the longer line fits.
+fn title_lines(title: &str, room: u32, width: impl Fn(&str, u32) -> u32) -> (Vec<String>, u32) {
+    if width(title, 24) <= room {
+        return (vec![title.to_string()], 24);
+    }
+    let lines: Vec<String> = match title.rfind(" (") {
+        Some(i) if i > 0 => vec![title[..i].to_string(), title[i + 1..].to_string()],
+        _ => vec![title.to_string()],
+    };
+    let fits = |size: u32| lines.iter().all(|l| width(l, size) <= room);
+    let size = (12..=20).rev().find(|&s| fits(s)).unwrap_or(12);
+    (lines, size)
 }
 
 /// Grid, axis labels, series and legend on a chart with any kind of axes.
@@ -212,17 +283,9 @@ where
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 18))
         .light_line_style(RGBColor(235, 235, 235));
-    let (xs, ys) = data_bounds(plot);
-    if plot.log_x {
-        mesh.x_label_formatter(&log_label)
-            .x_labels(log_key_points(&xs))
-            .x_max_light_lines(1);
-    }
-    if plot.log_y {
-        mesh.y_label_formatter(&log_label)
-            .y_labels(log_key_points(&ys))
-            .y_max_light_lines(1);
-    }
+    mesh.x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label);
+    let (_, ys) = data_bounds(plot);
     mesh.draw().map_err(|e| e.to_string())?;
     for series in &plot.series {
         draw_series(
@@ -253,7 +316,7 @@ where
                 .points
                 .iter()
                 .filter(|p| drawable((p.0, bottom), log))
-                .map(|p| PathElement::new(vec![(p.0, bottom), (p.0, top)], color.stroke_width(2))),
+                .map(|p| dashed(vec![(p.0, bottom), (p.0, top)], color)),
         ),
         Style::Line => chart.draw_series(LineSeries::new(points, color.stroke_width(2))),
         Style::Markers => {
@@ -278,9 +341,10 @@ where
     annotation
         .label(series.label.as_str())
         .legend(move |(x, y)| match style {
-            Style::Line | Style::Vertical => {
+            Style::Line => {
                 PathElement::new([(x, y), (x + 24, y)], color.stroke_width(2)).into_dyn()
             }
+            Style::Vertical => dashed(vec![(x, y), (x + 24, y)], color).into_dyn(),
             Style::Markers => Circle::new((x + 12, y), 4, color.stroke_width(2)).into_dyn(),
             Style::Ring => Circle::new((x + 12, y), 7, color.stroke_width(3)).into_dyn(),
             Style::ErrorBars => {
@@ -316,27 +380,73 @@ where
         .map_err(|e| e.to_string())
 }
 
-/// A logarithmic axis' tick label: the value at 1, 2 and 5 × 10^k, no label between (the
-/// ticks at 3, 4, 6, … × 10^k crowd together).
-fn log_label(value: &f64) -> String {
-    let mantissa = value / 10f64.powf(value.log10().floor());
-    let shown = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .any(|m| (mantissa - m).abs() < 1e-6 * m);
-    if shown {
-        format!("{}", (value * 1e9).round() / 1e9)
+/// A dashed line through `points` (a marked value, not data: phase boundaries, a step-out).
+fn dashed<C: Clone>(
+    points: Vec<C>,
+    color: RGBColor,
+) -> DashedPathElement<std::vec::IntoIter<C>, u32> {
+    DashedPathElement::new(points, 9, 6, color.stroke_width(2))
+}
+
+/// A tick label: the value to nine significant digits (so that 0.1 + 0.2 reads 0.3), without
+/// a trailing `.0`, and with an exponent outside [1e-4, 1e6) (`2e-5`, not `0.00002`).
+fn tick_label(value: &f64) -> String {
+    let value: f64 = format!("{value:.8e}").parse().unwrap_or(*value);
+    if value == 0.0 {
+        "0".to_string()
+    } else if (1e-4..1e6).contains(&value.abs()) {
+        format!("{value}")
     } else {
-        String::new()
+        format!("{value:e}")
     }
 }
 
-/// The key-point budget of a logarithmic axis over `range`: plotters puts 1, 2, … 9 × 10^k
-/// on each decade when the budget is 10 to 100 per decade (more gives lines at 1.1, 1.2, …,
-/// which crowd into a grey band below each power of ten), and [`log_label`] labels 1, 2, 5.
-/// One key point per light line keeps the light lines on the same values.
-fn log_key_points(range: &Range<f64>) -> usize {
-    let decades = (range.end / range.start).log10().floor().max(1.0) as usize;
-    12 * decades
+/// A logarithmic axis over `range` with [`log_ticks`]' ticks.
+fn log_axis(range: Range<f64>) -> WithKeyPoints<LogCoord<f64>> {
+    let (labelled, light) = log_ticks(&range);
+    range
+        .log_scale()
+        .with_key_points(labelled)
+        .with_light_points(light)
+}
+
+/// The ticks of a logarithmic axis inside `range`: the labelled ones and the light grid lines.
+/// Labels at 1, 2 and 5 × 10^k over up to 3.5 decades, at the powers of ten over more (every
+/// n-th power beyond ten decades), at every 1 … 9 × 10^k when that would give fewer than two;
+/// light lines at 1 … 9 × 10^k (at the powers beyond ten decades). Plotters' own ticks start at
+/// the first power of ten inside the range, so a range starting inside a decade had no label
+/// there, and put a bold and a light point on each power, drawing its label twice.
+fn log_ticks(range: &Range<f64>) -> (Vec<f64>, Vec<f64>) {
+    let (lo, hi) = (range.start.min(range.end), range.start.max(range.end));
+    if !(lo > 0.0 && hi.is_finite()) {
+        return (Vec::new(), Vec::new());
+    }
+    let decades = (hi / lo).log10();
+    let step = (decades / 10.0).ceil().max(1.0) as i32;
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let inside = |v: &f64| *v >= lo * (1.0 - 1e-12) && *v <= hi * (1.0 + 1e-12);
+    let ticks = |mantissas: &[f64], every: i32| -> Vec<f64> {
+        (k0..=k1)
+            .filter(|k| k.rem_euclid(every) == 0)
+            .flat_map(|k| mantissas.iter().map(move |m| m * 10f64.powi(k)))
+            .filter(inside)
+            .collect()
+    };
+    let all = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+    let light = if decades > 10.0 {
+        ticks(&[1.0], 1)
+    } else {
+        ticks(&all, 1)
+    };
+    let mut labelled = if decades <= 3.5 {
+        ticks(&[1.0, 2.0, 5.0], 1)
+    } else {
+        ticks(&[1.0], step)
+    };
+    if labelled.len() < 2 {
+        labelled = ticks(&all, 1);
+    }
+    (labelled, light)
 }
 
 /// Whether a point can be drawn: finite, and > 0 along a logarithmic axis (`log` = x, y).
@@ -377,17 +487,14 @@ fn data_bounds(plot: &Plot) -> (Range<f64>, Range<f64>) {
     (xs, ys)
 }
 
-/// [`padded`] in log10 of positive values, back in the values, the start lowered to a power
-/// of ten (1..10 when there are none): plotters puts a logarithmic axis' ticks from the first
-/// power of ten in the range on, so a range starting inside a decade would have none there.
+/// [`padded`] in log10 of positive values, back in the values (1..10 when there are none).
 fn padded_log(values: impl Iterator<Item = f64>) -> Range<f64> {
     let mut values = values.peekable();
     if values.peek().is_none() {
         return 1.0..10.0;
     }
     let logs = padded(values.map(f64::log10));
-    // a hair below the power, so that rounding in powf cannot push plotters' first tick up a decade
-    10f64.powf(logs.start.floor()) * (1.0 - 1e-9)..10f64.powf(logs.end)
+    10f64.powf(logs.start)..10f64.powf(logs.end)
 }
 
 fn padded(values: impl Iterator<Item = f64>) -> Range<f64> {
@@ -416,7 +523,7 @@ mod tests {
         assert_eq!(padded([2.0].into_iter()), 1.0..3.0);
         assert_eq!(padded(std::iter::empty()), 0.0..1.0);
         let r = padded_log([10.0, 1000.0].into_iter());
-        assert!((r.start.log10() - 0.0).abs() < 1e-9 && (r.end.log10() - 3.1).abs() < 1e-12);
+        assert!((r.start.log10() - 0.9).abs() < 1e-12 && (r.end.log10() - 3.1).abs() < 1e-12);
         assert_eq!(padded_log(std::iter::empty()), 1.0..10.0);
     }
 
@@ -436,14 +543,59 @@ mod tests {
     }
 
     #[test]
-    fn log_axis_labels_only_one_two_and_five() {
-        let labels: Vec<String> = [100.0, 200.0, 300.0, 500.0, 700.0, 1000.0, 0.05, 2000.0]
+    fn log_ticks_label_one_two_five_inside_the_range_once_each() {
+        // the explorer sweep's 50 … 2000 rad/s, padded: labels from 50 on, not from 100
+        let (labelled, light) = log_ticks(&(41.5..2411.0));
+        assert_eq!(labelled, [50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0]);
+        assert_eq!(light.first(), Some(&50.0));
+        assert_eq!(light.last(), Some(&2000.0));
+        assert_eq!(light.iter().filter(|v| **v == 100.0).count(), 1);
+        // many decades: powers of ten only, every second one beyond ten decades
+        let (labelled, _) = log_ticks(&(1e-3..1e3));
+        assert_eq!(labelled, [1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3]);
+        let (labelled, light) = log_ticks(&(1.5e-13..2.0));
+        assert_eq!(labelled.len(), 7, "{labelled:?}");
+        assert_eq!(light.len(), 13, "{light:?}");
+        // within one decade: every 1 … 9 × 10^k labelled rather than fewer than two
+        assert_eq!(log_ticks(&(3.5..8.5)).0, [4.0, 5.0, 6.0, 7.0, 8.0]);
+        assert!(log_ticks(&(0.0..1.0)).0.is_empty());
+    }
+
+    #[test]
+    fn a_long_title_breaks_before_its_parenthesis_and_shrinks_to_fit() {
+        // 10 px a character at 20 px: widths proportional to length and size
+        let width = |text: &str, size: u32| (text.chars().count() as u32) * size / 2;
+        let short = "sweep: V against ω";
+        assert_eq!(
+            title_lines(short, 900, width),
+            (vec![short.to_string()], 24)
+        );
+        let long = "paper-protocol-a: swimming velocity against protocol.period (M_n = 100 1/mm, F_n = 7.54–75.4)";
+        let (lines, size) = title_lines(long, 700, width);
+        assert_eq!(
+            lines,
+            [
+                "paper-protocol-a: swimming velocity against protocol.period",
+                "(M_n = 100 1/mm, F_n = 7.54–75.4)"
+            ]
+        );
+        assert!(
+            lines.iter().all(|l| width(l, size) <= 700) && size <= 20,
+            "{size}"
+        );
+        // no room at all: the smallest size, not a panic
+        assert_eq!(title_lines(long, 10, width).1, 12);
+    }
+
+    #[test]
+    fn tick_labels_are_short_and_keep_small_and_large_values_readable() {
+        let labels: Vec<String> = [50.0, 0.1 + 0.2, -3.5, 0.0, 2e-5, 1.5e7, 1000.0, 1e-12]
             .iter()
-            .map(log_label)
+            .map(tick_label)
             .collect();
         assert_eq!(
             labels,
-            ["100", "200", "", "500", "", "1000", "0.05", "2000"]
+            ["50", "0.3", "-3.5", "0", "2e-5", "1.5e7", "1000", "1e-12"]
         );
     }
 
@@ -473,8 +625,8 @@ mod tests {
             (xs.start - 2.95).abs() < 1e-12 && (xs.end - 4.05).abs() < 1e-12,
             "{xs:?}"
         );
-        // 10^−4.1 lowered to the decade's power of ten
-        assert!((ys.start.log10() + 5.0).abs() < 1e-9, "{ys:?}");
+        // 5% of the two decades either side
+        assert!((ys.start.log10() + 4.1).abs() < 1e-12, "{ys:?}");
         assert!((ys.end.log10() + 1.9).abs() < 1e-12, "{ys:?}");
     }
 

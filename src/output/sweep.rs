@@ -3,11 +3,11 @@
 //! estimate marked).
 
 use super::atomic::{create_dir, write_atomic};
-use super::param_sweep::{error_bar, result_cells, RESULT_COLUMNS};
-use super::plot::{write_png, LegendCorner, Plot, Series};
+use super::param_sweep::{error_bar, numbers_caption, result_cells, RESULT_COLUMNS};
+use super::plot::{write_png, LegendCorner, Plot, Series, Style};
 use super::OutputError;
 use crate::campaign::runner::PointRecord;
-use crate::campaign::sweep::{measured, omega, period, StepOut};
+use crate::campaign::sweep::{measured, omega, period, step_out, StepOut};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -65,40 +65,17 @@ fn log_axis_readable(omegas: impl Iterator<Item = f64>) -> bool {
     lo.is_finite() && hi >= 2.0 * 10f64.powf(lo.log10().ceil())
 }
 
-/// The caption's design numbers (Eq. 42) over the points: M_n (1/mm; one value when the
-/// sweep does not change it) and the range of F_n (∝ ω); empty without them.
-fn numbers_caption(points: &[PointRecord]) -> String {
-    let range = |values: Vec<f64>| {
-        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
-    };
-    let m = range(points.iter().filter_map(|p| p.m_n).collect());
-    let f = range(points.iter().filter_map(|p| p.f_n).collect());
-    // three significant digits: the caption has room for little
-    let sig = |x: f64| {
-        let decimals = (2 - x.abs().max(1e-300).log10().floor() as i32).clamp(0, 12) as usize;
-        format!("{x:.decimals$}")
-    };
-    let text = |name: &str, unit: &str, (lo, hi): (f64, f64)| {
-        if (hi - lo).abs() <= 1e-9 * hi.abs() {
-            format!("{name} = {}{unit}", sig(lo))
-        } else {
-            format!("{name} = {}–{}{unit}", sig(lo), sig(hi))
-        }
-    };
-    match (m, f) {
-        (Some(m), Some(f)) => format!(" ({}, {})", text("M_n", " 1/mm", m), text("F_n", "", f)),
-        _ => String::new(),
-    }
-}
-
 /// V (mm/s) against ω (rad/s): the sampled points joined by straight lines, failed points as
 /// markers on V = 0, and the step-out estimate as a vertical line (labelled as lying outside
 /// the range when the peak is at its edge). The ω axis is logarithmic when that gives at
 /// least two labelled ticks (from 50 to 2000 rad/s: 100, 200, 500, 1000, 2000), else linear.
-/// The caption carries M_n and the range of F_n.
-pub fn sweep_plot(name: &str, points: &[PointRecord], step_out: Option<&StepOut>) -> Plot {
+/// The caption carries M_n, the range of F_n and the `periods` of phase II each point ran.
+pub fn sweep_plot(
+    name: &str,
+    points: &[PointRecord],
+    step_out: Option<&StepOut>,
+    periods: usize,
+) -> Plot {
     let good = measured(points);
     let failed: Vec<(f64, f64)> = points
         .iter()
@@ -109,7 +86,7 @@ pub fn sweep_plot(name: &str, points: &[PointRecord], step_out: Option<&StepOut>
     let mut plot = Plot::new(
         format!(
             "{name}: swimming velocity against ω{}",
-            numbers_caption(points)
+            numbers_caption(points, Some(periods))
         ),
         if log_x {
             "field frequency ω = 2π/T (rad/s, log scale)"
@@ -164,12 +141,16 @@ pub fn sweep_plot(name: &str, points: &[PointRecord], step_out: Option<&StepOut>
                 if top { "above" } else { "below" }
             )
         };
-        let ys = good.iter().chain(&failed).map(|p| p.1);
-        let (lo, hi) = ys.fold((s.velocity, s.velocity), |(lo, hi), y| {
-            (lo.min(y), hi.max(y))
+        // a marked value, not data: a dashed line across the plot inside the range, a ring
+        // round the edge point when the step-out may lie beyond it
+        plot.series.push(if s.interior {
+            Series::vertical(label, &[s.omega], 1)
+        } else {
+            Series {
+                style: Style::Ring,
+                ..Series::markers(label, vec![(s.omega, s.velocity)], 1)
+            }
         });
-        plot.series
-            .push(Series::line(label, vec![(s.omega, lo), (s.omega, hi)], 1));
     }
     let all: Vec<(f64, f64)> = good.iter().chain(&failed).copied().collect();
     plot.legend = emptiest_corner(&all);
@@ -204,12 +185,13 @@ pub(crate) fn emptiest_corner(points: &[(f64, f64)]) -> LegendCorner {
     .map_or(LegendCorner::UpperRight, |c| c.0)
 }
 
-/// Writes `<dir>/sweep.csv` and `<dir>/sweep.png` (each atomically; `dir` created).
+/// Writes `<dir>/sweep.csv` and `<dir>/sweep.png` (each atomically; `dir` created) of a sweep
+/// whose points ran `periods` periods of phase II each.
 pub fn write_sweep(
     dir: &Path,
     name: &str,
     points: &[PointRecord],
-    step_out: Option<&StepOut>,
+    periods: usize,
 ) -> Result<SweepFiles, OutputError> {
     create_dir(dir)?;
     let files = SweepFiles {
@@ -217,14 +199,17 @@ pub fn write_sweep(
         png: dir.join("sweep.png"),
     };
     write_atomic(&files.csv, sweep_csv(points).as_bytes())?;
-    write_png(&sweep_plot(name, points, step_out), &files.png)?;
+    let peak = step_out(points);
+    write_png(
+        &sweep_plot(name, points, peak.as_ref(), periods),
+        &files.png,
+    )?;
     Ok(files)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::sweep::step_out;
 
     /// A peaked curve V = −ω / (1 + (ω/300)²) on 50 … 2000 rad/s, the fourth point failed.
     fn synthetic() -> Vec<PointRecord> {
@@ -292,7 +277,7 @@ mod tests {
         let points = synthetic();
         let s = step_out(&points).unwrap();
         assert!(s.interior);
-        let plot = sweep_plot("paper-protocol-a", &points, Some(&s));
+        let plot = sweep_plot("paper-protocol-a", &points, Some(&s), 6);
         assert!(plot.log_x);
         assert!(plot.title.starts_with("paper-protocol-a: "));
         assert!(plot.x_label.contains("(rad/s"));
@@ -300,17 +285,32 @@ mod tests {
         let marker = plot.series.last().unwrap();
         assert!(marker.label.starts_with("step-out ≈ "), "{}", marker.label);
         assert!(marker.points.iter().all(|p| p.0 == s.omega));
+        assert_eq!(
+            marker.style,
+            Style::Vertical,
+            "a dashed marked value, not a data line"
+        );
+        assert!(
+            plot.title.ends_with(", 6 periods a point)"),
+            "{}",
+            plot.title
+        );
         assert_eq!(plot.series[0].points.len(), 7, "the failed point is no V");
         assert_eq!(plot.series[2].points, vec![(omega(&points[3]), 0.0)]);
         let edge = StepOut {
             interior: false,
             ..s
         };
-        let plot = sweep_plot("x", &points, Some(&edge));
+        let plot = sweep_plot("x", &points, Some(&edge), 6);
         let label = &plot.series.last().unwrap().label;
         assert!(label.starts_with("peak at range edge"), "{label}");
         assert!(label.ends_with("step-out below the range"), "{label}");
-        assert_eq!(sweep_plot("x", &[], None).series.len(), 2);
+        let ring = plot.series.last().unwrap();
+        assert_eq!(
+            (ring.style, ring.points.clone()),
+            (Style::Ring, vec![(s.omega, s.velocity)])
+        );
+        assert_eq!(sweep_plot("x", &[], None, 6).series.len(), 2);
     }
 
     #[test]
@@ -323,8 +323,8 @@ mod tests {
         assert!(!range(100.0, 100.0));
         assert!(!log_axis_readable(std::iter::empty()));
         let points = synthetic();
-        assert!(sweep_plot("x", &points, None).log_x);
-        let plot = sweep_plot("x", &points[..3], step_out(&points[..3]).as_ref());
+        assert!(sweep_plot("x", &points, None, 6).log_x);
+        let plot = sweep_plot("x", &points[..3], step_out(&points[..3]).as_ref(), 6);
         assert!(!plot.log_x);
         assert!(!plot.x_label.contains("log"));
         let label = &plot.series.last().unwrap().label;
@@ -335,7 +335,7 @@ mod tests {
     fn sweep_files_are_written() {
         let dir = std::env::temp_dir().join(format!("magswim-sweep-{}", std::process::id()));
         let points = synthetic();
-        let files = write_sweep(&dir, "synthetic", &points, step_out(&points).as_ref()).unwrap();
+        let files = write_sweep(&dir, "synthetic", &points, 6).unwrap();
         assert_eq!(files.csv, dir.join("sweep.csv"));
         let csv = std::fs::read_to_string(&files.csv).unwrap();
         assert_eq!(csv, sweep_csv(&points));

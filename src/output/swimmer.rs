@@ -10,7 +10,7 @@
 use super::csv::write_csv;
 use super::heatmap::{write_heatmap_png, Heatmap, Palette};
 use super::json::write_json;
-use super::plot::{write_png, LegendCorner, Plot, Series};
+use super::plot::{write_png_stacked, LegendCorner, Plot, Series};
 use super::stokes::cross_section;
 use super::vtk::{write_pvd, write_vtu, DataArray, UnstructuredGrid};
 use super::OutputError;
@@ -205,17 +205,89 @@ pub fn z_plot(
     plot
 }
 
+/// Periods of phase II the zoom panel of z_trace.png shows, at most.
+pub const ZOOM_PERIODS: usize = 4;
+
+/// The last periods of the fit (at most [`ZOOM_PERIODS`]), where V is read off: z(t) from
+/// the periodic point that many periods before the last to the run's end, the periodic
+/// points and the fitted line, on axes of their own (the overview gives phase II a few
+/// percent of its height). `None` without a velocity fit.
+pub fn z_zoom_plot(
+    steps: &[TimeStepReport],
+    velocity: Option<&SwimVelocity>,
+    velocity_error: Option<f64>,
+) -> Option<Plot> {
+    let v = velocity?;
+    let n = v.points.len();
+    let shown = ZOOM_PERIODS.min(n.saturating_sub(1)).max(1);
+    let from = v.points.get(n.checked_sub(shown + 1)?)?[0];
+    let trace: Vec<(f64, f64)> = steps
+        .iter()
+        .filter(|s| s.time >= from)
+        .map(|s| (s.time, s.tracked[2]))
+        .collect();
+    let error = velocity_error.map_or_else(String::new, |e| format!(" ± {}", super::error_text(e)));
+    let mut plot = Plot::new(
+        format!("the last {shown} periods of phase II, where V is fitted"),
+        "t (s)",
+        "z (mm)",
+    );
+    let (lo, hi) = trace
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+    let legend = emptiest_corner(&trace, (lo, hi));
+    plot.series.push(Series::line("z(t)", trace, 0));
+    plot.series.push(Series::markers(
+        "periodic points",
+        v.points
+            .iter()
+            .filter(|p| p[0] >= from)
+            .map(|p| (p[0], p[1]))
+            .collect(),
+        1,
+    ));
+    let fit = fitted_line(v);
+    let at = |t: f64| {
+        let (a, b) = (fit[0], fit[fit.len() - 1]);
+        a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0).max(1e-300)
+    };
+    let end = fit[fit.len() - 1].0;
+    plot.series.push(Series::line(
+        format!("fit: V = {:.4}{error} mm/s", v.mm_per_s),
+        vec![(from, at(from)), (end, at(end))],
+        2,
+    ));
+    plot.legend = legend;
+    Some(plot)
+}
+
+/// z_trace.png: the whole run ([`z_plot`]) above, the zoom of phase II ([`z_zoom_plot`])
+/// below when there is a fit; each with its share of the image's height.
+pub fn z_trace_panels(overview: Plot, zoom: Option<Plot>) -> (Vec<(Plot, f64)>, (u32, u32)) {
+    match zoom {
+        Some(zoom) => (vec![(overview, 0.56), (zoom, 0.44)], (1100, 1000)),
+        None => {
+            let size = overview.size;
+            (vec![(overview, 1.0)], size)
+        }
+    }
+}
+
 /// The corner of the plot whose box (two fifths of the width, two fifths of the height)
 /// holds the fewest of `points` (t, z), z spanning `(lo, hi)`: where the legend covers
 /// the least of the trace.
 fn emptiest_corner(points: &[(f64, f64)], (lo, hi): (f64, f64)) -> LegendCorner {
-    let t_end = points.iter().map(|p| p.0).fold(0.0, f64::max).max(1e-300);
+    let t0 = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    let t1 = points.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+    let duration = (t1 - t0).max(1e-300);
     let span = (hi - lo).max(1e-300);
     let count = |left: bool, upper: bool| {
         points
             .iter()
             .filter(|&&(t, z)| {
-                let (u, v) = (t / t_end, (z - lo) / span);
+                let (u, v) = ((t - t0) / duration, (z - lo) / span);
                 (if left { u < 0.4 } else { u > 0.6 }) && (if upper { v > 0.6 } else { v < 0.4 })
             })
             .count()
@@ -378,7 +450,13 @@ pub fn write_run(dir: &Path, out: &RunOutput) -> Result<RunFiles, OutputError> {
         &p.protocol.phase_boundaries(),
         out.summary.body_lengths_per_period,
     );
-    write_png(&plot, &files.z_trace)?;
+    let zoom = z_zoom_plot(
+        &out.run.steps,
+        out.velocity,
+        out.summary.velocity_error_estimate_mm_per_s,
+    );
+    let (panels, size) = z_trace_panels(plot, zoom);
+    write_png_stacked(&panels, size, &files.z_trace)?;
     if let Some(path) = &files.snapshots {
         let magnetic = magnetic_flags(out.body);
         let panels = super::shapes::Panels::new(
@@ -427,5 +505,61 @@ mod tests {
             points: vec![[1.0, 0.0], [2.0, -2.0], [3.0, -4.0]],
         };
         assert_eq!(fitted_line(&v), vec![(1.0, 0.0), (3.0, -4.0)]);
+    }
+
+    /// z = V t + A sin(2π t/T) sampled 16 times a period over ten periods: the zoom shows
+    /// the last four, their five periodic points and a fit of slope V, its legend off the
+    /// trace (which runs from upper left to lower right).
+    #[test]
+    fn the_zoom_shows_the_last_periods_with_their_points_and_fit() {
+        let (v, a, period) = (-5.0, 0.05, 0.04);
+        let z = |t: f64| v * t + a * (2.0 * std::f64::consts::PI * t / period).sin();
+        let steps: Vec<TimeStepReport> = (1..=160)
+            .map(|k| {
+                let time = k as f64 * period / 16.0;
+                TimeStepReport {
+                    step: k,
+                    time,
+                    tracked: [0.0, 0.0, z(time)],
+                    ..Default::default()
+                }
+            })
+            .collect();
+        let fit = SwimVelocity {
+            mm_per_s: v,
+            points: (1..=10)
+                .map(|k| [k as f64 * period, z(k as f64 * period)])
+                .collect(),
+        };
+        let zoom = z_zoom_plot(&steps, Some(&fit), Some(0.01)).unwrap();
+        assert!(zoom.title.contains("last 4 periods"), "{}", zoom.title);
+        let from = 6.0 * period;
+        let trace = &zoom.series[0].points;
+        assert!((trace[0].0 - from).abs() < 1e-12 && trace.len() == 4 * 16 + 1);
+        assert_eq!(zoom.series[1].points.len(), 5);
+        let line = &zoom.series[2].points;
+        let slope = (line[1].1 - line[0].1) / (line[1].0 - line[0].0);
+        assert!(
+            (slope - v).abs() < 1e-9 && (line[0].0 - from).abs() < 1e-12,
+            "{line:?}"
+        );
+        assert!(
+            zoom.series[2].label.contains("± 0.01"),
+            "{}",
+            zoom.series[2].label
+        );
+        assert!(
+            matches!(
+                zoom.legend,
+                LegendCorner::UpperRight | LegendCorner::LowerLeft
+            ),
+            "{:?}",
+            zoom.legend
+        );
+        // two panels with a fit, the overview alone without
+        let overview = z_plot("x", &steps, Some(&fit), None, &[], None);
+        assert_eq!(z_trace_panels(overview.clone(), Some(zoom)).0.len(), 2);
+        assert!(z_zoom_plot(&steps, None, None).is_none());
+        assert_eq!(z_trace_panels(overview, None).0.len(), 1);
     }
 }

@@ -17,6 +17,7 @@ use crate::scene::self_intersection::{Monitor, SelfIntersection};
 use crate::shell::loads::LoadCase;
 use crate::shell::model::Snapshot;
 use crate::shell::{Material, ShellModel};
+use crate::solver::activity::StepActivity;
 use crate::solver::coupled::{
     solve_transient, Fluid, Predictor, StepHistory, TimeOptions, TimeScheme, TimeStepReport,
     TransientError, TransientStats,
@@ -808,6 +809,7 @@ pub fn run_prefix(
         &mut |_| false,
         &mut |m, h| end = Some((m.snapshot(), h.cloned())),
         cancel,
+        None,
     )?;
     let (state, history) =
         end.ok_or_else(|| TransientError::Setup("a checkpoint needs at least one phase".into()))?;
@@ -831,7 +833,35 @@ pub fn run(
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
     cancel: &AtomicBool,
 ) -> Result<SwimmerRun, TransientError> {
-    run_phases(spec, None, progress, &mut |_| false, &mut |_, _| {}, cancel)
+    run_phases(
+        spec,
+        None,
+        progress,
+        &mut |_| false,
+        &mut |_, _| {},
+        cancel,
+        None,
+    )
+}
+
+/// [`run`], telling `activity` what each step is doing while it runs (the explorer's status
+/// line on a slow step).
+pub fn run_watched(
+    spec: &SwimmerSpec,
+    progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
+    cancel: &AtomicBool,
+    activity: &StepActivity,
+) -> Result<SwimmerRun, TransientError> {
+    let never = &mut |_: &TimeStepReport| false;
+    run_phases(
+        spec,
+        None,
+        progress,
+        never,
+        &mut |_, _| {},
+        cancel,
+        Some(activity),
+    )
 }
 
 /// Runs `spec` (from `start` when given, see [`run_from`]) until `stop` says so after a
@@ -848,7 +878,7 @@ pub fn run_until(
     if let Some(c) = start {
         check_start(spec, c)?;
     }
-    run_phases(spec, start, progress, stop, &mut |_, _| {}, cancel)
+    run_phases(spec, start, progress, stop, &mut |_, _| {}, cancel, None)
 }
 
 /// Runs `spec` from `start` (its phases, state, steps and statistics taken as run; `spec`
@@ -868,6 +898,7 @@ pub fn run_from(
         &mut |_| false,
         &mut |_, _| {},
         cancel,
+        None,
     )
 }
 
@@ -883,7 +914,9 @@ fn check_start(spec: &SwimmerSpec, start: &Checkpoint) -> Result<(), TransientEr
 }
 
 /// The phases of `spec` after those of `start` (all without one), until `stop` says so after
-/// a step; `at_end` sees the model and its last step after the last phase.
+/// a step; `at_end` sees the model and its last step after the last phase; `activity`, when
+/// given, what each step is doing while it runs.
+#[allow(clippy::too_many_arguments)]
 fn run_phases(
     spec: &SwimmerSpec,
     start: Option<&Checkpoint>,
@@ -891,6 +924,7 @@ fn run_phases(
     stop: &mut dyn FnMut(&TimeStepReport) -> bool,
     at_end: &mut dyn FnMut(&ShellModel, Option<&StepHistory>),
     cancel: &AtomicBool,
+    activity: Option<&StepActivity>,
 ) -> Result<SwimmerRun, TransientError> {
     spec.protocol
         .validate()
@@ -1004,6 +1038,7 @@ fn run_phases(
             },
             // the caller's flag too, which the solver sees inside a step
             &[&halt, cancel],
+            activity,
         );
         out.steps.extend(steps);
         match stats {

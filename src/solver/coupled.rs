@@ -17,9 +17,11 @@
 //!
 //! The structure may be free (a swimmer): the fluid then supplies the stiffness against
 //! rigid-body motion. A failed step is cut in half (and grows back after two successes)
-//! down to `min_dt`; progress is reported after every converged step, and a cancellation
-//! flag is checked between steps.
+//! down to `min_dt`; progress is reported after every converged step (and, to a
+//! [`StepActivity`], inside one), and a cancellation flag is checked between steps and
+//! between Newton iterations.
 
+use super::activity::StepActivity;
 use super::condense::{single_thread, solo_pools, Condenser};
 use super::static_::NewtonOptions;
 use crate::mesh::Mesh;
@@ -164,7 +166,7 @@ fn same_step(a: f64, b: f64) -> bool {
 }
 
 /// One converged time step.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct TimeStepReport {
     pub step: usize,
     /// t_{n+1} (s) and the step taken (s).
@@ -480,6 +482,7 @@ pub fn solve_transient(
     history: &mut Option<StepHistory>,
     progress: &mut dyn FnMut(&TimeStepReport, &ShellModel),
     cancel: &[&AtomicBool],
+    activity: Option<&StepActivity>,
 ) -> Result<TransientStats, TransientError> {
     let cancel = &|| cancel.iter().any(|c| c.load(Ordering::Relaxed));
     let valid = opts.dt > 0.0
@@ -540,6 +543,9 @@ pub fn solve_transient(
         // a prediction Newton cannot correct within half its iteration budget is a bad start
         // (it converges slowly, and loosely, where the previous state converges at once):
         // the step is then redone from the previous state
+        if let Some(a) = activity {
+            a.begin(t + dt_step, fluid.is_some());
+        }
         let newton = NewtonOptions {
             max_iterations: if predicted {
                 (opts.newton.max_iterations / 2).max(1)
@@ -550,7 +556,7 @@ pub fn solve_transient(
         };
         match time_step(
             model, loads, b, fluid, dt_step, &newton, previous, guess, &condenser, &mut stats,
-            cancel,
+            cancel, activity,
         ) {
             Ok((iterations, residual, ff)) => {
                 predict = true;
@@ -686,6 +692,7 @@ fn time_step(
     condenser: &Condenser,
     stats: &mut TransientStats,
     cancel: &dyn Fn() -> bool,
+    activity: Option<&StepActivity>,
 ) -> Result<(usize, f64, Vec<Vector3<f64>>), f64> {
     model.set_field(b);
     let nn = model.node_count();
@@ -789,6 +796,9 @@ fn time_step(
         // heavy mesh takes seconds
         if it > 0 && cancel() {
             return Err(last_residual);
+        }
+        if let Some(a) = activity {
+            a.newton(it, (it > 0).then_some(last_residual));
         }
         // once the corrections are within their tolerances convergence is likely: check it
         // on the force alone first, which costs a third of an assembly with the tangent (the

@@ -3,8 +3,10 @@
 //!
 //! `static_` holds the load stepping with step cutting; `coupled` the backward-Euler and
 //! BDF2 FSI steps (Eqs. 43–45); `condense` the tangent solve with the rotations condensed
-//! out. Their linear algebra is in `numerics::linalg`.
+//! out; `activity` what a running step is doing, for a monitor on another thread. Their
+//! linear algebra is in `numerics::linalg`.
 
+pub mod activity;
 pub mod condense;
 pub mod coupled;
 pub mod static_;

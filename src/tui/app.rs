@@ -5,6 +5,7 @@
 use super::files::{self, PresetEntry, TraceExport};
 use super::form::{Form, Kind};
 use super::worker::{Job, JobKind, RunTotals, WorkerMsg};
+use crate::campaign::progress::PointsProgress;
 use crate::campaign::runner::PointRecord;
 use crate::campaign::sweep::{omega, FrequencySweep};
 use crate::magnet::protocol::Protocol;
@@ -12,6 +13,7 @@ use crate::output::sweep::SweepFiles;
 use crate::preset::swimmer::SwimmerPreset;
 use crate::scene::self_intersection::SelfIntersection;
 use crate::scene::swimmer::swimming_velocity;
+use crate::solver::activity::StepActivity;
 use crate::solver::coupled::TimeStepReport;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 use std::path::{Path, PathBuf};
@@ -35,6 +37,8 @@ pub enum Effect {
         dir: PathBuf,
         name: String,
         points: Vec<PointRecord>,
+        /// Periods of phase II each point ran (the plot's caption says it).
+        periods: usize,
     },
 }
 
@@ -125,6 +129,8 @@ pub enum SweepState {
 pub struct SweepView {
     pub id: u64,
     pub cancel: Arc<AtomicBool>,
+    /// How far each point has got (indexed as `sweep.omegas()`).
+    pub progress: Arc<PointsProgress>,
     pub name: String,
     pub sweep: FrequencySweep,
     /// The points finished so far, sorted by ω.
@@ -296,6 +302,10 @@ pub enum RunState {
 pub struct RunView {
     pub id: u64,
     pub cancel: Arc<AtomicBool>,
+    /// What the solver's current step is doing (the status line of a slow step).
+    pub activity: Arc<StepActivity>,
+    /// The run's Newton tolerance on the relative residual, shown beside it.
+    pub tolerance: f64,
     /// The preset it runs.
     pub preset: SwimmerPreset,
     pub protocol: Protocol,
@@ -323,6 +333,9 @@ pub struct RunView {
     pub exported: bool,
     /// When it was submitted: the status shows the time a slow first step has taken.
     pub started: Instant,
+    /// When the last step arrived (or the run was submitted): a step slower than two
+    /// seconds shows what it is doing.
+    pub last_step_at: Instant,
 }
 
 impl RunView {
@@ -832,9 +845,11 @@ impl App {
                 .join(&preset.name)
                 .join(format!("sweep-{stamp}")),
         );
+        let progress = Arc::new(PointsProgress::new(sweep.count));
         self.sweep = Some(SweepView {
             id,
             cancel: cancel.clone(),
+            progress: progress.clone(),
             name: preset.name.clone(),
             sweep: sweep.clone(),
             points: Vec::new(),
@@ -849,11 +864,13 @@ impl App {
         self.effects.push(Effect::Submit(Job {
             id,
             cancel,
+            activity: Default::default(),
             kind: JobKind::Sweep {
                 preset: Box::new(preset),
                 base: self.base_dir(),
                 sweep,
                 out,
+                progress,
             },
         }));
     }
@@ -884,6 +901,7 @@ impl App {
             dir: dir.clone(),
             name: sw.name.clone(),
             points: sw.points.clone(),
+            periods: sw.sweep.periods,
         };
         self.info(format!("exporting to {} …", dir.display()));
         self.effects.push(effect);
@@ -901,11 +919,14 @@ impl App {
         let id = self.next_id;
         self.next_id += 1;
         let cancel = Arc::new(AtomicBool::new(false));
+        let activity = Arc::new(StepActivity::default());
         let base = self.base_dir();
         let spec = preset.to_swimmer_spec();
         self.run = Some(RunView {
             id,
             cancel: cancel.clone(),
+            activity: activity.clone(),
+            tolerance: spec.newton.tol_residual,
             protocol: spec.protocol.clone(),
             preset: preset.clone(),
             state: RunState::Starting,
@@ -922,10 +943,12 @@ impl App {
             self_intersection: None,
             exported: false,
             started: Instant::now(),
+            last_step_at: Instant::now(),
         });
         self.effects.push(Effect::Submit(Job {
             id,
             cancel,
+            activity,
             kind: JobKind::Run {
                 preset: Box::new(preset),
                 base,
@@ -981,6 +1004,7 @@ impl App {
             } => {
                 run.steps.push(report);
                 run.wall.push(wall);
+                run.last_step_at = Instant::now();
                 run.yz = yz;
                 let skip = run.preset.time.skip_periods;
                 run.velocity =

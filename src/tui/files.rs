@@ -3,12 +3,11 @@
 
 use super::worker::error_chain;
 use crate::campaign::runner::PointRecord;
-use crate::campaign::sweep::step_out;
 use crate::output::atomic::write_atomic;
 use crate::output::csv::write_csv;
-use crate::output::plot::{write_png, Series};
+use crate::output::plot::{write_png_stacked, Series};
 use crate::output::sweep::write_sweep;
-use crate::output::swimmer::{z_plot, TRACE_HEADER};
+use crate::output::swimmer::{z_plot, z_trace_panels, z_zoom_plot, TRACE_HEADER};
 use crate::preset::swimmer::SwimmerPreset;
 use crate::preset::{validate_name, Preset};
 use crate::scene::swimmer::SwimVelocity;
@@ -141,26 +140,36 @@ pub fn export_trace(e: &TraceExport) -> Result<Vec<PathBuf>, String> {
         &e.boundaries,
         e.body_lengths_per_period,
     );
+    let mut zoom = z_zoom_plot(&e.steps, e.velocity.as_ref(), e.velocity_error);
+    // the previous run under the current one (drawn first), in both panels
     if let Some(prev) = &e.previous {
         plot.series
-            .push(Series::line("previous run, z(t)", prev.clone(), 3));
+            .insert(0, Series::line("previous run, z(t)", prev.clone(), 3));
+        if let Some(zoom) = zoom.as_mut() {
+            let from = zoom.series[0].points.first().map_or(0.0, |p| p.0);
+            let shown = prev.iter().copied().filter(|p| p.0 >= from).collect();
+            zoom.series
+                .insert(0, Series::line("previous run", shown, 3));
+        }
     }
+    let (panels, size) = z_trace_panels(plot, zoom);
     let png = e.dir.join("z_trace.png");
     let csv = e.dir.join("z_trace.csv");
     let rows = crate::output::swimmer::trace_rows(&e.steps);
     write_csv(&csv, &TRACE_HEADER, &rows).map_err(|err| error_chain(&err))?;
-    write_png(&plot, &png).map_err(|err| error_chain(&err))?;
+    write_png_stacked(&panels, size, &png).map_err(|err| error_chain(&err))?;
     Ok(vec![png, csv])
 }
 
-/// Writes a sweep's `sweep.csv` and `sweep.png` into `dir`; their paths.
+/// Writes a sweep's `sweep.csv` and `sweep.png` into `dir` (its points ran `periods` periods
+/// each); their paths.
 pub fn export_sweep(
     dir: &Path,
     name: &str,
     points: &[PointRecord],
+    periods: usize,
 ) -> Result<Vec<PathBuf>, String> {
-    let files =
-        write_sweep(dir, name, points, step_out(points).as_ref()).map_err(|e| error_chain(&e))?;
+    let files = write_sweep(dir, name, points, periods).map_err(|e| error_chain(&e))?;
     Ok(vec![files.png, files.csv])
 }
 

@@ -183,10 +183,16 @@ fn perform(effect: Effect, jobs: &Sender<worker::Job>, events: &Sender<Event>) {
                 let _ = tx.send(Event::Exported(files::export_trace(&export)));
             });
         }
-        Effect::ExportSweep { dir, name, points } => {
+        Effect::ExportSweep {
+            dir,
+            name,
+            points,
+            periods,
+        } => {
             let tx = events.clone();
             std::thread::spawn(move || {
-                let _ = tx.send(Event::Exported(files::export_sweep(&dir, &name, &points)));
+                let result = files::export_sweep(&dir, &name, &points, periods);
+                let _ = tx.send(Event::Exported(result));
             });
         }
     }

@@ -6,8 +6,10 @@
 
 use super::app::{App, ChartKind, Mode, RunState, RunView, SweepState, SweepView, SWEEP_FIELDS};
 use super::form::{Kind, Row};
+use crate::campaign::progress::PointStage;
 use crate::campaign::sweep::{measured, step_out};
 use crate::output::error_text;
+use crate::solver::activity::Stage;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;
@@ -432,7 +434,19 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
         (_, Some(n)) => format!(" z(t), the last {n} period(s) (z: zoom) "),
     };
     if !app.pinned.is_empty() {
-        title += "· pins cyan, magenta, yellow ";
+        let colours = ["cyan", "magenta", "yellow"];
+        let n = app.pinned.len().min(colours.len());
+        title += &format!(
+            "· pin{} {} ",
+            if n > 1 { "s" } else { "" },
+            colours[..n].join(", ")
+        );
+    }
+    // a narrow panel gets the same legend in fewer words rather than a cut one
+    if title.chars().count() + 2 > usize::from(area.width) {
+        title = title
+            .replace(" of the middle piece", "")
+            .replace("the run before", "before");
     }
     let t_label = |t: f64| {
         if t == 0.0 {
@@ -799,9 +813,23 @@ fn run_status(app: &App) -> Line<'static> {
     match &run.state {
         RunState::Starting => Line::from(format!("building the model…{waiting}")),
         RunState::Running => {
+            let slow = run.last_step_at.elapsed().as_secs_f64();
             let Some(s) = run.steps.last() else {
-                return Line::from(format!("running: the first step…{waiting}{velocity}"));
+                return Line::from(match in_step(run, slow) {
+                    Some(doing) => format!("running: {doing}{waiting}{velocity}"),
+                    None => format!("running: the first step…{waiting}{velocity}"),
+                });
             };
+            if let Some(doing) = in_step(run, slow) {
+                return Line::from(Span::styled(
+                    format!(
+                        "▶ step {}/{}: {doing} ({slow:.0} s in it; Esc cancels){velocity}",
+                        run.steps.len() + 1,
+                        run.planned_steps
+                    ),
+                    BOLD,
+                ));
+            }
             let rate = run
                 .steps_per_s()
                 .map_or_else(String::new, |r| format!(" {r:.1} st/s"));
@@ -840,6 +868,62 @@ fn run_status(app: &App) -> Line<'static> {
     }
 }
 
+/// What a step that has taken `slow` ≥ 2 s so far is doing (the solver's
+/// [`crate::solver::activity::StepActivity`]):
+/// `to t = 0.0375 s: Newton iteration 3, residual 2.1e-4 (tolerance 1e-6)`; `None` for a
+/// quicker step or before any.
+fn in_step(run: &RunView, slow: f64) -> Option<String> {
+    if slow < 2.0 {
+        return None;
+    }
+    let (time, stage) = run.activity.read();
+    let doing = match stage {
+        Stage::Idle => return None,
+        Stage::FluidMatrices => "forming the fluid matrices (H, then K_f = M H⁻¹/Δt)".to_string(),
+        Stage::Newton {
+            iteration,
+            residual: None,
+        } => format!("Newton iteration {}", iteration + 1),
+        Stage::Newton {
+            iteration,
+            residual: Some(r),
+        } => format!(
+            "Newton iteration {}, residual {r:.1e} (tolerance {:.0e})",
+            iteration + 1,
+            run.tolerance
+        ),
+    };
+    Some(format!("to t = {time:.4} s: {doing}"))
+}
+
+/// The sweep's points under way and how far each has got: ` · ω=168: 72%, ω=300: error
+/// estimate` (ω in rad/s; the share of its simulated time); empty when none is.
+fn points_under_way(sw: &SweepView) -> String {
+    let omegas = sw.sweep.omegas();
+    let parts: Vec<String> = sw
+        .progress
+        .read()
+        .into_iter()
+        .zip(omegas)
+        .filter_map(|(stage, omega)| {
+            let how = match stage {
+                PointStage::Running { time, end } if end > 0.0 => {
+                    format!("{:.0}%", (100.0 * time / end).clamp(0.0, 100.0))
+                }
+                PointStage::Running { .. } => "running".to_string(),
+                PointStage::Estimating => "error estimate".to_string(),
+                PointStage::Waiting | PointStage::Done => return None,
+            };
+            Some(format!("ω={omega:.0}: {how}"))
+        })
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(" · {}", parts.join(", "))
+    }
+}
+
 fn sweep_status(sw: &SweepView) -> Line<'static> {
     let done = sw.points.len();
     let total = sw.sweep.count;
@@ -870,8 +954,9 @@ fn sweep_status(sw: &SweepView) -> Line<'static> {
             } else {
                 String::new()
             };
+            let under_way = points_under_way(sw);
             Line::from(Span::styled(
-                format!("▶ sweep {done}/{total} points{waiting}{failed}{peak}"),
+                format!("▶ sweep {done}/{total} points{under_way}{waiting}{failed}{peak}"),
                 BOLD,
             ))
         }

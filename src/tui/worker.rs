@@ -7,13 +7,15 @@
 //! the solver is caught and reported as a failed job: the explorer keeps running.
 
 use super::Event;
+use crate::campaign::progress::PointsProgress;
 use crate::campaign::runner::PointRecord;
-use crate::campaign::sweep::{run_frequency_sweep, step_out, FrequencySweep, SweepError};
+use crate::campaign::sweep::{run_frequency_sweep, FrequencySweep, SweepError};
 use crate::output::sweep::{write_sweep, SweepFiles};
 use crate::preset::swimmer::SwimmerPreset;
 use crate::scene::self_intersection::{Monitor, SelfIntersection};
 use crate::scene::swimmer::{self, SwimVelocity, SwimmerSpec};
 use crate::scene::velocity_error;
+use crate::solver::activity::StepActivity;
 use crate::solver::coupled::{TimeStepReport, TransientError};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -27,8 +29,11 @@ use std::time::Instant;
 pub struct Job {
     /// Increases with every job; messages carry it.
     pub id: u64,
-    /// Set to stop the job (read before each time step).
+    /// Set to stop the job (read before each time step and between Newton iterations).
     pub cancel: Arc<AtomicBool>,
+    /// What a run's current step is doing, written by the solver (the status line of a slow
+    /// step reads it); a sweep leaves it idle.
+    pub activity: Arc<StepActivity>,
     pub kind: JobKind,
 }
 
@@ -48,6 +53,8 @@ pub enum JobKind {
         base: PathBuf,
         sweep: FrequencySweep,
         out: PathBuf,
+        /// How far each point has got (indexed as `sweep.omegas()`), for the status line.
+        progress: Arc<PointsProgress>,
     },
 }
 
@@ -197,7 +204,8 @@ pub fn execute(job: &Job, send: &(dyn Fn(WorkerMsg) + Sync)) {
             base,
             sweep,
             out,
-        } => run_sweep(job, preset, base, sweep, out, send),
+            progress,
+        } => run_sweep(job, preset, base, sweep, out, progress, send),
     }
 }
 
@@ -207,6 +215,7 @@ fn run_sweep(
     base: &std::path::Path,
     sweep: &FrequencySweep,
     out: &std::path::Path,
+    progress: &PointsProgress,
     send: &(dyn Fn(WorkerMsg) + Sync),
 ) {
     let id = job.id;
@@ -225,10 +234,10 @@ fn run_sweep(
             point: Box::new(p.clone()),
         })
     };
-    match run_frequency_sweep(&spec, sweep, &on_point, &job.cancel) {
+    match run_frequency_sweep(&spec, sweep, &on_point, &job.cancel, Some(progress)) {
         Ok(points) => {
-            let files = write_sweep(out, &preset.name, &points, step_out(&points).as_ref())
-                .map_err(|e| error_chain(&e));
+            let files =
+                write_sweep(out, &preset.name, &points, sweep.periods).map_err(|e| error_chain(&e));
             send(WorkerMsg::SweepDone { id, points, files });
         }
         Err(SweepError::Cancelled) => send(WorkerMsg::Cancelled { id, time: 0.0 }),
@@ -268,17 +277,20 @@ fn run_swimmer(
     drop(body);
     let start = Instant::now();
     if let Some((coarse, how)) = preliminary_spec(&spec) {
-        let velocity = match swimmer::run(&coarse, &mut |_, _| {}, &job.cancel) {
-            Ok(run) => {
-                swimmer::swimming_velocity(&run.steps, &coarse.protocol, coarse.time.skip_periods)
-                    .map(|v| v.mm_per_s)
-            }
-            Err(TransientError::Cancelled { time }) => {
-                return send(WorkerMsg::Cancelled { id, time });
-            }
-            // the real run will say what is wrong
-            Err(_) => None,
-        };
+        let velocity =
+            match swimmer::run_watched(&coarse, &mut |_, _| {}, &job.cancel, &job.activity) {
+                Ok(run) => swimmer::swimming_velocity(
+                    &run.steps,
+                    &coarse.protocol,
+                    coarse.time.skip_periods,
+                )
+                .map(|v| v.mm_per_s),
+                Err(TransientError::Cancelled { time }) => {
+                    return send(WorkerMsg::Cancelled { id, time });
+                }
+                // the real run will say what is wrong
+                Err(_) => None,
+            };
         send(WorkerMsg::Preliminary {
             id,
             velocity,
@@ -287,7 +299,7 @@ fn run_swimmer(
         });
     }
     let start = Instant::now();
-    let result = swimmer::run(
+    let result = swimmer::run_watched(
         &spec,
         &mut |r, m| {
             send(WorkerMsg::Step {
@@ -306,6 +318,7 @@ fn run_swimmer(
             }
         },
         &job.cancel,
+        &job.activity,
     );
     match result {
         Ok(run) => {
