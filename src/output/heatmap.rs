@@ -5,7 +5,7 @@
 //! Text uses the embedded font of [`super::plot`], so nothing depends on system fonts.
 
 use super::atomic::write_atomic_with;
-use super::plot::ensure_font;
+use super::plot::{ensure_font, tick_label};
 use super::OutputError;
 use plotters::prelude::*;
 use std::path::Path;
@@ -299,27 +299,6 @@ fn draw_color_bar<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A tick label for `v` on an axis spanning `span`: enough decimals for ticks about a
-/// tenth of the span apart, trailing zeros dropped, never "-0".
-pub fn tick_label(v: f64, span: f64) -> String {
-    let decimals = if span.is_finite() && span > 0.0 {
-        (2.0 - span.log10().floor()).clamp(0.0, 12.0) as usize
-    } else {
-        3
-    };
-    let text = format!("{v:.decimals$}");
-    let text = if text.contains('.') {
-        text.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        &text
-    };
-    if text == "-0" {
-        "0".to_string()
-    } else {
-        text.to_string()
-    }
-}
-
 /// The parts of `line` inside the rectangle `xr` × `yr`.
 pub fn clip_polyline(line: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
     let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
@@ -403,17 +382,6 @@ mod tests {
         assert_eq!(viridis(2.0), viridis(1.0));
         assert_eq!(viridis(f64::NAN), viridis(0.0));
         assert_eq!(viridis(0.5), RGBColor(33, 144, 141));
-    }
-
-    #[test]
-    fn tick_labels_are_short_and_never_negative_zero() {
-        assert_eq!(tick_label(-0.0, 0.6), "0");
-        assert_eq!(tick_label(-1e-17, 0.6), "0");
-        assert_eq!(tick_label(0.1, 0.6), "0.1");
-        assert_eq!(tick_label(-0.25, 0.6), "-0.25");
-        assert_eq!(tick_label(2.0, 6.0), "2");
-        assert_eq!(tick_label(1.5, 6.0), "1.5");
-        assert_eq!(tick_label(20.0, 300.0), "20");
     }
 
     #[test]

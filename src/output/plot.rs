@@ -283,9 +283,20 @@ where
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 18))
         .light_line_style(RGBColor(235, 235, 235));
-    mesh.x_label_formatter(&tick_label)
-        .y_label_formatter(&tick_label);
-    let (_, ys) = data_bounds(plot);
+    let (xs, ys) = data_bounds(plot);
+    let (x_span, y_span) = (xs.end - xs.start, ys.end - ys.start);
+    let x_label = |v: &f64| tick_label(*v, x_span);
+    let y_label = |v: &f64| tick_label(*v, y_span);
+    if plot.log_x {
+        mesh.x_label_formatter(&log_tick_label);
+    } else {
+        mesh.x_label_formatter(&x_label);
+    }
+    if plot.log_y {
+        mesh.y_label_formatter(&log_tick_label);
+    } else {
+        mesh.y_label_formatter(&y_label);
+    }
     mesh.draw().map_err(|e| e.to_string())?;
     for series in &plot.series {
         draw_series(
@@ -388,9 +399,10 @@ fn dashed<C: Clone>(
     DashedPathElement::new(points, 9, 6, color.stroke_width(2))
 }
 
-/// A tick label: the value to nine significant digits (so that 0.1 + 0.2 reads 0.3), without
-/// a trailing `.0`, and with an exponent outside [1e-4, 1e6) (`2e-5`, not `0.00002`).
-fn tick_label(value: &f64) -> String {
+/// A logarithmic axis' tick label: the value to nine significant digits, without a trailing
+/// `.0`, and with an exponent outside [1e-4, 1e6) (`2e-5`, not `0.00002`): its ticks span
+/// decades, so no one number of decimals suits them all.
+fn log_tick_label(value: &f64) -> String {
     let value: f64 = format!("{value:.8e}").parse().unwrap_or(*value);
     if value == 0.0 {
         "0".to_string()
@@ -398,6 +410,27 @@ fn tick_label(value: &f64) -> String {
         format!("{value}")
     } else {
         format!("{value:e}")
+    }
+}
+
+/// A tick label for `v` on an axis spanning `span`: enough decimals for ticks about a
+/// tenth of the span apart, trailing zeros dropped, never "-0".
+pub(crate) fn tick_label(v: f64, span: f64) -> String {
+    let decimals = if span.is_finite() && span > 0.0 {
+        (2.0 - span.log10().floor()).clamp(0.0, 12.0) as usize
+    } else {
+        3
+    };
+    let text = format!("{v:.decimals$}");
+    let text = if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &text
+    };
+    if text == "-0" {
+        "0".to_string()
+    } else {
+        text.to_string()
     }
 }
 
@@ -588,10 +621,21 @@ mod tests {
     }
 
     #[test]
-    fn tick_labels_are_short_and_keep_small_and_large_values_readable() {
+    fn tick_labels_are_short_and_never_negative_zero() {
+        assert_eq!(tick_label(-0.0, 0.6), "0");
+        assert_eq!(tick_label(-1e-17, 0.6), "0");
+        assert_eq!(tick_label(0.1, 0.6), "0.1");
+        assert_eq!(tick_label(-0.25, 0.6), "-0.25");
+        assert_eq!(tick_label(2.0, 6.0), "2");
+        assert_eq!(tick_label(1.5, 6.0), "1.5");
+        assert_eq!(tick_label(20.0, 300.0), "20");
+    }
+
+    #[test]
+    fn log_tick_labels_are_short_and_keep_small_and_large_values_readable() {
         let labels: Vec<String> = [50.0, 0.1 + 0.2, -3.5, 0.0, 2e-5, 1.5e7, 1000.0, 1e-12]
             .iter()
-            .map(tick_label)
+            .map(log_tick_label)
             .collect();
         assert_eq!(
             labels,

@@ -6,7 +6,7 @@
 //! Text uses the embedded font of [`super::plot`].
 
 use super::atomic::write_atomic_with;
-use super::plot::ensure_font;
+use super::plot::{ensure_font, tick_label};
 use super::OutputError;
 use crate::scene::swimmer_post::Shape;
 use plotters::prelude::*;
@@ -149,6 +149,7 @@ fn draw_panel(
         h.saturating_sub(2 * MARGIN + X_LABELS),
     );
     let (ys, zs) = equal_aspect(bounds, area);
+    let (y_span, z_span) = (ys.end - ys.start, zs.end - zs.start);
     let mut chart = ChartBuilder::on(&body)
         .margin(MARGIN)
         .x_label_area_size(X_LABELS)
@@ -159,6 +160,8 @@ fn draw_panel(
         .configure_mesh()
         .x_desc("y (mm)")
         .y_desc("z (mm)")
+        .x_label_formatter(&|v| tick_label(*v, y_span))
+        .y_label_formatter(&|v| tick_label(*v, z_span))
         .x_labels(5)
         .y_labels(5)
         .label_style(("sans-serif", 13))

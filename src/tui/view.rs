@@ -346,24 +346,27 @@ fn render_sweep(frame: &mut Frame, area: Rect, sw: &SweepView) {
         );
     }
     let mid = (w0 * w1).sqrt();
+    // the axes' names and units in the title and the label column, never over the data
+    let mut title = format!(
+        " V (mm/s) against ω (rad/s, log scale): {}/{} points ",
+        sw.points.len(),
+        sw.sweep.count
+    );
+    if title.chars().count() + 2 > usize::from(area.width) {
+        title = title.replace("against", "vs").replace(" scale", "");
+    }
     let chart = Chart::new(datasets)
-        .block(Block::bordered().title(format!(
-            " velocity against ω: {}/{} points ",
-            sw.points.len(),
-            sw.sweep.count
-        )))
-        .x_axis(
-            Axis::default()
-                .title("ω (rad/s, log)")
-                .bounds([w0.log10(), w1.log10()])
-                .labels([format!("{w0:.0}"), format!("{mid:.0}"), format!("{w1:.0}")]),
-        )
-        .y_axis(
-            Axis::default()
-                .title("V (mm/s)")
-                .bounds([lo, hi])
-                .labels([format!("{lo:.2}"), format!("{hi:.2}")]),
-        );
+        .block(Block::bordered().title(title))
+        .x_axis(Axis::default().bounds([w0.log10(), w1.log10()]).labels([
+            format!("{w0:.0}"),
+            format!("{mid:.0}"),
+            format!("{w1:.0}"),
+        ]))
+        .y_axis(Axis::default().bounds([lo, hi]).labels([
+            format!("{lo:.2}"),
+            "V".to_string(),
+            format!("{hi:.2}"),
+        ]));
     frame.render_widget(chart, area);
 }
 
@@ -455,21 +458,20 @@ fn render_trace(frame: &mut Frame, area: Rect, app: &App) {
             format!("{t:.3}")
         }
     };
+    // the axes' names between their end labels, outside the plot, where no curve reaches
     let chart = Chart::new(datasets)
         .block(Block::bordered().title(title))
         .legend_position(None)
-        .x_axis(
-            Axis::default()
-                .title("t (s)")
-                .bounds([t0, t1])
-                .labels([t_label(t0), t_label(t1)]),
-        )
-        .y_axis(
-            Axis::default()
-                .title("z (mm)")
-                .bounds([lo, hi])
-                .labels([format!("{lo:.2}"), format!("{hi:.2}")]),
-        );
+        .x_axis(Axis::default().bounds([t0, t1]).labels([
+            t_label(t0),
+            "t (s)".to_string(),
+            t_label(t1),
+        ]))
+        .y_axis(Axis::default().bounds([lo, hi]).labels([
+            format!("{lo:.2}"),
+            "z (mm)".to_string(),
+            format!("{hi:.2}"),
+        ]));
     frame.render_widget(chart, area);
 }
 
@@ -733,20 +735,31 @@ fn clock(s: f64) -> String {
 fn cost_text(app: &App) -> String {
     match app.form.plan.as_ref().map(|(_, plan)| plan) {
         Some(Ok(p)) => {
-            let total = p.planned_steps as f64
-                * crate::campaign::cost_model::predicted_step_s(p.solved_nodes);
+            let per_step = crate::campaign::cost_model::predicted_step_s(p.solved_nodes);
+            let total = p.planned_steps as f64 * per_step;
             format!(
-                "{} nodes ({} solved), {} DOFs, {} steps ≈ {} on 2 cores, {:.0} MB",
+                "{} triangles, {} nodes ({} solved), {} DOFs, {} steps × {} ≈ {} on 2 cores, {:.0} MB",
+                p.triangles,
                 p.nodes,
                 p.solved_nodes,
                 p.free_dofs,
                 p.planned_steps,
+                step_time_text(per_step),
                 duration_text(total),
                 p.memory_bytes / 1e6
             )
         }
         Some(Err(e)) => format!("cannot be built: {e}"),
         None => "not planned: the design is invalid".into(),
+    }
+}
+
+/// A step's expected time: milliseconds below a second, else seconds (two significant digits).
+fn step_time_text(s: f64) -> String {
+    if s < 1.0 {
+        format!("{:.0} ms", (1e3 * s).max(1.0))
+    } else {
+        format!("{s:.1} s")
     }
 }
 
