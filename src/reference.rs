@@ -472,6 +472,13 @@ pub fn stokes_drag(viscosity: f64, radius: f64, speed: f64) -> f64 {
     6.0 * std::f64::consts::PI * viscosity * radius * speed
 }
 
+/// The torque T = 8πμa³Ω (N·mm) on a sphere of radius a (mm) rotating at Ω (rad/s) in
+/// unbounded fluid of viscosity μ (N·s/mm²), opposing the rotation (Lamb 1932,
+/// *Hydrodynamics* §334; Happel & Brenner 1965 §5-2).
+pub fn stokes_rotation_torque(viscosity: f64, radius: f64, angular_speed: f64) -> f64 {
+    8.0 * std::f64::consts::PI * viscosity * radius.powi(3) * angular_speed
+}
+
 /// Stokes' law for the one sphere of the scene, when it applies.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct StokesReference {

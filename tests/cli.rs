@@ -181,6 +181,25 @@ fn run_resistance_writes_summary_surface_and_field() {
     for key in ["mesh_s", "assembly_s", "solve_s", "field_s"] {
         assert!(summary["timings"][key].is_f64(), "timings.{key}: {summary}");
     }
+    // the 6 × 6 resistance matrix of the one moving sphere: its R_xx is the run's drag per
+    // mm/s (the preset moves it at U = 0.5 mm/s along x), and it is reciprocal and definite
+    let r = &summary["resistance_matrix"];
+    assert_eq!(r["bodies"], serde_json::json!(["sphere"]), "{r}");
+    let rows = r["matrix"].as_array().unwrap();
+    assert!(rows.len() == 6 && rows.iter().all(|row| row.as_array().unwrap().len() == 6));
+    let rxx = rows[0][0].as_f64().unwrap();
+    let fx_run = summary["bodies"][0]["force"][0].as_f64().unwrap();
+    assert!(
+        (rxx + fx_run / 0.5).abs() < 1e-9 * rxx,
+        "R_xx {rxx} vs F_x {fx_run}"
+    );
+    assert_eq!(r["positive_definite"], true);
+    assert!(r["asymmetry"].as_f64().unwrap() < 1e-6, "{r}");
+    assert!(
+        stdout.contains("resistance matrix (6 × 6"),
+        "stdout:
+{stdout}"
+    );
     let body = &summary["bodies"][0];
     for key in [
         "name",

@@ -201,3 +201,145 @@ fn results_do_not_depend_on_the_thread_count() {
         assert!((a - b).norm() <= 1e-12 * f1.norm() / A.powi(2));
     }
 }
+
+fn rigid_at(center: Vector3<f64>) -> Motion {
+    Motion::Rigid {
+        velocity: Vector3::zeros(),
+        angular_velocity: Vector3::zeros(),
+        center,
+    }
+}
+
+/// The resistance matrix of one sphere from the scene's one factorisation: 6πμa on the
+/// translations (Stokes 1851) and 8πμa³ on the rotations (Lamb 1932 §334), no coupling, and
+/// the same numbers as the scene's own single-motion solves.
+#[test]
+fn the_sphere_resistance_matrix_has_its_closed_forms() {
+    let sol = sphere_scene(3, rigid_at(Vector3::zeros())).solve().unwrap();
+    let r = sol.resistance.expect("a moving body has a matrix");
+    let (t, w) = (6.0 * PI * MU * A, 8.0 * PI * MU * A.powi(3));
+    for i in 0..3 {
+        assert!(
+            (r.at(i, i) / t - 1.0).abs() < 1e-2,
+            "R_{i}{i} = {}",
+            r.at(i, i)
+        );
+        assert!(
+            (r.at(3 + i, 3 + i) / w - 1.0).abs() < 1e-2,
+            "{}",
+            r.at(3 + i, 3 + i)
+        );
+    }
+    for i in 0..6 {
+        for j in (0..6).filter(|&j| j != i) {
+            let scaled = r.at(i, j).abs() / (r.at(i, i) * r.at(j, j)).sqrt();
+            assert!(scaled < 1e-3, "R_{i}{j} = {}", r.at(i, j));
+        }
+    }
+    assert!(r.positive_definite);
+    // column 0 is the unit translation along x: Stokes' law of the single solve, per mm/s
+    let single = sphere_scene(3, translating(Vector3::new(0.5, 0.0, 0.0)))
+        .solve()
+        .unwrap();
+    let fx = single.bodies[0].force[0] / 0.5;
+    assert!(
+        (r.at(0, 0) + fx).abs() < 1e-9 * fx.abs(),
+        "{} vs {fx}",
+        r.at(0, 0)
+    );
+}
+
+/// Two spheres ten radii apart along x: the 12 × 12 matrix is symmetric (Lorentz reciprocity)
+/// and positive definite, and its coupling of the two spheres' translations is the inverse of
+/// the two-sphere mobility (Batchelor 1976, J. Fluid Mech. 74, Eq. 3.13 for equal spheres,
+/// s = d/a: A₁₁ = 1 − 15/(4s⁴), A₁₂ = 3/(2s) − 1/s³ along the line; B₁₁ = 1 − 17/(16s⁶),
+/// B₁₂ = 3/(4s) + 1/(2s³) across it; next terms O(s⁻⁶) and O(s⁻⁷)): per 6πμa, the 2 × 2
+/// inverse, R₁₁ = m₁₁/(m₁₁² − m₁₂²) and R₁₂ = −m₁₂/(m₁₁² − m₁₂²).
+#[test]
+fn two_spheres_are_reciprocal_and_couple_as_their_mobility_says() {
+    let s = 10.0;
+    let centres = [Vector3::zeros(), Vector3::new(s * A, 0.0, 0.0)];
+    let scene = ResistanceScene {
+        viscosity: MU,
+        bodies: centres
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| Body {
+                name: format!("sphere {k}"),
+                mesh: Mesh::icosphere(c, A, 3),
+                motion: rigid_at(c),
+            })
+            .collect(),
+        options: BemOptions::default(),
+    };
+    let r = scene.solve().unwrap().resistance.unwrap();
+    assert_eq!(r.matrix.len(), 12);
+    assert!(r.asymmetry < 1e-3, "asymmetry {}", r.asymmetry);
+    assert!(r.positive_definite, "{}", r.min_scaled_eigenvalue);
+    let inverse = |m11: f64, m12: f64| {
+        let det = m11 * m11 - m12 * m12;
+        (m11 / det, -m12 / det)
+    };
+    let along = inverse(1.0 - 15.0 / (4.0 * s.powi(4)), 1.5 / s - 1.0 / s.powi(3));
+    let across = inverse(1.0 - 17.0 / (16.0 * s.powi(6)), 0.75 / s + 0.5 / s.powi(3));
+    let t = 6.0 * PI * MU * A;
+    let checks = [
+        (0, 0, along.0),
+        (0, 6, along.1),
+        (6, 0, along.1),
+        (1, 1, across.0),
+        (1, 7, across.1),
+        (2, 8, across.1),
+    ];
+    // the mesh's single-sphere drag is 0.14% low (the test above); the rest is the coupling
+    for (i, j, reference) in checks {
+        let value = r.at(i, j) / t;
+        assert!(
+            (value / reference - 1.0).abs() < 5e-3,
+            "R_{i},{j}/(6 pi mu a) = {value} vs {reference}"
+        );
+    }
+}
+
+/// A sphere 1.54308 radii from a still wall (h/a = cosh 1): its parallel translation
+/// resistance is Goldman, Cox & Brenner (1967) Table 2's F*_t = 1.56746 (per 6πμa; within
+/// 1%, the near-wall validation's tolerance on this coarser mesh); a translation parallel to
+/// the wall makes it turn and a rotation makes it drift, and reciprocity ties the two (F_x
+/// from Ω_y equals T_y from U_x); the wall is not in the matrix (6 × 6) and the whole is
+/// positive definite.
+#[test]
+fn a_sphere_near_a_wall_couples_translation_and_rotation_reciprocally() {
+    let centre = Vector3::new(0.0, 0.0, 1.54308);
+    let sphere = Mesh::graded_icosphere(centre, 1.0, 3, Vector3::new(0.0, 0.0, -1.0), 0.5);
+    let wall = Mesh::square_plate(Vector3::zeros(), 32.0, 30, 0.2);
+    let scene = ResistanceScene {
+        viscosity: 1.0,
+        bodies: vec![
+            Body {
+                name: "sphere".into(),
+                mesh: sphere,
+                motion: rigid_at(centre),
+            },
+            Body {
+                name: "wall".into(),
+                mesh: wall,
+                motion: Motion::Still,
+            },
+        ],
+        options: BemOptions::default(),
+    };
+    let r = scene.solve().unwrap().resistance.unwrap();
+    assert_eq!(
+        (r.matrix.len(), r.bodies.clone()),
+        (6, vec!["sphere".to_string()])
+    );
+    let f_t = r.at(0, 0) / (6.0 * PI);
+    assert!((f_t / 1.56746 - 1.0).abs() < 1e-2, "F*_t = {f_t}");
+    let coupling = r.at(0, 4) / (r.at(0, 0) * r.at(4, 4)).sqrt();
+    assert!(
+        coupling.abs() > 1e-2,
+        "the wall couples U_x and Omega_y: {coupling}"
+    );
+    assert!(r.asymmetry < 1e-2, "asymmetry {}", r.asymmetry);
+    assert!(r.positive_definite, "{}", r.min_scaled_eigenvalue);
+}

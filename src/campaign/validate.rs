@@ -13,8 +13,9 @@ use crate::scene::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
 use crate::scene::drag::{self, DiskMotion, SphereMesh};
 use crate::scene::magnetic_strip;
 use crate::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
-use crate::stokes::BemOptions;
+use crate::stokes::{BemOptions, Body, ResistanceScene};
 use crate::table1::TABLE1;
+use nalgebra::Vector3;
 use std::time::Instant;
 
 /// The end-moment preset text, embedded so the suite runs from any directory.
@@ -302,6 +303,7 @@ pub fn run(quick: bool) -> Vec<CaseResult> {
     results.extend(end_moment_case(10));
     results.extend(end_shear_cases());
     results.extend(drag_cases(SphereMesh::Icosphere, 3, DRAG_TOLERANCE));
+    results.extend(resistance_matrix_cases());
     results.extend(near_wall_cases(quick));
     results.extend(disk_cases(quick));
     results.extend(magnetic_strip_cases(quick));
@@ -544,6 +546,101 @@ fn drag_cases(mesh: SphereMesh, level: usize, tolerance: f64) -> Vec<CaseResult>
     }
     for c in &mut out {
         c.wall_time_s = r.wall_time_s;
+    }
+    out
+}
+
+/// Off-diagonal entries of the sphere's resistance matrix relative to √(R_ii R_jj): zero by
+/// symmetry (round-off on the symmetric icosphere: 1.4e-15).
+pub const MATRIX_COUPLING_TOLERANCE: f64 = 1e-3;
+
+/// The sphere's 6 × 6 resistance matrix from one factorisation (level-3 icosphere, 1,280
+/// triangles): its translation and rotation diagonals against 6πμa and 8πμa³, the largest
+/// coupling, the asymmetry (Lorentz reciprocity) and positive definiteness (its smallest
+/// scaled eigenvalue against 1, the exact matrix's).
+fn resistance_matrix_cases() -> Vec<CaseResult> {
+    let (a, mu) = (drag::PAPER_RADIUS, drag::PAPER_VISCOSITY);
+    let name = "sphere resistance matrix, icosphere level 3";
+    let start = std::time::Instant::now();
+    let scene = ResistanceScene {
+        viscosity: mu,
+        bodies: vec![Body {
+            name: "sphere".into(),
+            mesh: SphereMesh::Icosphere.build(3, Vector3::zeros(), a),
+            motion: drag::translation(Vector3::zeros(), Vector3::zeros()),
+        }],
+        options: BemOptions::default(),
+    };
+    let solved = scene.solve();
+    let wall = start.elapsed().as_secs_f64();
+    let r = match solved.map(|s| (s.bodies[0].elements, s.resistance)) {
+        Ok((elements, Some(r))) => (elements, r),
+        Ok((_, None)) => {
+            let message = "no resistance matrix for a moving sphere".to_string();
+            return vec![CaseResult::failed(name, "R", DRAG_TOLERANCE, message)];
+        }
+        Err(e) => return vec![CaseResult::failed(name, "R", DRAG_TOLERANCE, e.to_string())],
+    };
+    let (elements, r) = r;
+    let case = format!("sphere resistance matrix, icosphere, {elements} tri");
+    let t = reference::stokes_drag(mu, a, 1.0);
+    let w = reference::stokes_rotation_torque(mu, a, 1.0);
+    let worst = |range: std::ops::Range<usize>, exact: f64| {
+        range
+            .map(|i| r.at(i, i))
+            .max_by(|x, y| (x - exact).abs().total_cmp(&(y - exact).abs()))
+            .unwrap_or(f64::NAN)
+    };
+    let (rt, rw) = (worst(0..3, t), worst(3..6, w));
+    let coupling = (0..6)
+        .flat_map(|i| (0..6).filter(move |&j| j != i).map(move |j| (i, j)))
+        .map(|(i, j)| r.at(i, j).abs() / (r.at(i, i) * r.at(j, j)).sqrt())
+        .fold(0.0, f64::max);
+    let eig = r.min_scaled_eigenvalue;
+    let mut out = vec![
+        CaseResult::new(
+            &case,
+            "R_UU diagonal vs 6 pi mu a",
+            rt,
+            t,
+            (rt - t).abs() / t,
+            DRAG_TOLERANCE,
+        ),
+        CaseResult::new(
+            &case,
+            "R_WW diagonal vs 8 pi mu a^3",
+            rw,
+            w,
+            (rw - w).abs() / w,
+            DRAG_TOLERANCE,
+        ),
+        CaseResult::new(
+            &case,
+            "max |R_ij| / sqrt(R_ii R_jj), i != j",
+            coupling,
+            0.0,
+            coupling,
+            MATRIX_COUPLING_TOLERANCE,
+        ),
+        CaseResult::new(
+            &case,
+            "asymmetry (Lorentz reciprocity)",
+            r.asymmetry,
+            0.0,
+            r.asymmetry,
+            MATRIX_COUPLING_TOLERANCE,
+        ),
+        CaseResult::new(
+            &case,
+            "smallest scaled eigenvalue (positive definite)",
+            eig,
+            1.0,
+            (eig - 1.0).abs(),
+            MATRIX_COUPLING_TOLERANCE,
+        ),
+    ];
+    for c in &mut out {
+        c.wall_time_s = wall;
     }
     out
 }

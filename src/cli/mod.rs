@@ -19,6 +19,7 @@ use crate::preset::{in_file, CantileverPreset, Preset, PresetError, ResistancePr
 use crate::scene::cantilever;
 use crate::solver::StepReport;
 use crate::stokes::field::evaluate_field;
+use crate::stokes::resistance_matrix::ResistanceMatrix;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::io::{IsTerminal, Write};
@@ -425,6 +426,9 @@ fn print_resistance_summary(s: &ResistanceSummary) {
             r.rel_error_force
         );
     }
+    if let Some(r) = &s.resistance_matrix {
+        print_resistance_matrix(r);
+    }
     let t = &s.timings;
     println!(
         "  timings: meshes {:.3} s, assembly {:.3} s, solve {:.3} s, field {:.3} s",
@@ -435,6 +439,38 @@ fn print_resistance_summary(s: &ResistanceSummary) {
         s.field.max_speed,
         s.field.slice.plane.as_str()
     );
+}
+
+/// The resistance matrix's diagonal blocks' diagonals and its checks, a line per body.
+fn print_resistance_matrix(r: &ResistanceMatrix) {
+    println!(
+        "  resistance matrix ({n} × {n}, (F, T) = -R (U, Omega)): asymmetry {:.2e}, {}",
+        r.asymmetry,
+        if r.positive_definite {
+            format!(
+                "positive definite (smallest scaled eigenvalue {:.3})",
+                r.min_scaled_eigenvalue
+            )
+        } else {
+            format!(
+                "NOT positive definite (smallest scaled eigenvalue {:.3e})",
+                r.min_scaled_eigenvalue
+            )
+        },
+        n = r.matrix.len()
+    );
+    for (b, name) in r.bodies.iter().enumerate() {
+        let d = |i: usize| r.at(6 * b + i, 6 * b + i);
+        println!(
+            "    {name}: R_UU diagonal ({:.6e}, {:.6e}, {:.6e}) N·s/mm, R_ΩΩ diagonal ({:.6e}, {:.6e}, {:.6e}) N·mm·s",
+            d(0),
+            d(1),
+            d(2),
+            d(3),
+            d(4),
+            d(5)
+        );
+    }
 }
 
 /// The progress line on stderr: rewritten in place on a terminal, otherwise one line per

@@ -11,6 +11,7 @@ use super::OutputError;
 use crate::preset::{FieldPlane, FieldSlice, ResistancePreset, Scene};
 use crate::reference::{StokesReference, ThinDiskReference};
 use crate::stokes::field::FieldValues;
+use crate::stokes::resistance_matrix::ResistanceMatrix;
 use crate::stokes::{BodyResult, ResistanceScene, ResistanceSolution};
 use std::path::{Path, PathBuf};
 
@@ -69,6 +70,10 @@ pub struct ResistanceSummary {
     /// centre; absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub disk_reference: Option<ThinDiskReference>,
+    /// The moving bodies' 6N × 6N resistance matrix, (F, T) = −R (U, Ω), from the same
+    /// factorisation, with its symmetry and positive-definiteness checks; `null` when every
+    /// body is a still wall.
+    pub resistance_matrix: Option<ResistanceMatrix>,
     pub field: FieldSummary,
 }
 
@@ -115,6 +120,7 @@ pub fn summary(
         bodies: solution.bodies.clone(),
         reference,
         disk_reference,
+        resistance_matrix: solution.resistance.clone(),
         field: FieldSummary {
             slice: field.slice.clone(),
             evaluated: field.points.len() - masked,

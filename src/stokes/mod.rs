@@ -9,6 +9,8 @@
 //!   traction-to-force matrix M (Eq. 33) and traction resultants;
 //! - [`scene`]: rigid-body resistance problems (moving bodies and still walls), solved by
 //!   dense LU, with force and torque per body;
+//! - [`resistance_matrix`]: the 6N × 6N resistance matrix of the moving bodies, from the
+//!   scene's one factorisation, with its reciprocity and positive-definiteness checks;
 //! - [`field`]: the velocity `u(x) = −∫ G t dA` off the surface (Eq. 25).
 //!
 //! Units: lengths mm, viscosity N·s/mm², velocity mm/s, traction N/mm², force N.
@@ -20,6 +22,7 @@ pub mod field;
 pub mod kernel;
 pub mod options;
 pub mod quadrature;
+pub mod resistance_matrix;
 pub mod scene;
 
 pub use options::BemOptions;

@@ -4,6 +4,7 @@
 use super::assembly::{assemble_h, normal_weights, resultants, Surface};
 use super::options::BemOptions;
 use super::quadrature::Quadrature;
+use super::resistance_matrix::{unit_motion, ResistanceMatrix};
 use crate::mesh::Mesh;
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -92,6 +93,9 @@ pub struct ResistanceSolution {
     pub solve_s: f64,
     /// Total unknowns of the dense system (3 per node + one per closed surface).
     pub unknowns: usize,
+    /// The resistance matrix of the moving (rigid) bodies, from the same factorisation;
+    /// `None` when every body is a still wall.
+    pub resistance: Option<ResistanceMatrix>,
 }
 
 /// What can go wrong setting up or solving a Stokes problem.
@@ -119,6 +123,9 @@ impl ResistanceScene {
     /// depend on c (∮ n dA = 0 and ∮ x × n dA = 0), and λ_b returns ≈ 0 for rigid motions
     /// (they are compatible with a closed surface). The border is scaled to the size of H's
     /// diagonal so the LU pivots see comparable entries.
+    ///
+    /// The same factorisation solves the six unit rigid motions of every moving body (the
+    /// others held still) for the [`ResistanceMatrix`].
     pub fn solve(&self) -> Result<ResistanceSolution, StokesError> {
         self.check()?;
         let surface = Surface::new(self.bodies.iter().map(|b| &b.mesh));
@@ -134,16 +141,23 @@ impl ResistanceScene {
         let assembly_s = start.elapsed().as_secs_f64();
 
         let start = Instant::now();
-        let rhs = self.prescribed_velocities(&surface, n);
-        let x = solve_dense(&matrix, n, &rhs)?;
+        let moving: Vec<usize> = (0..self.bodies.len())
+            .filter(|&b| matches!(self.bodies[b].motion, Motion::Rigid { .. }))
+            .collect();
+        let mut columns = vec![self.prescribed_velocities(&surface, n)];
+        for &b in &moving {
+            columns.extend((0..6).map(|k| self.unit_velocities(&surface, n, b, k)));
+        }
+        let mut solutions = solve_dense_columns(&matrix, n, &columns)?;
         let solve_s = start.elapsed().as_secs_f64();
+        let x = solutions.remove(0);
+        let resistance =
+            (!moving.is_empty()).then(|| self.resistance_matrix(&surface, &moving, &solutions));
 
         let mut tractions = Vec::with_capacity(self.bodies.len());
         let mut bodies = Vec::with_capacity(self.bodies.len());
         for (b, body) in self.bodies.iter().enumerate() {
-            let t: Vec<Vector3<f64>> = (surface.offsets[b]..surface.offsets[b + 1])
-                .map(|j| Vector3::new(x[3 * j], x[3 * j + 1], x[3 * j + 2]))
-                .collect();
+            let t = Self::body_tractions(&surface, &x, b);
             let x0 = body.motion.reference_point();
             let (force, torque) = resultants(&body.mesh, &t, &x0);
             bodies.push(BodyResult {
@@ -163,7 +177,67 @@ impl ResistanceScene {
             assembly_s,
             solve_s,
             unknowns: n,
+            resistance,
         })
+    }
+
+    /// The nodal tractions of body `b` in the solution `x` (N/mm²).
+    fn body_tractions(surface: &Surface, x: &[f64], b: usize) -> Vec<Vector3<f64>> {
+        (surface.offsets[b]..surface.offsets[b + 1])
+            .map(|j| Vector3::new(x[3 * j], x[3 * j + 1], x[3 * j + 2]))
+            .collect()
+    }
+
+    /// R from the solutions of the unit motions, six per moving body in `moving`'s order.
+    fn resistance_matrix(
+        &self,
+        surface: &Surface,
+        moving: &[usize],
+        solutions: &[Vec<f64>],
+    ) -> ResistanceMatrix {
+        let points: Vec<Vector3<f64>> = moving
+            .iter()
+            .map(|&b| self.bodies[b].motion.reference_point())
+            .collect();
+        let columns: Vec<Vec<([f64; 3], [f64; 3])>> = solutions
+            .iter()
+            .map(|x| {
+                moving
+                    .iter()
+                    .zip(&points)
+                    .map(|(&b, x0)| {
+                        let t = Self::body_tractions(surface, x, b);
+                        let (f, m) = resultants(&self.bodies[b].mesh, &t, x0);
+                        (f.into(), m.into())
+                    })
+                    .collect()
+            })
+            .collect();
+        ResistanceMatrix::new(
+            moving
+                .iter()
+                .map(|&b| self.bodies[b].name.clone())
+                .collect(),
+            points.iter().map(|&p| p.into()).collect(),
+            &columns,
+        )
+    }
+
+    /// The right-hand side of unit rigid motion `k` ([`unit_motion`]) of body `b` about its
+    /// reference point, every other surface still.
+    fn unit_velocities(&self, surface: &Surface, n: usize, b: usize, k: usize) -> Vec<f64> {
+        let (velocity, angular_velocity) = unit_motion(k);
+        let motion = Motion::Rigid {
+            velocity,
+            angular_velocity,
+            center: self.bodies[b].motion.reference_point(),
+        };
+        let mut rhs = vec![0.0; n];
+        for j in surface.offsets[b]..surface.offsets[b + 1] {
+            let u = motion.velocity_at(&surface.nodes[j]);
+            rhs[3 * j..3 * j + 3].copy_from_slice(u.as_slice());
+        }
+        rhs
     }
 
     /// Rejects what the BEM cannot solve, naming the body.
@@ -224,18 +298,43 @@ impl ResistanceScene {
 /// Solves the row-major n × n system by faer's dense LU with partial pivoting, and checks
 /// the residual (a singular system, e.g. two coincident surfaces, is reported, not returned).
 pub fn solve_dense(matrix: &[f64], n: usize, rhs: &[f64]) -> Result<Vec<f64>, StokesError> {
+    let mut x = solve_dense_columns(matrix, n, std::slice::from_ref(&rhs.to_vec()))?;
+    Ok(x.remove(0))
+}
+
+/// [`solve_dense`] for several right-hand sides from one factorisation, each residual checked.
+pub fn solve_dense_columns(
+    matrix: &[f64],
+    n: usize,
+    columns: &[Vec<f64>],
+) -> Result<Vec<Vec<f64>>, StokesError> {
     // the row-major buffer read column-major is Aᵀ: factor Aᵀ = P L U and solve Aᵀᵀ x = b
     let at = faer::MatRef::from_column_major_slice(matrix, n, n);
-    use faer::linalg::solvers::Solve;
     let lu = at.partial_piv_lu();
-    let mut x = faer::Mat::from_fn(n, 1, |i, _| rhs[i]);
-    lu.solve_transpose_in_place(x.as_mut());
-    let x: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
-    let residual = relative_residual(matrix, n, &x, rhs);
-    if residual.is_nan() || residual > 1e-8 {
-        return Err(StokesError::Singular { residual });
-    }
-    Ok(x)
+    // one column at a time: faer's solve of all the columns at once made the flow-field
+    // evaluation that follows 3× slower on two threads (1.05 s → 3.1 s on the near-wall
+    // preset, the same on one thread; cause not found), while 13 single solves cost 0.1–0.3 s
+    // more than one
+    use faer::linalg::solvers::Solve;
+    let solved: Vec<Vec<f64>> = columns
+        .iter()
+        .map(|column| {
+            let mut x = faer::Mat::from_fn(n, 1, |i, _| column[i]);
+            lu.solve_transpose_in_place(x.as_mut());
+            (0..n).map(|i| x[(i, 0)]).collect()
+        })
+        .collect();
+    solved
+        .into_iter()
+        .zip(columns)
+        .map(|(x, b)| {
+            let residual = relative_residual(matrix, n, &x, b);
+            if residual.is_nan() || residual > 1e-8 {
+                return Err(StokesError::Singular { residual });
+            }
+            Ok(x)
+        })
+        .collect()
 }
 
 /// ‖A x − b‖ / ‖b‖ (or ‖A x‖ when b = 0) for the row-major A.
