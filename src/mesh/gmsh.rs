@@ -19,7 +19,11 @@
 //!   of the same name (their nodes in order of first appearance, so a polyline written in
 //!   order comes back in order). Hinge lines and clamped edges are named this way. A physical
 //!   line with a node that no triangle uses is an error naming the group: it could not act
-//!   on the shell. Physical points are skipped.
+//!   on the shell.
+//! * Physical points (dimension 0, 1-node point elements, type 15) become [`Mesh::node_sets`]
+//!   too, their nodes in file order: single supported or loaded points (a benchmark's
+//!   pinched point). A point that no triangle uses is an error naming the group; a physical
+//!   point named like a physical line adds its node to the line's node set.
 //! * Other sections (`$Comments`, `$NodeData`, `$Periodic`, …) are skipped.
 //!
 //! The reader never panics: every malformed input yields a [`MeshError`] naming the file, the
@@ -66,6 +70,14 @@ struct RawLine {
     group: usize,
 }
 
+/// A point element of a physical group, as read: its node by tag.
+struct RawPoint {
+    line: usize,
+    node: u64,
+    /// Index into `Parser::groups`.
+    group: usize,
+}
+
 /// A triangle as read: nodes by tag, resolved once all sections are read.
 struct RawTriangle {
     line: usize,
@@ -90,11 +102,14 @@ struct Parser<'a> {
     surface_groups: Option<HashMap<i64, Vec<i64>>>,
     /// Physical tags of each curve entity, once `$Entities` was read (4.1).
     curve_groups: Option<HashMap<i64, Vec<i64>>>,
+    /// Physical tags of each point entity, once `$Entities` was read (4.1).
+    point_groups: Option<HashMap<i64, Vec<i64>>>,
     nodes: HashMap<u64, Vector3<f64>>,
     triangles: Vec<RawTriangle>,
     /// First triangle with each sorted node-tag triple (2.2 files repeat elements).
     triangle_index: HashMap<[u64; 3], usize>,
     line_elements: Vec<RawLine>,
+    point_elements: Vec<RawPoint>,
     /// Distinct lists of physical tags; index 0 is the empty list.
     groups: Vec<Vec<i64>>,
     group_index: HashMap<Vec<i64>, usize>,
@@ -114,10 +129,12 @@ impl<'a> Parser<'a> {
             physical_names: HashMap::new(),
             surface_groups: None,
             curve_groups: None,
+            point_groups: None,
             nodes: HashMap::new(),
             triangles: Vec::new(),
             triangle_index: HashMap::new(),
             line_elements: Vec::new(),
+            point_elements: Vec::new(),
             groups: vec![Vec::new()],
             group_index: HashMap::from([(Vec::new(), 0)]),
         }
@@ -378,12 +395,13 @@ impl<'a> Parser<'a> {
         ];
         let mut surfaces = HashMap::new();
         let mut curves = HashMap::new();
+        let mut points = HashMap::new();
         for _ in 0..counts[0] {
-            self.int("a point entity tag")?;
+            let tag = self.int("a point entity tag")?;
             for _ in 0..3 {
                 self.real("a point coordinate")?;
             }
-            self.physical_tags()?;
+            points.insert(tag, self.physical_tags()?);
         }
         for (dim, &count) in counts.iter().enumerate().skip(1) {
             for _ in 0..count {
@@ -405,6 +423,7 @@ impl<'a> Parser<'a> {
         }
         self.surface_groups = Some(surfaces);
         self.curve_groups = Some(curves);
+        self.point_groups = Some(points);
         self.expect_end("Entities")
     }
 
@@ -554,6 +573,24 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
+    /// Stores a 1-node point record `tag node` (the node from `first_node`) of a physical
+    /// group.
+    fn point_element(&mut self, toks: &[&str], first_node: usize, group: usize) -> Res<()> {
+        if toks.len() != first_node + 1 {
+            return Err(self.syntax(
+                "a 1-node point record (exactly one node tag)",
+                &toks.join(" "),
+            ));
+        }
+        let node = self.field(toks, first_node, "a node tag", "a positive integer")?;
+        self.point_elements.push(RawPoint {
+            line: self.line,
+            node,
+            group,
+        });
+        Ok(())
+    }
+
     fn unsupported(&self, element_type: i64) -> MeshError {
         MeshError::GmshElementType {
             file: self.file.to_string(),
@@ -581,11 +618,13 @@ impl<'a> Parser<'a> {
             if surface && ty != 2 {
                 return Err(self.unsupported(ty));
             }
-            // only 2-node lines of physical curves are kept; other lines are skipped
+            // only 2-node lines of physical curves and points of physical points are kept
             let kept_line = dim == 1 && ty == 1;
+            let kept_point = dim == 0 && ty == 15;
             let group = match dim {
                 2 => self.entity_group(entity, "surface")?,
                 1 if kept_line => self.entity_group(entity, "curve")?,
+                0 if kept_point => self.entity_group(entity, "point")?,
                 _ => 0,
             };
             for _ in 0..n {
@@ -594,6 +633,8 @@ impl<'a> Parser<'a> {
                     self.triangle(&toks, 1, group)?;
                 } else if kept_line && group != 0 {
                     self.line_element(&toks, 1, group)?;
+                } else if kept_point && group != 0 {
+                    self.point_element(&toks, 1, group)?;
                 }
             }
             read = read.saturating_add(n);
@@ -608,10 +649,12 @@ impl<'a> Parser<'a> {
     }
 
     /// Index into `groups` of the physical tags of entity `tag` of dimension `kind`
-    /// ("surface" or "curve"), from `$Entities`; none when the file has no `$Entities`.
+    /// ("surface", "curve" or "point"), from `$Entities`; none when the file has no
+    /// `$Entities`.
     fn entity_group(&mut self, tag: i64, kind: &'static str) -> Res<usize> {
         let map = match kind {
             "surface" => &self.surface_groups,
+            "point" => &self.point_groups,
             _ => &self.curve_groups,
         };
         let tags = match map {
@@ -637,7 +680,7 @@ impl<'a> Parser<'a> {
             let toks = self.record("an element record")?;
             let ty: i64 = self.field(&toks, 1, "an element type", "an integer")?;
             match (ty, element_name(ty).0) {
-                (1 | 2, _) => {
+                (1 | 2 | 15, _) => {
                     let ntags: usize =
                         self.field(&toks, 2, "the number of tags", "a non-negative integer")?;
                     let physical: i64 = if ntags > 0 {
@@ -656,8 +699,10 @@ impl<'a> Parser<'a> {
                     if ty == 2 {
                         self.triangle(&toks, first, group)?;
                         self.merge_repeated_triangle();
-                    } else if group != 0 {
+                    } else if group != 0 && ty == 1 {
                         self.line_element(&toks, first, group)?;
+                    } else if group != 0 {
+                        self.point_element(&toks, first, group)?;
                     }
                 }
                 (_, Some(0 | 1 | 3)) => {}
@@ -704,7 +749,8 @@ impl<'a> Parser<'a> {
                 }
             }
         }
-        let (edge_sets, node_sets) = self.line_sets(&index)?;
+        let (edge_sets, mut node_sets) = self.line_sets(&index)?;
+        self.add_point_sets(&index, &mut node_sets)?;
         Ok(Mesh {
             nodes,
             triangles,
@@ -741,6 +787,28 @@ impl<'a> Parser<'a> {
             }
         }
         Ok((edges, nodes))
+    }
+
+    /// The physical points' nodes into `sets` (in the compact numbering `index`), each once.
+    fn add_point_sets(&self, index: &HashMap<u64, usize>, sets: &mut SetMap<usize>) -> Res<()> {
+        for p in &self.point_elements {
+            for &tag in &self.groups[p.group] {
+                let name = self.group_name(0, tag);
+                let node = *index
+                    .get(&p.node)
+                    .ok_or_else(|| MeshError::GmshPointOffSurface {
+                        file: self.file.to_string(),
+                        line: p.line,
+                        group: name.clone(),
+                        node: p.node,
+                    })?;
+                let set = sets.entry(name).or_default();
+                if !set.contains(&node) {
+                    set.push(node);
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The compact indices of a line's nodes, which must exist and lie on triangles.
@@ -864,9 +932,11 @@ mod tests {
             assert_eq!(m.edge_set(name).unwrap(), &[[1, 4], [4, 7]]);
             assert_eq!(m.node_set(name).unwrap(), &[1, 4, 7]);
         }
-        // the bottom curve has no physical group, the point is not a line
+        // the bottom curve has no physical group; the physical point is a node set, no edges
         assert_eq!(m.edge_sets.len(), 3);
-        assert_eq!(m.node_sets.len(), 3);
+        assert_eq!(m.node_sets.len(), 4);
+        assert_eq!(m.node_set("corner").unwrap(), &[0]);
+        assert_eq!(m.nodes[0], Vector3::new(0.0, 0.0, 0.0));
         for [a, b] in m.edge_set("hinge").unwrap() {
             assert!((m.nodes[*a].x - 1.0).abs() < 1e-15 && (m.nodes[*b].x - 1.0).abs() < 1e-15);
         }
@@ -913,6 +983,39 @@ mod tests {
         assert_eq!(m.edge_set("curve-seven").unwrap(), &[[0, 1], [1, 2]]);
         assert_eq!(m.node_set("curve-seven").unwrap(), &[0, 1, 2]);
         assert_eq!(m.edge_sets.len(), 1);
+    }
+
+    /// Physical points in a 2.2 file (element type 15, its physical tag first) become node
+    /// sets, a named and an unnamed one; a point on a node no triangle uses is refused with
+    /// its group's name, in both versions.
+    #[test]
+    fn physical_points_become_node_sets_and_must_lie_on_the_surface() {
+        let head = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n1\n0 4 \"load\"\n$EndPhysicalNames\n\
+                    $Nodes\n5\n1 0 0 0\n2 1 0 0\n3 1 1 0\n4 0 1 0\n5 9 9 9\n$EndNodes\n";
+        let text = format!(
+            "{head}$Elements\n4\n1 2 2 1 1 1 2 3\n2 2 2 1 1 1 3 4\n3 15 2 4 1 3\n4 15 2 8 2 1\n$EndElements\n"
+        );
+        let m = Mesh::from_gmsh_str(&text, "points.msh").unwrap();
+        assert_eq!(m.node_set("load").unwrap(), &[2]);
+        assert_eq!(m.node_set("physical-8").unwrap(), &[0]);
+        assert_eq!(m.node_sets.len(), 2);
+        let off = format!(
+            "{head}$Elements\n3\n1 2 2 1 1 1 2 3\n2 2 2 1 1 1 3 4\n3 15 2 4 1 5\n$EndElements\n"
+        );
+        let err = Mesh::from_gmsh_str(&off, "points.msh")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("physical point 'load' is node tag 5, which no triangle uses"),
+            "{err}"
+        );
+        // 4.1: the point entity's physical tag from $Entities
+        let v41 = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n1\n0 4 \"tip\"\n$EndPhysicalNames\n\
+                   $Entities\n1 0 1 0\n1 1 1 0 1 4\n1 0 0 0 1 1 0 0 0\n$EndEntities\n\
+                   $Nodes\n1 3 1 3\n2 1 0 3\n1\n2\n3\n0 0 0\n1 0 0\n1 1 0\n$EndNodes\n\
+                   $Elements\n2 2 1 2\n2 1 2 1\n1 1 2 3\n0 1 15 1\n2 3\n$EndElements\n";
+        let m = Mesh::from_gmsh_str(v41, "tip.msh").unwrap();
+        assert_eq!(m.node_set("tip").unwrap(), &[2]);
     }
 
     /// Gmsh's 2.2 export writes an element once per physical group (regression: the second

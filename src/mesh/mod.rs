@@ -442,7 +442,7 @@ pub enum MeshError {
     GmshMissingEntity {
         file: String,
         line: usize,
-        /// "surface" or "curve".
+        /// "surface", "curve" or "point".
         kind: &'static str,
         tag: i64,
     },
@@ -451,6 +451,16 @@ pub enum MeshError {
          a physical line must run along the surface mesh (hinge lines, clamped edges)"
     )]
     GmshLineOffSurface {
+        file: String,
+        line: usize,
+        group: String,
+        node: u64,
+    },
+    #[error(
+        "{file}:{line}: physical point '{group}' is node tag {node}, which no triangle uses; \
+         a physical point must be a node of the surface mesh (a support or a load point)"
+    )]
+    GmshPointOffSurface {
         file: String,
         line: usize,
         group: String,
