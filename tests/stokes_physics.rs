@@ -2,6 +2,7 @@
 //! Goldman, Cox & Brenner 1967). Run with `cargo test --release`.
 
 use magswim::mesh::Mesh;
+use magswim::scene::drag;
 use magswim::stokes::{field, BemOptions, Body, Motion, ResistanceScene};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -310,24 +311,12 @@ fn two_spheres_are_reciprocal_and_couple_as_their_mobility_says() {
 #[test]
 fn a_sphere_near_a_wall_couples_translation_and_rotation_reciprocally() {
     let centre = Vector3::new(0.0, 0.0, 1.54308);
-    let sphere = Mesh::graded_icosphere(centre, 1.0, 3, Vector3::new(0.0, 0.0, -1.0), 0.5);
-    let wall = Mesh::square_plate(Vector3::zeros(), 32.0, 30, 0.2);
-    let scene = ResistanceScene {
-        viscosity: 1.0,
-        bodies: vec![
-            Body {
-                name: "sphere".into(),
-                mesh: sphere,
-                motion: rigid_at(centre),
-            },
-            Body {
-                name: "wall".into(),
-                mesh: wall,
-                motion: Motion::Still,
-            },
-        ],
-        options: BemOptions::default(),
-    };
+    let scene = drag::near_wall_scene(
+        1.54308,
+        drag::NEAR_WALL_MESH_COARSE,
+        BemOptions::default(),
+        rigid_at(centre),
+    );
     let r = scene.solve().unwrap().resistance.unwrap();
     assert_eq!(
         (r.matrix.len(), r.bodies.clone()),

@@ -1091,10 +1091,8 @@ snapshot!(screen_three_pinned_runs, {
     a
 });
 
-/// A slow first step (a heavy mesh) is not silent: after two seconds the status says how
-/// long it has taken and that Esc cancels; so does a sweep with no point done yet.
-#[test]
-fn a_slow_start_shows_its_clock() {
+/// An explorer whose run has started (1340 steps planned, no step yet), and the run's id.
+fn started_run() -> (App, u64) {
     let mut a = app();
     press(&mut a, KeyCode::Char('r'));
     let id = submitted(&mut a)[0].id;
@@ -1108,6 +1106,14 @@ fn a_slow_start_shows_its_clock() {
             body_length: 22.0,
         },
     );
+    (a, id)
+}
+
+/// A slow first step (a heavy mesh) is not silent: after two seconds the status says how
+/// long it has taken and that Esc cancels; so does a sweep with no point done yet.
+#[test]
+fn a_slow_start_shows_its_clock() {
+    let (mut a, _) = started_run();
     let five_s_ago = std::time::Instant::now() - std::time::Duration::from_secs(5);
     a.run.as_mut().unwrap().started = five_s_ago;
     let text = screen_text(&a, 120, 40);
@@ -1128,19 +1134,7 @@ fn a_slow_start_shows_its_clock() {
 /// each has got.
 #[test]
 fn a_slow_step_and_a_sweep_say_what_they_are_doing() {
-    let mut a = app();
-    press(&mut a, KeyCode::Char('r'));
-    let id = submitted(&mut a)[0].id;
-    worker(
-        &mut a,
-        WorkerMsg::Started {
-            id,
-            edges: vec![[0, 1]],
-            planned_steps: 1340,
-            t_end: 3.0,
-            body_length: 22.0,
-        },
-    );
+    let (mut a, id) = started_run();
     let five_s_ago = std::time::Instant::now() - std::time::Duration::from_secs(5);
     let run = a.run.as_mut().unwrap();
     (run.started, run.last_step_at) = (five_s_ago, five_s_ago);

@@ -163,35 +163,8 @@ pub fn sphere_near_wall(
 ) -> Result<NearWallResult, StokesError> {
     let start = Instant::now();
     let center = Vector3::new(0.0, 0.0, h_over_a);
-    let sphere = Mesh::graded_icosphere(
-        center,
-        1.0,
-        mesh.sphere_level,
-        Vector3::new(0.0, 0.0, -1.0),
-        mesh.sphere_ratio,
-    );
-    let wall = Mesh::square_plate(
-        Vector3::zeros(),
-        mesh.wall_side,
-        mesh.wall_n,
-        mesh.wall_ratio,
-    );
-    let scene = ResistanceScene {
-        viscosity: 1.0,
-        bodies: vec![
-            Body {
-                name: "sphere".into(),
-                mesh: sphere,
-                motion: translation(Vector3::new(1.0, 0.0, 0.0), center),
-            },
-            Body {
-                name: "wall".into(),
-                mesh: wall,
-                motion: Motion::Still,
-            },
-        ],
-        options,
-    };
+    let motion = translation(Vector3::new(1.0, 0.0, 0.0), center);
+    let scene = near_wall_scene(h_over_a, mesh, options, motion);
     let sol = scene.solve()?;
     let f_star = -sol.bodies[0].force[0] / reference::stokes_drag(1.0, 1.0, 1.0);
     let reference = reference::goldman_cox_brenner(h_over_a);
@@ -208,6 +181,45 @@ pub fn sphere_near_wall(
         solve_s: sol.solve_s,
         wall_time_s: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The near-wall scene: the sphere of radius 1 mm centred at height `h_over_a` above the
+/// still wall z = 0, moving by `motion`, μ = 1 N·s/mm², meshed by `mesh`.
+pub fn near_wall_scene(
+    h_over_a: f64,
+    mesh: NearWallMesh,
+    options: BemOptions,
+    motion: Motion,
+) -> ResistanceScene {
+    let sphere = Mesh::graded_icosphere(
+        Vector3::new(0.0, 0.0, h_over_a),
+        1.0,
+        mesh.sphere_level,
+        Vector3::new(0.0, 0.0, -1.0),
+        mesh.sphere_ratio,
+    );
+    let wall = Mesh::square_plate(
+        Vector3::zeros(),
+        mesh.wall_side,
+        mesh.wall_n,
+        mesh.wall_ratio,
+    );
+    ResistanceScene {
+        viscosity: 1.0,
+        bodies: vec![
+            Body {
+                name: "sphere".into(),
+                mesh: sphere,
+                motion,
+            },
+            Body {
+                name: "wall".into(),
+                mesh: wall,
+                motion: Motion::Still,
+            },
+        ],
+        options,
+    }
 }
 
 /// The tabulated heights h/a of the near-wall study, closest first (GCB; `reference-data.md` §4).
