@@ -216,7 +216,9 @@ fn rigid_at(center: Vector3<f64>) -> Motion {
 /// the same numbers as the scene's own single-motion solves.
 #[test]
 fn the_sphere_resistance_matrix_has_its_closed_forms() {
-    let sol = sphere_scene(3, rigid_at(Vector3::zeros())).solve().unwrap();
+    let sol = sphere_scene(3, rigid_at(Vector3::zeros()))
+        .solve_with_resistance()
+        .unwrap();
     let r = sol.resistance.expect("a moving body has a matrix");
     let (t, w) = (6.0 * PI * MU * A, 8.0 * PI * MU * A.powi(3));
     for i in 0..3 {
@@ -273,7 +275,7 @@ fn two_spheres_are_reciprocal_and_couple_as_their_mobility_says() {
             .collect(),
         options: BemOptions::default(),
     };
-    let r = scene.solve().unwrap().resistance.unwrap();
+    let r = scene.solve_with_resistance().unwrap().resistance.unwrap();
     assert_eq!(r.matrix.len(), 12);
     assert!(r.asymmetry < 1e-3, "asymmetry {}", r.asymmetry);
     assert!(r.positive_definite, "{}", r.min_scaled_eigenvalue);
@@ -317,7 +319,7 @@ fn a_sphere_near_a_wall_couples_translation_and_rotation_reciprocally() {
         BemOptions::default(),
         rigid_at(centre),
     );
-    let r = scene.solve().unwrap().resistance.unwrap();
+    let r = scene.solve_with_resistance().unwrap().resistance.unwrap();
     assert_eq!(
         (r.matrix.len(), r.bodies.clone()),
         (6, vec!["sphere".to_string()])

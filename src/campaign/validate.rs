@@ -571,7 +571,7 @@ fn resistance_matrix_cases() -> Vec<CaseResult> {
         }],
         options: BemOptions::default(),
     };
-    let solved = scene.solve();
+    let solved = scene.solve_with_resistance();
     let wall = start.elapsed().as_secs_f64();
     let r = match solved.map(|s| (s.bodies[0].elements, s.resistance)) {
         Ok((elements, Some(r))) => (elements, r),

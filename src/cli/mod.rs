@@ -318,7 +318,7 @@ fn run_resistance(preset: &ResistancePreset, source: Option<&Path>, dir: &Path) 
         3 * nodes + closed
     );
     let solution = scene
-        .solve()
+        .solve_with_resistance()
         .with_context(|| format!("solving preset '{}'", preset.name))?;
     eprintln!(
         "  assembled in {:.2} s, solved in {:.2} s",

@@ -11,6 +11,7 @@ use plotters::coord::ranged1d::ValueFormatter;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+use std::borrow::Borrow;
 use std::ops::Range;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -161,11 +162,7 @@ pub(crate) fn ensure_font() -> Result<(), String> {
 
 /// Renders `plot` as a PNG at `path` (temporary file, then rename; directories created).
 pub fn write_png(plot: &Plot, path: &Path) -> Result<(), OutputError> {
-    ensure_font().map_err(|message| OutputError::Plot {
-        path: path.to_path_buf(),
-        message,
-    })?;
-    write_atomic_with(path, |tmp| render(plot, tmp).map_err(std::io::Error::other))
+    write_png_stacked(&[(plot, 1.0)], plot.size, path)
 }
 
 /// The chart of a plot: each axis linear or logarithmic (`X`, `Y`).
@@ -174,8 +171,8 @@ type Chart<'a, 'b, X, Y> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X, Y>
 /// Renders `panels` stacked top to bottom in one PNG at `path`, `size` px in all, each
 /// panel given its share of the height (the shares are normalised; each panel's own
 /// `size` is not used). Temporary file, then rename; directories created.
-pub fn write_png_stacked(
-    panels: &[(Plot, f64)],
+pub fn write_png_stacked<P: Borrow<Plot>>(
+    panels: &[(P, f64)],
     size: (u32, u32),
     path: &Path,
 ) -> Result<(), OutputError> {
@@ -190,11 +187,11 @@ pub fn write_png_stacked(
 
 type Area<'b> = DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>;
 
-fn render(plot: &Plot, file: &Path) -> Result<(), String> {
-    render_stacked(&[(plot.clone(), 1.0)], plot.size, file)
-}
-
-fn render_stacked(panels: &[(Plot, f64)], size: (u32, u32), file: &Path) -> Result<(), String> {
+fn render_stacked<P: Borrow<Plot>>(
+    panels: &[(P, f64)],
+    size: (u32, u32),
+    file: &Path,
+) -> Result<(), String> {
     let root = BitMapBackend::new(file, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let total: f64 = panels.iter().map(|p| p.1.max(0.0)).sum::<f64>().max(1e-300);
@@ -208,7 +205,7 @@ fn render_stacked(panels: &[(Plot, f64)], size: (u32, u32), file: &Path) -> Resu
             rest = below;
             top
         };
-        render_panel(plot, &area, size.0)?;
+        render_panel(plot.borrow(), &area, size.0)?;
     }
     root.present().map_err(|e| e.to_string())
 }

@@ -248,15 +248,10 @@ pub fn z_zoom_plot(
             .collect(),
         1,
     ));
-    let fit = fitted_line(v);
-    let at = |t: f64| {
-        let (a, b) = (fit[0], fit[fit.len() - 1]);
-        a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0).max(1e-300)
-    };
-    let end = fit[fit.len() - 1].0;
+    let end = v.points[n - 1][0];
     plot.series.push(Series::line(
         format!("fit: V = {:.4}{error} mm/s", v.mm_per_s),
-        vec![(from, at(from)), (end, at(end))],
+        fitted_line_over(v, from, end),
         2,
     ));
     plot.legend = legend;
@@ -305,15 +300,23 @@ fn emptiest_corner(points: &[(f64, f64)], (lo, hi): (f64, f64)) -> LegendCorner 
 
 /// The least-squares line through the periodic points, over their time span.
 fn fitted_line(v: &SwimVelocity) -> Vec<(f64, f64)> {
+    match (v.points.first(), v.points.last()) {
+        (Some(a), Some(b)) => fitted_line_over(v, a[0], b[0]),
+        _ => Vec::new(),
+    }
+}
+
+/// The least-squares line through the periodic points (through their mean, slope V) from
+/// `t0` to `t1` (s).
+fn fitted_line_over(v: &SwimVelocity, t0: f64, t1: f64) -> Vec<(f64, f64)> {
     let n = v.points.len().max(1) as f64;
     let (mt, mz) = v
         .points
         .iter()
         .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
-    let ends = [v.points.first(), v.points.last()];
-    ends.iter()
-        .flatten()
-        .map(|p| (p[0], mz + v.mm_per_s * (p[0] - mt)))
+    [t0, t1]
+        .iter()
+        .map(|&t| (t, mz + v.mm_per_s * (t - mt)))
         .collect()
 }
 

@@ -93,8 +93,9 @@ pub struct ResistanceSolution {
     pub solve_s: f64,
     /// Total unknowns of the dense system (3 per node + one per closed surface).
     pub unknowns: usize,
-    /// The resistance matrix of the moving (rigid) bodies, from the same factorisation;
-    /// `None` when every body is a still wall.
+    /// The resistance matrix of the moving (rigid) bodies, from the same factorisation
+    /// ([`ResistanceScene::solve_with_resistance`]); `None` from [`ResistanceScene::solve`]
+    /// or when every body is a still wall.
     pub resistance: Option<ResistanceMatrix>,
 }
 
@@ -123,10 +124,18 @@ impl ResistanceScene {
     /// depend on c (∮ n dA = 0 and ∮ x × n dA = 0), and λ_b returns ≈ 0 for rigid motions
     /// (they are compatible with a closed surface). The border is scaled to the size of H's
     /// diagonal so the LU pivots see comparable entries.
-    ///
-    /// The same factorisation solves the six unit rigid motions of every moving body (the
-    /// others held still) for the [`ResistanceMatrix`].
     pub fn solve(&self) -> Result<ResistanceSolution, StokesError> {
+        self.solve_motions(false)
+    }
+
+    /// [`ResistanceScene::solve`], and with the same factorisation the six unit rigid motions
+    /// of every moving body (the others held still) for the [`ResistanceMatrix`]: 6N more
+    /// right-hand sides, which the studies that only need the prescribed motion skip.
+    pub fn solve_with_resistance(&self) -> Result<ResistanceSolution, StokesError> {
+        self.solve_motions(true)
+    }
+
+    fn solve_motions(&self, with_matrix: bool) -> Result<ResistanceSolution, StokesError> {
         self.check()?;
         let surface = Surface::new(self.bodies.iter().map(|b| &b.mesh));
         let quad = Quadrature::new(self.options);
@@ -142,7 +151,7 @@ impl ResistanceScene {
 
         let start = Instant::now();
         let moving: Vec<usize> = (0..self.bodies.len())
-            .filter(|&b| matches!(self.bodies[b].motion, Motion::Rigid { .. }))
+            .filter(|&b| with_matrix && matches!(self.bodies[b].motion, Motion::Rigid { .. }))
             .collect();
         let mut columns = vec![self.prescribed_velocities(&surface, n)];
         for &b in &moving {
