@@ -949,7 +949,7 @@ fn the_preset_reference_is_generated_from_the_schema() {
     let path = Path::new(ROOT).join("docs/presets.md");
     let text = read_doc("docs/presets.md");
     let mut rendered = text.clone();
-    for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
+    for scene in Scene::ALL {
         let begin = format!("<!-- schema:{} begin -->\n", scene.as_str());
         let end = format!("<!-- schema:{} end -->", scene.as_str());
         let a = rendered
@@ -996,7 +996,7 @@ fn readme_and_docs_document_every_preset_field_and_command() {
     }
 
     let presets = read_doc("docs/presets.md");
-    for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
+    for scene in Scene::ALL {
         for field in magswim::preset::fields(scene) {
             assert!(
                 presets.contains(&format!("`{}`", field.key)),

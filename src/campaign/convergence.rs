@@ -22,9 +22,11 @@ use crate::scene::swimmer::SwimmerSpec;
 
 use super::runner::{self, Job, Jobs, Point, PointRecord, SceneMeasure};
 use crate::preset::{
-    BodyMesh, CantileverPreset, Preset, PresetError, ResistancePreset, Scene, SwimmerPreset,
+    BodyMesh, CantileverPreset, Preset, PresetError, ResistancePreset, Scene, ShellPreset,
+    SwimmerPreset,
 };
 use crate::scene::cantilever::EndLoad;
+use crate::scene::shell::{self, Analysis};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -132,7 +134,79 @@ pub fn plan(
             }
             resistance_plan(p, mesh_levels)
         }
+        Preset::Shell(p) => shell_plan(p, mesh_levels, time_levels),
     }
+}
+
+/// Shell: a generator's cells in both directions, doubled together (the preset's at level
+/// 2, as far as both divide), and the load steps (nonlinear); quantity: the values its
+/// reference checks read, else the first point's displacement at the full load.
+fn shell_plan(
+    p: &ShellPreset,
+    mesh_levels: usize,
+    time_levels: usize,
+) -> Result<Plan, ConvergenceError> {
+    let (Some(nx), Some(ny)) = (p.mesh.nx, p.mesh.ny) else {
+        return Err(ConvergenceError::Levels(
+            "the shell's mesh is a gmsh file, which has no resolution key to refine; use a \
+             generator (mesh.kind = \"rectangle\" or \"cylinder\")"
+                .into(),
+        ));
+    };
+    if p.analysis == Analysis::Linear && time_levels != 1 {
+        return Err(count_error("dt", time_levels, 1));
+    }
+    let down = (0..=2u32)
+        .rev()
+        .find(|&d| nx.is_multiple_of(1 << d) && ny.is_multiple_of(1 << d))
+        .unwrap_or(0);
+    let mesh = (0..mesh_levels)
+        .map(|k| {
+            let (x, y) = ((nx >> down) << k, (ny >> down) << k);
+            Level {
+                label: format!("{x} × {y}"),
+                overrides: vec![format!("mesh.nx={x}"), format!("mesh.ny={y}")],
+                value: x as f64,
+            }
+        })
+        .collect();
+    let (time, time_default) = match p.analysis {
+        Analysis::Linear => (
+            vec![Level {
+                label: "linear".into(),
+                overrides: Vec::new(),
+                value: 1.0,
+            }],
+            0,
+        ),
+        Analysis::Nonlinear => {
+            let (steps, d) = doubling(p.steps, 2, time_levels);
+            (integer_levels("steps", &steps, " steps"), d)
+        }
+    };
+    let quantity = if p.checks.is_empty() {
+        "first point's displacement (mm)".to_string()
+    } else {
+        let names: Vec<String> = p
+            .checks
+            .iter()
+            .map(|c| format!("{} {:?} ({})", c.point, c.quantity, c.quantity.unit()).to_lowercase())
+            .collect();
+        names.join(", ")
+    };
+    Ok(Plan {
+        scene: Scene::Shell,
+        mesh_key: "mesh.nx, mesh.ny".into(),
+        time_key: if p.analysis == Analysis::Linear {
+            "-".into()
+        } else {
+            "steps".into()
+        },
+        mesh,
+        time,
+        default: (down as usize, time_default),
+        quantity,
+    })
 }
 
 /// Integer levels of `key` as overrides.
@@ -594,7 +668,31 @@ fn run_point(plan: &Plan, options: &Options, m: usize, t: usize) -> Result<Scene
         }
         Preset::Cantilever(p) => measure_cantilever(p),
         Preset::Resistance(p) => measure_resistance(p),
+        Preset::Shell(p) => measure_shell(p, dir),
     }
+}
+
+fn measure_shell(p: &ShellPreset, dir: &Path) -> Result<SceneMeasure, String> {
+    let spec = p.to_shell_spec(dir).map_err(|e| e.to_string())?;
+    let run = shell::run(&spec, &mut |_| {}).map_err(|e| e.to_string())?;
+    let quantity = if p.checks.is_empty() {
+        let last = run.points.first().and_then(|t| t.displacement.last());
+        last.ok_or("no output point or no converged load step")?
+            .to_vec()
+    } else {
+        p.check_values(&run)
+            .into_iter()
+            .map(|v| v.ok_or_else(|| "a check's load level was not reached".to_string()))
+            .collect::<Result<_, _>>()?
+    };
+    Ok(SceneMeasure {
+        quantity,
+        elements: run.elements,
+        nodes: run.nodes,
+        dofs: run.dofs,
+        steps: run.load_factors.len(),
+        newton_iterations: run.newton_iterations.iter().sum(),
+    })
 }
 
 /// The protocol end after the cut, for the report.
@@ -680,6 +778,14 @@ fn exact_solutions(preset: &Preset) -> Vec<Exact> {
                     value: r.force_n.to_vec(),
                 });
             sphere.into_iter().chain(disk).collect()
+        }
+        Preset::Shell(p) if !p.checks.is_empty() => {
+            let mut sources: Vec<&str> = p.checks.iter().map(|c| c.source.as_str()).collect();
+            sources.dedup();
+            vec![Exact {
+                name: sources.join("; "),
+                value: p.checks.iter().map(|c| c.reference).collect(),
+            }]
         }
         _ => Vec::new(),
     }

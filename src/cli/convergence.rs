@@ -51,6 +51,8 @@ pub fn command_convergence(args: &ConvergenceArgs) -> Result<()> {
         Preset::Swimmer(_) => (3, 4),
         Preset::Cantilever(_) => (5, 4),
         Preset::Resistance(_) => (4, 1),
+        Preset::Shell(p) if p.analysis == crate::scene::shell::Analysis::Linear => (4, 1),
+        Preset::Shell(_) => (4, 3),
     };
     let mesh_levels = args.mesh_levels.unwrap_or(quick_or(2, mesh_full));
     let dt_levels = args.dt_levels.unwrap_or(quick_or(2.min(dt_full), dt_full));

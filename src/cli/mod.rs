@@ -7,6 +7,7 @@
 
 mod convergence;
 mod paper;
+mod shell;
 mod study;
 mod sweep;
 mod swimmer;
@@ -271,6 +272,7 @@ fn run_preset(
         Preset::Cantilever(p) => run_cantilever(p, &dir),
         Preset::Resistance(p) => run_resistance(p, source, &dir),
         Preset::Swimmer(p) => swimmer::run_swimmer(p, source, &dir, accuracy),
+        Preset::Shell(p) => shell::run_shell(p, source, &dir),
     }
 }
 

@@ -17,7 +17,7 @@
 //! [`magnetic_force`] returns its exact derivative (K_m, not symmetric).
 
 use crate::shell::element::{directors, rot_col, EMat, EVec, ElementKin};
-use crate::shell::model::{ElementLoad, ModelError};
+use crate::shell::model::{ElementLoad, LoadLevel, ModelError};
 use crate::shell::ShellModel;
 use nalgebra::{Matrix3, Vector3};
 use std::sync::Arc;
@@ -67,10 +67,15 @@ impl ElementLoad for MagneticElement {
         &self,
         kin: &ElementKin,
         q: &EVec,
-        field: &Vector3<f64>,
+        level: &LoadLevel,
         want_tangent: bool,
     ) -> (EVec, EMat) {
-        magnetic_force(self, kin, q, field, want_tangent)
+        magnetic_force(self, kin, q, &level.field, want_tangent)
+    }
+
+    /// The couple m_r m × b needs a field.
+    fn acts_at(&self, level: &LoadLevel) -> bool {
+        level.field != Vector3::zeros()
     }
 
     /// m follows the translations and the couple acts on the directors: K_m is not symmetric.

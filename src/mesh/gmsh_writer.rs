@@ -10,7 +10,11 @@
 //!   on a curve entity of its own (its edges in set order and orientation; an edge in two
 //!   sets is written once per set).
 //!
-//! Node sets are not written: the reader rebuilds the node set of each physical line.
+//! * every node set without an edge set of the same name (a single loaded or supported
+//!   point, say) as a named physical point: one point entity and one point element per node,
+//!   in set order.
+//!
+//! Other node sets are not written: the reader rebuilds the node set of each physical line.
 //! `Mesh::from_gmsh_str(&mesh.write_gmsh_str(), …)` therefore gives back the same mesh
 //! exactly when every node is used by a triangle, every triangle set is sorted, duplicate-free
 //! and non-empty, every edge set is non-empty, every node set is the first-appearance order
@@ -50,10 +54,22 @@ impl Mesh {
         self.write_elements(out, &surfaces)
     }
 
-    /// Physical surfaces are tagged 1, 2, … in name order, physical lines likewise.
+    /// The node sets written as physical points: those without an edge set of their name.
+    fn point_sets(&self) -> Vec<(&String, &Vec<usize>)> {
+        self.node_sets
+            .iter()
+            .filter(|(name, _)| !self.edge_sets.contains_key(*name))
+            .collect()
+    }
+
+    /// Physical surfaces are tagged 1, 2, … in name order, physical lines and points likewise.
     fn write_physical_names(&self, out: &mut String) -> std::fmt::Result {
-        let count = self.triangle_sets.len() + self.edge_sets.len();
+        let points = self.point_sets();
+        let count = self.triangle_sets.len() + self.edge_sets.len() + points.len();
         writeln!(out, "$PhysicalNames\n{count}")?;
+        for (tag, (name, _)) in points.iter().enumerate() {
+            writeln!(out, "0 {} \"{name}\"", tag + 1)?;
+        }
         for (tag, name) in self.triangle_sets.keys().enumerate() {
             writeln!(out, "2 {} \"{name}\"", tag + 1)?;
         }
@@ -65,7 +81,17 @@ impl Mesh {
 
     fn write_entities(&self, out: &mut String, surfaces: &SurfaceEntities) -> std::fmt::Result {
         let (nc, ns) = (self.edge_sets.len(), surfaces.physical.len());
-        writeln!(out, "$Entities\n0 {nc} {ns} 0")?;
+        let points = self.point_sets();
+        let np: usize = points.iter().map(|(_, nodes)| nodes.len()).sum();
+        writeln!(out, "$Entities\n{np} {nc} {ns} 0")?;
+        let mut entity = 0;
+        for (tag, (_, nodes)) in points.iter().enumerate() {
+            for &n in nodes.iter() {
+                entity += 1;
+                let p = self.nodes.get(n).copied().unwrap_or_else(Vector3::zeros);
+                writeln!(out, "{entity} {:?} {:?} {:?} 1 {}", p.x, p.y, p.z, tag + 1)?;
+            }
+        }
         for (tag, edges) in self.edge_sets.values().enumerate() {
             let bbox = self.bounding_box(edges.iter().flatten().copied());
             writeln!(out, "{} {bbox} 1 {} 0", tag + 1, tag + 1)?;
@@ -96,8 +122,10 @@ impl Mesh {
     fn write_elements(&self, out: &mut String, surfaces: &SurfaceEntities) -> std::fmt::Result {
         let runs = surfaces.runs();
         let lines: usize = self.edge_sets.values().map(Vec::len).sum();
-        let total = self.triangles.len() + lines;
-        let blocks = runs.len() + self.edge_sets.len();
+        let points = self.point_sets();
+        let np: usize = points.iter().map(|(_, nodes)| nodes.len()).sum();
+        let total = self.triangles.len() + lines + np;
+        let blocks = runs.len() + self.edge_sets.len() + np;
         writeln!(out, "$Elements\n{blocks} {total} 1 {total}")?;
         for (entity, range) in runs {
             writeln!(out, "2 {} 2 {}", entity + 1, range.len())?;
@@ -112,6 +140,14 @@ impl Mesh {
             for [a, b] in edges {
                 tag += 1;
                 writeln!(out, "{tag} {} {}", a + 1, b + 1)?;
+            }
+        }
+        let mut entity = 0;
+        for (_, nodes) in &points {
+            for &n in nodes.iter() {
+                entity += 1;
+                tag += 1;
+                writeln!(out, "0 {entity} 15 1\n{tag} {}", n + 1)?;
             }
         }
         writeln!(out, "$EndElements")
@@ -216,6 +252,17 @@ mod tests {
         // a polyline against the grain, sharing edges with "left"
         let down: Vec<usize> = m.node_set("left").unwrap().iter().rev().copied().collect();
         m.add_polyline_set("left-down", down);
+        let back = round_trip(&m);
+        back.check().unwrap();
+        assert_same(&m, &back);
+    }
+
+    /// Single-node sets go out as physical points and come back as the same node sets.
+    #[test]
+    fn point_sets_round_trip() {
+        let mut m = Mesh::cylinder_patch(2.0, 1.0, 3.0, 4, 3, Diagonal::Right);
+        m.node_sets.insert("two-points".into(), vec![5, 2]);
+        assert_eq!(m.node_sets["corner-end"].len(), 1);
         let back = round_trip(&m);
         back.check().unwrap();
         assert_same(&m, &back);

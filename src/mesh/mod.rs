@@ -23,6 +23,7 @@
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 
+mod cylinder;
 mod disk;
 mod gmsh;
 mod gmsh_writer;

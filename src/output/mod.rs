@@ -8,6 +8,8 @@
 //! - [`heatmap`]: PNG colour maps of a scalar grid with a colour bar (same font);
 //! - [`cantilever`]: the files of a cantilever run (`preset.toml`, `summary.json`,
 //!   `trace.csv`, `tip.png`);
+//! - [`shell`]: the files of a shell run (`preset.toml`, `summary.json`, `trace.csv`,
+//!   `load_displacement.png`, `vtk/shell.pvd` + one `.vtu` per load level);
 //! - [`stokes`]: the files of a resistance run (`preset.toml`, `summary.json`,
 //!   `surface.vtu`, `field.csv`, `field.png`);
 //! - [`shapes`]: PNG panels of deformed triangle meshes projected onto the y–z plane;
@@ -33,6 +35,7 @@ pub mod paper;
 pub mod param_sweep;
 pub mod plot;
 pub mod shapes;
+pub mod shell;
 pub mod stokes;
 pub mod studies;
 pub mod sweep;

@@ -21,6 +21,7 @@
 pub mod cantilever;
 pub mod resistance;
 pub mod runnable;
+pub mod shell;
 pub mod swimmer;
 
 pub use cantilever::{
@@ -31,6 +32,7 @@ pub use resistance::{
     BodyMesh, BodyMotion, BodySpec, DiskMesh, FieldPlane, FieldSlice, FieldSpec, Fluid,
     ResistancePreset, MAX_NODES, RESISTANCE_FIELDS,
 };
+pub use shell::{ShellPreset, SHELL_FIELDS};
 pub use swimmer::{ProtocolSpec, SwimmerPreset, SWIMMER_FIELDS};
 
 pub use crate::scene::schema::{doc_key, field_doc, fmt_f64, is_index, Field, INDEX};
@@ -48,6 +50,7 @@ pub fn fields(scene: Scene) -> &'static [Field] {
         Scene::Cantilever => CANTILEVER_FIELDS,
         Scene::Resistance => RESISTANCE_FIELDS,
         Scene::Swimmer => swimmer::swimmer_fields(),
+        Scene::Shell => SHELL_FIELDS,
     }
 }
 
@@ -125,6 +128,7 @@ pub enum Preset {
     Resistance(ResistancePreset),
     /// Boxed: a swimmer preset is twice the size of the others.
     Swimmer(Box<SwimmerPreset>),
+    Shell(Box<ShellPreset>),
 }
 
 impl Preset {
@@ -148,9 +152,11 @@ impl Preset {
         let mut table = read_table(path)?;
         apply_overrides(&mut table, overrides)?;
         let mut preset = Preset::from_table(table).map_err(|e| in_file(path, e))?;
-        if let Preset::Resistance(r) = &mut preset {
-            let dir = path.parent().unwrap_or(Path::new(""));
-            r.resolve_paths(dir);
+        let dir = path.parent().unwrap_or(Path::new(""));
+        match &mut preset {
+            Preset::Resistance(r) => r.resolve_paths(dir),
+            Preset::Shell(s) => s.resolve_paths(dir),
+            _ => {}
         }
         Ok(preset)
     }
@@ -164,6 +170,7 @@ impl Preset {
             Scene::Swimmer => {
                 SwimmerPreset::from_table(table).map(|p| Preset::Swimmer(Box::new(p)))
             }
+            Scene::Shell => ShellPreset::from_table(table).map(|p| Preset::Shell(Box::new(p))),
         }
     }
 
@@ -173,6 +180,7 @@ impl Preset {
             Preset::Cantilever(p) => to_toml(p),
             Preset::Resistance(p) => to_toml(p),
             Preset::Swimmer(p) => to_toml(p),
+            Preset::Shell(p) => to_toml(p),
         }
     }
 
@@ -182,6 +190,7 @@ impl Preset {
             Preset::Cantilever(p) => &p.name,
             Preset::Resistance(p) => &p.name,
             Preset::Swimmer(p) => &p.name,
+            Preset::Shell(p) => &p.name,
         }
     }
 
@@ -191,6 +200,7 @@ impl Preset {
             Preset::Cantilever(p) => &p.description,
             Preset::Resistance(p) => &p.description,
             Preset::Swimmer(p) => &p.description,
+            Preset::Shell(p) => &p.description,
         }
     }
 
@@ -199,6 +209,7 @@ impl Preset {
             Preset::Cantilever(_) => Scene::Cantilever,
             Preset::Resistance(_) => Scene::Resistance,
             Preset::Swimmer(_) => Scene::Swimmer,
+            Preset::Shell(_) => Scene::Shell,
         }
     }
 }
@@ -242,7 +253,7 @@ pub(crate) const HEADER_FIELDS: [Field; 3] = [
         TOP,
         "scene",
         "",
-        Check::OneOf(&["cantilever", "resistance", "swimmer"]),
+        Check::OneOf(&["cantilever", "resistance", "swimmer", "shell"]),
     )
     .help("the problem type: chooses the schema"),
 ];
@@ -350,6 +361,7 @@ fn all_fields() -> Vec<Field> {
         .iter()
         .chain(RESISTANCE_FIELDS)
         .chain(swimmer::swimmer_fields())
+        .chain(SHELL_FIELDS)
     {
         if !out.iter().any(|d| d.key == doc.key) {
             out.push(*doc);
@@ -492,6 +504,39 @@ pub(crate) fn deserialize_at<T: DeserializeOwned>(
     toml::Value::Table(table)
         .try_into()
         .map_err(|e| schema_error(e, prefix, docs))
+}
+
+/// Removes the array of tables `key` from `table` and deserializes its entries one by one, so
+/// that an error names its entry (`key.i.field`): toml's own path leaves the index out.
+pub(crate) fn take_entries<T: DeserializeOwned>(
+    table: &mut toml::Table,
+    key: &str,
+    docs: &[Field],
+) -> Result<Vec<T>, PresetError> {
+    let items = match table.remove(key) {
+        None => return Ok(Vec::new()),
+        Some(toml::Value::Array(items)) => items,
+        Some(other) => {
+            return Err(PresetError::Schema(format!(
+                "'{key}' must be an array of tables ([[{key}]]), got a {}",
+                other.type_str()
+            )))
+        }
+    };
+    items
+        .into_iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let prefix = format!("{key}.{i}");
+            match item {
+                toml::Value::Table(t) => deserialize_at(t, &prefix, docs),
+                other => Err(PresetError::Schema(format!(
+                    "'{prefix}' must be a table, got a {}",
+                    other.type_str()
+                ))),
+            }
+        })
+        .collect()
 }
 
 /// Rewrites a deserialization error as `'key': message (allowed: ...)` when it names a field,
@@ -643,6 +688,8 @@ mod tests {
     const END_MOMENT: &str = include_str!("../../presets/cantilever-end-moment.toml");
     const SPHERE_DRAG: &str = include_str!("../../presets/sphere-drag.toml");
     const PAPER_A: &str = include_str!("../../presets/paper-protocol-a.toml");
+    const PINCHED: &str = include_str!("../../presets/pinched-cylinder.toml");
+    const STRIP: &str = include_str!("../../presets/magnetic-strip.toml");
 
     fn overridden(text: &str, overrides: &[&str]) -> Result<toml::Table, PresetError> {
         let mut t = parse_table(text).unwrap();
@@ -714,13 +761,21 @@ mod tests {
                           amplitude=0.1}",
         ];
         let disk = ["bodies.0.mesh={kind=\"disk\", radius=1.0, rings=2, grading=1.5}"];
-        let samples: [(Scene, &str, &[&str]); 6] = [
+        // the shell presets' Gmsh files are relative to presets/: the generators stand in
+        let cylinder = [
+            "mesh={kind=\"cylinder\", radius=300.0, angle=1.5707963267948966, \
+                         length=300.0, nx=4, ny=4}",
+        ];
+        let rectangle = ["mesh={kind=\"rectangle\", length=10.0, width=1.0, nx=8, ny=1}"];
+        let samples: [(Scene, &str, &[&str]); 8] = [
             (Scene::Cantilever, END_MOMENT, &[]),
             (Scene::Resistance, SPHERE_DRAG, &[]),
             (Scene::Resistance, SPHERE_DRAG, &perturbed),
             (Scene::Resistance, SPHERE_DRAG, &disk),
             (Scene::Swimmer, PAPER_A, &[]),
             (Scene::Swimmer, PAPER_A, &custom),
+            (Scene::Shell, PINCHED, &cylinder),
+            (Scene::Shell, STRIP, &rectangle),
         ];
         let mut seen = std::collections::BTreeSet::new();
         for (scene, text, overrides) in samples {
@@ -748,7 +803,7 @@ mod tests {
         }
         // The slice's plane and points are filled in when the slice is built
         // (`ResistancePreset::field_slice`), not in the resolved preset.
-        for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
+        for scene in Scene::ALL {
             for f in fields(scene) {
                 if as_toml(f.default).is_some() && !f.key.starts_with("field.") {
                     assert!(
@@ -765,7 +820,7 @@ mod tests {
     /// The explorer and the docs show a scene's keys group by group.
     #[test]
     fn each_group_is_listed_together() {
-        for scene in [Scene::Cantilever, Scene::Resistance, Scene::Swimmer] {
+        for scene in Scene::ALL {
             let mut done: Vec<&str> = Vec::new();
             for f in fields(scene) {
                 if done.last() != Some(&f.group) {
@@ -805,7 +860,7 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "'scene': unknown variant `rocket`, expected one of `cantilever`, `resistance`, \
-             `swimmer` (allowed: \"cantilever\", \"resistance\" or \"swimmer\")"
+             `swimmer`, `shell` (allowed: \"cantilever\", \"resistance\", \"swimmer\" or \"shell\")"
         );
     }
 

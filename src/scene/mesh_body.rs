@@ -363,7 +363,12 @@ fn magnetic_region(mesh: &Mesh, i: usize, m: &MagnetSpec) -> Res<MagneticRegion>
 /// Hinge line `name` (entry `i`): straight, from one end node to the other, and holding every
 /// mesh node on that segment (the shell model hinges all of them).
 fn hinge_line(mesh: &Mesh, i: usize, name: &str) -> Res<HingeLine> {
-    let key = format!("body.hinges.{i}");
+    hinge_line_at(mesh, &format!("body.hinges.{i}"), name)
+}
+
+/// The straight hinge along physical line `name`, errors on the preset key `key`.
+pub(crate) fn hinge_line_at(mesh: &Mesh, key: &str, name: &str) -> Res<HingeLine> {
+    let key = key.to_string();
     let nodes = line_nodes(mesh, &key, name)?;
     let (a, b) = end_nodes(mesh, nodes);
     let (pa, pb) = (mesh.nodes[a], mesh.nodes[b]);

@@ -10,6 +10,7 @@
 //!   fluid forces and velocities of the VTK frames, the flow slice);
 //! - [`velocity_error`]: the error estimate of a swimming velocity, by companion runs;
 //! - [`mesh_body`]: shell bodies read from Gmsh meshes;
+//! - [`shell`]: a static shell on any mesh, supports and loads on its named sets;
 //! - [`schema`]: the documented keys of a scene's specification.
 
 pub mod cantilever;
@@ -19,6 +20,7 @@ pub mod magnetic_strip;
 pub mod mesh_body;
 pub mod schema;
 pub mod self_intersection;
+pub mod shell;
 pub mod swimmer;
 pub mod swimmer_post;
 pub mod target_error;
@@ -36,15 +38,26 @@ pub enum Scene {
     Resistance,
     /// The foldable swimmer driven by a field protocol ([`crate::scene::swimmer`]).
     Swimmer,
+    /// A static shell on any mesh, supports and loads on named sets ([`crate::scene::shell`]).
+    Shell,
 }
 
 impl Scene {
+    /// Every scene, in the order the docs list them.
+    pub const ALL: [Scene; 4] = [
+        Scene::Cantilever,
+        Scene::Resistance,
+        Scene::Swimmer,
+        Scene::Shell,
+    ];
+
     /// The name used in presets and summaries.
     pub fn as_str(self) -> &'static str {
         match self {
             Scene::Cantilever => "cantilever",
             Scene::Resistance => "resistance",
             Scene::Swimmer => "swimmer",
+            Scene::Shell => "shell",
         }
     }
 }

@@ -20,6 +20,9 @@ use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
 use rayon::prelude::*;
 use std::sync::Arc;
 
+/// The coordinate axes' names, for messages.
+const AXES: [char; 3] = ['x', 'y', 'z'];
+
 /// Sentinel for a fixed DOF in the free numbering.
 const FIXED: usize = usize::MAX;
 
@@ -37,19 +40,40 @@ pub const MAX_ASPECT_RATIO: f64 = 1e4;
 /// way a Kratos condition is: the model knows its force and tangent, not its physics (the
 /// magnetic body couple of `magnet::couple`, paper §2.3, is one).
 pub trait ElementLoad: Send + Sync {
-    /// The generalized force on the 17 element DOFs in the external field `field`
-    /// (N/(mm·A)) and, when `want_tangent`, its derivative ∂f/∂q.
+    /// The generalized force on the 17 element DOFs at the load level `level` (the external
+    /// field and the load factor) and, when `want_tangent`, its derivative ∂f/∂q.
     fn force(
         &self,
         kin: &ElementKin,
         q: &EVec,
-        field: &Vector3<f64>,
+        level: &LoadLevel,
         want_tangent: bool,
     ) -> (EVec, EMat);
+    /// Whether it acts at all at `level` (a magnetic couple needs a field, a pressure a load
+    /// factor); an idle load is skipped in assembly.
+    fn acts_at(&self, level: &LoadLevel) -> bool;
     /// Whether its tangent is symmetric (a follower couple's is not).
     fn symmetric_tangent(&self) -> bool;
     /// The load itself, for the module that made it to read its own data back.
     fn as_any(&self) -> &dyn std::any::Any;
+}
+
+/// What the element loads scale with: the external magnetic field b (N/(mm·A)), which the
+/// magnetic couples see, and the load factor λ of a static solve, which scales follower
+/// pressures.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoadLevel {
+    pub field: Vector3<f64>,
+    pub factor: f64,
+}
+
+/// The material and thickness of one triangle: the model's own unless a region overrides them
+/// ([`ShellModel::set_region_properties`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElementProperties {
+    pub material: Material,
+    /// mm
+    pub thickness: f64,
 }
 
 type CVec = SVector<f64, 15>;
@@ -122,6 +146,15 @@ pub enum ModelError {
          not in the plane): the body cannot be halved there"
     )]
     MirrorTriad { node: usize },
+    #[error(
+        "node {node}: neither rotation axis of its triad is along {axis} (its director is not \
+         normal to {axis}), so the rotation about {axis} alone cannot be fixed there{hint}"
+    )]
+    RotationAxis {
+        node: usize,
+        axis: char,
+        hint: &'static str,
+    },
     #[error("no free degree of freedom left")]
     NoFreeDofs,
     #[error("element load on triangle {0}, which does not exist")]
@@ -133,8 +166,13 @@ pub enum ModelError {
 /// An assembled MITC3+ shell with its current state.
 pub struct ShellModel {
     pub mesh: Mesh,
+    /// The material and thickness (mm) of every triangle without a region of its own.
     pub material: Material,
     pub thickness: f64,
+    /// Per triangle: its material and thickness.
+    properties: Vec<ElementProperties>,
+    /// The through-thickness strain model the element data were built with.
+    strain: ThicknessStrain,
     /// Undeformed node positions X (mm).
     pub reference: Vec<Vector3<f64>>,
     /// Positions at the last director update (mm).
@@ -164,8 +202,8 @@ pub struct ShellModel {
     /// The load each element carries besides its stresses (the magnetic body couple of a
     /// magnetized triangle, paper §2.3), `None` on most.
     element_loads: Vec<Option<Arc<dyn ElementLoad>>>,
-    /// The external field b (N/(mm·A)) the element loads see.
-    field: Vector3<f64>,
+    /// The field b (N/(mm·A)) and load factor the element loads see.
+    level: LoadLevel,
     /// Whether this is the x ≥ 0 half of a body mirror symmetric about x = 0
     /// ([`ShellModel::mirror_half`]).
     mirror: bool,
@@ -339,7 +377,15 @@ impl ShellModel {
             q: vec![0.0; nfull],
             qb: vec![[0.0; 2]; mesh.triangles.len()],
             element_loads: vec![None; mesh.triangles.len()],
-            field: Vector3::zeros(),
+            level: LoadLevel::default(),
+            properties: vec![
+                ElementProperties {
+                    material,
+                    thickness
+                };
+                mesh.triangles.len()
+            ],
+            strain: ThicknessStrain::default(),
             mirror: false,
             mesh,
         };
@@ -349,9 +395,39 @@ impl ShellModel {
 
     /// Switches the through-thickness strain model (rebuilds the element reference data).
     pub fn set_thickness_strain(&mut self, strain: ThicknessStrain) {
+        self.strain = strain;
         self.erefs = (0..self.element_count())
-            .map(|e| ElementRef::new(&self.reference_kin(e), &self.material, strain))
+            .map(|e| ElementRef::new(&self.reference_kin(e), &self.properties[e].material, strain))
             .collect();
+    }
+
+    /// Gives the triangles `elements` their own material and thickness (mm) and rebuilds their
+    /// reference data; the rest keep theirs.
+    pub fn set_region_properties(
+        &mut self,
+        elements: &[usize],
+        properties: ElementProperties,
+    ) -> Result<(), ModelError> {
+        let t = properties.thickness;
+        if !(t > 0.0 && t.is_finite()) {
+            return Err(ModelError::Thickness(t));
+        }
+        for &e in elements {
+            if e >= self.element_count() {
+                return Err(ModelError::NoSuchElement(e));
+            }
+            self.properties[e] = properties;
+        }
+        for &e in elements {
+            self.erefs[e] =
+                ElementRef::new(&self.reference_kin(e), &properties.material, self.strain);
+        }
+        Ok(())
+    }
+
+    /// The material and thickness of triangle `e`.
+    pub fn element_properties(&self, e: usize) -> ElementProperties {
+        self.properties[e]
     }
 
     /// The element in the undeformed configuration.
@@ -366,7 +442,7 @@ impl ShellModel {
                 self.reference[t[2]],
             ],
             triads: [tr[es[0]], tr[es[1]], tr[es[2]], self.reference_bubbles[e]],
-            thickness: self.thickness,
+            thickness: self.properties[e].thickness,
             chart: self.chart,
         }
     }
@@ -473,21 +549,15 @@ impl ShellModel {
     /// plane take their axis from the mirror image ([`Hinge::axis_at`]). The half's forces
     /// at plane nodes are half the whole's, so its equilibrium is the whole's.
     pub fn mirror_half(&mut self) -> Result<Vec<usize>, ModelError> {
-        let along_x = |v: &Vector3<f64>| v.x.abs() > 1.0 - 1e-12;
         let mut fixed = Vec::new();
         for n in 0..self.node_count() {
             if self.reference[n].x != 0.0 {
                 continue;
             }
-            fixed.push(self.dof_u(n, 0));
-            let slots = &self.node_slots[n];
-            if slots.iter().all(|&s| along_x(&self.slots[s].triad.v2)) {
-                fixed.push(self.dof_alpha(n));
-            } else if slots.iter().all(|&s| along_x(&self.slots[s].triad.v1)) {
-                fixed.extend(slots.iter().map(|&s| self.dof_beta(s)));
-            } else {
-                return Err(ModelError::MirrorTriad { node: n });
-            }
+            fixed.extend(
+                self.symmetry_dofs(n, 0)
+                    .map_err(|_| ModelError::MirrorTriad { node: n })?,
+            );
         }
         for h in &mut self.hinges {
             let end = |k: usize| self.reference[h.nodes[k]].x == 0.0;
@@ -495,6 +565,86 @@ impl ShellModel {
         }
         self.mirror = true;
         Ok(fixed)
+    }
+
+    /// Turns the directors of `nodes` into the plane normal to coordinate axis `axis` (before
+    /// any solve): a node on a symmetry plane of the whole body has its director in the
+    /// plane, but the average of the normals on one side of it tilts it by half a cell's
+    /// angle on a curved shell. The triads are rebuilt (Eq. 8, Eq. 18 on a hinge) and with
+    /// them the bubble triads and the element reference data.
+    pub fn align_directors_to_plane(&mut self, nodes: &[usize], axis: usize) {
+        let mut e_axis = Vector3::zeros();
+        e_axis[axis] = 1.0;
+        for &n in nodes {
+            for &s in &self.node_slots[n] {
+                let t = self.slots[s].triad;
+                let vn = t.vn - e_axis * t.vn.dot(&e_axis);
+                if vn.norm() < 1e-9 {
+                    continue;
+                }
+                let triad = match self.slots[s].hinge {
+                    Some(_) => Triad::from_hinge_axis(vn, t.v2),
+                    None => Triad::from_director(vn),
+                };
+                self.slots[s].triad = triad;
+                self.reference_triads[s] = triad;
+            }
+        }
+        for (e, es) in self.elem_slots.iter().enumerate() {
+            let bubble = Triad::from_director(
+                es.iter()
+                    .map(|&s| self.slots[s].triad.vn)
+                    .sum::<Vector3<f64>>(),
+            );
+            self.bubbles[e] = bubble;
+            self.reference_bubbles[e] = bubble;
+        }
+        self.set_thickness_strain(self.strain);
+    }
+
+    /// The DOFs a symmetry plane with normal along axis `axis` (0, 1, 2 for x, y, z) fixes at
+    /// node `n`: the translation along the normal, and the rotation about the in-plane axis
+    /// of the triad (a symmetric motion turns the director only about the normal). The
+    /// director must lie in the plane, and then Eq. 8's triads put V1 or V2 along the normal
+    /// (`mirror_half`'s argument, for any coordinate plane).
+    pub fn symmetry_dofs(&self, n: usize, axis: usize) -> Result<Vec<usize>, ModelError> {
+        let along = |v: &Vector3<f64>| v[axis].abs() > 1.0 - 1e-12;
+        let slots = &self.node_slots[n];
+        let mut fixed = vec![self.dof_u(n, axis)];
+        if slots.iter().all(|&s| along(&self.slots[s].triad.v2)) {
+            fixed.push(self.dof_alpha(n));
+        } else if slots.iter().all(|&s| along(&self.slots[s].triad.v1)) {
+            fixed.extend(slots.iter().map(|&s| self.dof_beta(s)));
+        } else {
+            return Err(ModelError::RotationAxis {
+                node: n,
+                axis: AXES[axis],
+                hint: ": a symmetry plane must cut the shell at right angles",
+            });
+        }
+        Ok(fixed)
+    }
+
+    /// The DOF that holds node `n`'s rotation about the coordinate axis `axis` (0, 1, 2):
+    /// α where V1 is along it, β of every slot where V2 is; none where the director is
+    /// along it (a drilling rotation is no DOF of the shell, nothing to hold).
+    pub fn rotation_dofs_about(&self, n: usize, axis: usize) -> Result<Vec<usize>, ModelError> {
+        let along = |v: &Vector3<f64>| v[axis].abs() > 1.0 - 1e-9;
+        let slots = &self.node_slots[n];
+        let triads = || slots.iter().map(|&s| &self.slots[s].triad);
+        if triads().all(|t| along(&t.vn)) {
+            Ok(Vec::new())
+        } else if triads().all(|t| along(&t.v1)) {
+            Ok(vec![self.dof_alpha(n)])
+        } else if triads().all(|t| along(&t.v2)) {
+            Ok(slots.iter().map(|&s| self.dof_beta(s)).collect())
+        } else {
+            Err(ModelError::RotationAxis {
+                node: n,
+                axis: AXES[axis],
+                hint: "; hold all rotations (clamped) or the triad's own α, β instead",
+            })
+        }
     }
 
     /// How this whole model takes its state from `half`, the model of its x ≥ 0 half `m`
@@ -586,7 +736,7 @@ impl ShellModel {
         }
         self.q.fill(0.0);
         self.qb.fill([0.0; 2]);
-        self.field = half.field;
+        self.level = half.level;
     }
 
     /// Whether the model is the half of a mirror-symmetric body ([`Self::mirror_half`]).
@@ -611,7 +761,7 @@ impl ShellModel {
                 self.slots[es[2]].triad,
                 self.bubbles[e],
             ],
-            thickness: self.thickness,
+            thickness: self.properties[e].thickness,
             chart: self.chart,
         }
     }
@@ -636,8 +786,8 @@ impl ShellModel {
         let q = self.element_q(e);
         let (mut f, mut k) = element::internal_force(&self.erefs[e], &kin, &q, want_tangent);
         if let Some(load) = &self.element_loads[e] {
-            if self.field != Vector3::zeros() {
-                let (fm, km) = load.force(&kin, &q, &self.field, want_tangent);
+            if load.acts_at(&self.level) {
+                let (fm, km) = load.force(&kin, &q, &self.level, want_tangent);
                 f -= fm;
                 if want_tangent {
                     k -= km;
@@ -671,8 +821,10 @@ impl ShellModel {
     pub fn element_load_vector(&self) -> Vec<f64> {
         let mut out = vec![0.0; self.full_dofs()];
         for (e, load) in self.element_loads.iter().enumerate() {
-            let Some(load) = load else { continue };
-            let (fm, _) = load.force(&self.element_kin(e), &self.element_q(e), &self.field, false);
+            let Some(load) = load.as_ref().filter(|l| l.acts_at(&self.level)) else {
+                continue;
+            };
+            let (fm, _) = load.force(&self.element_kin(e), &self.element_q(e), &self.level, false);
             let d = &self.elem_dofs[e];
             for a in 0..15 {
                 out[d[a]] += fm[a];
@@ -683,22 +835,26 @@ impl ShellModel {
 
     /// Sets the external field b (N/(mm·A)).
     pub fn set_field(&mut self, field: Vector3<f64>) {
-        self.field = field;
+        self.level.field = field;
     }
 
     /// The external field b (N/(mm·A)).
     pub fn field(&self) -> Vector3<f64> {
-        self.field
+        self.level.field
     }
 
-    /// Whether element loads with a nonsymmetric tangent act (the magnetic couples' is).
+    /// Sets the load factor λ the element loads that follow it (pressures) see.
+    pub fn set_load_factor(&mut self, factor: f64) {
+        self.level.factor = factor;
+    }
+
+    /// Whether element loads with a nonsymmetric tangent act (the magnetic couples' and the
+    /// follower pressures' do).
     pub fn has_nonsymmetric_load(&self) -> bool {
-        self.field != Vector3::zeros()
-            && self
-                .element_loads
-                .iter()
-                .flatten()
-                .any(|load| !load.symmetric_tangent())
+        self.element_loads
+            .iter()
+            .flatten()
+            .any(|load| load.acts_at(&self.level) && !load.symmetric_tangent())
     }
 
     /// Assembles the condensed internal force (full numbering) and the condensed tangent
@@ -960,6 +1116,11 @@ impl ShellModel {
             .map(|&n| self.displacement(n))
             .sum::<Vector3<f64>>()
             / nodes.len().max(1) as f64
+    }
+
+    /// The director of slot `s` in the undeformed configuration.
+    pub fn reference_director(&self, s: usize) -> Vector3<f64> {
+        self.reference_triads[s].vn
     }
 
     /// The slot that node `n` uses in element `e`.

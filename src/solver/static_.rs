@@ -239,6 +239,65 @@ pub fn solve_static(
     Ok(run)
 }
 
+/// Linear analysis: one Newton step from the unloaded state to load factor 1 with the full
+/// tangent there (load stiffness included), the prescribed DOFs moved first. `on_step` sees
+/// the model once, after the step.
+pub fn solve_linear(
+    model: &mut ShellModel,
+    loads: &LoadCase,
+    on_step: &mut dyn FnMut(&StepReport, &ShellModel),
+) -> Result<StaticRun, SolveError> {
+    let start = Instant::now();
+    model.chart = RotationChart::Exact;
+    for &(dof, value) in &loads.prescribed {
+        model.q[dof] += value;
+    }
+    model.set_field(loads.field);
+    model.set_load_factor(1.0);
+    let mut run = StaticRun::default();
+    let t0 = Instant::now();
+    let asm = model.assemble();
+    let external = loads.external(model, 1.0);
+    let (norms, r) = residual_norms(
+        model,
+        &asm.internal,
+        &external,
+        asm.bubble_residual,
+        asm.stiffness,
+    );
+    run.stats.assembly_time_s = t0.elapsed().as_secs_f64();
+    run.stats.element_evaluations = model.element_count();
+    let t1 = Instant::now();
+    let singular = |detail: String| SolveError::Singular {
+        load_factor: 1.0,
+        detail,
+    };
+    let mut factor = model.factor(&asm).map_err(|e| singular(e.to_string()))?;
+    let mut dq: Vec<f64> = r.iter().map(|v| -v).collect();
+    factor.solve_in_place(&mut dq);
+    if dq.iter().any(|v| !v.is_finite()) {
+        return Err(singular("non-finite solution".into()));
+    }
+    run.stats.solve_time_s = t1.elapsed().as_secs_f64();
+    let dq_full = model.expand(&dq);
+    model.apply_correction(&dq_full, &asm);
+    model.update_directors();
+    run.stats.newton_iterations = 1;
+    run.stats.increments = 1;
+    let report = StepReport {
+        step: 1,
+        steps: 1,
+        load_factor: 1.0,
+        iterations: 1,
+        residual: norms.force.max(norms.moment),
+    };
+    on_step(&report, model);
+    run.reports.push(report);
+    run.residual_history.push(Vec::new());
+    run.stats.wall_time_s = start.elapsed().as_secs_f64();
+    Ok(run)
+}
+
 /// Residual norms of one iterate: relative force and moment residuals.
 struct ResidualNorms {
     force: f64,
@@ -371,6 +430,7 @@ fn increment(
         model.q[dof] += (lambda_new - lambda_old) * value;
     }
     model.set_field(loads.field * lambda_new);
+    model.set_load_factor(lambda_new);
     if let Some(p) = predictor {
         for (d, v) in p.dq.iter().enumerate() {
             if model.free_index(d).is_some() {

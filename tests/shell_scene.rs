@@ -1,0 +1,334 @@
+//! The `shell` scene (`scene::shell`, `preset::shell`): its benchmark presets against their
+//! published references, the same answers as the scenes they generalise, a follower
+//! pressure against a closed form, and bad scenes refused with messages that name the key.
+//! Run with `cargo test --release`.
+//!
+//! The benchmark meshes under `presets/meshes/` are written by `Mesh::write_gmsh_str` from the
+//! generators; `shipped_meshes_are_the_generators` checks that, and rewrites them when run
+//! with `MAGSWIM_BLESS=1`.
+
+use magswim::mesh::{Diagonal, Mesh};
+use magswim::preset::CantileverPreset;
+use magswim::preset::{Preset, ShellPreset};
+use magswim::reference;
+use magswim::scene::cantilever;
+use magswim::scene::shell::{self, ShellRun, ShellRunError};
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::path::{Path, PathBuf};
+
+fn presets_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets")
+}
+
+/// The pinched cylinder's octant: R = 300 mm, θ ∈ [0, π/2], z ∈ [0, 300 mm].
+fn octant(n: usize) -> Mesh {
+    Mesh::cylinder_patch(300.0, FRAC_PI_2, 300.0, n, n, Diagonal::Alternate)
+}
+
+/// The magnetized-strip mesh: 10 × 1 mm, 80 × 1 cells, `magnet-tip` on the last tenth.
+fn magnetic_strip_mesh() -> Mesh {
+    let mut m = Mesh::rectangle(0.0, 0.0, 10.0, 1.0, 80, 1, Diagonal::Alternate);
+    let x_start = 0.9 * 10.0 - 1e-9 * 10.0;
+    let tip = (0..m.triangles.len())
+        .filter(|&e| m.triangles[e].iter().all(|&k| m.nodes[k].x >= x_start))
+        .collect();
+    m.triangle_sets.insert("magnet-tip".into(), tip);
+    m.triangle_sets
+        .insert("strip".into(), (0..m.triangles.len()).collect());
+    m
+}
+
+fn shipped_meshes() -> Vec<(&'static str, Mesh)> {
+    vec![
+        ("pinched-cylinder-octant.msh", octant(32)),
+        (
+            "cantilever-10x1-64x2.msh",
+            Mesh::rectangle(0.0, 0.0, 10.0, 1.0, 64, 2, Diagonal::Alternate),
+        ),
+        (
+            "cantilever-12x1-128x1.msh",
+            Mesh::rectangle(0.0, 0.0, 12.0, 1.0, 128, 1, Diagonal::Alternate),
+        ),
+        ("magnetic-strip.msh", magnetic_strip_mesh()),
+    ]
+}
+
+#[test]
+fn shipped_meshes_are_the_generators() {
+    for (name, mesh) in shipped_meshes() {
+        let path = presets_dir().join("meshes").join(name);
+        let text = mesh.write_gmsh_str();
+        if std::env::var_os("MAGSWIM_BLESS").is_some() {
+            std::fs::write(&path, &text).unwrap();
+        }
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            on_disk == text,
+            "{} is not the generator's mesh; rewrite it with \
+             MAGSWIM_BLESS=1 cargo test --release --test shell_scene shipped_meshes",
+            path.display()
+        );
+    }
+}
+
+fn load(name: &str, overrides: &[&str]) -> ShellPreset {
+    let path = presets_dir().join(name);
+    match Preset::load_with_overrides(&path, overrides).unwrap() {
+        Preset::Shell(p) => *p,
+        other => panic!("{name} is a {:?} preset", other.scene()),
+    }
+}
+
+fn run(p: &ShellPreset) -> Result<ShellRun, ShellRunError> {
+    let spec = p.to_shell_spec(&presets_dir()).unwrap();
+    shell::run(&spec, &mut |_| {})
+}
+
+/// Runs a benchmark preset and asserts every one of its reference checks passes.
+fn assert_checks_pass(name: &str) -> ShellRun {
+    let p = load(name, &[]);
+    let r = run(&p).unwrap();
+    let checks = p.reference_checks(&r);
+    assert!(!checks.is_empty());
+    for c in &checks {
+        assert!(c.pass, "{name}: {c:?}");
+    }
+    r
+}
+
+/// MacNeal & Harder 1985: the radial displacement under the load is 1.8248e-5 (the shipped
+/// 32 × 32 octant within its 5 % check), and the generator's meshes converge to it at second
+/// order in the cell size (the linear triangle's displacement error, O(h²)).
+#[test]
+fn the_pinched_cylinder_converges_to_macneal_harder() {
+    assert_checks_pass("pinched-cylinder.toml");
+    let errors: Vec<f64> = [8, 16, 32]
+        .iter()
+        .map(|n| {
+            let mesh = format!(
+                "mesh={{kind=\"cylinder\", radius=300.0, angle={FRAC_PI_2:?}, length=300.0, \
+                 nx={n}, ny={n}}}"
+            );
+            let p = load("pinched-cylinder.toml", &[mesh.as_str()]);
+            p.reference_checks(&run(&p).unwrap())[0].rel_error.unwrap()
+        })
+        .collect();
+    assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
+    let order = (errors[1] / errors[2]).log2();
+    assert!(
+        (1.5..2.5).contains(&order),
+        "order {order}, errors {errors:?}"
+    );
+}
+
+/// The Gmsh-meshed cantilevers are the cantilever scene's, step for step, and pass Sze's
+/// table and Eqs. 46–47.
+#[test]
+fn the_cantilevers_from_gmsh_equal_the_generator() {
+    for (shell_preset, cantilever_preset) in [
+        (
+            "shell-cantilever-end-shear.toml",
+            "cantilever-end-shear.toml",
+        ),
+        (
+            "shell-cantilever-end-moment.toml",
+            "cantilever-end-moment.toml",
+        ),
+    ] {
+        let r = assert_checks_pass(shell_preset);
+        let text = std::fs::read_to_string(presets_dir().join(cantilever_preset)).unwrap();
+        let c = CantileverPreset::from_toml_str(&text).unwrap();
+        let reference = cantilever::run(&c.to_cantilever_spec(), &mut |_| {}).unwrap();
+        assert_eq!(r.load_factors.len(), reference.tip.len());
+        let scale = c.geometry.length;
+        for (mine, theirs) in r.points[0].displacement.iter().zip(&reference.tip) {
+            for k in 0..3 {
+                assert!(
+                    (mine[k] - theirs[k]).abs() <= 1e-9 * scale,
+                    "{shell_preset}: {mine:?} vs {theirs:?}"
+                );
+            }
+        }
+    }
+}
+
+/// The magnetized strip bends to the elastica's tip angle, and the preset's reference is the
+/// function's value (not a number typed in).
+#[test]
+fn the_magnetic_strip_bends_to_the_elastica() {
+    let p = load("magnetic-strip.toml", &[]);
+    let elastica = reference::magnetic_strip_tip_angle(20.0, FRAC_PI_2, 0.1);
+    assert!((p.checks[0].reference + elastica).abs() < 1e-12 * elastica);
+    assert_checks_pass("magnetic-strip.toml");
+}
+
+/// An open cylinder inflated by a follower internal pressure p (ν = 0, no axial force) is a
+/// membrane problem with a closed form: hoop stretch λ = r/R with
+/// t E (λ² − 1)/2 = p R, the pressure acting on the current area and normal to it (virtual
+/// work: 2πR t S δE = p 2π r δr per unit length, S = E E_θθ, E_θθ = (λ² − 1)/2); a dead
+/// pressure of the same value gives the smaller t E (λ² − 1)/2 · λ = p R instead.
+#[test]
+fn a_follower_pressure_inflates_a_cylinder_to_the_closed_form() {
+    let (radius, thickness, modulus) = (10.0, 0.1, 1000.0);
+    let stretch: f64 = 1.2;
+    let p = thickness * modulus * (stretch * stretch - 1.0) / (2.0 * radius);
+    let text = |follower: bool| {
+        format!(
+            r#"
+name = "inflated"
+scene = "shell"
+steps = 10
+[mesh]
+kind = "cylinder"
+radius = {radius:?}
+angle = {FRAC_PI_2:?}
+length = 5.0
+nx = 24
+ny = 4
+[material]
+youngs_modulus = {modulus:?}
+poisson_ratio = 0.0
+thickness = {thickness:?}
+[[supports]]
+set = "start"
+kind = "symmetry"
+normal = "y"
+[[supports]]
+set = "end"
+kind = "symmetry"
+normal = "x"
+[[supports]]
+set = "bottom"
+kind = "symmetry"
+normal = "z"
+# internal: along the outward normal, so negative
+[[loads]]
+kind = "pressure"
+pressure = {:?}
+follower = {follower}
+[[points]]
+name = "rim"
+set = "corner-end"
+"#,
+            -p
+        )
+    };
+    let radial = |follower: bool| {
+        let Preset::Shell(preset) = Preset::from_toml_str(&text(follower)).unwrap() else {
+            unreachable!()
+        };
+        let r = run(&preset).unwrap();
+        r.points[0].displacement.last().unwrap()[1]
+    };
+    let follower = radial(true);
+    let expected = (stretch - 1.0) * radius;
+    assert!(
+        (follower - expected).abs() < 3e-3 * expected,
+        "follower: {follower} vs {expected}"
+    );
+    // dead load: t E (λ² − 1) λ / 2 = p R, solved by bisection
+    let dead_stretch = {
+        let (mut lo, mut hi) = (1.0, stretch);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if thickness * modulus * (mid * mid - 1.0) * mid / 2.0 > p * radius {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        lo
+    };
+    let dead = radial(false);
+    let expected_dead = (dead_stretch - 1.0) * radius;
+    assert!(
+        (dead - expected_dead).abs() < 3e-3 * expected_dead,
+        "dead: {dead} vs {expected_dead}"
+    );
+}
+
+/// The text of the pinched-cylinder preset with `from` replaced by `to`, run.
+fn refusal(edit: &[(&str, &str)]) -> String {
+    let mut text = std::fs::read_to_string(presets_dir().join("pinched-cylinder.toml")).unwrap();
+    for (from, to) in edit {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, to, 1);
+    }
+    let mut table = magswim::preset::parse_table(&text).unwrap();
+    magswim::preset::apply_overrides(&mut table, &[
+        "mesh={kind=\"cylinder\", radius=300.0, angle=1.5707963267948966, length=300.0, nx=4, ny=4}",
+    ])
+    .unwrap();
+    let p = ShellPreset::from_table(table).unwrap();
+    match run(&p) {
+        Ok(_) => panic!("expected a refusal for {edit:?}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn a_missing_group_is_named_with_the_groups_the_mesh_has() {
+    let e = refusal(&[("set = \"top\"", "set = \"lid\"")]);
+    assert!(
+        e.starts_with("'supports.3.set': the mesh has no node, edge or surface set 'lid'"),
+        "{e}"
+    );
+    assert!(e.contains("'corner-end'") && e.contains("'top'"), "{e}");
+}
+
+#[test]
+fn an_empty_set_is_refused() {
+    let mut mesh = octant(2);
+    mesh.node_sets.insert("nothing".into(), Vec::new());
+    let mut spec = load("pinched-cylinder.toml", &[])
+        .to_shell_spec(&presets_dir())
+        .unwrap();
+    spec.mesh = mesh;
+    spec.points[0].set = "nothing".into();
+    let e = shell::run(&spec, &mut |_| {}).unwrap_err().to_string();
+    assert_eq!(e, "'points.0.set': set 'nothing' has no nodes");
+}
+
+#[test]
+fn a_load_on_a_held_dof_is_refused() {
+    // the load point is on the x = 0 symmetry plane: a force along x there is held
+    let e = refusal(&[("force = [0.0, -0.25, 0.0]", "force = [0.1, -0.25, 0.0]")]);
+    assert!(
+        e.starts_with("'loads.0': the load acts on node")
+            && e.contains("along u_x, which a support holds"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_unsupported_model_is_refused_naming_the_free_motion() {
+    // without the diaphragm and the z = 0 plane the octant slides along z
+    let e = refusal(&[
+        (
+            "[[supports]]\nset = \"top\"\nkind = \"fixed\"\ndofs = [\"ux\", \"uy\", \"rz\"]\n",
+            "",
+        ),
+        (
+            "[[supports]]\nset = \"bottom\"\nkind = \"symmetry\"\nnormal = \"z\"\n",
+            "",
+        ),
+    ]);
+    assert!(
+        e.starts_with("'supports': the model is not held: the supports leave a rigid-body motion free (translation along z)"),
+        "{e}"
+    );
+}
+
+/// The end moment's roll-up, halfway: the tip turned by π about −y (a check of the rotation
+/// output against the arc, independent of the preset's own checks).
+#[test]
+fn the_rotation_output_follows_the_director() {
+    let p = load("shell-cantilever-end-moment.toml", &["steps=20"]);
+    let r = run(&p).unwrap();
+    assert!((r.load_factors[9] - 0.5).abs() < 1e-12);
+    let half = r.points[0].rotation[9][1];
+    assert!(
+        (half + PI).abs() < 2e-3 || (half - PI).abs() < 2e-3,
+        "{half}"
+    );
+}
