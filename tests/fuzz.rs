@@ -347,3 +347,68 @@ fn ten_thousand_random_key_sequences_never_panic_the_explorer() {
     eprintln!("random key sequences: 10000, {runs} runs submitted, 0 panics");
     assert!(runs > 100, "the sequences ran {runs} designs");
 }
+
+const PINCHED: &str = include_str!("../presets/pinched-cylinder.toml");
+
+/// Random shell presets (issue 19): overrides of the pinched cylinder on a 4 × 4 generator mesh
+/// through validation, the scene's build (every set, support and load against the mesh) and,
+/// for a small linear model, the solve. Each is accepted or refused with a message; none
+/// panics, and an accepted linear solve gives finite displacements.
+#[test]
+fn random_shell_presets_build_or_name_their_field_and_never_panic() {
+    use magswim::preset::shell::SHELL_FIELDS;
+    use magswim::scene::shell::{self, Analysis};
+    let keys: Vec<(String, Check)> = SHELL_FIELDS
+        .iter()
+        .map(|f| (f.key.replace("<i>", "0"), f.check))
+        .filter(|(k, _)| !matches!(k.as_str(), "name" | "scene" | "description" | "mesh.file"))
+        .collect();
+    let mesh = "mesh={kind=\"cylinder\", radius=300.0, angle=1.5707963267948966, length=300.0, \
+                nx=4, ny=4}";
+    let mut rng = Rng(0x5EED_0019);
+    let (mut accepted, mut refused) = (0usize, 0usize);
+    for case in 0..2_000 {
+        let overrides: Vec<String> = std::iter::once(mesh.to_string())
+            .chain((0..1 + rng.below(3)).map(|_| {
+                let (key, check) = rng.pick(&keys).clone();
+                format!("{key}={}", value_for(&mut rng, check))
+            }))
+            .collect();
+        let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+            let mut table: toml::Table = PINCHED.parse().unwrap();
+            apply_overrides(&mut table, &overrides).map_err(|e| e.to_string())?;
+            let Preset::Shell(p) = Preset::from_table(table).map_err(|e| e.to_string())? else {
+                return Err("not a shell".to_string());
+            };
+            let spec = p.to_shell_spec(Path::new(".")).map_err(|e| e.to_string())?;
+            // the schema allows large generator meshes; building them says nothing more here
+            if spec.mesh.triangles.len() > 20_000 {
+                return Ok(());
+            }
+            shell::build(&spec).map_err(|e| e.to_string())?;
+            if spec.analysis == Analysis::Linear && spec.mesh.triangles.len() <= 128 {
+                let run = shell::run(&spec, &mut |_| {}).map_err(|e| e.to_string())?;
+                for point in &run.points {
+                    let u: Vec<f64> = point.displacement.iter().flatten().copied().collect();
+                    assert_finite(case, &format!("the displacements of {overrides:?}"), &u);
+                }
+            }
+            Ok(())
+        }));
+        match outcome {
+            Err(_) => panic!("case {case} panicked: {overrides:?}"),
+            Ok(Err(message)) => {
+                refused += 1;
+                assert!(!message.is_empty(), "case {case}: an empty error");
+            }
+            Ok(Ok(())) => accepted += 1,
+        }
+    }
+    eprintln!(
+        "random shell presets: {accepted} accepted, {refused} refused with a message, 0 panics"
+    );
+    assert!(
+        accepted > 200 && refused > 200,
+        "{accepted} accepted, {refused} refused"
+    );
+}

@@ -98,9 +98,19 @@ pub struct Plan {
 /// `n` doubling levels of an integer key around `base`: `base / 2^down … ` (as far down as
 /// `base` divides, at least 1), so that `base` itself is level `down` when it divides.
 fn doubling(base: usize, down: u32, n: usize) -> (Vec<usize>, usize) {
+    doubling_where(base, down, n, |_| true)
+}
+
+/// [`doubling`], the coarsest level also satisfying `ok`.
+fn doubling_where(
+    base: usize,
+    down: u32,
+    n: usize,
+    ok: impl Fn(usize) -> bool,
+) -> (Vec<usize>, usize) {
     let down = (0..=down)
         .rev()
-        .find(|&d| base.is_multiple_of(1 << d) && base >> d >= 1)
+        .find(|&d| base.is_multiple_of(1 << d) && base >> d >= 1 && ok(base >> d))
         .unwrap_or(0);
     let start = base >> down;
     ((0..n).map(|k| start << k).collect(), down as usize)
@@ -139,8 +149,9 @@ pub fn plan(
 }
 
 /// Shell: a generator's cells in both directions, doubled together (the preset's at level
-/// 2, as far as both divide), and the load steps (nonlinear); quantity: the values its
-/// reference checks read, else the first point's displacement at the full load.
+/// 2, as far as both divide; with one level, the preset's), and the load steps (nonlinear;
+/// every level a multiple of the checks' load levels); quantity: the values its reference
+/// checks read, else the first point's displacement at the full load.
 fn shell_plan(
     p: &ShellPreset,
     mesh_levels: usize,
@@ -156,7 +167,8 @@ fn shell_plan(
     if p.analysis == Analysis::Linear && time_levels != 1 {
         return Err(count_error("dt", time_levels, 1));
     }
-    let down = (0..=2u32)
+    let deepest = if mesh_levels == 1 { 0 } else { 2u32 };
+    let down = (0..=deepest)
         .rev()
         .find(|&d| nx.is_multiple_of(1 << d) && ny.is_multiple_of(1 << d))
         .unwrap_or(0);
@@ -180,7 +192,13 @@ fn shell_plan(
             0,
         ),
         Analysis::Nonlinear => {
-            let (steps, d) = doubling(p.steps, 2, time_levels);
+            // a single level is the preset's; every level stops at the checks' load levels
+            let down = if time_levels == 1 { 0 } else { 2 };
+            let (steps, d) = doubling_where(p.steps, down, time_levels, |s| {
+                p.checks.iter().all(|c| {
+                    ((c.load_factor * s as f64) - (c.load_factor * s as f64).round()).abs() < 1e-9
+                })
+            });
             (integer_levels("steps", &steps, " steps"), d)
         }
     };
@@ -965,6 +983,13 @@ mod tests {
         // 25 does not divide by 2: the ladder starts at the base
         assert_eq!(doubling(25, 2, 2), (vec![25, 50], 0));
         assert_eq!(doubling(2, 2, 3), (vec![1, 2, 4], 1));
+        // 50 steps with checks at λ = 1/2: 25 steps would miss it
+        let even = |s: usize| s.is_multiple_of(2);
+        assert_eq!(doubling_where(50, 2, 3, even), (vec![50, 100, 200], 0));
+        assert_eq!(
+            doubling_where(40, 2, 3, |s| s % 20 == 0),
+            (vec![20, 40, 80], 1)
+        );
     }
 
     fn run(wall: f64, error: f64) -> Run {

@@ -7,11 +7,14 @@
 //! the sphere near a wall and the thin disk's closed form (Lamb 1932 §339) for a flat body.
 //! The same comparisons feed `magswim run`'s `summary.json` and plots.
 
+use crate::mesh::Mesh;
+use crate::preset::shell::ShellPreset;
 use crate::preset::{apply_overrides, parse_table, CantileverPreset, PresetError};
 use crate::reference;
 use crate::scene::cantilever::{self, CantileverRun, CantileverSpec, EndLoad};
 use crate::scene::drag::{self, DiskMotion, SphereMesh};
 use crate::scene::magnetic_strip;
+use crate::scene::shell as shell_scene;
 use crate::scene::swimmer::{self, ProtocolKind, SwimmerSpec};
 use crate::stokes::{BemOptions, Body, ResistanceScene};
 use crate::table1::TABLE1;
@@ -307,6 +310,7 @@ pub fn run(quick: bool) -> Vec<CaseResult> {
     results.extend(near_wall_cases(quick));
     results.extend(disk_cases(quick));
     results.extend(magnetic_strip_cases(quick));
+    results.extend(shell_benchmark_cases(quick));
     results.extend(swimmer_cases(quick));
     if !quick {
         results.extend(drag_cases(SphereMesh::Perturbed, 3, DRAG_TOLERANCE));
@@ -410,6 +414,98 @@ fn magnetic_strip_cases(quick: bool) -> Vec<CaseResult> {
                 }
                 Err(e) => CaseResult::failed(&case, quantity, tol, e.to_string()),
             }
+        })
+        .collect()
+}
+
+/// A shipped shell-scene benchmark: the preset's text and its Gmsh mesh, embedded so the
+/// suite runs from any directory.
+struct ShellBenchmark {
+    preset: &'static str,
+    mesh: &'static str,
+    /// The mesh's path in the preset, for messages.
+    file: &'static str,
+    /// Part of the quick suite (a fraction of a second).
+    quick: bool,
+}
+
+/// The shell scene's benchmarks (issue 19): their references and sources are in each preset.
+const SHELL_BENCHMARKS: [ShellBenchmark; 4] = [
+    ShellBenchmark {
+        preset: include_str!("../../presets/pinched-cylinder.toml"),
+        mesh: include_str!("../../presets/meshes/pinched-cylinder-octant.msh"),
+        file: "meshes/pinched-cylinder-octant.msh",
+        quick: true,
+    },
+    ShellBenchmark {
+        preset: include_str!("../../presets/magnetic-strip.toml"),
+        mesh: include_str!("../../presets/meshes/magnetic-strip.msh"),
+        file: "meshes/magnetic-strip.msh",
+        quick: false,
+    },
+    ShellBenchmark {
+        preset: include_str!("../../presets/shell-cantilever-end-shear.toml"),
+        mesh: include_str!("../../presets/meshes/cantilever-10x1-64x2.msh"),
+        file: "meshes/cantilever-10x1-64x2.msh",
+        quick: false,
+    },
+    ShellBenchmark {
+        preset: include_str!("../../presets/shell-cantilever-end-moment.toml"),
+        mesh: include_str!("../../presets/meshes/cantilever-12x1-128x1.msh"),
+        file: "meshes/cantilever-12x1-128x1.msh",
+        quick: false,
+    },
+];
+
+/// Each shell benchmark run through the shell scene, a case per reference check of its preset.
+fn shell_benchmark_cases(quick: bool) -> Vec<CaseResult> {
+    SHELL_BENCHMARKS
+        .iter()
+        .filter(|b| b.quick || !quick)
+        .flat_map(shell_benchmark)
+        .collect()
+}
+
+fn shell_benchmark(b: &ShellBenchmark) -> Vec<CaseResult> {
+    let preset = match ShellPreset::from_toml_str(b.preset) {
+        Ok(p) => p,
+        Err(e) => return vec![CaseResult::failed(b.file, "preset", 0.0, e.to_string())],
+    };
+    let case = format!("{} (shell scene, {})", preset.name, b.file);
+    let fail = |message: String| -> Vec<CaseResult> {
+        preset
+            .checks
+            .iter()
+            .map(|c| CaseResult::failed(&case, &c.source, c.tolerance, message.clone()))
+            .collect()
+    };
+    let mesh = match Mesh::from_gmsh_str(b.mesh, b.file).and_then(|m| m.check().map(|_| m)) {
+        Ok(m) => m,
+        Err(e) => return fail(e.to_string()),
+    };
+    let start = Instant::now();
+    let run = match shell_scene::run(&preset.spec_on(mesh), &mut |_| {}) {
+        Ok(run) => run,
+        Err(e) => return fail(e.to_string()),
+    };
+    let wall = start.elapsed().as_secs_f64();
+    preset
+        .reference_checks(&run)
+        .into_iter()
+        .map(|c| {
+            let mut r = match (c.value, c.rel_error) {
+                (Some(v), Some(e)) => {
+                    CaseResult::new(&case, &c.quantity, v, c.reference, e, c.tolerance)
+                }
+                _ => CaseResult::failed(
+                    &case,
+                    &c.quantity,
+                    c.tolerance,
+                    "the run stopped below the check's load factor".into(),
+                ),
+            };
+            r.wall_time_s = wall;
+            r
         })
         .collect()
 }

@@ -14,7 +14,10 @@ use std::time::Instant;
 /// Solves a shell preset read from `source` (its errors name the file) into `dir`.
 pub fn run_shell(preset: &ShellPreset, source: Option<&Path>, dir: &Path) -> Result<()> {
     let start = Instant::now();
-    eprintln!("{}: {}", preset.name, preset.description);
+    match preset.description.as_str() {
+        "" => eprintln!("{}", preset.name),
+        d => eprintln!("{}: {d}", preset.name),
+    }
     let base = source.and_then(Path::parent).unwrap_or(Path::new(""));
     let in_source = |e: PresetError| match source {
         Some(path) => in_file(path, e),
@@ -22,11 +25,12 @@ pub fn run_shell(preset: &ShellPreset, source: Option<&Path>, dir: &Path) -> Res
     };
     let spec = preset.to_shell_spec(base).map_err(in_source)?;
     eprintln!(
-        "{} triangles, {} nodes; {} analysis, {} load levels",
+        "{} triangles, {} nodes; {} analysis, {} load level{}",
         spec.mesh.triangles.len(),
         spec.mesh.nodes.len(),
         format!("{:?}", preset.analysis).to_lowercase(),
-        preset.level_count()
+        preset.level_count(),
+        if preset.level_count() == 1 { "" } else { "s" }
     );
     let mut progress = Progress::new(std::io::stderr().is_terminal());
     let result = shell::run(&spec, &mut |r| progress.report(r));

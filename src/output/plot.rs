@@ -411,8 +411,12 @@ fn log_tick_label(value: &f64) -> String {
 }
 
 /// A tick label for `v` on an axis spanning `span`: enough decimals for ticks about a
-/// tenth of the span apart, trailing zeros dropped, never "-0".
+/// tenth of the span apart, trailing zeros dropped, never "-0"; in scientific notation on an
+/// axis spanning less than 1e-3 or 1e6 and more, where decimals would run long.
 pub(crate) fn tick_label(v: f64, span: f64) -> String {
+    if span.is_finite() && span > 0.0 && !(1e-3..1e6).contains(&span) {
+        return scientific_tick_label(v, span);
+    }
     let decimals = if span.is_finite() && span > 0.0 {
         (2.0 - span.log10().floor()).clamp(0.0, 12.0) as usize
     } else {
@@ -428,6 +432,22 @@ pub(crate) fn tick_label(v: f64, span: f64) -> String {
         "0".to_string()
     } else {
         text.to_string()
+    }
+}
+
+/// `v` as `m e k`, the mantissa with the digits ticks a tenth of `span` apart need.
+fn scientific_tick_label(v: f64, span: f64) -> String {
+    if v.abs() < 1e-9 * span {
+        return "0".to_string();
+    }
+    let digits = (v.abs().log10().floor() - span.log10().floor() + 1.0).clamp(0.0, 12.0) as usize;
+    let text = format!("{v:.digits$e}");
+    match text.split_once('e') {
+        Some((mantissa, exponent)) if mantissa.contains('.') => {
+            let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+            format!("{mantissa}e{exponent}")
+        }
+        _ => text,
     }
 }
 
@@ -626,6 +646,10 @@ mod tests {
         assert_eq!(tick_label(2.0, 6.0), "2");
         assert_eq!(tick_label(1.5, 6.0), "1.5");
         assert_eq!(tick_label(20.0, 300.0), "20");
+        assert_eq!(tick_label(-1.8e-5, 2e-5), "-1.8e-5");
+        assert_eq!(tick_label(-2e-6, 2e-5), "-2e-6");
+        assert_eq!(tick_label(1e-22, 2e-5), "0");
+        assert_eq!(tick_label(2.5e7, 3e7), "2.5e7");
     }
 
     #[test]

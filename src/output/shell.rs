@@ -141,11 +141,12 @@ pub fn trace_rows(run: &ShellRun) -> Vec<Vec<f64>> {
 pub fn load_displacement_plot(preset: &ShellPreset, run: &ShellRun) -> Plot {
     let mut plot = Plot::new(
         format!(
-            "{}: load–displacement paths ({} triangles, {} analysis, {} levels)",
+            "{}: load–displacement paths ({} triangles, {} analysis, {} level{})",
             preset.name,
             run.elements,
             format!("{:?}", preset.analysis).to_lowercase(),
-            run.load_factors.len()
+            run.load_factors.len(),
+            if run.load_factors.len() == 1 { "" } else { "s" }
         ),
         "displacement (mm)",
         "load factor λ (-)",
@@ -211,7 +212,8 @@ fn write_vtk_series(
 
 /// A load level as a VTK grid: point data `displacement` (mm), `rotation` (rad, the
 /// director's rotation vector); cell data `membrane_force` N11, N22, N12 (N/mm) and
-/// `bending_moment` M11, M22, M12 (N·mm/mm), in each triangle's frame.
+/// `bending_moment` M11, M22, M12 (N·mm/mm), in each triangle's frame: e1 the global x axis
+/// projected onto it (y where the triangle is nearly normal to x), e3 its normal.
 pub fn frame_grid(frame: &ShellFrame, triangles: &[[usize; 3]]) -> UnstructuredGrid {
     let arr = |v: &nalgebra::Vector3<f64>| [v.x, v.y, v.z];
     let take = |r: usize| -> Vec<[f64; 3]> {

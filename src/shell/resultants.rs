@@ -6,7 +6,8 @@
 //! covariant membrane strain `E_ij = ½ (g_i·g_j − G_i·G_j)` and curvature change
 //! `κ_ij = ½ (g_i·d_,j + g_j·d_,i) − (same in the reference)` are constant (`g_i = x_i − x_0`,
 //! `d_,i = d_i − d_0`, capitals for the reference). They are turned into the triangle's local
-//! Cartesian frame (e1 along its first reference edge, e3 its normal) by
+//! Cartesian frame (e3 its reference normal, e1 the global x axis projected onto its plane,
+//! [`resultant_axis`]) by
 //! `E = J⁻ᵀ E_cov J⁻¹`, `J_ai = e_a·G_i`. These are post-processing values, not the MITC3+
 //! tied strains the element is integrated with: good for a picture of where the shell carries
 //! load, not for a convergence study of stresses.
@@ -36,8 +37,8 @@ fn element_resultants(model: &ShellModel, e: usize) -> [f64; 6] {
     };
     let strain = (cov(&g, &g) - cov(&big_g, &big_g)) * 0.5;
     let curvature = cov(&g, &dd) - cov(&big_g, &big_dd);
-    let e1 = big_g[0].normalize();
     let e3 = big_g[0].cross(&big_g[1]).normalize();
+    let e1 = resultant_axis(&e3);
     let e2 = e3.cross(&e1);
     let j = Matrix2::new(
         e1.dot(&big_g[0]),
@@ -61,6 +62,18 @@ fn element_resultants(model: &ShellModel, e: usize) -> [f64; 6] {
     let n = apply(local(strain), th);
     let m = apply(local(curvature), th.powi(3) / 12.0);
     [n[0], n[1], n[2], m[0], m[1], m[2]]
+}
+
+/// The resultants' first axis on a triangle of unit normal `n`: the global x axis projected
+/// onto the triangle's plane, so that neighbouring triangles share a frame (a triangle's own
+/// edges would turn it from one to the next); the y axis where the plane is nearly normal to x.
+fn resultant_axis(n: &Vector3<f64>) -> Vector3<f64> {
+    let axis = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    (axis - n * n.dot(&axis)).normalize()
 }
 
 #[cfg(test)]
