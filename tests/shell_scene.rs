@@ -332,3 +332,86 @@ fn the_rotation_output_follows_the_director() {
         "{half}"
     );
 }
+
+/// A hinge along a named line carries no moment: a strip clamped at x = 0, hinged across at
+/// x = a and held (pinned) at x = L, with a point load P at the middle of the hinged span, is
+/// statically determinate. The span between hinge and support carries P/2 at each end, so the
+/// clamped part is a cantilever with P/2 at its tip: w_h = (P/2) a³ / (3 EI), and the load
+/// point goes down by w_h / 2 + P b³ / (48 EI), b = L − a (linear beam theory): 13.0 P/EI
+/// here (mm, N), met within 2e-3 (shear deformation adds about 5e-4). Without the hinge the strip is a propped cantilever and the load point goes
+/// down by 7.1 P/EI, so the check cannot pass with the hinge ignored.
+#[test]
+fn a_hinge_line_carries_no_moment() {
+    let (length, width, thickness, modulus, force): (f64, f64, f64, f64, f64) =
+        (10.0, 1.0, 0.1, 1.2e6, 0.01);
+    let text = format!(
+        r#"
+name = "hinged-strip"
+scene = "shell"
+analysis = "linear"
+hinges = ["hinge"]
+[mesh]
+kind = "rectangle"
+length = {length:?}
+width = {width:?}
+nx = 80
+ny = 2
+[material]
+youngs_modulus = {modulus:?}
+poisson_ratio = 0.0
+thickness = {thickness:?}
+[[supports]]
+set = "left"
+kind = "clamped"
+[[supports]]
+set = "right"
+kind = "pinned"
+[[loads]]
+kind = "point"
+set = "load"
+force = [0.0, 0.0, {:?}]
+[[points]]
+name = "load"
+set = "load"
+[[points]]
+name = "hinge"
+set = "hinge"
+"#,
+        -force / 3.0
+    );
+    let Preset::Shell(preset) = Preset::from_toml_str(&text).unwrap() else {
+        unreachable!()
+    };
+    let mut spec = preset.to_shell_spec(Path::new(".")).unwrap();
+    // the generator names only its edges: add the hinge and load lines across the strip
+    let across = |x: f64| -> Vec<usize> {
+        let mut nodes: Vec<usize> = (0..spec.mesh.nodes.len())
+            .filter(|&n| (spec.mesh.nodes[n].x - x).abs() < 1e-9)
+            .collect();
+        nodes.sort_by(|&a, &b| spec.mesh.nodes[a].y.total_cmp(&spec.mesh.nodes[b].y));
+        nodes
+    };
+    let (hinge, load) = (across(5.0), across(7.5));
+    assert_eq!((hinge.len(), load.len()), (3, 3));
+    spec.mesh.add_polyline_set("hinge", hinge);
+    spec.mesh.add_polyline_set("load", load);
+    let r = shell::run(&spec, &mut |_| {}).unwrap();
+    let ei = modulus * width * thickness.powi(3) / 12.0;
+    let (a, b) = (5.0f64, 5.0f64);
+    let w_hinge = force / 2.0 * a.powi(3) / (3.0 * ei);
+    let w_load = w_hinge / 2.0 + force * b.powi(3) / (48.0 * ei);
+    let hinge_w = -r.points[1].displacement[0][2];
+    let load_w = -r.points[0].displacement[0][2];
+    eprintln!(
+        "hinged strip: w at the hinge {hinge_w:.6e} mm vs {w_hinge:.6e}, at the load \
+         {load_w:.6e} vs {w_load:.6e}"
+    );
+    assert!(
+        (hinge_w - w_hinge).abs() < 2e-3 * w_hinge,
+        "hinge: {hinge_w} vs {w_hinge}"
+    );
+    assert!(
+        (load_w - w_load).abs() < 2e-3 * w_load,
+        "load point: {load_w} vs {w_load}"
+    );
+}

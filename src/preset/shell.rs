@@ -468,7 +468,7 @@ impl ShellPreset {
             let key = |k: &str| format!("supports.{i}.{k}");
             let kind = s.kind;
             check(
-                (kind == SupportKind::Fixed) == !s.dofs.is_empty(),
+                (kind == SupportKind::Fixed) != s.dofs.is_empty(),
                 &key("dofs"),
                 "a non-empty list for kind = \"fixed\", and left out otherwise",
                 format!("{:?} with kind {kind:?}", s.dofs).to_lowercase(),
