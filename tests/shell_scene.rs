@@ -338,8 +338,9 @@ fn the_rotation_output_follows_the_director() {
 /// statically determinate. The span between hinge and support carries P/2 at each end, so the
 /// clamped part is a cantilever with P/2 at its tip: w_h = (P/2) a³ / (3 EI), and the load
 /// point goes down by w_h / 2 + P b³ / (48 EI), b = L − a (linear beam theory): 13.0 P/EI
-/// here (mm, N), met within 2e-3 (shear deformation adds about 5e-4). Without the hinge the strip is a propped cantilever and the load point goes
-/// down by 7.1 P/EI, so the check cannot pass with the hinge ignored.
+/// here (mm, N), met within 2e-3 (shear deformation adds about 5e-4). Without the hinge the
+/// strip is a propped cantilever and the load point goes down by 7.1 P/EI, so the check
+/// cannot pass with the hinge ignored.
 #[test]
 fn a_hinge_line_carries_no_moment() {
     let (length, width, thickness, modulus, force): (f64, f64, f64, f64, f64) =
