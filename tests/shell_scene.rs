@@ -416,3 +416,101 @@ set = "hinge"
         "load point: {load_w} vs {w_load}"
     );
 }
+
+/// Displacement control follows a load–displacement path past its limit point. A strip held
+/// in its plane and compressed along x by a dead edge load λ F (F = 1 N/mm over the 1 mm
+/// edge) is in uniform uniaxial strain: with St Venant–Kirchhoff (ν = 0) the first
+/// Piola–Kirchhoff stress is E s (s² − 1)/2 at the stretch s = 1 + u/L, so equilibrium is
+/// λ(s) = t E s (1 − s²) / (2 F), which peaks at s = 1/√3 (λ = t E / (3√3 F)) and falls
+/// beyond: load control cannot pass the peak; the end displacement raised to −0.7 L can.
+#[test]
+fn displacement_control_passes_the_limit_point_of_a_compressed_strip() {
+    let (modulus, thickness, force): (f64, f64, f64) = (1000.0, 0.01, 1.0);
+    let text = format!(
+        r#"
+name = "compressed-strip"
+scene = "shell"
+steps = 14
+[mesh]
+kind = "rectangle"
+length = 1.0
+width = 1.0
+nx = 4
+ny = 1
+[material]
+youngs_modulus = {modulus:?}
+poisson_ratio = 0.0
+thickness = {thickness:?}
+[[supports]]
+set = "left"
+kind = "pinned"
+# in its plane: no deflection, no director rotation
+[[supports]]
+set = "all"
+kind = "fixed"
+dofs = ["uz", "alpha", "beta"]
+[[loads]]
+kind = "edge"
+set = "right"
+force = [{:?}, 0.0, 0.0]
+[[points]]
+name = "end"
+set = "right"
+[control]
+point = "end"
+axis = "x"
+displacement = -0.7
+"#,
+        -force
+    );
+    let Preset::Shell(preset) = Preset::from_toml_str(&text).unwrap() else {
+        unreachable!()
+    };
+    let mut spec = preset.to_shell_spec(Path::new(".")).unwrap();
+    let all = (0..spec.mesh.nodes.len()).collect();
+    spec.mesh.node_sets.insert("all".into(), all);
+    let r = shell::run(&spec, &mut |_| {}).unwrap();
+    assert_eq!(r.levels.len(), 14);
+    let exact = |s: f64| thickness * modulus * s * (1.0 - s * s) / (2.0 * force);
+    for (k, &lambda) in r.load_factors.iter().enumerate() {
+        let u = r.points[0].displacement[k][0];
+        assert!((u - r.levels[k] * -0.7).abs() < 1e-9, "level {k}: u = {u}");
+        let expected = exact(1.0 + u);
+        assert!(
+            (lambda - expected).abs() < 1e-6 * expected,
+            "level {k}: λ = {lambda} vs {expected}"
+        );
+    }
+    eprintln!(
+        "compressed strip: λ {:?}, Newton iterations {:?}",
+        r.load_factors, r.newton_iterations
+    );
+    let peak = r.load_factors.iter().copied().fold(0.0, f64::max);
+    let last = *r.load_factors.last().unwrap();
+    let exact_peak = thickness * modulus / (3.0 * 3f64.sqrt() * force);
+    assert!(
+        peak <= exact_peak && peak > 0.99 * exact_peak,
+        "{peak} vs {exact_peak}"
+    );
+    assert!(
+        last < 0.75 * peak,
+        "the path must come down past the peak: {last} vs {peak}"
+    );
+}
+
+/// Displacement control on a path with large rotations: the end-shear cantilever's tip driven
+/// to Sze, Liu & Lo's (2004, §3.1 table) w_tip = 6.698 mm at P/Pmax = 1 takes the load factor
+/// to 1 and the tip's u to the table's −3.286 mm, each within the table's 1%.
+#[test]
+fn displacement_control_reaches_sze_s_end_shear_load() {
+    let p = load(
+        "shell-cantilever-end-shear.toml",
+        &["control={point=\"tip\", axis=\"z\", displacement=6.698}"],
+    );
+    let r = run(&p).unwrap();
+    let lambda = *r.load_factors.last().unwrap();
+    let u = r.points[0].displacement.last().unwrap()[0];
+    eprintln!("end shear under displacement control: λ = {lambda}, u_tip = {u} mm");
+    assert!((lambda - 1.0).abs() < 1e-2, "λ = {lambda}");
+    assert!((u + 3.286).abs() < 1e-2 * 3.286, "u = {u}");
+}

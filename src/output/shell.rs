@@ -24,6 +24,9 @@ pub struct ShellSummary {
     pub nodes: usize,
     pub dofs: usize,
     pub wall_time_s: f64,
+    /// The fraction of the path at each level: the load factor, or under displacement
+    /// control the share of the controlled displacement.
+    pub levels: Vec<f64>,
     pub load_factors: Vec<f64>,
     /// Per point, per load level: displacement (mm) and director angles about x, y, z (rad).
     pub points: Vec<crate::scene::shell::PointTrace>,
@@ -67,6 +70,7 @@ pub fn summary(preset: &ShellPreset, run: &ShellRun, wall_time_s: f64) -> ShellS
         nodes: run.nodes,
         dofs: run.dofs,
         wall_time_s,
+        levels: run.levels.clone(),
         load_factors: run.load_factors.clone(),
         points: run.points.clone(),
         reactions: preset
@@ -184,7 +188,14 @@ pub fn load_displacement_plot(preset: &ShellPreset, run: &ShellRun) -> Plot {
         .checks
         .iter()
         .filter(|c| c.quantity.index() < 3)
-        .map(|c| (c.reference, c.load_factor))
+        .filter_map(|c| {
+            // the check's level, at the load factor the run found there
+            let k = run
+                .levels
+                .iter()
+                .position(|&l| (l - c.load_factor).abs() <= 1e-9)?;
+            Some((c.reference, run.load_factors[k]))
+        })
         .collect();
     if !refs.is_empty() {
         plot.series

@@ -30,6 +30,24 @@ const LOAD: &str = "Load";
 const ELEMENT: &str = "Element";
 const NEWTON: &str = "Newton";
 
+/// The isotropic elastic material of a shell, the keys the cantilever and shell presets share.
+pub(super) const ELASTIC_FIELDS: [Field; 2] = [
+    field(
+        MATERIAL,
+        "material.youngs_modulus",
+        "N/mm²",
+        Check::Above(0.0),
+    )
+    .help("Young's modulus E"),
+    field(
+        MATERIAL,
+        "material.poisson_ratio",
+        "",
+        Check::Range(closed(0.0), open(0.5)),
+    )
+    .help("Poisson's ratio ν"),
+];
+
 /// Every key a cantilever preset may hold (and `--set` may override), in file order. The
 /// `element.*` and `newton.*` keys are optional; their defaults are those of
 /// [`ThicknessStrain::default`] and [`NewtonOptions::default`].
@@ -57,20 +75,8 @@ pub const CANTILEVER_FIELDS: &[Field] = &[
     )
     .or(Str("alternate"))
     .help("how each quad cell is split"),
-    field(
-        MATERIAL,
-        "material.youngs_modulus",
-        "N/mm²",
-        Check::Above(0.0),
-    )
-    .help("Young's modulus E"),
-    field(
-        MATERIAL,
-        "material.poisson_ratio",
-        "",
-        Check::Range(closed(0.0), open(0.5)),
-    )
-    .help("Poisson's ratio ν"),
+    ELASTIC_FIELDS[0],
+    ELASTIC_FIELDS[1],
     field(LOAD, "load.kind", "", Check::OneOf(&["shear", "moment"]))
         .help("total tip force in +z, or total end moment rolling the strip towards +z"),
     field(

@@ -15,8 +15,8 @@ use crate::mesh::{Diagonal, Mesh, MeshError};
 use crate::scene::schema::DefaultValue::{Flag, Num, Str, Text};
 use crate::scene::schema::{closed, field, open, Check};
 use crate::scene::shell::{
-    Analysis, LoadKind, LoadSpec, PointSpec, RegionSpec, ShellRun, ShellSpec, SupportKind,
-    SupportSpec,
+    Analysis, ControlSpec, LoadKind, LoadSpec, PointSpec, RegionSpec, ShellRun, ShellSpec,
+    SupportKind, SupportSpec,
 };
 use crate::shell::element::ThicknessStrain;
 use crate::shell::Material;
@@ -24,13 +24,16 @@ use crate::solver::NewtonOptions;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-use super::cantilever::{ElementSpec, MAX_DIVISIONS, MAX_ROTATION_INCREMENT, MAX_STEPS};
+use super::cantilever::{
+    ElementSpec, ELASTIC_FIELDS, MAX_DIVISIONS, MAX_ROTATION_INCREMENT, MAX_STEPS,
+};
 
 const MESH: &str = "Mesh";
 const REGIONS: &str = "Regions";
 const SUPPORTS: &str = "Supports";
 const LOADS: &str = "Loads";
 const POINTS: &str = "Points";
+const CONTROL: &str = "Displacement control";
 const CHECKS: &str = "Reference checks";
 const ELEMENT: &str = "Element";
 const NEWTON: &str = "Newton";
@@ -103,20 +106,8 @@ pub const SHELL_FIELDS: &[Field] = &[
     )
     .or(Str("alternate"))
     .help("how each generator cell is split into two triangles"),
-    field(
-        MATERIAL,
-        "material.youngs_modulus",
-        "N/mm²",
-        Check::Above(0.0),
-    )
-    .help("Young's modulus E"),
-    field(
-        MATERIAL,
-        "material.poisson_ratio",
-        "",
-        Check::Range(closed(0.0), open(0.5)),
-    )
-    .help("Poisson's ratio ν"),
+    ELASTIC_FIELDS[0],
+    ELASTIC_FIELDS[1],
     field(MATERIAL, "material.thickness", "mm", Check::Above(0.0)).help("shell thickness"),
     field(REGIONS, "regions.<i>.set", "", Check::Code(SET))
         .help("a surface set with its own material or thickness"),
@@ -215,6 +206,15 @@ pub const SHELL_FIELDS: &[Field] = &[
         .help("the name in summary.json, trace.csv and the plot"),
     field(POINTS, "points.<i>.set", "", Check::Code(SET))
         .help("its nodes: the point's displacement is their mean"),
+    field(CONTROL, "control.point", "", Check::Code("the name of a point"))
+        .or(Text("no [control]: load control"))
+        .rule("nonlinear only")
+        .help("the point whose displacement the steps raise; the load factor is solved for"),
+    field(CONTROL, "control.axis", "", Check::OneOf(&["x", "y", "z"]))
+        .help("the direction of the controlled displacement"),
+    field(CONTROL, "control.displacement", "mm", Check::Finite)
+        .rule("≠ 0")
+        .help("the point's displacement along the axis at the last step"),
     field(
         CHECKS,
         "checks.<i>.point",
@@ -237,7 +237,7 @@ pub const SHELL_FIELDS: &[Field] = &[
     )
     .or(Num(1.0))
     .rule("a multiple of 1/steps")
-    .help("the load level the value is read at"),
+    .help("the level the value is read at: its load factor, or under [control] its fraction of the controlled displacement"),
     field(CHECKS, "checks.<i>.reference", "mm or rad", Check::Finite)
         .rule("≠ 0")
         .help("the published value"),
@@ -406,6 +406,8 @@ pub struct ShellPreset {
     pub loads: Vec<LoadSpec>,
     #[serde(default)]
     pub points: Vec<PointSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control: Option<ControlSpec>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub checks: Vec<CheckSpec>,
     #[serde(default)]
@@ -498,6 +500,9 @@ impl ShellPreset {
                 format!("'{}' (named twice)", p.name),
             )?;
         }
+        if let Some(c) = &self.control {
+            self.validate_control(c)?;
+        }
         for (i, c) in self.checks.iter().enumerate() {
             check(
                 self.points.iter().any(|p| p.name == c.point),
@@ -521,6 +526,42 @@ impl ShellPreset {
             )?;
         }
         Ok(())
+    }
+
+    /// A control the run can follow: on a named point, a displacement to reach, a nonlinear
+    /// analysis and no prescribed displacements.
+    fn validate_control(&self, c: &ControlSpec) -> Result<(), PresetError> {
+        check(
+            self.points.iter().any(|p| p.name == c.point),
+            "control.point",
+            "the name of one of [[points]]",
+            format!("'{}'", c.point),
+        )?;
+        check(
+            c.displacement != 0.0,
+            "control.displacement",
+            "≠ 0 mm",
+            c.displacement,
+        )?;
+        check(
+            self.analysis == Analysis::Nonlinear,
+            "analysis",
+            "\"nonlinear\" with [control]",
+            "\"linear\"",
+        )?;
+        match self
+            .supports
+            .iter()
+            .position(|s| s.kind == SupportKind::Displacement)
+        {
+            Some(i) => check(
+                false,
+                &format!("supports.{i}.kind"),
+                "not \"displacement\" with [control] (one displacement drives the steps)",
+                "\"displacement\"",
+            ),
+            None => Ok(()),
+        }
     }
 
     /// The load levels the run stops at.
@@ -631,6 +672,7 @@ impl ShellPreset {
             analysis: self.analysis,
             steps: self.level_count(),
             newton: self.newton.clone(),
+            control: self.control.clone(),
         }
     }
 
@@ -664,7 +706,7 @@ impl ShellPreset {
             .map(|c| {
                 let point = run.points.iter().find(|p| p.name == c.point)?;
                 let level = run
-                    .load_factors
+                    .levels
                     .iter()
                     .position(|&l| (l - c.load_factor).abs() <= 1e-9)?;
                 let q = c.quantity.index();

@@ -25,6 +25,7 @@ use crate::shell::loads::{clamp_dofs, LoadCase};
 use crate::shell::model::ElementProperties;
 use crate::shell::pressure::FollowerPressure;
 use crate::shell::{Material, ShellModel};
+use crate::solver::control::{solve_displacement_control, DisplacementControl};
 use crate::solver::static_::{solve_linear, RunStats};
 use crate::solver::{solve_static, NewtonOptions, SolveError, StepReport};
 use nalgebra::{DMatrix, Vector3};
@@ -165,6 +166,17 @@ pub struct PointSpec {
     pub set: String,
 }
 
+/// Displacement control: the steps raise the named point's displacement along `axis` to
+/// `displacement` (mm), and the load factor is solved for at each
+/// ([`crate::solver::control`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSpec {
+    pub point: String,
+    pub axis: Axis,
+    pub displacement: f64,
+}
+
 /// Everything a shell run needs, the mesh built.
 #[derive(Clone, Debug)]
 pub struct ShellSpec {
@@ -180,8 +192,10 @@ pub struct ShellSpec {
     pub loads: Vec<LoadSpec>,
     pub points: Vec<PointSpec>,
     pub analysis: Analysis,
-    /// Equal load steps (nonlinear).
+    /// Equal load steps (nonlinear), or displacement steps under `control`.
     pub steps: usize,
+    /// Displacement control instead of load control (nonlinear).
+    pub control: Option<ControlSpec>,
     pub newton: NewtonOptions,
 }
 
@@ -234,6 +248,10 @@ pub struct ShellFrame {
 /// The result of a shell run, one entry per converged load level.
 #[derive(Clone, Debug, Default)]
 pub struct ShellRun {
+    /// The fraction of the path each level reached: its load factor under load control, its
+    /// share of the controlled displacement under displacement control.
+    pub levels: Vec<f64>,
+    /// The load factor λ of each level (solved for under displacement control).
     pub load_factors: Vec<f64>,
     /// Per named point, per level: the mean displacement (mm) and the angles (rad) its mean
     /// director has turned about x, y and z.
@@ -754,6 +772,7 @@ pub fn run(
     };
     let reference_directors = mean_directors(&model);
     let mut record = |report: &StepReport, m: &ShellModel| {
+        out.levels.push(report.step as f64 / report.steps as f64);
         out.load_factors.push(report.load_factor);
         let directors = mean_directors(m);
         for (trace, nodes) in out.points.iter_mut().zip(&point_nodes) {
@@ -781,11 +800,23 @@ pub fn run(
         ));
         progress(report);
     };
-    let solved = match spec.analysis {
-        Analysis::Linear => solve_linear(&mut model, &loads, &mut record)?,
-        Analysis::Nonlinear => {
+    let control = match &spec.control {
+        Some(c) => Some(displacement_control(spec, c, &point_nodes)?),
+        None => None,
+    };
+    let solved = match (spec.analysis, control) {
+        (Analysis::Linear, _) => solve_linear(&mut model, &loads, &mut record)?,
+        (Analysis::Nonlinear, None) => {
             solve_static(&mut model, &loads, spec.steps, &spec.newton, &mut record)?
         }
+        (Analysis::Nonlinear, Some(control)) => solve_displacement_control(
+            &mut model,
+            &loads,
+            &control,
+            spec.steps,
+            &spec.newton,
+            &mut record,
+        )?,
     };
     out.newton_iterations = solved.reports.iter().map(|r| r.iterations).collect();
     out.residual_history = solved.residual_history;
@@ -795,6 +826,25 @@ pub fn run(
     out.dofs = model.free_dofs();
     out.stats = solved.stats;
     Ok(out)
+}
+
+/// The solver's control of `c`: the nodes of its point.
+fn displacement_control(
+    spec: &ShellSpec,
+    c: &ControlSpec,
+    point_nodes: &[Vec<usize>],
+) -> Result<DisplacementControl, ShellSceneError> {
+    let Some(i) = spec.points.iter().position(|p| p.name == c.point) else {
+        return Err(scene_error(
+            "control.point",
+            format!("no [[points]] entry is named '{}'", c.point),
+        ));
+    };
+    Ok(DisplacementControl {
+        nodes: point_nodes[i].clone(),
+        axis: c.axis.index(),
+        target: c.displacement,
+    })
 }
 
 /// Internal minus external force (full numbering) at load factor `lambda`: on the fixed DOFs,

@@ -101,10 +101,28 @@ pub struct StaticRun {
 
 /// Why one increment failed (the driver then cuts it).
 #[derive(Debug)]
-enum IncrementFailure {
+pub(super) enum IncrementFailure {
     NoConvergence(f64),
     Singular(String),
     RotationGuard(f64),
+}
+
+impl IncrementFailure {
+    /// The solve's error when the increment at `load_factor` failed below the step floor.
+    pub(super) fn into_error(self, load_factor: f64, opts: &NewtonOptions) -> SolveError {
+        match self {
+            IncrementFailure::Singular(detail) => SolveError::Singular {
+                load_factor,
+                detail,
+            },
+            IncrementFailure::NoConvergence(residual)
+            | IncrementFailure::RotationGuard(residual) => SolveError::StepTooSmall {
+                load_factor,
+                min_step_fraction: opts.min_step_fraction,
+                residual,
+            },
+        }
+    }
 }
 
 /// Quasi-static solve of `model` under `loads` from λ = 0 to 1 in `steps` equal steps.
@@ -219,18 +237,7 @@ pub fn solve_static(
                 successes = 0;
                 dl *= 0.5;
                 if dl < opts.min_step_fraction * dl0 {
-                    return Err(match fail {
-                        IncrementFailure::Singular(detail) => SolveError::Singular {
-                            load_factor: next,
-                            detail,
-                        },
-                        IncrementFailure::NoConvergence(residual)
-                        | IncrementFailure::RotationGuard(residual) => SolveError::StepTooSmall {
-                            load_factor: next,
-                            min_step_fraction: opts.min_step_fraction,
-                            residual,
-                        },
-                    });
+                    return Err(fail.into_error(next, opts));
                 }
             }
         }
@@ -299,21 +306,21 @@ pub fn solve_linear(
 }
 
 /// Residual norms of one iterate: relative force and moment residuals.
-struct ResidualNorms {
-    force: f64,
-    moment: f64,
+pub(super) struct ResidualNorms {
+    pub(super) force: f64,
+    pub(super) moment: f64,
     /// The round-off floor, relative like the two norms.
     floor: f64,
 }
 
 impl ResidualNorms {
-    fn converged(&self, tol: f64) -> bool {
+    pub(super) fn converged(&self, tol: f64) -> bool {
         let tol = tol.max(self.floor);
         self.force <= tol && self.moment <= tol
     }
 }
 
-fn residual_norms(
+pub(super) fn residual_norms(
     model: &ShellModel,
     internal: &[f64],
     external: &[f64],
