@@ -218,7 +218,7 @@ fn control_increment(
         run.stats.solve_time_s += t1.elapsed().as_secs_f64();
         run.stats.newton_iterations += 1;
         let cb = control.apply(model, &b);
-        if !(cb.abs() > 0.0) {
+        if cb == 0.0 || !cb.is_finite() {
             return Err(IncrementFailure::Singular(
                 "the load does not move the controlled displacement".into(),
             ));
