@@ -86,6 +86,19 @@ pub const CANTILEVER_FIELDS: &[Field] = &[
         Check::Finite,
     )
     .help("the total force (shear) or moment (moment) at the last step"),
+    STATIC_SOLVER_FIELDS[0],
+    STATIC_SOLVER_FIELDS[1],
+    STATIC_SOLVER_FIELDS[2],
+    STATIC_SOLVER_FIELDS[3],
+    STATIC_SOLVER_FIELDS[4],
+    STATIC_SOLVER_FIELDS[5],
+    STATIC_SOLVER_FIELDS[6],
+    STATIC_SOLVER_FIELDS[7],
+];
+
+/// The element and Newton keys of a static shell solve, shared by the cantilever and shell
+/// presets: [`ThicknessStrain::default`] and [`NewtonOptions::default`] are their defaults.
+pub(super) const STATIC_SOLVER_FIELDS: [Field; 8] = [
     field(
         ELEMENT,
         "element.thickness_strain",

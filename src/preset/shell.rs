@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 use super::cantilever::{
-    ElementSpec, ELASTIC_FIELDS, MAX_DIVISIONS, MAX_ROTATION_INCREMENT, MAX_STEPS,
+    ElementSpec, ELASTIC_FIELDS, MAX_DIVISIONS, MAX_STEPS, STATIC_SOLVER_FIELDS,
 };
 
 const MESH: &str = "Mesh";
@@ -35,8 +35,6 @@ const LOADS: &str = "Loads";
 const POINTS: &str = "Points";
 const CONTROL: &str = "Displacement control";
 const CHECKS: &str = "Reference checks";
-const ELEMENT: &str = "Element";
-const NEWTON: &str = "Newton";
 
 const SET: &str = "the name of a set of the mesh";
 const NAME: &str = "a non-empty string of [A-Za-z0-9_-], unique among the points";
@@ -245,45 +243,15 @@ pub const SHELL_FIELDS: &[Field] = &[
         .help("largest relative error |value − reference| / |reference| that passes"),
     field(CHECKS, "checks.<i>.source", "", Check::Code("any string"))
         .help("where the reference comes from"),
-    field(
-        ELEMENT,
-        "element.thickness_strain",
-        "",
-        Check::OneOf(&["linear", "full"]),
-    )
-    .or(Str("linear"))
-    .help("in-plane Green–Lagrange strain first order in ξ (shell theory) or complete (Eq. 10)"),
-    NEWTON_FIELDS[0],
-    NEWTON_FIELDS[1],
-    NEWTON_FIELDS[2],
-    NEWTON_FIELDS[3],
-    field(
-        NEWTON,
-        "newton.max_rotation_increment",
-        "rad",
-        Check::Range(open(0.0), closed(MAX_ROTATION_INCREMENT)),
-    )
-    .or(Num(1.0))
-    .help("rotation guard of a Newton correction (see the cantilever's)"),
-    field(
-        NEWTON,
-        "newton.director_update",
-        "",
-        Check::OneOf(&["iteration", "increment"]),
-    )
-    .or(Str("iteration"))
-    .help("directors rotated after every Newton iteration, or after a converged increment"),
-    field(
-        NEWTON,
-        "newton.min_step_fraction",
-        "",
-        Check::Range(open(0.0), closed(1.0)),
-    )
-    .or(Num(1e-4))
-    .help("smallest increment, as a fraction of one load step, before giving up"),
+    STATIC_SOLVER_FIELDS[0],
+    STATIC_SOLVER_FIELDS[1],
+    STATIC_SOLVER_FIELDS[2],
+    STATIC_SOLVER_FIELDS[3],
+    STATIC_SOLVER_FIELDS[4],
+    STATIC_SOLVER_FIELDS[5],
+    STATIC_SOLVER_FIELDS[6],
+    STATIC_SOLVER_FIELDS[7],
 ];
-
-const NEWTON_FIELDS: [Field; 4] = super::newton_fields(NEWTON, [1e-7, 1e-7, 1e-7]);
 
 /// Which mesh, and its generator's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
