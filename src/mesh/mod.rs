@@ -43,14 +43,16 @@ pub use swimmer::{
 };
 
 /// How each structured quad cell is split into two triangles.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Diagonal {
     /// Every cell split along its (i, j) → (i+1, j+1) diagonal.
     Right,
     /// Every cell split along its (i+1, j) → (i, j+1) diagonal.
     Left,
-    /// Alternating right/left in a checkerboard ("union jack" without the centre node).
+    /// Alternating right/left in a checkerboard ("union jack" without the centre node); the
+    /// presets' default.
+    #[default]
     Alternate,
 }
 

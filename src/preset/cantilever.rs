@@ -168,12 +168,8 @@ pub struct MeshSpec {
     /// Divisions across the width, 1..=2000.
     pub ny: usize,
     /// How each quad cell is split. Default `alternate`.
-    #[serde(default = "default_diagonal")]
+    #[serde(default)]
     pub diagonal: Diagonal,
-}
-
-fn default_diagonal() -> Diagonal {
-    Diagonal::Alternate
 }
 
 /// St Venant–Kirchhoff material.

@@ -281,12 +281,8 @@ pub struct ShellMeshSpec {
     pub nx: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ny: Option<usize>,
-    #[serde(default = "default_diagonal")]
+    #[serde(default)]
     pub diagonal: Diagonal,
-}
-
-fn default_diagonal() -> Diagonal {
-    Diagonal::Alternate
 }
 
 /// The shell's material and thickness.
