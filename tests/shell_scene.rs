@@ -213,19 +213,25 @@ set = "corner-end"
             -p
         )
     };
+    // The rim's radial displacement and the last level's resultants.
     let radial = |follower: bool| {
         let Preset::Shell(preset) = Preset::from_toml_str(&text(follower)).unwrap() else {
             unreachable!()
         };
         let r = run(&preset).unwrap();
-        r.points[0].displacement.last().unwrap()[1]
+        let resultants = r.frames.last().unwrap().resultants.clone();
+        (r.points[0].displacement.last().unwrap()[1], resultants)
     };
-    let follower = radial(true);
+    let (follower, resultants) = radial(true);
     let expected = (stretch - 1.0) * radius;
     assert!(
         (follower - expected).abs() < 3e-3 * expected,
         "follower: {follower} vs {expected}"
     );
+    // The resultants' first axis is x projected on each triangle, here the hoop direction:
+    // N11 = t E E_θθ = p R (the reference-frame membrane force of the closed form above), and
+    // the open ends carry no axial force.
+    assert_membrane_state(&resultants, p * radius);
     // dead load: t E (λ² − 1) λ / 2 = p R, solved by bisection
     let dead_stretch = {
         let (mut lo, mut hi) = (1.0, stretch);
@@ -239,12 +245,70 @@ set = "corner-end"
         }
         lo
     };
-    let dead = radial(false);
+    let (dead, resultants) = radial(false);
     let expected_dead = (dead_stretch - 1.0) * radius;
     assert!(
         (dead - expected_dead).abs() < 3e-3 * expected_dead,
         "dead: {dead} vs {expected_dead}"
     );
+    // t E (λ² − 1)/2 = p R / λ under the dead pressure
+    assert_membrane_state(&resultants, p * radius / dead_stretch);
+}
+
+/// Every triangle carries the hoop force `hoop` (N/mm) as N11 within 1 %, and no axial or
+/// shear force (below 1 % of it).
+fn assert_membrane_state(resultants: &[[f64; 6]], hoop: f64) {
+    for r in resultants {
+        assert!((r[0] - hoop).abs() < 1e-2 * hoop, "{r:?} vs N11 = {hoop}");
+        assert!(
+            r[1].abs() < 1e-2 * hoop && r[2].abs() < 1e-2 * hoop,
+            "{r:?}"
+        );
+    }
+}
+
+/// Equilibrium fixes the end-moment cantilever's resultants at every rotation. Every
+/// cross-section carries the applied couple, so M11 = λ M / b in every triangle (ν = 0: the
+/// free edges carry no M22). And it carries no axial force. The resultants are the
+/// conjugates of the element's strains (N of E⁰ = ½(g·g − G·G), M of E¹ = g·d′ − G·D′),
+/// so on a line curved by κ the force across a section is N11 + κ M11 (the virtual work of a
+/// translation, δE⁰ = g·δx′, δE¹ = δx′·d′ with d′ = κ g), and that sum vanishes, not N11.
+/// The resultants are post-processing values from each triangle's corner directors, so this
+/// checks them against statics, not against the element.
+#[test]
+fn the_end_moment_resultants_are_the_applied_couple() {
+    let p = load("shell-cantilever-end-moment.toml", &["steps=20"]);
+    let r = run(&p).unwrap();
+    // 2π EI / L over the 1 mm edge (the preset's comment); D = E t³/12 per width (ν = 0)
+    let couple = 2.0 * PI * 100.0 / 12.0;
+    let bending_stiffness = 1.2e6 * 0.1_f64.powi(3) / 12.0;
+    for level in [0.25, 0.5] {
+        let frame = r
+            .frames
+            .iter()
+            .find(|f| (f.load_factor - level).abs() < 1e-12)
+            .unwrap();
+        let expected = level * couple;
+        for res in &frame.resultants {
+            let [n11, n22, n12, m11, m22, m12] = *res;
+            assert!(
+                (m11.abs() - expected).abs() < 2e-3 * expected,
+                "λ = {level}: M11 = {m11} vs {expected}"
+            );
+            let curvature = m11 / bending_stiffness;
+            let axial = n11 + curvature * m11;
+            let scale = curvature * m11;
+            assert!(
+                axial.abs() < 1e-2 * scale,
+                "λ = {level}: N11 + κ M11 = {axial} (κ M11 = {scale})"
+            );
+            assert!(
+                [n22, n12].iter().all(|n| n.abs() < 1e-2 * scale)
+                    && [m22, m12].iter().all(|m| m.abs() < 1e-2 * expected),
+                "λ = {level}: {res:?}"
+            );
+        }
+    }
 }
 
 /// The text of the pinched-cylinder preset with `from` replaced by `to`, run.

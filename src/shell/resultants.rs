@@ -11,6 +11,11 @@
 //! `E = J⁻ᵀ E_cov J⁻¹`, `J_ai = e_a·G_i`. These are post-processing values, not the MITC3+
 //! tied strains the element is integrated with: good for a picture of where the shell carries
 //! load, not for a convergence study of stresses.
+//!
+//! N and M are the conjugates of `E` and `κ` (referred to the undeformed shell), so the force
+//! across a section of a line curved by κ is `N11 + κ M11`: the virtual work of a translation
+//! is `N δE + M δκ` with `δE = g·δx′` and `δκ = δx′·d′`, and `d′ = κ g` on a curve. A strip
+//! rolled up by an end couple has `N11 = −κ M11` and no force (tests/shell_scene.rs).
 
 use super::model::ShellModel;
 use nalgebra::{Matrix2, Vector3};
