@@ -10,8 +10,9 @@ impl Mesh {
     /// rectangle's x becomes the arc length R θ, its y the axial z), normal pointing outward.
     ///
     /// Sets, as the rectangle's and named after where they lie: `start` (θ = 0), `end`
-    /// (θ = angle), `bottom` (z = 0), `top` (z = length), and the node sets `corner-start`
-    /// (θ = 0, z = 0) and `corner-end` (θ = angle, z = 0), single points.
+    /// (θ = angle), `bottom` (z = 0), `top` (z = length), and the single-node sets
+    /// `corner-start` (θ = 0, z = 0), `corner-end` (θ = angle, z = 0), `corner-start-top`
+    /// (θ = 0, z = length) and `corner-end-top` (θ = angle, z = length).
     pub fn cylinder_patch(
         radius: f64,
         angle: f64,
@@ -35,10 +36,14 @@ impl Mesh {
         };
         rename(&mut mesh, "left", "start");
         rename(&mut mesh, "right", "end");
-        let corner = |mesh: &Mesh, set: &str| mesh.node_sets[set][0];
-        let (a, b) = (corner(&mesh, "start"), corner(&mesh, "end"));
-        mesh.node_sets.insert("corner-start".into(), vec![a]);
-        mesh.node_sets.insert("corner-end".into(), vec![b]);
+        // the polylines run from z = 0 to z = length
+        for side in ["start", "end"] {
+            let line = &mesh.node_sets[side];
+            let (first, last) = (line[0], line[line.len() - 1]);
+            mesh.node_sets.insert(format!("corner-{side}"), vec![first]);
+            mesh.node_sets
+                .insert(format!("corner-{side}-top"), vec![last]);
+        }
         mesh
     }
 }
@@ -67,6 +72,12 @@ mod tests {
             m.nodes[m.node_sets["corner-end"][0]],
             Vector3::new(3.0 * (std::f64::consts::FRAC_PI_2).cos(), 3.0, 0.0)
         );
+        assert_eq!(
+            m.nodes[m.node_sets["corner-start-top"][0]],
+            Vector3::new(3.0, 0.0, 5.0)
+        );
+        let end_top = m.nodes[m.node_sets["corner-end-top"][0]];
+        assert!((end_top - Vector3::new(0.0, 3.0, 5.0)).norm() < 1e-12);
         assert!(m.edge_sets.contains_key("start") && m.edge_sets.contains_key("top"));
     }
 }
