@@ -162,6 +162,32 @@ fn the_magnetic_strip_bends_to_the_elastica() {
     assert_checks_pass("magnetic-strip.toml");
 }
 
+/// A box set on the rectangle generator's mesh picks the same magnetized tip as the Gmsh
+/// file's physical surface, so the strip can be refined (`magswim convergence`) with its
+/// magnet kept: the same tip angle at every level. A box over a taken name is refused.
+#[test]
+fn a_box_set_magnetizes_the_generator_s_strip_as_the_gmsh_surface() {
+    let mesh = "mesh={kind=\"rectangle\", length=10.0, width=1.0, nx=80, ny=1}";
+    let tip = "sets=[{name=\"magnet-tip\", min=[9.0, -1.0, -1.0], max=[10.0, 2.0, 1.0]}]";
+    let from_gmsh = run(&load("magnetic-strip.toml", &[])).unwrap();
+    let from_box = run(&load("magnetic-strip.toml", &[mesh, tip])).unwrap();
+    assert_eq!(from_gmsh.levels.len(), from_box.levels.len());
+    for (a, b) in from_gmsh.points[0]
+        .rotation
+        .iter()
+        .zip(&from_box.points[0].rotation)
+    {
+        assert!((a[1] - b[1]).abs() < 1e-12, "{a:?} vs {b:?}");
+    }
+    let e = run(&load("magnetic-strip.toml", &[tip]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("'sets.0.name'") && e.contains("already has a set 'magnet-tip'"),
+        "{e}"
+    );
+}
+
 /// An open cylinder inflated by a follower internal pressure p (ν = 0, no axial force) is a
 /// membrane problem with a closed form: hoop stretch λ = r/R with
 /// t E (λ² − 1)/2 = p R, the pressure acting on the current area and normal to it (virtual

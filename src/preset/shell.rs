@@ -15,8 +15,8 @@ use crate::mesh::{Diagonal, Mesh, MeshError};
 use crate::scene::schema::DefaultValue::{Flag, Num, Str, Text};
 use crate::scene::schema::{closed, field, open, Check};
 use crate::scene::shell::{
-    Analysis, ControlSpec, LoadKind, LoadSpec, PointSpec, RegionSpec, ShellRun, ShellSpec,
-    SupportKind, SupportSpec,
+    Analysis, BoxSetSpec, ControlSpec, LoadKind, LoadSpec, PointSpec, RegionSpec, ShellRun,
+    ShellSpec, SupportKind, SupportSpec,
 };
 use crate::shell::element::ThicknessStrain;
 use crate::shell::Material;
@@ -29,6 +29,7 @@ use super::cantilever::{
 };
 
 const MESH: &str = "Mesh";
+const BOX_SETS: &str = "Box sets";
 const REGIONS: &str = "Regions";
 const SUPPORTS: &str = "Supports";
 const LOADS: &str = "Loads";
@@ -38,6 +39,7 @@ const CHECKS: &str = "Reference checks";
 
 const SET: &str = "the name of a set of the mesh";
 const NAME: &str = "a non-empty string of [A-Za-z0-9_-], unique among the points";
+const BOX_NAME: &str = "a non-empty string of [A-Za-z0-9_-], unique among the sets";
 
 /// Every key a shell preset may hold (and `--set` may override), in file order.
 pub const SHELL_FIELDS: &[Field] = &[
@@ -104,6 +106,12 @@ pub const SHELL_FIELDS: &[Field] = &[
     )
     .or(Str("alternate"))
     .help("how each generator cell is split into two triangles"),
+    field(BOX_SETS, "sets.<i>.name", "", Check::Code(BOX_NAME))
+        .help("a surface set added to the mesh's: the triangles whose centroids lie in the box"),
+    field(BOX_SETS, "sets.<i>.min", "mm", Check::Vector).help("the box's lower corner"),
+    field(BOX_SETS, "sets.<i>.max", "mm", Check::Vector)
+        .rule("≥ min, component by component")
+        .help("the box's upper corner"),
     ELASTIC_FIELDS[0],
     ELASTIC_FIELDS[1],
     field(MATERIAL, "material.thickness", "mm", Check::Above(0.0)).help("shell thickness"),
@@ -363,6 +371,8 @@ pub struct ShellPreset {
     pub mesh: ShellMeshSpec,
     pub material: ShellMaterial,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sets: Vec<BoxSetSpec>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub regions: Vec<RegionSpec>,
     #[serde(default)]
     pub supports: Vec<SupportSpec>,
@@ -388,12 +398,14 @@ impl ShellPreset {
     /// Deserializes (unknown keys rejected) and validates a shell preset table.
     pub fn from_table(table: toml::Table) -> Result<ShellPreset, PresetError> {
         let mut table = table;
+        let sets = take_entries(&mut table, "sets", SHELL_FIELDS)?;
         let regions = take_entries(&mut table, "regions", SHELL_FIELDS)?;
         let supports = take_entries(&mut table, "supports", SHELL_FIELDS)?;
         let loads = take_entries(&mut table, "loads", SHELL_FIELDS)?;
         let points = take_entries(&mut table, "points", SHELL_FIELDS)?;
         let checks = take_entries(&mut table, "checks", SHELL_FIELDS)?;
         let preset = ShellPreset {
+            sets,
             regions,
             supports,
             loads,
@@ -454,6 +466,21 @@ impl ShellPreset {
         }
         for (i, l) in self.loads.iter().enumerate() {
             validate_load(i, l)?;
+        }
+        for (i, b) in self.sets.iter().enumerate() {
+            validate_name(&format!("sets.{i}.name"), &b.name)?;
+            check(
+                !self.sets[..i].iter().any(|c| c.name == b.name),
+                &format!("sets.{i}.name"),
+                "unique among the [[sets]]",
+                format!("'{}' again", b.name),
+            )?;
+            check(
+                (0..3).all(|k| b.min[k] <= b.max[k]),
+                &format!("sets.{i}.max"),
+                format!("≥ sets.{i}.min = {:?} in every component", b.min),
+                format!("{:?}", b.max),
+            )?;
         }
         for (i, p) in self.points.iter().enumerate() {
             validate_name(&format!("points.{i}.name"), &p.name)?;
@@ -629,6 +656,7 @@ impl ShellPreset {
             thickness: self.material.thickness,
             thickness_strain: self.element.thickness_strain,
             regions: self.regions.clone(),
+            box_sets: self.sets.clone(),
             hinges: self.hinges.clone(),
             supports: self.supports.clone(),
             loads: self.loads.clone(),

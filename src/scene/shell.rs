@@ -158,6 +158,17 @@ pub struct RegionSpec {
     pub thickness: Option<f64>,
 }
 
+/// A surface set named by a box: the triangles whose centroids lie in it (so a generator's
+/// mesh can carry a magnetized or stiffer region, and keep it as the mesh is refined).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSetSpec {
+    pub name: String,
+    /// The box's lower and upper corners (mm).
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
 /// A named output point: the mean over a node set.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -186,6 +197,8 @@ pub struct ShellSpec {
     pub thickness: f64,
     pub thickness_strain: ThicknessStrain,
     pub regions: Vec<RegionSpec>,
+    /// Surface sets added to the mesh's before any set is looked up.
+    pub box_sets: Vec<BoxSetSpec>,
     /// Names of straight node sets along which the shell is hinged.
     pub hinges: Vec<String>,
     pub supports: Vec<SupportSpec>,
@@ -288,6 +301,45 @@ pub struct BuiltShell {
     pub support_dofs: Vec<Vec<usize>>,
 }
 
+/// `mesh` with each box set added as a surface set (`sets.<i>`), refused where its name is
+/// taken or it holds no triangle.
+fn with_box_sets(mesh: &Mesh, boxes: &[BoxSetSpec]) -> Result<Mesh, ShellSceneError> {
+    let mut mesh = mesh.clone();
+    for (i, b) in boxes.iter().enumerate() {
+        let taken = mesh.node_sets.contains_key(&b.name)
+            || mesh.edge_sets.contains_key(&b.name)
+            || mesh.triangle_sets.contains_key(&b.name);
+        if taken {
+            return Err(scene_error(
+                format!("sets.{i}.name"),
+                format!("the mesh already has a set '{}'", b.name),
+            ));
+        }
+        let inside = |p: Vector3<f64>| (0..3).all(|k| b.min[k] <= p[k] && p[k] <= b.max[k]);
+        let triangles: Vec<usize> = (0..mesh.triangles.len())
+            .filter(|&e| {
+                let centroid = mesh.triangles[e]
+                    .iter()
+                    .map(|&k| mesh.nodes[k])
+                    .sum::<Vector3<f64>>()
+                    / 3.0;
+                inside(centroid)
+            })
+            .collect();
+        if triangles.is_empty() {
+            return Err(scene_error(
+                format!("sets.{i}"),
+                format!(
+                    "the box {:?}..{:?} mm holds no triangle's centroid",
+                    b.min, b.max
+                ),
+            ));
+        }
+        mesh.triangle_sets.insert(b.name.clone(), triangles);
+    }
+    Ok(mesh)
+}
+
 /// The nodes of set `name`: a node set, else the nodes of a surface set.
 fn set_nodes(mesh: &Mesh, key: &str, name: &str) -> Result<Vec<usize>, ShellSceneError> {
     let nodes = if let Some(nodes) = mesh.node_sets.get(name) {
@@ -348,7 +400,7 @@ fn set_elements(mesh: &Mesh, key: &str, name: Option<&str>) -> Result<Vec<usize>
 
 /// Builds the model, its supports and loads, with every check of the module notes.
 pub fn build(spec: &ShellSpec) -> Result<BuiltShell, ShellSceneError> {
-    let mesh = &spec.mesh;
+    let mesh = &with_box_sets(&spec.mesh, &spec.box_sets)?;
     let hinges: Vec<HingeLine> = spec
         .hinges
         .iter()
