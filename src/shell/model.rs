@@ -18,7 +18,7 @@ use crate::mesh::Mesh;
 use crate::numerics::linalg::{LinalgError, SparseFactor, SparsePattern};
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
 use rayon::prelude::*;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// The coordinate axes' names, for messages.
 const AXES: [char; 3] = ['x', 'y', 'z'];
@@ -188,7 +188,10 @@ pub struct ShellModel {
     reference_triads: Vec<Triad>,
     reference_bubbles: Vec<Triad>,
     pub hinges: Vec<Hinge>,
-    erefs: Vec<ElementRef>,
+    /// Each element's reference data, built on first use: a model built only to be counted
+    /// (the explorer's plan of a run) never needs them, and every change to the reference
+    /// (thickness strain, regions, directors turned into a symmetry plane) only drops them.
+    erefs: OnceLock<Vec<ElementRef>>,
     elem_dofs: Vec<[usize; 15]>,
     /// Full → free numbering (`FIXED` for fixed DOFs).
     free: Vec<usize>,
@@ -355,7 +358,7 @@ impl ShellModel {
             })
             .collect();
         let nfull = 4 * nn + ns;
-        let mut model = ShellModel {
+        Ok(ShellModel {
             material,
             thickness,
             reference: mesh.nodes.clone(),
@@ -368,7 +371,7 @@ impl ShellModel {
             elem_slots,
             bubbles,
             hinges,
-            erefs: Vec::new(),
+            erefs: OnceLock::new(),
             elem_dofs,
             free: Vec::new(),
             nfree: 0,
@@ -388,21 +391,30 @@ impl ShellModel {
             strain: ThicknessStrain::default(),
             mirror: false,
             mesh,
-        };
-        model.set_thickness_strain(ThicknessStrain::default());
-        Ok(model)
+        })
     }
 
-    /// Switches the through-thickness strain model (rebuilds the element reference data).
+    /// Switches the through-thickness strain model (the element reference data are rebuilt
+    /// when next used).
     pub fn set_thickness_strain(&mut self, strain: ThicknessStrain) {
         self.strain = strain;
-        self.erefs = (0..self.element_count())
-            .map(|e| ElementRef::new(&self.reference_kin(e), &self.properties[e].material, strain))
-            .collect();
+        self.erefs = OnceLock::new();
     }
 
-    /// Gives the triangles `elements` their own material and thickness (mm) and rebuilds their
-    /// reference data; the rest keep theirs.
+    /// The element reference data, built now if a change dropped them.
+    fn erefs(&self) -> &[ElementRef] {
+        self.erefs.get_or_init(|| {
+            (0..self.element_count())
+                .map(|e| {
+                    let material = &self.properties[e].material;
+                    ElementRef::new(&self.reference_kin(e), material, self.strain)
+                })
+                .collect()
+        })
+    }
+
+    /// Gives the triangles `elements` their own material and thickness (mm); the rest keep
+    /// theirs (the reference data are rebuilt when next used).
     pub fn set_region_properties(
         &mut self,
         elements: &[usize],
@@ -418,10 +430,7 @@ impl ShellModel {
             }
             self.properties[e] = properties;
         }
-        for &e in elements {
-            self.erefs[e] =
-                ElementRef::new(&self.reference_kin(e), &properties.material, self.strain);
-        }
+        self.erefs = OnceLock::new();
         Ok(())
     }
 
@@ -571,7 +580,7 @@ impl ShellModel {
     /// any solve): a node on a symmetry plane of the whole body has its director in the
     /// plane, but the average of the normals on one side of it tilts it by half a cell's
     /// angle on a curved shell. The triads are rebuilt (Eq. 8, Eq. 18 on a hinge) and with
-    /// them the bubble triads and the element reference data.
+    /// them the bubble triads; the element reference data when next used.
     pub fn align_directors_to_plane(&mut self, nodes: &[usize], axis: usize) {
         let mut e_axis = Vector3::zeros();
         e_axis[axis] = 1.0;
@@ -599,7 +608,7 @@ impl ShellModel {
             self.bubbles[e] = bubble;
             self.reference_bubbles[e] = bubble;
         }
-        self.set_thickness_strain(self.strain);
+        self.erefs = OnceLock::new();
     }
 
     /// The DOFs a symmetry plane with normal along axis `axis` (0, 1, 2 for x, y, z) fixes at
@@ -784,7 +793,7 @@ impl ShellModel {
     pub fn element_force(&self, e: usize, want_tangent: bool) -> (EVec, EMat) {
         let kin = self.element_kin(e);
         let q = self.element_q(e);
-        let (mut f, mut k) = element::internal_force(&self.erefs[e], &kin, &q, want_tangent);
+        let (mut f, mut k) = element::internal_force(&self.erefs()[e], &kin, &q, want_tangent);
         if let Some(load) = &self.element_loads[e] {
             if load.acts_at(&self.level) {
                 let (fm, km) = load.force(&kin, &q, &self.level, want_tangent);
