@@ -135,6 +135,54 @@ impl Plot {
     }
 }
 
+impl Plot {
+    /// The corner whose legend box would cover the fewest data points (the first of `order`
+    /// on a tie), the box sized from the legend's rows and longest label at the default image
+    /// size (a row ≈ 22 px of the ≈ 470 px plot height, a character ≈ 9 px of ≈ 790 px); for
+    /// plots whose paths fill different corners from one run to the next.
+    pub fn quietest_corner(&self, order: &[LegendCorner]) -> LegendCorner {
+        let labels: Vec<&str> = self
+            .series
+            .iter()
+            .map(|s| s.label.as_str())
+            .filter(|l| !l.is_empty())
+            .collect();
+        let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+        let height = ((labels.len() as f64 * 22.0 + 24.0) / 470.0).min(1.0);
+        let width = ((longest as f64 * 9.0 + 60.0) / 790.0).min(1.0);
+        let (xs, ys) = data_bounds(self);
+        let fraction = |v: f64, r: &Range<f64>| (v - r.start) / (r.end - r.start);
+        let covered = |corner: LegendCorner| {
+            let (left, lower) = match corner {
+                LegendCorner::UpperLeft => (true, false),
+                LegendCorner::UpperRight => (false, false),
+                LegendCorner::LowerLeft => (true, true),
+                LegendCorner::LowerRight => (false, true),
+            };
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter())
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .filter(|p| {
+                    let (fx, fy) = (fraction(p.0, &xs), fraction(p.1, &ys));
+                    let in_x = if left { fx <= width } else { fx >= 1.0 - width };
+                    let in_y = if lower {
+                        fy <= height
+                    } else {
+                        fy >= 1.0 - height
+                    };
+                    in_x && in_y
+                })
+                .count()
+        };
+        order
+            .iter()
+            .copied()
+            .min_by_key(|&c| covered(c))
+            .unwrap_or(self.legend)
+    }
+}
+
 /// Colour-blind-safe categorical colours (Okabe–Ito); indices wrap around.
 const PALETTE: [RGBColor; 7] = [
     RGBColor(0, 114, 178),
@@ -566,6 +614,27 @@ fn padded(values: impl Iterator<Item = f64>) -> Range<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Paths through the lower right and the upper left leave the other two corners free;
+    /// the first free one in the order asked for is taken.
+    #[test]
+    fn the_legend_goes_to_a_corner_the_data_leave_free() {
+        let mut plot = Plot::new("t", "x", "y");
+        let diagonal: Vec<(f64, f64)> = (0..=20)
+            .map(|i| (f64::from(i), f64::from(20 - i)))
+            .collect();
+        plot.series.push(Series::line("a path", diagonal, 0));
+        let order = [
+            LegendCorner::UpperLeft,
+            LegendCorner::LowerRight,
+            LegendCorner::LowerLeft,
+            LegendCorner::UpperRight,
+        ];
+        assert_eq!(plot.quietest_corner(&order), LegendCorner::LowerLeft);
+        let rising: Vec<(f64, f64)> = (0..=20).map(|i| (f64::from(i), f64::from(i))).collect();
+        plot.series = vec![Series::line("a path", rising, 0)];
+        assert_eq!(plot.quietest_corner(&order), LegendCorner::UpperLeft);
+    }
 
     #[test]
     fn bounds_pad_and_handle_flat_and_empty_data() {

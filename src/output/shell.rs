@@ -201,7 +201,13 @@ pub fn load_displacement_plot(preset: &ShellPreset, run: &ShellRun) -> Plot {
         plot.series
             .push(Series::markers("reference (checks)", refs, 6));
     }
-    plot.legend = LegendCorner::LowerRight;
+    // the paths leave different corners free from one problem to the next
+    plot.legend = plot.quietest_corner(&[
+        LegendCorner::LowerRight,
+        LegendCorner::UpperLeft,
+        LegendCorner::LowerLeft,
+        LegendCorner::UpperRight,
+    ]);
     plot
 }
 
