@@ -227,6 +227,12 @@ impl Mesh {
 
     /// Unit normal of triangle `e` (outward for a closed, outward-oriented surface; +z for the
     /// flat generators). Zero for a degenerate triangle.
+    /// The centroid of triangle `e` (mm).
+    pub fn triangle_centroid(&self, e: usize) -> Vector3<f64> {
+        let [a, b, c] = self.triangles[e];
+        (self.nodes[a] + self.nodes[b] + self.nodes[c]) / 3.0
+    }
+
     pub fn triangle_normal(&self, e: usize) -> Vector3<f64> {
         let n = self.triangle_area_vector(e);
         let len = n.norm();

@@ -30,6 +30,7 @@ use crate::solver::static_::{solve_linear, RunStats};
 use crate::solver::{solve_static, NewtonOptions, SolveError, StepReport};
 use nalgebra::{DMatrix, Vector3};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// Linear (one step, small displacements) or nonlinear (load stepping).
@@ -303,7 +304,13 @@ pub struct BuiltShell {
 
 /// `mesh` with each box set added as a surface set (`sets.<i>`), refused where its name is
 /// taken or it holds no triangle.
-fn with_box_sets(mesh: &Mesh, boxes: &[BoxSetSpec]) -> Result<Mesh, ShellSceneError> {
+fn with_box_sets<'m>(
+    mesh: &'m Mesh,
+    boxes: &[BoxSetSpec],
+) -> Result<Cow<'m, Mesh>, ShellSceneError> {
+    if boxes.is_empty() {
+        return Ok(Cow::Borrowed(mesh));
+    }
     let mut mesh = mesh.clone();
     for (i, b) in boxes.iter().enumerate() {
         let taken = mesh.node_sets.contains_key(&b.name)
@@ -317,14 +324,7 @@ fn with_box_sets(mesh: &Mesh, boxes: &[BoxSetSpec]) -> Result<Mesh, ShellSceneEr
         }
         let inside = |p: Vector3<f64>| (0..3).all(|k| b.min[k] <= p[k] && p[k] <= b.max[k]);
         let triangles: Vec<usize> = (0..mesh.triangles.len())
-            .filter(|&e| {
-                let centroid = mesh.triangles[e]
-                    .iter()
-                    .map(|&k| mesh.nodes[k])
-                    .sum::<Vector3<f64>>()
-                    / 3.0;
-                inside(centroid)
-            })
+            .filter(|&e| inside(mesh.triangle_centroid(e)))
             .collect();
         if triangles.is_empty() {
             return Err(scene_error(
@@ -337,7 +337,7 @@ fn with_box_sets(mesh: &Mesh, boxes: &[BoxSetSpec]) -> Result<Mesh, ShellSceneEr
         }
         mesh.triangle_sets.insert(b.name.clone(), triangles);
     }
-    Ok(mesh)
+    Ok(Cow::Owned(mesh))
 }
 
 /// The nodes of set `name`: a node set, else the nodes of a surface set.
@@ -400,7 +400,8 @@ fn set_elements(mesh: &Mesh, key: &str, name: Option<&str>) -> Result<Vec<usize>
 
 /// Builds the model, its supports and loads, with every check of the module notes.
 pub fn build(spec: &ShellSpec) -> Result<BuiltShell, ShellSceneError> {
-    let mesh = &with_box_sets(&spec.mesh, &spec.box_sets)?;
+    let with_boxes = with_box_sets(&spec.mesh, &spec.box_sets)?;
+    let mesh: &Mesh = &with_boxes;
     let hinges: Vec<HingeLine> = spec
         .hinges
         .iter()

@@ -308,7 +308,7 @@ impl ShellModel {
         let mut elem_slots = Vec::with_capacity(mesh.triangles.len());
         let mut normal_sum: Vec<Vector3<f64>> = Vec::new();
         for (e, t) in mesh.triangles.iter().enumerate() {
-            let centroid = (mesh.nodes[t[0]] + mesh.nodes[t[1]] + mesh.nodes[t[2]]) / 3.0;
+            let centroid = mesh.triangle_centroid(e);
             let mut es = [0; 3];
             for k in 0..3 {
                 let n = t[k];
