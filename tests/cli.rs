@@ -835,6 +835,177 @@ fn bad_sweep_arguments_name_the_argument() {
     }
 }
 
+/// A two-parameter search on a coarse, short run (the paper's mesh width, 10 cells along,
+/// 16 steps per period, one skipped and two fitted periods at the accurate level): λ = 3.
+fn optimize_into(dir: &Path, budget: &str) -> Output {
+    let mut args = vec![
+        "optimize",
+        "presets/paper-protocol-a.toml",
+        "--vary",
+        "geometry.arm_magnetic_length=0.5:2",
+        "--vary",
+        "geometry.middle_length=1:3",
+        "--population",
+        "3",
+        "--screen-periods",
+        "1",
+        "--seed",
+        "5",
+        "--budget",
+        budget,
+        "--jobs",
+        "1",
+    ];
+    for set in [
+        "protocol.t_p1=0.1",
+        "protocol.t_final=0.2125",
+        "time.skip_periods=1",
+        "time.steps_per_period=16",
+        "geometry.arm_divisions_length=10",
+        "geometry.arm_divisions_width=3",
+        "geometry.middle_divisions_width=1",
+        "geometry.middle_divisions_length=2",
+        "geometry.edge_grading=1",
+    ] {
+        args.extend(["--set", set]);
+    }
+    args.extend(["--out", dir.to_str().unwrap()]);
+    let out = magswim(&args);
+    assert!(out.status.success(), "{args:?}\nstderr:\n{}", stderr(&out));
+    out
+}
+
+/// Copies the files of directory `from` (and its subdirectories) into `to`.
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let path = entry.unwrap().path();
+        let target = to.join(path.file_name().unwrap());
+        if path.is_dir() {
+            copy_dir(&path, &target);
+        } else {
+            std::fs::copy(&path, &target).unwrap();
+        }
+    }
+}
+
+/// `history.csv`'s rows, each split into its cells, the wall-time column left out (the one
+/// thing a rerun changes).
+fn history_table(dir: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let wall = header.iter().position(|h| *h == "wall_time_s").unwrap();
+    text.lines()
+        .map(|l| {
+            let mut cells: Vec<String> = l.split(',').map(String::from).collect();
+            cells.remove(wall);
+            cells
+        })
+        .collect()
+}
+
+/// Whether two history tables describe the same search: every candidate's parameters, level,
+/// generation, feasibility and verdict alike, and every measured number within 1e-12
+/// relative (the same point solved in two processes can differ in its last bit).
+fn assert_same_search(a: &[Vec<String>], b: &[Vec<String>]) {
+    assert_eq!(a.len(), b.len());
+    let params = 4..6;
+    for (ra, rb) in a.iter().zip(b) {
+        for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(x), Ok(y)) if !params.contains(&k) => {
+                    assert!(
+                        (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+                        "{ra:?}\n{rb:?}"
+                    )
+                }
+                _ => assert_eq!(x, y, "column {k}: {ra:?}\n{rb:?}"),
+            }
+        }
+    }
+}
+
+/// Needs the solver. A search writes its history, best design, summary and plot, and the
+/// best design is a runnable preset; the search resumed from its directory with files
+/// missing (a candidate of the second generation, the first generation's accurate re-run)
+/// runs only those and gives the uninterrupted search's history.
+#[test]
+fn an_optimisation_resumes_into_the_same_search() {
+    let root = scratch_dir("optimize");
+    let whole = root.join("whole");
+    optimize_into(&whole, "7");
+    let table = history_table(&whole);
+    assert_eq!(
+        table[0][..9].join(","),
+        "evaluation,level,generation,index,geometry.arm_magnetic_length,\
+         geometry.middle_length,speed,speed_error,velocity_mm_s"
+    );
+    let screened = table.iter().filter(|r| r[1] == "screen").count();
+    assert_eq!(
+        screened, 7,
+        "the budget counts screened evaluations: {table:?}"
+    );
+    let start = (&*table[2][1], &*table[2][3], &*table[2][11]);
+    assert_eq!(start, ("accurate", "0", "start"), "{:?}", table[2]);
+    for f in ["best.toml", "summary.json", "optimize.json"] {
+        assert!(whole.join(f).exists(), "{f}");
+    }
+    assert_png(&whole.join("optimize.png"));
+    let best = whole.join("best.toml");
+    let out = magswim(&["run", best.to_str().unwrap(), "--dry-run"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    // files lost: a candidate of the second generation, the first generation's re-run
+    let part = root.join("part");
+    copy_dir(&whole, &part);
+    std::fs::remove_file(part.join("screen/points/point-00005.json")).unwrap();
+    let _ = std::fs::remove_file(part.join("accurate/points/point-00001.json"));
+    std::fs::remove_file(part.join("history.csv")).unwrap();
+    let out = optimize_into(&part, "7");
+    let ran = stderr(&out).matches("  screen ").count();
+    assert_eq!(ran, 1, "only the lost candidate: {}", stderr(&out));
+    assert_same_search(&history_table(&part), &table);
+
+    let out = magswim(&[
+        "optimize",
+        "presets/paper-protocol-a.toml",
+        "--vary",
+        "geometry.arm_width=1:3",
+        "--out",
+        part.to_str().unwrap(),
+    ]);
+    assert_input_error(&out, "holds another search");
+}
+
+#[test]
+fn bad_optimize_arguments_name_the_argument() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--vary", "geometry.arm_width"], "'--vary' must be KEY=LO:HI"),
+        (&["--vary", "geometry.nope=1:2"], "'--vary' must be KEY=LO:HI with a swimmer preset field"),
+        (
+            &["--vary", "geometry.arm_width=3:1"],
+            "'--vary geometry.arm_width' must be a range LO:HI of finite numbers with LO < HI, got 3:1",
+        ),
+        (&["--vary", "geometry.arm_width=1:3", "--objective", "fast"], "'--objective' must be speed, speed-per-field"),
+        (&["--vary", "geometry.arm_width=1:3", "--constraint", "geometry.arm_width<3"], "'--constraint' must be KEY<=X or KEY>=X"),
+        (&["--vary", "geometry.arm_width=1:3", "--budget", "0"], "'--budget' must be in 1..=100000, got 0"),
+        (&["--vary", "geometry.arm_width=1:3", "--sigma", "2"], "'--sigma' must be a fraction of each range in (0, 1], got 2"),
+        (&["--vary", "geometry.arm_width=1:3", "--shard", "0/2"], "'--shard' must be K/N with 1 ≤ K ≤ N, got '0/2'"),
+    ];
+    for (extra, message) in cases {
+        let mut args = vec!["optimize", "presets/paper-protocol-a.toml"];
+        args.extend(*extra);
+        assert_input_error(&magswim(&args), message);
+    }
+    let out = magswim(&[
+        "optimize",
+        "presets/sphere-drag.toml",
+        "--vary",
+        "geometry.arm_width=1:3",
+    ]);
+    assert_input_error(&out, "`magswim optimize` runs swimmer presets");
+}
+
 #[test]
 fn help_lists_the_commands() {
     let out = magswim(&["--help"]);
@@ -1030,6 +1201,10 @@ fn readme_and_docs_document_every_preset_field_and_command() {
         "sweep.csv",
         "convergence.csv",
         "study.csv",
+        "history.csv",
+        "best.toml",
+        "optimize.png",
+        "optimize.json",
     ] {
         assert!(manual.contains(file), "docs/manual.md lacks {file}");
     }
@@ -1052,6 +1227,13 @@ fn readme_and_docs_document_every_preset_field_and_command() {
         "magswim study drag|near-wall|swimmer-dt|swimmer-mesh",
         "magswim study z-traces|step-out|field|magnetic-length|arm-spacing",
         "self_intersection_from_s",
+        "magswim optimize",
+        "--vary",
+        "--objective",
+        "--constraint",
+        "--budget",
+        "--seed",
+        "--screen-periods",
     ] {
         assert!(manual.contains(command), "docs/manual.md lacks {command}");
     }

@@ -5,6 +5,8 @@
 //! - [`progress`]: how far each point under way has got, for a monitor on another thread;
 //! - [`sweep`]: the swimming velocity against the field frequency, with the step-out;
 //! - [`param_sweep`]: sweeps of any swimmer preset fields, shards, a shared phase I;
+//! - [`optimize`]: the preset fields that maximise a swimmer objective (CMA-ES over two
+//!   accuracy levels, improvements counted only beyond the error estimates, resumable);
 //! - [`paper`]: the paper's studies (Figs. 7–11) as point lists;
 //! - [`convergence`]: any preset over mesh × time-step levels, Richardson estimates and the
 //!   Pareto front of wall time against error;
@@ -16,6 +18,7 @@
 pub mod convergence;
 pub mod cost_model;
 pub mod drag_studies;
+pub mod optimize;
 pub mod paper;
 pub mod param_sweep;
 pub mod progress;

@@ -67,6 +67,15 @@ pub struct PointRecord {
     /// model, so V after it is not physical), `None` when they never did.
     #[serde(default)]
     pub self_intersection_from_s: Option<f64>,
+    /// The field intensity b (N/(mm·A)) and period T (s) of the first oscillation, and the
+    /// body length (mm; B + 2L for the generator's swimmer): what the design objectives
+    /// scale V by ([`crate::campaign::optimize`]).
+    #[serde(default)]
+    pub field: Option<f64>,
+    #[serde(default)]
+    pub period_s: Option<f64>,
+    #[serde(default)]
+    pub body_length_mm: Option<f64>,
 }
 
 impl PointRecord {
@@ -90,6 +99,9 @@ impl PointRecord {
             status: String::new(),
             stopped_at_s: None,
             self_intersection_from_s: None,
+            field: None,
+            period_s: None,
+            body_length_mm: None,
         }
     }
 
@@ -403,6 +415,9 @@ pub fn measure_swimmer(
     if let Some(d) = spec.dimensionless() {
         (record.l_star, record.m_n, record.f_n) = (Some(d.l_star), Some(d.m_n), Some(d.f_n));
     }
+    if let Some((b, period, _)) = spec.oscillation() {
+        (record.field, record.period_s) = (Some(b), Some(period));
+    }
     let (mut steps, mut iterations) = start.map_or((0, 0), |c| {
         (c.steps.len(), c.steps.iter().map(|r| r.iterations).sum())
     });
@@ -465,6 +480,7 @@ fn record_run(
     record: &mut PointRecord,
 ) {
     (record.elements, record.nodes, record.dofs) = (run.elements, run.nodes, run.dofs);
+    record.body_length_mm = Some(run.body_length);
     record.self_intersection_from_s = run.self_intersection.as_ref().map(|r| r.first_time_s);
     record.stopped_at_s = run.stopped_at;
     let skip = spec.time.skip_periods;

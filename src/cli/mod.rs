@@ -6,6 +6,7 @@
 //! a bad `--set` override or bad command-line usage.
 
 mod convergence;
+mod optimize;
 mod paper;
 mod shell;
 mod study;
@@ -62,6 +63,12 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Merge the directories of one sweep's shards (--shard K/N) into one.
     SweepMerge(sweep::SweepMergeArgs),
+    /// Search swimmer preset fields for the design that maximises an objective (CMA-ES:
+    /// candidates screened in parallel on a shortened run, the best re-run accurately with
+    /// its error estimate, an improvement counted only beyond the error estimates); each
+    /// evaluation is written as it finishes (the same --out resumes), then history.csv,
+    /// best.toml, summary.json and optimize.png.
+    Optimize(optimize::OptimizeArgs),
     /// Open the interactive explorer (the default without a command) on a swimmer preset,
     /// by default protocol A (presets/paper-protocol-a.toml).
     Tui(TuiArgs),
@@ -178,6 +185,9 @@ pub fn execute(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<ExitCode>
         Some(Command::SweepMerge(args)) => {
             sweep::command_sweep_merge(&args).map(|()| ExitCode::SUCCESS)
         }
+        Some(Command::Optimize(args)) => {
+            optimize::command_optimize(&args).map(|()| ExitCode::SUCCESS)
+        }
         Some(Command::Tui(args)) => command_tui(args.preset.as_deref(), args.ascii),
         None => command_tui(None, false),
     }
@@ -196,6 +206,9 @@ pub fn exit_code(err: &anyhow::Error) -> ExitCode {
     let input = |c: &(dyn std::error::Error + 'static)| {
         c.is::<PresetError>()
             || c.is::<crate::campaign::param_sweep::GridError>()
+            || c.is::<crate::campaign::optimize::ProblemError>()
+            || c.downcast_ref::<crate::campaign::optimize::OptimizeError>()
+                .is_some_and(|e| e.is_input())
             || c.downcast_ref::<crate::campaign::convergence::ConvergenceError>()
                 .is_some_and(|e| e.is_input())
     };

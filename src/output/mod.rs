@@ -22,6 +22,8 @@
 //! - [`sweep`]: the files of a swimmer frequency sweep (`sweep.csv`, `sweep.png`);
 //! - [`param_sweep`]: the files of `magswim sweep` (manifest, one file per point,
 //!   `sweep.csv`, `sweep.png`);
+//! - [`optimize`]: the files of `magswim optimize` (manifest, one file per evaluation,
+//!   `history.csv`, `best.toml`, `summary.json`, `optimize.png`);
 //! - [`paper`]: the files of the paper's studies (`study.csv`, `study.md`, `study.png`,
 //!   `z_traces.csv`, `z_traces.png`).
 
@@ -31,6 +33,7 @@ pub mod convergence;
 pub mod csv;
 pub mod heatmap;
 pub mod json;
+pub mod optimize;
 pub mod paper;
 pub mod param_sweep;
 pub mod plot;
