@@ -146,8 +146,9 @@ fn bdf3_converges_at_third_order_in_the_step() {
     );
 }
 
-/// The swimmer is force-free at every converged step, and protocols A and B mirror each
-/// other (z_A = −z_B). Phase I at Δt = 0.15 s and a few steps of phase II (Δt = T/16).
+/// The swimmer is force-free at every converged step, spends power on the fluid at every
+/// one (Stokes flow dissipates: ∫ t·u dA ≥ 0, the discrete form positive where the swimmer
+/// moves), and protocols A and B mirror each other (z_A = −z_B, the same power). Phase I at Δt = 0.15 s and a few steps of phase II (Δt = T/16).
 #[test]
 fn swimmer_is_force_free_and_protocols_mirror() {
     for scheme in [TimeScheme::BackwardEuler, TimeScheme::Bdf2] {
@@ -178,6 +179,19 @@ fn force_free_and_mirrored(scheme: TimeScheme) {
                 s.max_nodal_fluid_force
             );
         }
+        assert!(
+            sa.fluid_power > 0.0,
+            "t = {}: power {:e}",
+            sa.time,
+            sa.fluid_power
+        );
+        assert!(
+            (sa.fluid_power - sb.fluid_power).abs() <= 1e-6 * sa.fluid_power,
+            "t = {}: power {:e} (A) against {:e} (B)",
+            sa.time,
+            sa.fluid_power,
+            sb.fluid_power
+        );
         assert!(
             (sa.tracked[2] + sb.tracked[2]).abs() <= 1e-6 * length,
             "t = {}: z_A = {}, z_B = {}",

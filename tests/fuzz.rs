@@ -265,6 +265,7 @@ fn answer_jobs(app: &mut App) {
                 field: [0.0, 0.0, -2.65e-4],
                 net_fluid_force: 0.0,
                 max_nodal_fluid_force: 1e-9,
+                fluid_power: 0.0,
                 bdf2: true,
                 bdf3: false,
             };

@@ -477,6 +477,7 @@ fn fake_steps(n: usize, scale: f64) -> Vec<(TimeStepReport, f64)> {
                 field: [0.0, 0.0, -TABLE1.field],
                 net_fluid_force: 0.0,
                 max_nodal_fluid_force: 0.0,
+                fluid_power: 0.0,
                 bdf2: true,
                 bdf3: false,
             };
@@ -917,6 +918,7 @@ fn ramp_steps(n: usize) -> Vec<TimeStepReport> {
             field: [0.0, 0.0, 0.0],
             net_fluid_force: 0.0,
             max_nodal_fluid_force: 0.0,
+            fluid_power: 0.0,
             bdf2: true,
             bdf3: false,
         })

@@ -37,13 +37,17 @@ pub enum Objective {
     SpeedPerField,
     /// |V| T / L: body lengths swum per field period.
     BodyLengthsPerPeriod,
+    /// η = P_tow / P̄: the power to tow the mean shape at V over the mean power spent on the
+    /// fluid ([`crate::scene::efficiency`]).
+    Efficiency,
 }
 
 impl Objective {
-    pub const ALL: [Objective; 3] = [
+    pub const ALL: [Objective; 4] = [
         Objective::Speed,
         Objective::SpeedPerField,
         Objective::BodyLengthsPerPeriod,
+        Objective::Efficiency,
     ];
 
     /// The name on the command line and in the files.
@@ -52,6 +56,7 @@ impl Objective {
             Objective::Speed => "speed",
             Objective::SpeedPerField => "speed-per-field",
             Objective::BodyLengthsPerPeriod => "body-lengths-per-period",
+            Objective::Efficiency => "efficiency",
         }
     }
 
@@ -65,26 +70,35 @@ impl Objective {
             Objective::Speed => "mm/s",
             Objective::SpeedPerField => "mm/s per N/(mm·A)",
             Objective::BodyLengthsPerPeriod => "body lengths per period",
+            Objective::Efficiency => "dimensionless",
         }
     }
 
-    /// The factor that turns |V| (mm/s) into this objective for a measured point: 1, 1/b or
-    /// T/L; `None` when the point lacks what it needs (no oscillation, b = 0).
+    /// The factor that turns |V| (mm/s) into this objective for a measured point: 1, 1/b,
+    /// T/L or η/|V|; `None` when the point lacks what it needs (no oscillation, b = 0, no
+    /// efficiency).
     fn scale(self, p: &PointRecord) -> Option<f64> {
         let s = match self {
             Objective::Speed => 1.0,
             Objective::SpeedPerField => 1.0 / p.field?,
             Objective::BodyLengthsPerPeriod => p.period_s? / p.body_length_mm?,
+            Objective::Efficiency => p.efficiency? / p.velocity?.abs(),
         };
         s.is_finite().then_some(s)
     }
 
-    /// The objective of a measured point and its error (from V's error estimate), `None`
-    /// without a velocity.
+    /// The objective of a measured point and its error from V's error estimate e: e times
+    /// the scale, and for the efficiency, whose towing power goes as V², 2e/|V| of it (the
+    /// mean power's own error is not estimated). `None` without a velocity.
     pub fn of(self, p: &PointRecord) -> Option<(f64, Option<f64>)> {
         let scale = self.scale(p)?;
         let v = p.velocity?;
-        Some((v.abs() * scale, p.velocity_error.map(|e| e * scale)))
+        let order = if self == Objective::Efficiency {
+            2.0
+        } else {
+            1.0
+        };
+        Some((v.abs() * scale, p.velocity_error.map(|e| order * e * scale)))
     }
 }
 
@@ -682,7 +696,7 @@ impl Search<'_> {
         };
         let infeasible = match (infeasible, objective) {
             (None, None) => Some(format!(
-                "no {} objective (no oscillation, or b = 0)",
+                "no {} objective (no oscillation, b = 0, or no efficiency)",
                 self.problem.objective.as_str()
             )),
             (i, _) => i,
@@ -991,6 +1005,9 @@ mod tests {
         assert!((o - 3e4).abs() < 1e-9 && (e.unwrap() - 1.5e3).abs() < 1e-9);
         let (o, _) = Objective::BodyLengthsPerPeriod.of(&r).unwrap();
         assert!((o - 0.01).abs() < 1e-15);
+        r.efficiency = Some(0.004);
+        let (o, e) = Objective::Efficiency.of(&r).unwrap();
+        assert!((o - 0.004).abs() < 1e-15 && (e.unwrap() - 0.004 * 0.1).abs() < 1e-15);
         r.field = Some(0.0);
         assert_eq!(Objective::SpeedPerField.of(&r), None);
     }

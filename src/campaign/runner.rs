@@ -17,6 +17,7 @@
 //!   `on_point` sees it.
 
 use super::progress::PointsProgress;
+use crate::scene::efficiency::PowerMeter;
 use crate::scene::swimmer::{self, swimming_velocity, Checkpoint, SwimmerRun, SwimmerSpec};
 use crate::scene::velocity_error;
 use crate::solver::coupled::{TimeStepReport, TransientError};
@@ -76,6 +77,15 @@ pub struct PointRecord {
     pub period_s: Option<f64>,
     #[serde(default)]
     pub body_length_mm: Option<f64>,
+    /// The mean power spent on the fluid over the fitted periods and the power to tow the
+    /// mean shape at V (N·mm/s), and their ratio, the efficiency
+    /// ([`crate::scene::efficiency`]); `None` when the run ended before two fitted points.
+    #[serde(default)]
+    pub swimming_power: Option<f64>,
+    #[serde(default)]
+    pub towing_power: Option<f64>,
+    #[serde(default)]
+    pub efficiency: Option<f64>,
 }
 
 impl PointRecord {
@@ -102,6 +112,9 @@ impl PointRecord {
             field: None,
             period_s: None,
             body_length_mm: None,
+            swimming_power: None,
+            towing_power: None,
+            efficiency: None,
         }
     }
 
@@ -421,7 +434,9 @@ pub fn measure_swimmer(
     let (mut steps, mut iterations) = start.map_or((0, 0), |c| {
         (c.steps.len(), c.steps.iter().map(|r| r.iterations).sum())
     });
-    let mut count = |r: &TimeStepReport, _: &crate::shell::ShellModel| {
+    let mut meter = PowerMeter::new(spec);
+    let mut count = |r: &TimeStepReport, model: &crate::shell::ShellModel| {
+        meter.step(r, model);
         steps += 1;
         iterations += r.iterations;
         if let Some((p, index)) = progress {
@@ -438,6 +453,14 @@ pub fn measure_swimmer(
         Err(e) => record.status = e.to_string(),
         Ok(run) => {
             record_run(spec, &run, watch.and_then(|w| w.velocity), record);
+            if let Some(v) = record.velocity {
+                // a towing solve that fails leaves the efficiency out, not the point
+                if let Ok(Some(e)) = meter.finish(v, &spec.fluid()) {
+                    record.swimming_power = Some(e.swimming_power);
+                    record.towing_power = Some(e.towing_power);
+                    record.efficiency = Some(e.efficiency);
+                }
+            }
             if error_estimate && record.velocity.is_some() {
                 if let Some((p, index)) = progress {
                     p.estimating(index);
@@ -594,6 +617,7 @@ mod tests {
                 field: [0.0; 3],
                 net_fluid_force: 0.0,
                 max_nodal_fluid_force: 0.0,
+                fluid_power: 0.0,
                 bdf2: true,
                 bdf3: false,
             });

@@ -32,8 +32,9 @@ pub struct OptimizeArgs {
     /// --vary geometry.arm_magnetic_length=0.5:3.
     #[arg(long, value_name = "KEY=LO:HI", required = true)]
     pub vary: Vec<String>,
-    /// What to maximise: speed (|V|, mm/s), speed-per-field (|V|/b, mm/s per N/(mm·A)) or
-    /// body-lengths-per-period (|V| T / (B + 2L)).
+    /// What to maximise: speed (|V|, mm/s), speed-per-field (|V|/b, mm/s per N/(mm·A)),
+    /// body-lengths-per-period (|V| T / (B + 2L)) or efficiency (the power to tow the mean
+    /// shape at V over the mean power spent on the fluid).
     #[arg(long, value_name = "O", default_value = "speed")]
     pub objective: String,
     /// A bound on any preset field of a candidate, KEY<=X or KEY>=X (repeatable); a

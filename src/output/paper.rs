@@ -338,6 +338,7 @@ mod tests {
             field: [0.0; 3],
             net_fluid_force: 0.0,
             max_nodal_fluid_force: 0.0,
+            fluid_power: 0.0,
             bdf2: false,
             bdf3: false,
         }

@@ -9,6 +9,7 @@
 //!   its post-processing [`swimmer_post`] (the shapes recorded during a run, the tractions,
 //!   fluid forces and velocities of the VTK frames, the flow slice);
 //! - [`velocity_error`]: the error estimate of a swimming velocity, by companion runs;
+//! - [`efficiency`]: the swimmer's efficiency, towing power over the mean power spent;
 //! - [`mesh_body`]: shell bodies read from Gmsh meshes;
 //! - [`shell`]: a static shell on any mesh, supports and loads on its named sets;
 //! - [`schema`]: the documented keys of a scene's specification.
@@ -16,6 +17,7 @@
 pub mod cantilever;
 pub mod dimensionless;
 pub mod drag;
+pub mod efficiency;
 pub mod magnetic_strip;
 pub mod mesh_body;
 pub mod schema;

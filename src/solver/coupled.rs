@@ -29,7 +29,7 @@ use crate::numerics::linalg::{dot, DenseLu};
 use crate::shell::loads::LoadCase;
 use crate::shell::model::Snapshot;
 use crate::shell::ShellModel;
-use crate::stokes::assembly::{assemble_h, assemble_h_mirrored, Surface};
+use crate::stokes::assembly::{assemble_h, assemble_h_mirrored, nodal_forces, Surface};
 use crate::stokes::quadrature::Quadrature;
 use crate::stokes::scene::solve_dense;
 use crate::stokes::{BemOptions, StokesError};
@@ -183,6 +183,10 @@ pub struct TimeStepReport {
     pub net_fluid_force: f64,
     /// max_k |f_f,k| (N).
     pub max_nodal_fluid_force: f64,
+    /// The power the whole body spends on the fluid, −Σ_k f_f,k · U̇_k (N·mm/s = 10⁻³ W),
+    /// with Eq. 43's velocity U̇ of the step: the discrete ∫ t·u dA, ≥ 0 (Stokes flow
+    /// dissipates); zero without a fluid.
+    pub fluid_power: f64,
     /// Whether the step used BDF2 (else backward Euler: the first step of a motion, after a
     /// step growth beyond [`BDF2_MAX_RATIO`], or with `TimeScheme::BackwardEuler`).
     pub bdf2: bool,
@@ -369,6 +373,45 @@ fn whole_fluid_forces(ff: &[Vector3<f64>], x: &[Vector3<f64>], mirror: bool) -> 
         });
     }
     (net.norm(), largest)
+}
+
+/// The power a body spends on the fluid, −Σ_k f_k · u_k (N·mm/s), from the fluid's nodal
+/// forces on it `ff` (N) and its nodal velocities (mm/s): the discrete ∫ t·u dA of the
+/// single-layer solution. Of a mirror half (`mirror`, velocities with no x part on the plane)
+/// the whole spends twice the half's: each node off the plane has its image with the
+/// reflected force and velocity, and at a plane node the whole's force is twice the half's
+/// y–z part.
+pub fn fluid_power(ff: &[Vector3<f64>], velocity: &[Vector3<f64>], mirror: bool) -> f64 {
+    let half: f64 = ff.iter().zip(velocity).map(|(f, u)| -f.dot(u)).sum();
+    if mirror {
+        2.0 * half
+    } else {
+        half
+    }
+}
+
+/// The power (N·mm/s) needed to tow `surface` rigidly at `velocity` (mm/s) through the
+/// fluid: the single-layer tractions of the uniform velocity (Eq. 31), their nodal forces
+/// (Eq. 33) and [`fluid_power`]. With `mirror` the surface is the x ≥ 0 half of a mirror
+/// symmetric one (plane nodes at x = 0 exactly) and `velocity` must have no x part.
+pub fn towing_power(
+    surface: &Mesh,
+    velocity: Vector3<f64>,
+    fluid: &Fluid,
+    mirror: bool,
+) -> Result<f64, StokesError> {
+    let (h, n3) = assemble_fluid_h(surface, fluid, mirror);
+    let rhs: Vec<f64> = surface
+        .nodes
+        .iter()
+        .flat_map(|_| [velocity.x, velocity.y, velocity.z])
+        .collect();
+    let t: Vec<Vector3<f64>> = solve_dense(&h, n3, &rhs)?
+        .chunks(3)
+        .map(|c| Vector3::new(c[0], c[1], c[2]))
+        .collect();
+    let u = vec![velocity; surface.nodes.len()];
+    Ok(fluid_power(&nodal_forces(surface, &t), &u, mirror))
 }
 
 /// The fluid tractions `t = H⁻¹ U̇` (Eq. 31) on `surface` for the nodal velocities
@@ -559,6 +602,11 @@ pub fn solve_transient(
             cancel, activity,
         ) {
             Ok((iterations, residual, ff)) => {
+                // before the history moves on: the power needs the step's U̇ (Eq. 43)
+                let power = fluid.map_or(0.0, |_| {
+                    let velocity = structural_velocity(&x_n, &model.x, previous, dt_step);
+                    fluid_power(&ff, &velocity, model.is_mirror_half())
+                });
                 predict = true;
                 if period > 0 {
                     states.push_back(model.snapshot());
@@ -584,6 +632,7 @@ pub fn solve_transient(
                         field: [b.x, b.y, b.z],
                         net_fluid_force: net,
                         max_nodal_fluid_force: max_nodal,
+                        fluid_power: power,
                         bdf2,
                         bdf3,
                     },
@@ -868,7 +917,6 @@ fn time_step(
 mod tests {
     use super::*;
     use crate::reference::stokes_drag;
-    use crate::stokes::assembly::nodal_forces;
 
     /// Positions of three nodes on a curved path, at t_{n−1}, t_n and t_{n+1}.
     fn path(t: f64) -> Vec<Vector3<f64>> {
@@ -976,6 +1024,40 @@ mod tests {
         assert!(equal.lookback(TimeScheme::BackwardEuler, 0.1).is_none());
         let changed = StepHistory::after(Some(first), x(1.0), 0.05);
         assert!(changed.earlier.is_none());
+    }
+
+    #[test]
+    fn towing_a_sphere_takes_stokes_drag_times_speed() {
+        // P = F U = 6π μ a U² (Stokes 1851), within the 2% of the drag test below
+        let (mu, radius, speed) = (1e-9, 0.5, 4.0);
+        let fluid = Fluid {
+            viscosity: mu,
+            bem: BemOptions::default(),
+        };
+        let sphere = Mesh::icosphere(Vector3::zeros(), radius, 2);
+        let p = towing_power(&sphere, Vector3::new(0.0, 0.0, speed), &fluid, false).unwrap();
+        let exact = stokes_drag(mu, radius, speed) * speed;
+        assert!((p - exact).abs() < 0.02 * exact, "{p} vs {exact}");
+    }
+
+    #[test]
+    fn a_mirror_half_tows_like_the_whole() {
+        // Table 1's flat swimmer towed along z: the half with the mirrored fluid spends what
+        // the whole does (the same single-layer problem, to the solve's round-off)
+        let body = crate::mesh::SwimmerGeometry::default().build().unwrap();
+        let half = crate::mesh::mirror::MirrorHalf::of(&body.mesh).unwrap();
+        let fluid = Fluid {
+            viscosity: 1e-9,
+            bem: BemOptions::default(),
+        };
+        let v = Vector3::new(0.0, 0.0, -5.8);
+        let whole = towing_power(&body.mesh, v, &fluid, false).unwrap();
+        let mirrored = towing_power(&half.mesh, v, &fluid, true).unwrap();
+        assert!(whole > 0.0);
+        assert!(
+            (whole - mirrored).abs() < 1e-9 * whole,
+            "{whole} vs {mirrored}"
+        );
     }
 
     #[test]
