@@ -415,6 +415,133 @@ fn the_sweep_dialog_names_a_bad_field_then_starts_a_sweep_job() {
     assert!(!a.is_busy());
 }
 
+/// The optimisation dialog (O): a budget too small for a generation is refused, then the
+/// search starts as a job on the panel's design with the dialog's fields, ranges, objective
+/// and budget; its outcomes show the best design, which b takes into the panel.
+#[test]
+fn the_optimisation_dialog_starts_a_search_whose_best_b_takes_into_the_panel() {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('O'));
+    assert_eq!(a.mode, Mode::Optimize);
+    let setup = a.optimize_setup.clone().unwrap();
+    let on: Vec<&str> = setup.rows.iter().filter(|r| r.on).map(|r| r.key).collect();
+    assert_eq!(
+        on,
+        [
+            "geometry.arm_magnetic_length",
+            "geometry.middle_length",
+            "geometry.hinge_offset"
+        ]
+    );
+    // to the budget line: 5 (λ = 7 for three fields needs 8)
+    for _ in 0..setup.lines() {
+        press(&mut a, KeyCode::Down);
+    }
+    typ(&mut a, "5");
+    press(&mut a, KeyCode::Enter);
+    let m = a.message.clone().unwrap();
+    assert!(
+        m.error
+            && m.text
+                .contains("at least 1 + λ = 8 evaluations for 3 fields, got 5"),
+        "{m:?}"
+    );
+    assert!(submitted(&mut a).is_empty());
+    typ(&mut a, "0");
+    // the objective: one line up, cycled once
+    press(&mut a, KeyCode::Up);
+    press(&mut a, KeyCode::Char(' '));
+    press(&mut a, KeyCode::Enter);
+    let job = submitted(&mut a).remove(0);
+    let JobKind::Optimize {
+        problem, budget, ..
+    } = &job.kind
+    else {
+        panic!("an optimisation job");
+    };
+    assert_eq!(
+        (*budget, problem.objective.as_str()),
+        (50, "speed-per-field")
+    );
+    assert_eq!(problem.parameters[0].key, "geometry.arm_magnetic_length");
+    assert_eq!(
+        (problem.parameters[0].lower, problem.parameters[0].upper),
+        (0.5, 2.0)
+    );
+    assert_eq!(a.chart, ChartKind::Optimize);
+    assert!(a.is_busy());
+    press(&mut a, KeyCode::Char('b'));
+    assert!(a
+        .message
+        .clone()
+        .unwrap()
+        .text
+        .contains("no feasible design yet"));
+    worker(
+        &mut a,
+        WorkerMsg::OptimizeOutcome {
+            id: job.id,
+            outcome: Box::new(outcome(problem)),
+            done: true,
+        },
+    );
+    assert!(!a.is_busy());
+    press(&mut a, KeyCode::Char('b'));
+    let text = |a: &App, key: &str| a.form.rows[a.form.index_of(key).unwrap()].text.clone();
+    assert_eq!(text(&a, "geometry.arm_magnetic_length"), "1.75");
+    assert_eq!(text(&a, "geometry.middle_length"), "1.25");
+    assert!(a.form.is_edited() && a.form.is_valid());
+}
+
+/// A finished search of `problem` (synthetic numbers): the start design, then a better one
+/// at L_m = 1.75, B = 1.25, hinge offset 0.5 mm.
+fn outcome(problem: &magswim::campaign::optimize::Problem) -> magswim::campaign::optimize::Outcome {
+    use magswim::campaign::optimize::{Evaluation, Level, Outcome, Stop, Verdict};
+    let design = |index: usize, values: Vec<f64>, v: f64, e: Option<f64>| PointRecord {
+        velocity: Some(v),
+        velocity_error: e,
+        field: Some(2.65e-4),
+        status: "ok".into(),
+        ..PointRecord::new(index, values)
+    };
+    let eval = |level, record: PointRecord, verdict| {
+        let (objective, objective_error) = problem.objective.of(&record).unwrap();
+        Evaluation {
+            level,
+            generation: None,
+            objective: Some(objective),
+            objective_error,
+            record,
+            infeasible: None,
+            verdict,
+        }
+    };
+    let start = vec![1.0, 2.0, 0.0];
+    let best = vec![1.75, 1.25, 0.5];
+    Outcome {
+        evaluations: vec![
+            eval(Level::Screen, design(0, start.clone(), -5.81, None), None),
+            eval(
+                Level::Accurate,
+                design(0, start, -5.82, Some(0.27)),
+                Some(Verdict::Start),
+            ),
+            eval(Level::Screen, design(1, best.clone(), -7.1, None), None),
+            eval(
+                Level::Accurate,
+                design(1, best, -7.2, Some(0.3)),
+                Some(Verdict::Improvement),
+            ),
+        ],
+        start: Some(1),
+        best: Some(3),
+        generations: problem.generations(50),
+        stop: Stop::Budget,
+        mean: vec![1.7, 1.3, 0.5],
+        spread: vec![0.1, 0.1, 0.1],
+    }
+}
+
 fn point(index: usize, omega: f64, velocity: f64) -> PointRecord {
     PointRecord {
         velocity: Some(velocity),
@@ -763,6 +890,30 @@ snapshot!(screen_finished, finished());
 snapshot!(screen_error_invalid_input, invalid());
 snapshot!(screen_error_failed_run, failed());
 snapshot!(screen_sweep_running, sweeping());
+snapshot!(screen_optimize_dialog, {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('O'));
+    a
+});
+snapshot!(screen_optimize_done, {
+    let mut a = app();
+    press(&mut a, KeyCode::Char('O'));
+    press(&mut a, KeyCode::Enter);
+    let job = submitted(&mut a).remove(0);
+    let JobKind::Optimize { problem, .. } = &job.kind else {
+        panic!("an optimisation job");
+    };
+    let o = outcome(problem);
+    worker(
+        &mut a,
+        WorkerMsg::OptimizeOutcome {
+            id: job.id,
+            outcome: Box::new(o),
+            done: true,
+        },
+    );
+    a
+});
 snapshot!(screen_help, {
     let mut a = app();
     press(&mut a, KeyCode::Char('?'));

@@ -20,7 +20,8 @@
 //! recorded value instead of running it and continues exactly as an uninterrupted run with
 //! the same seed would, and a shard runs its part of the first generation that is incomplete.
 
-use super::param_sweep::{Axis, Grid, PointDef, PointRecord};
+use super::param_sweep::{Axis, Grid, PointDef, PointRecord, SweepOptions};
+use super::runner::Jobs;
 use crate::numerics::cmaes::{Cmaes, CmaesError};
 use crate::preset::swimmer::swimmer_fields;
 use crate::preset::{apply_overrides, doc_key, field_doc, Preset};
@@ -739,6 +740,52 @@ impl Search<'_> {
             self.best_screen = Some(screened);
         }
     }
+}
+
+/// How the campaign runner runs a level's candidates, `jobs` at a time: the screen cuts each
+/// periodic phase to the preset's `skip` periods plus [`Problem::screen_periods`] and skips
+/// the error estimate; the accurate level runs the preset as it is, with its estimate.
+pub fn level_options(problem: &Problem, level: Level, skip: usize, jobs: Jobs) -> SweepOptions {
+    match level {
+        Level::Screen => SweepOptions {
+            periods: Some(skip + problem.screen_periods),
+            error_estimate: false,
+            jobs,
+            ..SweepOptions::default()
+        },
+        Level::Accurate => SweepOptions {
+            error_estimate: true,
+            jobs,
+            ..SweepOptions::default()
+        },
+    }
+}
+
+/// The start design: the preset's value of each varied field (`base` resolved), clamped into
+/// its range, or the range's middle where the preset has none; with a note for each value
+/// that had to be clamped.
+pub fn start_values(problem: &Problem, base: &toml::Table) -> (Vec<f64>, Vec<String>) {
+    let resolved = resolved_table(base.clone());
+    let mut notes = Vec::new();
+    let values = problem
+        .parameters
+        .iter()
+        .map(
+            |p| match resolved.as_ref().and_then(|t| lookup(t, &p.key)) {
+                Some(v) if (p.lower..=p.upper).contains(&v) => v,
+                Some(v) => {
+                    let c = v.clamp(p.lower, p.upper);
+                    notes.push(format!(
+                        "the preset's {} = {v} lies outside [{}, {}]: the search starts at {c}",
+                        p.key, p.lower, p.upper
+                    ));
+                    c
+                }
+                None => 0.5 * (p.lower + p.upper),
+            },
+        )
+        .collect();
+    (values, notes)
 }
 
 /// The preset table with every default filled in (`None` when it is not a valid swimmer

@@ -5,10 +5,10 @@
 
 use super::default_output_dir;
 use crate::campaign::optimize::{
-    lookup, resolved_table, search, FieldBound, Level, Objective, OptimizeError, Outcome,
+    level_options, search, start_values, FieldBound, Level, Objective, OptimizeError, Outcome,
     Parameter, Problem, ProblemError, Schedule, Stop,
 };
-use crate::campaign::param_sweep::{run_defs, PointDef, PointRecord, SweepOptions};
+use crate::campaign::param_sweep::{run_defs, PointDef, PointRecord};
 use crate::campaign::runner::Jobs;
 use crate::output::optimize::{
     read_known, read_manifest, summary, write_evaluation, write_manifest, write_outputs, Manifest,
@@ -174,7 +174,10 @@ pub fn command_optimize(args: &OptimizeArgs) -> Result<()> {
         .into());
     };
     let name = swimmer.name.clone();
-    let start = start_values(&problem, &base);
+    let (start, notes) = start_values(&problem, &base);
+    for note in notes {
+        eprintln!("note: {note}");
+    }
     let dir = match &args.out {
         Some(d) => d.clone(),
         None => default_output_dir(&name, SystemTime::now())
@@ -265,32 +268,6 @@ pub fn command_optimize(args: &OptimizeArgs) -> Result<()> {
     Ok(())
 }
 
-/// The start design: the preset's value of each varied field, clamped into its range (said
-/// on stderr), or the range's middle where the preset has none.
-fn start_values(problem: &Problem, base: &toml::Table) -> Vec<f64> {
-    let resolved = resolved_table(base.clone());
-    problem
-        .parameters
-        .iter()
-        .map(|p| {
-            let middle = 0.5 * (p.lower + p.upper);
-            match resolved.as_ref().and_then(|t| lookup(t, &p.key)) {
-                Some(v) if (p.lower..=p.upper).contains(&v) => v,
-                Some(v) => {
-                    let c = v.clamp(p.lower, p.upper);
-                    eprintln!(
-                        "note: the preset's {} = {v} lies outside [{}, {}]: the search starts \
-                         at {c}",
-                        p.key, p.lower, p.upper
-                    );
-                    c
-                }
-                None => middle,
-            }
-        })
-        .collect()
-}
-
 /// Runs `defs` at `level` through the campaign runner, `jobs` at a time, writing each
 /// evaluation's file as it finishes (a failure to write stops the search: it would be lost).
 #[allow(clippy::too_many_arguments)]
@@ -304,19 +281,7 @@ fn run_level(
     skip: usize,
     jobs: usize,
 ) -> Result<Vec<PointRecord>, OptimizeError> {
-    let opts = match level {
-        Level::Screen => SweepOptions {
-            periods: Some(skip + problem.screen_periods),
-            error_estimate: false,
-            jobs: Jobs::Threads(jobs),
-            ..SweepOptions::default()
-        },
-        Level::Accurate => SweepOptions {
-            error_estimate: true,
-            jobs: Jobs::Threads(jobs),
-            ..SweepOptions::default()
-        },
-    };
+    let opts = level_options(problem, level, skip, Jobs::Threads(jobs));
     let cancel = AtomicBool::new(false);
     let failure = Mutex::new(None::<String>);
     let done = Mutex::new(0usize);

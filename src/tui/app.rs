@@ -4,6 +4,7 @@
 
 use super::files::{self, PresetEntry, TraceExport};
 use super::form::{Form, Kind};
+use super::optimize::{Column, OptimizeSetup, OptimizeState, OptimizeView};
 use super::worker::{Job, JobKind, RunTotals, WorkerMsg};
 use crate::campaign::progress::PointsProgress;
 use crate::campaign::runner::PointRecord;
@@ -112,6 +113,20 @@ pub enum ChartKind {
     Trace,
     /// Velocity against frequency, from the last sweep.
     Sweep,
+    /// The optimisation's objective against its evaluations, the best design beside the
+    /// panel's.
+    Optimize,
+}
+
+impl ChartKind {
+    /// The chart `v` switches to.
+    fn next(self) -> ChartKind {
+        match self {
+            ChartKind::Trace => ChartKind::Sweep,
+            ChartKind::Sweep => ChartKind::Optimize,
+            ChartKind::Optimize => ChartKind::Trace,
+        }
+    }
 }
 
 /// Where a sweep is.
@@ -219,6 +234,8 @@ pub enum Mode {
     Save { name: String },
     /// The frequency sweep dialog (its texts are [`App::sweep_setup`]).
     Sweep,
+    /// The optimisation dialog (its texts are [`App::optimize_setup`]).
+    Optimize,
     /// A yes/no question.
     Confirm(Question),
 }
@@ -251,6 +268,9 @@ impl Question {
             Question::Restart(Start::Sweep) => {
                 "A job is running. Cancel it and start the sweep?".into()
             }
+            Question::Restart(Start::Optimize) => {
+                "A job is running. Cancel it and start the optimisation?".into()
+            }
             Question::Overwrite { name } => format!(
                 "'{}' exists. Overwrite it?",
                 files::preset_path(presets_dir, name).display()
@@ -282,6 +302,7 @@ impl Question {
 pub enum Start {
     Run,
     Sweep,
+    Optimize,
 }
 
 /// Where a run is.
@@ -388,6 +409,10 @@ pub struct App {
     pub previous: Option<Vec<(f64, f64)>>,
     pub sweep: Option<SweepView>,
     pub sweep_setup: SweepSetup,
+    /// The last optimisation, and its dialog as last typed (made from the panel when first
+    /// opened).
+    pub optimize: Option<OptimizeView>,
+    pub optimize_setup: Option<OptimizeSetup>,
     pub chart: ChartKind,
     pub message: Option<Message>,
     pub presets_dir: PathBuf,
@@ -418,6 +443,8 @@ impl App {
             previous: None,
             sweep: None,
             sweep_setup: SweepSetup::default(),
+            optimize: None,
+            optimize_setup: None,
             chart: ChartKind::Trace,
             message: None,
             presets_dir,
@@ -436,6 +463,7 @@ impl App {
     pub fn is_busy(&self) -> bool {
         self.run.as_ref().is_some_and(RunView::is_active)
             || self.sweep.as_ref().is_some_and(SweepView::is_active)
+            || self.optimize.as_ref().is_some_and(OptimizeView::is_active)
     }
 
     fn info(&mut self, text: impl Into<String>) {
@@ -481,6 +509,7 @@ impl App {
             Mode::Picker { entries, selected } => self.key_picker(key.code, entries, selected),
             Mode::Save { name } => self.key_save(key.code, name),
             Mode::Sweep => self.key_sweep(key.code),
+            Mode::Optimize => self.key_optimize(key.code),
             Mode::Confirm(q) => self.key_confirm(key.code, q),
         }
     }
@@ -510,6 +539,10 @@ impl App {
             KeyCode::Char('e') => match self.chart {
                 ChartKind::Trace => self.export_trace(),
                 ChartKind::Sweep => self.export_sweep(),
+                ChartKind::Optimize => self.error(
+                    "the optimisation is not exported from here: `magswim optimize` writes its \
+                     history, best.toml and plot (b takes the best design into the panel, s saves it)",
+                ),
             },
             KeyCode::Char('w') => {
                 self.sweep_setup.fresh = true;
@@ -520,12 +553,20 @@ impl App {
                     );
                 }
             }
-            KeyCode::Char('v') => {
-                self.chart = match self.chart {
-                    ChartKind::Trace => ChartKind::Sweep,
-                    ChartKind::Sweep => ChartKind::Trace,
+            KeyCode::Char('v') => self.chart = self.chart.next(),
+            KeyCode::Char('O') => {
+                if self.optimize_setup.is_none() {
+                    self.optimize_setup = Some(OptimizeSetup::new(&self.form));
+                }
+                self.mode = Mode::Optimize;
+                if self.is_busy() {
+                    self.info(
+                        "a job is running: Enter in the optimisation dialog asks before \
+                         cancelling it",
+                    );
                 }
             }
+            KeyCode::Char('b') => self.take_best(),
             KeyCode::Char('o') | KeyCode::Char('l') => self.open_picker(),
             KeyCode::Char('s') => {
                 self.mode = Mode::Save {
@@ -690,6 +731,7 @@ impl App {
                 match start {
                     Start::Run => self.start_run(),
                     Start::Sweep => self.start_sweep(),
+                    Start::Optimize => self.start_optimize(),
                 }
             }
             Question::Overwrite { name } => self.save(&name, true),
@@ -969,6 +1011,10 @@ impl App {
             sweep.cancel.store(true, Ordering::Relaxed);
             any = true;
         }
+        if let Some(o) = self.optimize.as_ref().filter(|o| o.is_active()) {
+            o.cancel.store(true, Ordering::Relaxed);
+            any = true;
+        }
         if any {
             self.info("cancelling…");
         } else {
@@ -980,6 +1026,10 @@ impl App {
     pub fn on_worker(&mut self, msg: WorkerMsg) {
         if self.sweep.as_ref().is_some_and(|s| s.id == msg.id()) {
             self.on_sweep(msg);
+            return;
+        }
+        if self.optimize.as_ref().is_some_and(|o| o.id == msg.id()) {
+            self.on_optimize(msg);
             return;
         }
         let Some(run) = self.run.as_mut().filter(|r| r.id == msg.id()) else {
@@ -1078,8 +1128,189 @@ impl App {
                 run.state = RunState::Failed(message.clone());
                 self.error(format!("run failed: {message}"));
             }
-            WorkerMsg::SweepPoint { .. } | WorkerMsg::SweepDone { .. } => {}
+            WorkerMsg::SweepPoint { .. }
+            | WorkerMsg::SweepDone { .. }
+            | WorkerMsg::OptimizeEvaluation { .. }
+            | WorkerMsg::OptimizeOutcome { .. } => {}
         }
+    }
+
+    fn on_optimize(&mut self, msg: WorkerMsg) {
+        let Some(o) = self.optimize.as_mut() else {
+            return;
+        };
+        match msg {
+            WorkerMsg::OptimizeEvaluation { .. } => o.evaluations += 1,
+            WorkerMsg::OptimizeOutcome { outcome, done, .. } => {
+                o.evaluations = o.evaluations.max(outcome.evaluations.len());
+                o.outcome = Some(*outcome);
+                if done {
+                    o.state = OptimizeState::Done;
+                    let text = match o.best() {
+                        Some((_, best, e)) => format!(
+                            "optimisation done: best {} = {best:.5} ± {} {} (b takes it into \
+                             the panel)",
+                            o.problem.objective.as_str(),
+                            e.map_or_else(|| "?".into(), crate::output::error_text),
+                            o.problem.objective.unit()
+                        ),
+                        None => "optimisation done: no feasible design".to_string(),
+                    };
+                    self.info(text);
+                }
+            }
+            WorkerMsg::Cancelled { .. } => {
+                o.state = OptimizeState::Cancelled;
+                self.info("optimisation cancelled (b still takes its best design so far)");
+            }
+            WorkerMsg::Failed { message, .. } => {
+                o.state = OptimizeState::Failed(message.clone());
+                self.error(format!("optimisation failed: {message}"));
+            }
+            _ => {}
+        }
+    }
+
+    fn key_optimize(&mut self, code: KeyCode) {
+        let Some(setup) = self.optimize_setup.as_mut() else {
+            self.mode = Mode::Normal;
+            return;
+        };
+        let n = setup.lines();
+        let on_rows = setup.selected < setup.rows.len();
+        match code {
+            KeyCode::Up => {
+                setup.selected = setup.selected.saturating_sub(1);
+                setup.fresh = true;
+            }
+            KeyCode::Down => {
+                setup.selected = (setup.selected + 1).min(n - 1);
+                setup.fresh = true;
+            }
+            KeyCode::Tab | KeyCode::Left | KeyCode::Right if on_rows => {
+                setup.column = match setup.column {
+                    Column::Lower => Column::Upper,
+                    Column::Upper => Column::Lower,
+                };
+                setup.fresh = true;
+            }
+            KeyCode::Left | KeyCode::Right | KeyCode::Char(' ')
+                if setup.selected == setup.rows.len() =>
+            {
+                setup.cycle_objective(code != KeyCode::Left)
+            }
+            KeyCode::Char(' ') if on_rows => {
+                let row = &mut setup.rows[setup.selected];
+                row.on = !row.on;
+            }
+            KeyCode::Char(c) if c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e') => {
+                let fresh = setup.fresh;
+                if let Some(text) = setup.text_mut() {
+                    if fresh {
+                        text.clear();
+                    }
+                    text.push(c);
+                    setup.fresh = false;
+                }
+            }
+            KeyCode::Backspace => {
+                setup.fresh = false;
+                if let Some(text) = setup.text_mut() {
+                    text.pop();
+                }
+            }
+            KeyCode::Enter => self.request_optimize(),
+            KeyCode::Esc => self.mode = Mode::Normal,
+            _ => {}
+        }
+    }
+
+    /// Enter in the optimisation dialog: starts the search (asking when a job is running).
+    pub fn request_optimize(&mut self) {
+        if let Err(e) = &self.form.candidate {
+            let e = e.clone();
+            self.error(format!("cannot optimise: {e}"));
+            return;
+        }
+        let Some(setup) = &self.optimize_setup else {
+            return;
+        };
+        if let Err(e) = setup.problem() {
+            self.error(e);
+            return;
+        }
+        self.mode = Mode::Normal;
+        if self.is_busy() {
+            self.mode = Mode::Confirm(Question::Restart(Start::Optimize));
+            return;
+        }
+        self.start_optimize();
+    }
+
+    fn start_optimize(&mut self) {
+        let Ok(preset) = self.form.candidate.clone() else {
+            return;
+        };
+        let Some(Ok((problem, budget))) = self.optimize_setup.as_ref().map(|s| s.problem()) else {
+            return;
+        };
+        let id = self.next_id;
+        self.next_id += 1;
+        let cancel = Arc::new(AtomicBool::new(false));
+        self.info(format!(
+            "optimising {} over {} fields, {budget} evaluations (Esc or c cancels; b takes the \
+             best so far into the panel)",
+            problem.objective.as_str(),
+            problem.parameters.len()
+        ));
+        self.optimize = Some(OptimizeView {
+            id,
+            cancel: cancel.clone(),
+            problem: problem.clone(),
+            budget,
+            outcome: None,
+            evaluations: 0,
+            state: OptimizeState::Running,
+            started: Instant::now(),
+        });
+        self.chart = ChartKind::Optimize;
+        self.effects.push(Effect::Submit(Job {
+            id,
+            cancel,
+            activity: Default::default(),
+            kind: JobKind::Optimize {
+                preset: Box::new(preset),
+                base: self.base_dir(),
+                problem: Box::new(problem),
+                budget,
+            },
+        }));
+    }
+
+    /// `b`: the optimisation's best design so far into the panel (its varied rows set; the
+    /// design is then edited, and `s` saves it).
+    pub fn take_best(&mut self) {
+        let Some(o) = &self.optimize else {
+            self.error("no optimisation yet: O sets one up");
+            return;
+        };
+        let Some((values, objective, _)) = o.best() else {
+            self.error("the optimisation has no feasible design yet");
+            return;
+        };
+        let mut set = Vec::new();
+        for (p, v) in o.problem.parameters.iter().zip(values.to_vec()) {
+            if let Some(i) = self.form.index_of(&p.key) {
+                let text = format!("{v}");
+                self.form.set_text(i, text.clone());
+                set.push(format!("{} = {text}", self.form.rows[i].def.field.label));
+            }
+        }
+        let what = o.problem.objective.as_str();
+        self.info(format!(
+            "best design taken into the panel ({what} {objective:.5}): {}",
+            set.join(", ")
+        ));
     }
 
     fn on_sweep(&mut self, msg: WorkerMsg) {

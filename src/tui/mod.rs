@@ -12,6 +12,7 @@ pub mod app;
 pub mod ascii;
 pub mod files;
 pub mod form;
+pub mod optimize;
 pub mod view;
 pub mod worker;
 

@@ -5,7 +5,9 @@
 //! (red) and finished runs (green) are coloured.
 
 use super::app::{App, ChartKind, Mode, RunState, RunView, SweepState, SweepView, SWEEP_FIELDS};
-use super::form::{Kind, Row};
+use super::form::{short, Kind, Row};
+use super::optimize::{Column, OptimizeState, OptimizeView};
+use crate::campaign::optimize::{Level, Verdict};
 use crate::campaign::progress::PointStage;
 use crate::campaign::sweep::{measured, step_out};
 use crate::output::error_text;
@@ -31,7 +33,8 @@ pub const KEYS: &[(&str, &str)] = &[
     ("Esc  c", "cancel the run or sweep (within one step)"),
     ("e", "export the chart shown, z(t) or V(ω): PNG + CSV"),
     ("w", "frequency sweep (ω range, points, periods)"),
-    ("v", "switch the chart: z(t) / velocity against ω"),
+    ("O  b", "optimise the design / take its best into the panel"),
+    ("v", "switch the chart: z(t) / V(ω) / optimisation"),
     ("z", "zoom z(t): all / last 4 periods / last period"),
     (
         "f",
@@ -293,6 +296,161 @@ fn render_chart(frame: &mut Frame, area: Rect, app: &App) {
             frame.render_widget(text, area);
         }
         (ChartKind::Trace, _) => render_trace(frame, area, app),
+        (ChartKind::Optimize, _) => match &app.optimize {
+            Some(o) => render_optimize(frame, area, app, o),
+            None => {
+                let text = Paragraph::new("no optimisation yet: O sets one up; v shows z(t) again")
+                    .style(FAINT)
+                    .block(Block::bordered().title(" optimisation "));
+                frame.render_widget(text, area);
+            }
+        },
+    }
+}
+
+/// The objective against the evaluations (screened faint, accurate re-runs bold), and below
+/// it the best design so far beside the panel's.
+fn render_optimize(frame: &mut Frame, area: Rect, app: &App, o: &OptimizeView) {
+    let table = best_lines(app, o);
+    let rows = (table.len() as u16 + 2).min(area.height / 2);
+    let [top, bottom] =
+        Layout::vertical([Constraint::Min(5), Constraint::Length(rows)]).areas(area);
+    let evaluations = o.outcome.as_ref().map_or(&[][..], |x| &x.evaluations[..]);
+    let at = |level: Level| -> Vec<(f64, f64)> {
+        evaluations
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.level == level)
+            .filter_map(|(i, e)| Some((i as f64, e.objective?)))
+            .collect()
+    };
+    let (screened, accurate) = (at(Level::Screen), at(Level::Accurate));
+    let (lo, hi) = screened
+        .iter()
+        .chain(&accurate)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+    let (lo, hi) = if lo.is_finite() {
+        padded(lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
+    let n = (evaluations.len().max(2) - 1) as f64;
+    let datasets = vec![
+        Dataset::default()
+            .name("screened")
+            .marker(Marker::Dot)
+            .graph_type(GraphType::Scatter)
+            .style(FAINT)
+            .data(&screened),
+        Dataset::default()
+            .name("accurate")
+            .marker(Marker::Dot)
+            .graph_type(GraphType::Scatter)
+            .style(BOLD)
+            .data(&accurate),
+    ];
+    let title = format!(
+        " {} ({}) against the evaluation: {} done ",
+        o.problem.objective.as_str(),
+        o.problem.objective.unit(),
+        o.evaluations
+    );
+    let chart = Chart::new(datasets)
+        .block(Block::bordered().title(title))
+        .x_axis(
+            Axis::default()
+                .bounds([0.0, n])
+                .labels(["0".to_string(), format!("{n:.0}")]),
+        )
+        .y_axis(
+            Axis::default()
+                .bounds([lo, hi])
+                .labels([format!("{lo:.3}"), format!("{hi:.3}")]),
+        );
+    frame.render_widget(chart, top);
+    let p =
+        Paragraph::new(table).block(Block::bordered().title(" best so far (accurate) · panel "));
+    frame.render_widget(p, bottom);
+}
+
+/// One line per varied field: the best design's value against the panel's, then the
+/// objective with its error and the verdict counts.
+fn best_lines(app: &App, o: &OptimizeView) -> Vec<Line<'static>> {
+    let Some((values, objective, error)) = o.best() else {
+        return vec![Line::from(Span::styled(
+            "no accurate design yet (the start design runs first)",
+            FAINT,
+        ))];
+    };
+    let mut lines: Vec<Line> = o
+        .problem
+        .parameters
+        .iter()
+        .zip(values)
+        .map(|(p, v)| {
+            let row = app.form.index_of(&p.key).map(|i| &app.form.rows[i]);
+            let (label, unit, panel) = row.map_or((p.key.as_str(), "", String::new()), |r| {
+                (r.def.field.label, r.def.field.unit, r.text.clone())
+            });
+            Line::from(format!(
+                "{label:<10} {:>10} {unit:<6} panel {panel}",
+                short(*v)
+            ))
+        })
+        .collect();
+    let improvements = o.outcome.as_ref().map_or(0, |x| {
+        x.evaluations
+            .iter()
+            .filter(|e| e.verdict == Some(Verdict::Improvement))
+            .count()
+    });
+    lines.push(Line::from(Span::styled(
+        format!(
+            "{} = {objective:.5} ± {} {} · {improvements} improvement(s) beyond the error bars",
+            o.problem.objective.as_str(),
+            error.map_or_else(|| "?".into(), error_text),
+            o.problem.objective.unit()
+        ),
+        BOLD,
+    )));
+    lines
+}
+
+fn optimize_status(o: &OptimizeView) -> Line<'static> {
+    let generation = o.outcome.as_ref().map_or(0, |x| x.generations);
+    let total = o.problem.generations(o.budget);
+    let best = o.best().map_or_else(String::new, |(_, b, e)| {
+        format!(
+            " · best {b:.4} ± {} {}",
+            e.map_or_else(|| "?".into(), error_text),
+            o.problem.objective.unit()
+        )
+    });
+    match &o.state {
+        OptimizeState::Running => Line::from(Span::styled(
+            format!(
+                "▶ optimising: generation {generation}/{total}, {} evaluations, {:.0} s{best}",
+                o.evaluations,
+                o.started.elapsed().as_secs_f64()
+            ),
+            BOLD,
+        )),
+        OptimizeState::Done => Line::from(Span::styled(
+            format!(
+                "✓ optimisation done: {} evaluations{best} (b takes it)",
+                o.evaluations
+            ),
+            Style::new().fg(Color::Green),
+        )),
+        OptimizeState::Cancelled => Line::from(format!(
+            "■ optimisation cancelled after {} evaluations{best}",
+            o.evaluations
+        )),
+        OptimizeState::Failed(_) => {
+            Line::from(Span::styled("✗ the optimisation failed (see below)", ERROR))
+        }
     }
 }
 
@@ -796,6 +954,9 @@ fn run_status(app: &App) -> Line<'static> {
     if let (ChartKind::Sweep, Some(sw)) = (app.chart, &app.sweep) {
         return sweep_status(sw);
     }
+    if let (ChartKind::Optimize, Some(o)) = (app.chart, &app.optimize) {
+        return optimize_status(o);
+    }
     let Some(run) = &app.run else {
         return Line::from(Span::styled(
             format!(
@@ -1141,6 +1302,18 @@ fn render_overlay(frame: &mut Frame, app: &App) {
             )));
             popup(frame, centered(area, 72, 8), " Frequency sweep ", lines);
         }
+        Mode::Optimize => {
+            if let Some(setup) = &app.optimize_setup {
+                let lines = optimize_dialog(setup, area.height.saturating_sub(10) as usize);
+                let h = lines.len() as u16 + 2;
+                popup(
+                    frame,
+                    centered(area, 76, h),
+                    " Optimise the design (CMA-ES) ",
+                    lines,
+                );
+            }
+        }
         Mode::Confirm(q) => {
             let lines = vec![
                 Line::from(q.text(&app.presets_dir)),
@@ -1150,6 +1323,84 @@ fn render_overlay(frame: &mut Frame, app: &App) {
         }
         Mode::Normal | Mode::Editing { .. } => {}
     }
+}
+
+/// The optimisation dialog's lines: as many field rows as `room` allows (scrolled to the
+/// selection), the objective, the budget and the keys.
+fn optimize_dialog(setup: &super::optimize::OptimizeSetup, room: usize) -> Vec<Line<'static>> {
+    let reversed = Style::new().add_modifier(Modifier::REVERSED);
+    let n = setup.rows.len();
+    let shown = room.clamp(1, n.max(1));
+    let first = setup
+        .selected
+        .min(n.saturating_sub(1))
+        .saturating_sub(shown - 1)
+        .min(n - shown.min(n));
+    let mut lines: Vec<Line> = setup
+        .rows
+        .iter()
+        .enumerate()
+        .skip(first)
+        .take(shown)
+        .map(|(i, r)| {
+            let mark = if r.on { "[x]" } else { "[ ]" };
+            let sel = i == setup.selected;
+            let cell = |text: &str, column: Column| {
+                let cursor = if sel && setup.column == column {
+                    "▏"
+                } else {
+                    ""
+                };
+                let style = if sel && setup.column == column {
+                    reversed
+                } else {
+                    Style::new()
+                };
+                Span::styled(format!("{text}{cursor}"), style)
+            };
+            let head = Style::new().add_modifier(if sel {
+                Modifier::BOLD
+            } else {
+                Modifier::empty()
+            });
+            Line::from(vec![
+                Span::styled(format!("{mark} {:<10} from ", r.label), head),
+                cell(&r.lower, Column::Lower),
+                Span::raw(" to "),
+                cell(&r.upper, Column::Upper),
+                Span::raw(format!(" {}", r.unit)),
+            ])
+        })
+        .collect();
+    let pick = |i: usize| {
+        if setup.selected == i {
+            reversed
+        } else {
+            Style::new()
+        }
+    };
+    lines.push(Line::from(Span::styled(
+        format!(
+            "objective: {} ({})",
+            setup.objective.as_str(),
+            setup.objective.unit()
+        ),
+        pick(n),
+    )));
+    let cursor = if setup.selected == n + 1 { "▏" } else { "" };
+    lines.push(Line::from(Span::styled(
+        format!("budget: {}{cursor} screened evaluations", setup.budget),
+        pick(n + 1),
+    )));
+    lines.push(Line::from(Span::styled(
+        "screened: skipped + 4 periods; the best re-run in full with its error bar",
+        FAINT,
+    )));
+    lines.push(Line::from(Span::styled(
+        "↑↓ line · Space on/off, cycle · Tab from/to · type · Enter starts · Esc",
+        FAINT,
+    )));
+    lines
 }
 
 fn popup(frame: &mut Frame, area: Rect, title: &str, lines: Vec<Line>) {

@@ -7,7 +7,12 @@
 //! the solver is caught and reported as a failed job: the explorer keeps running.
 
 use super::Event;
+use crate::campaign::optimize::{
+    level_options, search, start_values, Known, Level, OptimizeError, Outcome, Problem, Schedule,
+};
+use crate::campaign::param_sweep::{run_defs, PointDef};
 use crate::campaign::progress::PointsProgress;
+use crate::campaign::runner::Jobs;
 use crate::campaign::runner::PointRecord;
 use crate::campaign::sweep::{run_frequency_sweep, FrequencySweep, SweepError};
 use crate::output::sweep::{write_sweep, SweepFiles};
@@ -55,6 +60,14 @@ pub enum JobKind {
         out: PathBuf,
         /// How far each point has got (indexed as `sweep.omegas()`), for the status line.
         progress: Arc<PointsProgress>,
+    },
+    /// A design optimisation of the preset ([`crate::campaign::optimize`]), its evaluations
+    /// in memory, at most `budget` screened.
+    Optimize {
+        preset: Box<SwimmerPreset>,
+        base: PathBuf,
+        problem: Box<Problem>,
+        budget: usize,
     },
 }
 
@@ -123,6 +136,14 @@ pub enum WorkerMsg {
         points: Vec<PointRecord>,
         files: Result<SweepFiles, String>,
     },
+    /// An evaluation of the optimisation finished.
+    OptimizeEvaluation { id: u64 },
+    /// The optimisation after a generation (`done`: after its last).
+    OptimizeOutcome {
+        id: u64,
+        outcome: Box<Outcome>,
+        done: bool,
+    },
 }
 
 impl WorkerMsg {
@@ -138,7 +159,9 @@ impl WorkerMsg {
             | WorkerMsg::Cancelled { id, .. }
             | WorkerMsg::Failed { id, .. }
             | WorkerMsg::SweepPoint { id, .. }
-            | WorkerMsg::SweepDone { id, .. } => *id,
+            | WorkerMsg::SweepDone { id, .. }
+            | WorkerMsg::OptimizeEvaluation { id }
+            | WorkerMsg::OptimizeOutcome { id, .. } => *id,
         }
     }
 }
@@ -206,6 +229,79 @@ pub fn execute(job: &Job, send: &(dyn Fn(WorkerMsg) + Sync)) {
             out,
             progress,
         } => run_sweep(job, preset, base, sweep, out, progress, send),
+        JobKind::Optimize {
+            preset,
+            base,
+            problem,
+            budget,
+        } => run_optimize(job, preset, base, problem, *budget, send),
+    }
+}
+
+/// The search of `magswim optimize` on the panel's design, its evaluations in memory and on
+/// the worker's pool; an outcome sent after every generation.
+fn run_optimize(
+    job: &Job,
+    preset: &SwimmerPreset,
+    base: &std::path::Path,
+    problem: &Problem,
+    budget: usize,
+    send: &(dyn Fn(WorkerMsg) + Sync),
+) {
+    let id = job.id;
+    let table = match preset
+        .to_toml_string()
+        .and_then(|t| crate::preset::parse_table(&t))
+    {
+        Ok(t) => t,
+        Err(e) => {
+            return send(WorkerMsg::Failed {
+                id,
+                message: error_chain(&e),
+            })
+        }
+    };
+    let (start, _) = start_values(problem, &table);
+    let skip = preset.time.skip_periods;
+    let known = Known::new();
+    let mut evaluate = |level: Level, defs: &[PointDef]| {
+        let opts = level_options(problem, level, skip, Jobs::Current);
+        let on_point = |_: &PointRecord| send(WorkerMsg::OptimizeEvaluation { id });
+        run_defs(&table, base, defs, &opts, &on_point, &job.cancel)
+            .map_err(|e| OptimizeError::Run(e.to_string()))
+    };
+    let mut on_generation = |o: &Outcome| {
+        send(WorkerMsg::OptimizeOutcome {
+            id,
+            outcome: Box::new(o.clone()),
+            done: false,
+        })
+    };
+    let schedule = Schedule {
+        budget,
+        shard: None,
+    };
+    match search(
+        problem,
+        &table,
+        &start,
+        schedule,
+        &known,
+        &mut evaluate,
+        &mut on_generation,
+    ) {
+        Ok(outcome) => send(WorkerMsg::OptimizeOutcome {
+            id,
+            outcome: Box::new(outcome),
+            done: true,
+        }),
+        Err(_) if job.cancel.load(std::sync::atomic::Ordering::Relaxed) => {
+            send(WorkerMsg::Cancelled { id, time: 0.0 })
+        }
+        Err(e) => send(WorkerMsg::Failed {
+            id,
+            message: e.to_string(),
+        }),
     }
 }
 
