@@ -118,7 +118,12 @@ pub enum Side {
     AtLeast,
 }
 
-/// A bound on any preset field of a candidate (`KEY<=X` or `KEY>=X`), checked before it runs.
+/// The measured quantity a bound may name instead of a preset field: the stroke amplitude
+/// (mm, [`PointRecord::stroke_mm`]), checked after the candidate ran.
+pub const STROKE: &str = "stroke";
+
+/// A bound on any preset field of a candidate (`KEY<=X` or `KEY>=X`), checked before it runs,
+/// or on its stroke amplitude ([`STROKE`], mm), checked after.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FieldBound {
     pub key: String,
@@ -132,7 +137,8 @@ impl FieldBound {
         let bad = || {
             problem_error(
                 "--constraint",
-                "KEY<=X or KEY>=X with a swimmer preset key and a finite number",
+                "KEY<=X or KEY>=X with a swimmer preset key (or stroke, the stroke amplitude in \
+                 mm) and a finite number",
                 format!("'{text}'"),
             )
         };
@@ -145,7 +151,8 @@ impl FieldBound {
         };
         let value: f64 = value.trim().parse().map_err(|_| bad())?;
         let key = key.trim().to_string();
-        if !value.is_finite() || field_doc(swimmer_fields(), &doc_key(&key)).is_none() {
+        let known = key == STROKE || field_doc(swimmer_fields(), &doc_key(&key)).is_some();
+        if !value.is_finite() || !known {
             return Err(bad());
         }
         Ok(FieldBound { key, side, value })
@@ -660,16 +667,40 @@ impl Search<'_> {
         let mut table = self.base.clone();
         apply_overrides(&mut table, &def.overrides).ok()?;
         let resolved = resolved_table(table)?;
-        self.problem.constraints.iter().find_map(|c| {
-            let value = lookup(&resolved, &c.key)?;
-            (!c.holds(value)).then(|| {
-                format!(
-                    "violates --constraint {}: {} = {value}",
-                    c.describe(),
-                    c.key
-                )
+        self.problem
+            .constraints
+            .iter()
+            .filter(|c| c.key != STROKE)
+            .find_map(|c| {
+                let value = lookup(&resolved, &c.key)?;
+                (!c.holds(value)).then(|| {
+                    format!(
+                        "violates --constraint {}: {} = {value}",
+                        c.describe(),
+                        c.key
+                    )
+                })
             })
-        })
+    }
+
+    /// Why a run breaks a bound on its stroke amplitude (or has none to check), `None` when
+    /// it keeps them.
+    fn stroke_violation(&self, record: &PointRecord) -> Option<String> {
+        self.problem
+            .constraints
+            .iter()
+            .filter(|c| c.key == STROKE)
+            .find_map(|c| match record.stroke_mm {
+                Some(a) if c.holds(a) => None,
+                Some(a) => Some(format!(
+                    "violates --constraint {}: the stroke amplitude is {a:.4} mm",
+                    c.describe()
+                )),
+                None => Some(format!(
+                    "--constraint {}: no stroke amplitude (fewer than two fitted periodic points)",
+                    c.describe()
+                )),
+            })
     }
 
     /// Appends an evaluation with its objective (or why it has none); returns its position.
@@ -688,7 +719,7 @@ impl Search<'_> {
                 record.self_intersection_from_s.unwrap_or_default()
             ))
         } else {
-            None
+            self.stroke_violation(&record)
         };
         let measured = self.problem.objective.of(&record);
         let (objective, objective_error) = match (&infeasible, measured) {
@@ -1012,6 +1043,58 @@ mod tests {
             ),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_stroke_bound_is_checked_on_the_measured_amplitude() {
+        // the fake's stroke grows with L_m (0.5 L_m mm); bounded at 0.8 mm, the best L_m
+        // stays at or below 1.6 mm although the speed peaks at 2
+        let mut p = problem();
+        p.constraints = vec![FieldBound::parse("stroke<=0.8").unwrap()];
+        let known = RefCell::new(Known::new());
+        let base = base();
+        let mut evaluate = |level: Level, defs: &[PointDef]| {
+            let mut records = fake(level, defs);
+            for r in &mut records {
+                r.stroke_mm = Some(0.5 * r.values[0]);
+            }
+            for r in &records {
+                known.borrow_mut().insert((level, r.index), r.clone());
+            }
+            Ok(records)
+        };
+        let empty = Known::new();
+        let schedule = Schedule {
+            budget: 1 + 10 * p.lambda(),
+            shard: None,
+        };
+        let out = search(
+            &p,
+            &base,
+            &[1.0, 2.0],
+            schedule,
+            &empty,
+            &mut evaluate,
+            &mut |_| {},
+        )
+        .unwrap();
+        let best = &out.evaluations[out.best.unwrap()];
+        assert!(best.record.values[0] <= 1.6, "{:?}", best.record.values);
+        assert!(
+            best.record.values[0] > 1.4,
+            "pressed against the bound: {:?}",
+            best.record.values
+        );
+        let refused = out
+            .evaluations
+            .iter()
+            .find(|e| e.record.values[0] > 1.6)
+            .unwrap();
+        assert!(refused
+            .infeasible
+            .as_deref()
+            .unwrap()
+            .starts_with("violates --constraint stroke<=0.8: the stroke amplitude is"));
     }
 
     #[test]

@@ -86,6 +86,10 @@ pub struct PointRecord {
     pub towing_power: Option<f64>,
     #[serde(default)]
     pub efficiency: Option<f64>,
+    /// The stroke amplitude (mm): half the range of the arm tip's z relative to the tracked
+    /// point over the fitted periods ([`crate::scene::efficiency::Efficiency::stroke_mm`]).
+    #[serde(default)]
+    pub stroke_mm: Option<f64>,
 }
 
 impl PointRecord {
@@ -115,6 +119,7 @@ impl PointRecord {
             swimming_power: None,
             towing_power: None,
             efficiency: None,
+            stroke_mm: None,
         }
     }
 
@@ -459,6 +464,7 @@ pub fn measure_swimmer(
                     record.swimming_power = Some(e.swimming_power);
                     record.towing_power = Some(e.towing_power);
                     record.efficiency = Some(e.efficiency);
+                    record.stroke_mm = Some(e.stroke_mm);
                 }
             }
             if error_estimate && record.velocity.is_some() {

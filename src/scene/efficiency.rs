@@ -22,6 +22,10 @@ use nalgebra::Vector3;
 /// What [`PowerMeter`] measured.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Efficiency {
+    /// The stroke amplitude (mm): half the range of the arm tip's z relative to the tracked
+    /// point over the fitted periods; the tip is the node farthest along the arm (largest
+    /// y at the first fitted point).
+    pub stroke_mm: f64,
     /// P̄ (N·mm/s).
     pub swimming_power: f64,
     /// P_tow (N·mm/s).
@@ -51,6 +55,11 @@ pub struct PowerMeter {
     last: Option<Sums>,
     triangles: Vec<[usize; 3]>,
     mirror: bool,
+    /// The tip node, and the range of its z relative to the tracked point (mm).
+    tip: usize,
+    stroke: (f64, f64),
+    /// The stroke range at the latest periodic point.
+    last_stroke: (f64, f64),
 }
 
 impl PowerMeter {
@@ -63,6 +72,9 @@ impl PowerMeter {
             last: None,
             triangles: Vec::new(),
             mirror: false,
+            tip: 0,
+            stroke: (f64::INFINITY, f64::NEG_INFINITY),
+            last_stroke: (f64::INFINITY, f64::NEG_INFINITY),
         }
     }
 
@@ -80,6 +92,8 @@ impl PowerMeter {
             if s.shape.len() != model.x.len() {
                 s.shape = vec![Vector3::zeros(); model.x.len()];
             }
+            let dz = model.x[self.tip].z - r.tracked[2];
+            self.stroke = (self.stroke.0.min(dz), self.stroke.1.max(dz));
             s.time += r.dt;
             s.work += r.fluid_power * r.dt;
             for (sum, x) in s.shape.iter_mut().zip(&model.x) {
@@ -96,8 +110,12 @@ impl PowerMeter {
                 self.started = true;
                 self.triangles = model.mesh.triangles.clone();
                 self.mirror = model.is_mirror_half();
+                self.tip = (0..model.x.len())
+                    .max_by(|&a, &b| model.x[a].y.total_cmp(&model.x[b].y))
+                    .unwrap_or(0);
             } else {
                 self.last = Some(self.sums.clone());
+                self.last_stroke = self.stroke;
             }
         }
     }
@@ -120,6 +138,7 @@ impl PowerMeter {
         };
         let tow = towing_power(&mean, Vector3::new(0.0, 0.0, velocity), fluid, self.mirror)?;
         Ok(Some(Efficiency {
+            stroke_mm: 0.5 * (self.last_stroke.1 - self.last_stroke.0),
             swimming_power: power,
             towing_power: tow,
             efficiency: tow / power,
@@ -195,6 +214,7 @@ mod tests {
             e.towing_power
         );
         assert!((e.efficiency - tow).abs() < 1e-9 * tow);
+        assert_eq!(e.stroke_mm, 0.0, "the shape did not move");
         // before two fitted points there is nothing to report
         let early = PowerMeter::new(&spec);
         assert_eq!(early.finish(-5.0, &fluid).unwrap(), None);
