@@ -4,6 +4,7 @@
 //! for a job array.
 
 use super::default_output_dir;
+use super::sweep::{swimmer_base, SwimmerBase};
 use crate::campaign::optimize::{
     level_options, search, start_values, FieldBound, Level, Objective, OptimizeError, Outcome,
     Parameter, Problem, ProblemError, Schedule, Stop,
@@ -14,7 +15,7 @@ use crate::output::optimize::{
     read_known, read_manifest, summary, write_evaluation, write_manifest, write_outputs, Manifest,
 };
 use crate::output::timestamp::utc_timestamp;
-use crate::preset::{apply_overrides, in_file, read_table, Preset, PresetError};
+use crate::preset::{apply_overrides, Preset, PresetError};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;
@@ -159,22 +160,11 @@ fn problem(args: &OptimizeArgs) -> Result<Problem, ProblemError> {
 pub fn command_optimize(args: &OptimizeArgs) -> Result<()> {
     let problem = problem(args)?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    let preset_text =
-        std::fs::read_to_string(&args.preset).map_err(|source| PresetError::Read {
-            path: args.preset.clone(),
-            source,
-        })?;
-    let mut base = read_table(&args.preset)?;
-    apply_overrides(&mut base, &args.set)?;
-    let preset = Preset::from_table(base.clone()).map_err(|e| in_file(&args.preset, e))?;
-    let Preset::Swimmer(swimmer) = &preset else {
-        return Err(PresetError::Schema(format!(
-            "'{}' is a {} preset; `magswim optimize` runs swimmer presets",
-            args.preset.display(),
-            preset.scene().as_str()
-        ))
-        .into());
-    };
+    let SwimmerBase {
+        text: preset_text,
+        table: base,
+        preset: swimmer,
+    } = swimmer_base(&args.preset, &args.set, "optimize")?;
     let name = swimmer.name.clone();
     let (start, notes) = start_values(&problem, &base);
     for note in notes {

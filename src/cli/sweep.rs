@@ -11,6 +11,7 @@ use crate::output::param_sweep::{
     read_manifest, read_points, write_manifest, write_point, write_tables, Manifest,
 };
 use crate::output::timestamp::utc_timestamp;
+use crate::preset::swimmer::SwimmerPreset;
 use crate::preset::{apply_overrides, in_file, read_table, Preset, PresetError};
 use anyhow::{bail, Context, Result};
 use clap::{ArgAction, ArgMatches, Args};
@@ -239,6 +240,38 @@ fn parse_range(key: &str, text: &str) -> Result<(f64, f64, usize), GridError> {
     }
 }
 
+/// A swimmer preset file as a campaign starts from it: its text, its table with the `--set`
+/// overrides, and the preset they make.
+pub(super) struct SwimmerBase {
+    pub text: String,
+    pub table: toml::Table,
+    pub preset: SwimmerPreset,
+}
+
+/// Reads `path` and applies `set`; refuses a preset that is not a swimmer's, naming the
+/// `magswim` subcommand.
+pub(super) fn swimmer_base(path: &Path, set: &[String], command: &str) -> Result<SwimmerBase> {
+    let text = std::fs::read_to_string(path).map_err(|source| PresetError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut table = read_table(path)?;
+    apply_overrides(&mut table, set)?;
+    match Preset::from_table(table.clone()).map_err(|e| in_file(path, e))? {
+        Preset::Swimmer(preset) => Ok(SwimmerBase {
+            text,
+            table,
+            preset: *preset,
+        }),
+        other => Err(PresetError::Schema(format!(
+            "'{}' is a {} preset; `magswim {command}` runs swimmer presets",
+            path.display(),
+            other.scene().as_str()
+        ))
+        .into()),
+    }
+}
+
 /// `K/N` with 1 ≤ K ≤ N.
 fn parse_shard(text: &str) -> Result<(usize, usize), GridError> {
     let bad = || GridError {
@@ -270,22 +303,11 @@ pub fn command_sweep(args: &SweepArgs, matches: Option<&ArgMatches>) -> Result<(
         }
     }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    let preset_text =
-        std::fs::read_to_string(&args.preset).map_err(|source| PresetError::Read {
-            path: args.preset.clone(),
-            source,
-        })?;
-    let mut base = read_table(&args.preset)?;
-    apply_overrides(&mut base, &args.set)?;
-    let preset = Preset::from_table(base.clone()).map_err(|e| in_file(&args.preset, e))?;
-    let Preset::Swimmer(swimmer) = &preset else {
-        return Err(PresetError::Schema(format!(
-            "'{}' is a {} preset; `magswim sweep` runs swimmer presets",
-            args.preset.display(),
-            preset.scene().as_str()
-        ))
-        .into());
-    };
+    let SwimmerBase {
+        text: preset_text,
+        table: base,
+        preset: swimmer,
+    } = swimmer_base(&args.preset, &args.set, "sweep")?;
     let name = swimmer.name.clone();
     let dir = match &args.out {
         Some(d) => d.clone(),

@@ -38,21 +38,7 @@ pub fn manifest_path(dir: &Path) -> PathBuf {
 
 /// Reads `dir`'s manifest, `None` when there is none.
 pub fn read_manifest(dir: &Path) -> Result<Option<StudyManifest>, OutputError> {
-    let path = manifest_path(dir);
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).map_err(|source| OutputError::Io {
-        action: "read",
-        path: path.clone(),
-        source,
-    })?;
-    serde_json::from_str(&text)
-        .map(Some)
-        .map_err(|e| OutputError::Data {
-            path,
-            message: e.to_string(),
-        })
+    super::json::read_json_if_exists(&manifest_path(dir))
 }
 
 /// Writes the manifest (atomically), creating `dir`.

@@ -62,14 +62,7 @@ pub fn point_path(dir: &Path, index: usize) -> PathBuf {
 
 /// Reads `dir`'s manifest, `None` when there is none.
 pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, OutputError> {
-    let path = manifest_path(dir);
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).map_err(io("read", &path))?;
-    serde_json::from_str(&text)
-        .map(Some)
-        .map_err(|e| data(&path, e))
+    super::json::read_json_if_exists(&manifest_path(dir))
 }
 
 /// Writes the manifest (atomically).
