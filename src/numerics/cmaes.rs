@@ -14,15 +14,15 @@
 //! generator, and [`Cmaes::tell`] uses nothing but the values. A caller that records every
 //! value can therefore replay a run exactly, which is how an optimisation resumes.
 //!
-//! Bounds: candidates must lie in the box `[lower, upper]`. A sample outside is drawn again
-//! (up to [`RESAMPLES`] times) and then clamped onto the box; the step the update learns from
-//! is the clamped one, so the distribution sees where it actually evaluated.
+//! Bounds: candidates must lie in the box `[lower, upper]`. A sample outside is projected
+//! onto the box (each coordinate clamped), and the step the update learns from is the
+//! projected one, so the distribution sees where it actually evaluated. Projection rather
+//! than redrawing: a design optimum often lies on a bound (a monotone trend cut by the
+//! range), and redrawn samples avoid the bounds, so that a corner optimum is approached only
+//! slowly (measured on Table 1's L_m × B, docs/studies.md); projected ones land on it.
 
 use super::random::SplitMix64;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
-
-/// Draws of a candidate before it is clamped onto the box.
-pub const RESAMPLES: usize = 20;
 
 /// Why a minimiser cannot start.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -222,28 +222,15 @@ impl Cmaes {
         (0..self.k.lambda).map(|_| self.sample()).collect()
     }
 
-    /// One candidate m + σ B D z with z ~ N(0, I) (Eq. 38), redrawn while outside the box and
-    /// clamped onto it after [`RESAMPLES`] draws.
+    /// One candidate m + σ B D z with z ~ N(0, I) (Eq. 38), projected onto the box.
     fn sample(&mut self) -> Vec<f64> {
         let n = self.mean.len();
-        let mut x = DVector::zeros(n);
-        for _ in 0..RESAMPLES {
-            let z = DVector::from_fn(n, |_, _| self.rng.normal());
-            x = &self.mean + self.sigma * (&self.basis * self.scales.component_mul(&z));
-            if self.inside(&x) {
-                break;
-            }
-        }
+        let z = DVector::from_fn(n, |_, _| self.rng.normal());
+        let x = &self.mean + self.sigma * (&self.basis * self.scales.component_mul(&z));
         x.iter()
             .enumerate()
             .map(|(i, &v)| v.clamp(self.lower[i], self.upper[i]))
             .collect()
-    }
-
-    fn inside(&self, x: &DVector<f64>) -> bool {
-        x.iter()
-            .enumerate()
-            .all(|(i, &v)| self.lower[i] <= v && v <= self.upper[i])
     }
 
     /// Learns from a generation: `candidates` (as [`ask`](Self::ask) gave them) and their
