@@ -618,12 +618,18 @@ impl Search<'_> {
                     })
                 }
                 Some(r) => out.push(Some(r.clone())),
-                None => match self.violation(d) {
-                    Some(why) => out.push(Some(PointRecord {
+                None => match (self.violation(d), self.earlier(level, &d.values)) {
+                    (Some(why), _) => out.push(Some(PointRecord {
                         status: why,
                         ..PointRecord::new(d.index, d.values.clone())
                     })),
-                    None => {
+                    // a candidate projected onto a bound often repeats one already run
+                    (None, Some(r)) => out.push(Some(PointRecord {
+                        index: d.index,
+                        wall_time_s: 0.0,
+                        ..r
+                    })),
+                    (None, None) => {
                         out.push(None);
                         missing.push((member, d.clone()));
                     }
@@ -656,6 +662,15 @@ impl Search<'_> {
             .collect::<Option<Vec<_>>>()
             .map(Some)
             .ok_or_else(|| OptimizeError::Run("the evaluations were cancelled".into()))
+    }
+
+    /// The record of an earlier evaluation at `level` of exactly `values`, which a repeated
+    /// candidate takes instead of running again (its wall time then 0).
+    fn earlier(&self, level: Level, values: &[f64]) -> Option<PointRecord> {
+        self.evaluations
+            .iter()
+            .find(|e| e.level == level && e.record.values == values)
+            .map(|e| e.record.clone())
     }
 
     /// Why a candidate breaks a constraint on a preset field, `None` when it keeps them all
@@ -1095,6 +1110,38 @@ mod tests {
             .as_deref()
             .unwrap()
             .starts_with("violates --constraint stroke<=0.8: the stroke amplitude is"));
+    }
+
+    #[test]
+    fn a_candidate_repeating_an_evaluation_is_not_run_again() {
+        // the stand-in's optimum moved beyond the box's corner (L_m ≤ 1.5, B ≤ 2.0 against
+        // its peak at (2, 3)): projected candidates pile up on the corner, and each design is
+        // run once per level however often the search asks for it
+        let mut p = problem();
+        p.parameters[0].upper = 1.5;
+        p.parameters[1].upper = 2.0;
+        let known = RefCell::new(Known::new());
+        let (out, ran) = run(&p, 1 + 12 * p.lambda(), &known, None);
+        let best = &out.evaluations[out.best.unwrap()];
+        assert_eq!(best.record.values, [1.5, 2.0]);
+        let mut distinct: Vec<(Level, Vec<u64>)> = out
+            .evaluations
+            .iter()
+            .map(|e| {
+                (
+                    e.level,
+                    e.record.values.iter().map(|v| v.to_bits()).collect(),
+                )
+            })
+            .collect();
+        distinct.sort();
+        distinct.dedup();
+        assert_eq!(ran, distinct.len());
+        assert!(
+            ran < out.evaluations.len(),
+            "{ran} runs for {} evaluations",
+            out.evaluations.len()
+        );
     }
 
     #[test]
