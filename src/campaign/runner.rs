@@ -86,8 +86,8 @@ pub struct PointRecord {
     pub towing_power: Option<f64>,
     #[serde(default)]
     pub efficiency: Option<f64>,
-    /// The stroke amplitude (mm): half the range of the arm tip's z relative to the tracked
-    /// point over the fitted periods ([`crate::scene::efficiency::Efficiency::stroke_mm`]).
+    /// The stroke amplitude (mm): half the extent of the arm tip's path in the y–z plane
+    /// relative to the tracked point over the fitted periods ([`crate::scene::efficiency::Efficiency::stroke_mm`]).
     #[serde(default)]
     pub stroke_mm: Option<f64>,
 }

@@ -40,8 +40,8 @@ pub struct OptimizeArgs {
     pub objective: String,
     /// A bound on any preset field of a candidate, KEY<=X or KEY>=X (repeatable; a candidate
     /// outside it is not run), or on its stroke amplitude, stroke<=X or stroke>=X (mm: half
-    /// the range of the arm tip's z relative to the middle over the fitted periods, checked
-    /// after the run); an infeasible candidate ranks last.
+    /// the extent of the arm tip's path in the y–z plane relative to the middle over the
+    /// fitted periods, checked after the run); an infeasible candidate ranks last.
     #[arg(long, value_name = "C")]
     pub constraint: Vec<String>,
     /// Count candidates whose parts pass through each other as feasible (by default they are

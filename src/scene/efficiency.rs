@@ -22,9 +22,10 @@ use nalgebra::Vector3;
 /// What [`PowerMeter`] measured.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Efficiency {
-    /// The stroke amplitude (mm): half the range of the arm tip's z relative to the tracked
-    /// point over the fitted periods; the tip is the node farthest along the arm (largest
-    /// y at the first fitted point).
+    /// The stroke amplitude (mm): half the diagonal of the box the arm tip's path spans in
+    /// the y–z plane relative to the tracked point over the fitted periods (a folded arm
+    /// swings its tip mostly along y, an open one along z); the tip is the node farthest
+    /// along the arm (largest y in the undeformed shape).
     pub stroke_mm: f64,
     /// P̄ (N·mm/s).
     pub swimming_power: f64,
@@ -55,11 +56,12 @@ pub struct PowerMeter {
     last: Option<Sums>,
     triangles: Vec<[usize; 3]>,
     mirror: bool,
-    /// The tip node, and the range of its z relative to the tracked point (mm).
+    /// The tip node, and the box its (y, z) relative to the tracked point spans (mm): the
+    /// lower and the upper corner.
     tip: usize,
-    stroke: (f64, f64),
-    /// The stroke range at the latest periodic point.
-    last_stroke: (f64, f64),
+    stroke: ([f64; 2], [f64; 2]),
+    /// The box at the latest periodic point.
+    last_stroke: ([f64; 2], [f64; 2]),
 }
 
 impl PowerMeter {
@@ -73,8 +75,8 @@ impl PowerMeter {
             triangles: Vec::new(),
             mirror: false,
             tip: 0,
-            stroke: (f64::INFINITY, f64::NEG_INFINITY),
-            last_stroke: (f64::INFINITY, f64::NEG_INFINITY),
+            stroke: ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+            last_stroke: ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
         }
     }
 
@@ -92,8 +94,12 @@ impl PowerMeter {
             if s.shape.len() != model.x.len() {
                 s.shape = vec![Vector3::zeros(); model.x.len()];
             }
-            let dz = model.x[self.tip].z - r.tracked[2];
-            self.stroke = (self.stroke.0.min(dz), self.stroke.1.max(dz));
+            let tip = model.x[self.tip];
+            let rel = [tip.y - r.tracked[1], tip.z - r.tracked[2]];
+            for k in 0..2 {
+                self.stroke.0[k] = self.stroke.0[k].min(rel[k]);
+                self.stroke.1[k] = self.stroke.1[k].max(rel[k]);
+            }
             s.time += r.dt;
             s.work += r.fluid_power * r.dt;
             for (sum, x) in s.shape.iter_mut().zip(&model.x) {
@@ -110,8 +116,11 @@ impl PowerMeter {
                 self.started = true;
                 self.triangles = model.mesh.triangles.clone();
                 self.mirror = model.is_mirror_half();
-                self.tip = (0..model.x.len())
-                    .max_by(|&a, &b| model.x[a].y.total_cmp(&model.x[b].y))
+                // along the arm in the flat reference shape: a folded arm's tip is no longer
+                // the node of largest y
+                let reference = &model.mesh.nodes;
+                self.tip = (0..reference.len())
+                    .max_by(|&a, &b| reference[a].y.total_cmp(&reference[b].y))
                     .unwrap_or(0);
             } else {
                 self.last = Some(self.sums.clone());
@@ -138,7 +147,10 @@ impl PowerMeter {
         };
         let tow = towing_power(&mean, Vector3::new(0.0, 0.0, velocity), fluid, self.mirror)?;
         Ok(Some(Efficiency {
-            stroke_mm: 0.5 * (self.last_stroke.1 - self.last_stroke.0),
+            stroke_mm: {
+                let (lo, hi) = self.last_stroke;
+                0.5 * (hi[0] - lo[0]).hypot(hi[1] - lo[1])
+            },
             swimming_power: power,
             towing_power: tow,
             efficiency: tow / power,
