@@ -96,9 +96,9 @@ impl PowerMeter {
             }
             let tip = model.x[self.tip];
             let rel = [tip.y - r.tracked[1], tip.z - r.tracked[2]];
-            for k in 0..2 {
-                self.stroke.0[k] = self.stroke.0[k].min(rel[k]);
-                self.stroke.1[k] = self.stroke.1[k].max(rel[k]);
+            for (k, v) in rel.into_iter().enumerate() {
+                self.stroke.0[k] = self.stroke.0[k].min(v);
+                self.stroke.1[k] = self.stroke.1[k].max(v);
             }
             s.time += r.dt;
             s.work += r.fluid_power * r.dt;
