@@ -4,7 +4,7 @@
 //! for a job array.
 
 use super::default_output_dir;
-use super::sweep::{swimmer_base, SwimmerBase};
+use super::sweep::{parse_shard, swimmer_base, SwimmerBase};
 use crate::campaign::optimize::{
     level_options, search, start_values, FieldBound, Level, Objective, OptimizeError, Outcome,
     Parameter, Problem, ProblemError, Schedule, Stop,
@@ -102,20 +102,6 @@ fn parse_vary(text: &str) -> Result<Parameter, ProblemError> {
             lower,
             upper,
         }),
-        _ => Err(bad()),
-    }
-}
-
-/// `K/N` with 1 ≤ K ≤ N.
-fn parse_shard(text: &str) -> Result<(usize, usize), ProblemError> {
-    let bad = || ProblemError {
-        arg: "--shard".into(),
-        allowed: "K/N with 1 ≤ K ≤ N".into(),
-        got: format!("'{text}'"),
-    };
-    let (k, n) = text.split_once('/').ok_or_else(bad)?;
-    match (k.trim().parse::<usize>(), n.trim().parse::<usize>()) {
-        (Ok(k), Ok(n)) if 1 <= k && k <= n => Ok((k, n)),
         _ => Err(bad()),
     }
 }

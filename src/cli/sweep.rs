@@ -273,7 +273,7 @@ pub(super) fn swimmer_base(path: &Path, set: &[String], command: &str) -> Result
 }
 
 /// `K/N` with 1 ≤ K ≤ N.
-fn parse_shard(text: &str) -> Result<(usize, usize), GridError> {
+pub(super) fn parse_shard(text: &str) -> Result<(usize, usize), GridError> {
     let bad = || GridError {
         arg: "--shard".into(),
         allowed: "K/N with 1 ≤ K ≤ N".into(),
